@@ -1,0 +1,46 @@
+//! `telecube`: the command-line face of the pure core.
+//!
+//! Each subcommand lives in its own module under `commands/`; this file only
+//! parses arguments and maps errors to exit codes (0 ok, 1 failure, 2 usage).
+
+mod commands;
+mod input;
+
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(name = "telecube", version, about = "Evolve and run decentralised TeleCube controllers")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Parse and validate programs against a primitive set; print every error.
+    Check(commands::check::Args),
+    /// Print a program indented, with its size, depth and primitive counts.
+    Show(commands::show::Args),
+    /// Run a program on a lone module and print the root value and registers per tick.
+    Eval(commands::eval::Args),
+    /// List primitives (all, or those of a primitive set) with arity and description.
+    Primitives(commands::primitives::Args),
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Check(a) => commands::check::run(a),
+        Command::Show(a) => commands::show::run(a),
+        Command::Eval(a) => commands::eval::run(a),
+        Command::Primitives(a) => commands::primitives::run(a),
+    };
+    match result {
+        Ok(code) => code,
+        Err(e) => {
+            eprintln!("telecube: error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}

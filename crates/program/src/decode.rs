@@ -1,0 +1,133 @@
+//! Decoding values into directions, register indices and message types, exactly
+//! as the contract states: a value v selects index `min(n-1, floor(clamp(v,0,1)*n))`.
+
+/// One of the six face directions: 0:+Y 1:-Y 2:+Z 3:-Z 4:+X 5:-X (Z is up).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct Dir(u8);
+
+impl Dir {
+    pub const PY: Dir = Dir(0);
+    pub const NY: Dir = Dir(1);
+    pub const PZ: Dir = Dir(2);
+    pub const NZ: Dir = Dir(3);
+    pub const PX: Dir = Dir(4);
+    pub const NX: Dir = Dir(5);
+    pub const ALL: [Dir; 6] = [Dir(0), Dir(1), Dir(2), Dir(3), Dir(4), Dir(5)];
+    /// The four directions that do not point up or down.
+    pub const HORIZONTAL: [Dir; 4] = [Dir::PY, Dir::NY, Dir::PX, Dir::NX];
+
+    /// The direction with this index; `None` outside 0..6.
+    pub fn from_index(i: usize) -> Option<Dir> {
+        (i < 6).then_some(Dir(i as u8))
+    }
+
+    pub fn index(self) -> usize {
+        self.0 as usize
+    }
+
+    /// The value `i/5` that decodes back to this direction.
+    pub fn value(self) -> f64 {
+        self.0 as f64 / 5.0
+    }
+
+    pub fn opposite(self) -> Dir {
+        Dir(self.0 ^ 1)
+    }
+
+    /// Unit lattice offset (x, y, z).
+    pub fn offset(self) -> [i32; 3] {
+        match self.0 {
+            0 => [0, 1, 0],
+            1 => [0, -1, 0],
+            2 => [0, 0, 1],
+            3 => [0, 0, -1],
+            4 => [1, 0, 0],
+            _ => [-1, 0, 0],
+        }
+    }
+
+    /// Axis of this direction: 0 = X, 1 = Y, 2 = Z.
+    pub fn axis(self) -> usize {
+        match self.0 {
+            0 | 1 => 1,
+            2 | 3 => 2,
+            _ => 0,
+        }
+    }
+
+    /// The four directions perpendicular to this one.
+    pub fn perpendicular(self) -> impl Iterator<Item = Dir> {
+        let axis = self.axis();
+        Dir::ALL.into_iter().filter(move |d| d.axis() != axis)
+    }
+
+    /// Short label such as `+Y`.
+    pub fn label(self) -> &'static str {
+        ["+Y", "-Y", "+Z", "-Z", "+X", "-X"][self.index()]
+    }
+}
+
+/// `min(n-1, floor(clamp(v, 0, 1) * n))`; NaN decodes to 0. `n` must be at least 1.
+#[inline]
+pub fn index(v: f64, n: usize) -> usize {
+    let c = v.clamp(0.0, 1.0);
+    // `as` saturates and maps NaN to 0, so no input can index out of range.
+    ((c * n as f64) as usize).min(n.saturating_sub(1))
+}
+
+/// The direction a value selects.
+#[inline]
+pub fn direction(v: f64) -> Dir {
+    Dir(index(v, 6) as u8)
+}
+
+/// Truth of a value: true when it is >= 0.5.
+#[inline]
+pub fn truth(v: f64) -> bool {
+    v >= 0.5
+}
+
+/// A boolean as a value.
+#[inline]
+pub fn boolean(b: bool) -> f64 {
+    if b {
+        1.0
+    } else {
+        0.0
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn paper_constants_decode_to_indices() {
+        let got: Vec<usize> =
+            [0.0, 0.2, 0.4, 0.6, 0.8, 1.0, 0.1].iter().map(|&v| direction(v).index()).collect();
+        assert_eq!(got, vec![0, 1, 2, 3, 4, 5, 0]);
+        assert_eq!(direction(-3.0), Dir::PY);
+        assert_eq!(direction(7.0), Dir::NX);
+        assert_eq!(direction(f64::NAN), Dir::PY);
+    }
+
+    #[test]
+    fn opposite_and_value_round_trip() {
+        for d in Dir::ALL {
+            assert_eq!(direction(d.value()), d);
+            assert_eq!(d.opposite().opposite(), d);
+            let o = d.offset();
+            let p = d.opposite().offset();
+            assert_eq!([o[0] + p[0], o[1] + p[1], o[2] + p[2]], [0, 0, 0]);
+        }
+        assert_eq!(Dir::PZ.offset(), [0, 0, 1]);
+    }
+
+    #[test]
+    fn register_decoding() {
+        assert_eq!(index(0.5, 4), 2);
+        assert_eq!(index(1.0, 4), 3);
+        assert_eq!(index(0.99, 1), 0);
+        assert!(truth(0.5) && !truth(0.49) && !truth(f64::NAN));
+    }
+}

@@ -1,0 +1,41 @@
+//! The Telecube program language: the paper's LISP-like controller trees.
+//!
+//! A program is text such as `(If (ReadSensorShouldPass 0.0) (Move 1.0) (Move 0.4))`.
+//! This crate turns text into a checked [`Program`] ([`parse`]), prints it back
+//! ([`Program`]'s `Display`, [`pretty`], [`to_dot`]), and runs it once per tick
+//! against a module ([`Interpreter`] over a [`ModuleContext`]).
+//!
+//! - [`primitive`]: the static registry of every primitive (name, arity, meaning).
+//! - [`primset`]: primitive sets as data (YAML): allowed primitives, constants, macros.
+//! - [`tree`]: flat prefix trees; a subtree is a slice, crossover is a splice.
+//! - [`parse`] / [`print`]: text in and out, with line:column errors.
+//! - [`interp`]: the allocation-free interpreter with a per-tick budget.
+//! - [`decode`]: values to directions, registers and message types.
+//! - [`lone`]: a module alone in space, for trying programs out.
+//!
+//! The crate is pure: no I/O, no threads, no DDS.
+
+pub mod decode;
+pub mod gen;
+pub mod interp;
+pub mod lone;
+pub mod parse;
+pub mod primitive;
+pub mod primset;
+pub mod print;
+pub mod tree;
+
+pub use decode::Dir;
+pub use gen::{Generator, Method};
+pub use interp::{Interpreter, ModuleContext, Outcome, DEFAULT_BUDGET};
+pub use lone::LoneModule;
+pub use parse::{parse, ParseError, ParseErrorKind, ParseErrors, ParseLimits, Pos};
+pub use primitive::{ArgKind, Family, Op, PrimitiveInfo, PRIMITIVES};
+pub use primset::{MacroDef, PrimitiveSet, PrimitiveSetError, PAPER_CONSTANTS};
+pub use print::{pretty, subtree_text, to_dot};
+pub use tree::{Node, Program, TreeError};
+
+/// Parses with every primitive allowed and the default limits.
+pub fn parse_any(src: &str) -> Result<Program, ParseErrors> {
+    parse(src, &PrimitiveSet::full(), ParseLimits::default())
+}

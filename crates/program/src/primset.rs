@@ -1,0 +1,249 @@
+//! Primitive sets as data: which primitives and constants a program may use, the
+//! range of `ProgN` arities the GP draws from, and named macros (subtrees
+//! promoted to primitives, like the paper's Drop built from an evolved filter).
+//!
+//! The YAML form (see `params/primitives/*.yaml`):
+//!
+//! ```yaml
+//! name: tunnel-gradient
+//! description: Move plus positive gradients
+//! primitives: [If, ProgN, Move, RandDir, SendPositiveGradient, HandleGradient]
+//! constants: [0.0, 0.1, 0.2, 0.4, 0.6, 0.8, 1.0]
+//! progn_arity: [2, 3]
+//! macros:
+//!   - name: Seek
+//!     description: follow the gradient, else wander
+//!     body: (If (HandleGradient) 1.0 (Move (RandDir)))
+//! ```
+
+use crate::parse::{parse, ParseErrors, ParseLimits};
+use crate::primitive::{Op, PRIMITIVES};
+use crate::tree::Program;
+use serde::{Deserialize, Serialize};
+
+/// The paper's numeric constants.
+pub const PAPER_CONSTANTS: [f64; 7] = [0.0, 0.1, 0.2, 0.4, 0.6, 0.8, 1.0];
+
+/// A named subtree usable as a zero-argument primitive.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MacroDef {
+    pub name: String,
+    pub description: String,
+    pub body: Program,
+}
+
+/// A checked primitive set.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PrimitiveSet {
+    pub name: String,
+    pub description: String,
+    allowed: Vec<Op>,
+    pub constants: Vec<f64>,
+    /// Smallest and largest `ProgN` arity the GP generates.
+    pub progn_arity: (u8, u8),
+    macros: Vec<MacroDef>,
+}
+
+/// Why a primitive-set file was refused.
+#[derive(Debug, thiserror::Error)]
+pub enum PrimitiveSetError {
+    #[error("not a valid primitive-set file: {0}")]
+    Yaml(#[from] serde_yaml_ng::Error),
+    #[error("unknown primitive \"{name}\"{}", .suggestion.as_ref().map(|s| format!(" (did you mean \"{s}\"?)")).unwrap_or_default())]
+    UnknownPrimitive { name: String, suggestion: Option<String> },
+    #[error("constant {0} is not a finite number")]
+    BadConstant(f64),
+    #[error("progn_arity must be [min, max] with 2 <= min <= max <= 64, got [{0}, {1}]")]
+    BadProgNArity(u8, u8),
+    #[error("macro \"{0}\" is defined twice or shadows a primitive")]
+    DuplicateMacro(String),
+    #[error("macro \"{name}\": {errors}")]
+    MacroBody { name: String, errors: ParseErrors },
+    #[error("the set allows nothing a program could be made of (no terminals: constants, zero-argument primitives or macros)")]
+    NoTerminals,
+}
+
+/// The file form of a primitive set.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PrimitiveSetFile {
+    pub name: String,
+    #[serde(default)]
+    pub description: String,
+    /// Primitive names; `all` stands for the whole registry.
+    pub primitives: Vec<String>,
+    #[serde(default = "paper_constants")]
+    pub constants: Vec<f64>,
+    #[serde(default = "default_progn")]
+    pub progn_arity: [u8; 2],
+    #[serde(default)]
+    pub macros: Vec<MacroFile>,
+}
+
+/// The file form of a macro.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MacroFile {
+    pub name: String,
+    #[serde(default)]
+    pub description: String,
+    pub body: String,
+}
+
+fn paper_constants() -> Vec<f64> {
+    PAPER_CONSTANTS.to_vec()
+}
+
+fn default_progn() -> [u8; 2] {
+    [2, 4]
+}
+
+impl PrimitiveSet {
+    /// Every registered primitive, the paper's constants, no macros.
+    pub fn full() -> PrimitiveSet {
+        PrimitiveSet {
+            name: "all".into(),
+            description: "every registered primitive".into(),
+            allowed: PRIMITIVES.iter().map(|p| p.op).collect(),
+            constants: PAPER_CONSTANTS.to_vec(),
+            progn_arity: (2, 4),
+            macros: Vec::new(),
+        }
+    }
+
+    /// Parses and checks a primitive-set YAML document.
+    pub fn from_yaml(text: &str) -> Result<PrimitiveSet, PrimitiveSetError> {
+        let file: PrimitiveSetFile = serde_yaml_ng::from_str(text)?;
+        PrimitiveSet::from_file(file)
+    }
+
+    /// Checks a deserialised file.
+    pub fn from_file(file: PrimitiveSetFile) -> Result<PrimitiveSet, PrimitiveSetError> {
+        let mut allowed = Vec::new();
+        for name in &file.primitives {
+            if name.eq_ignore_ascii_case("all") {
+                allowed.extend(PRIMITIVES.iter().map(|p| p.op));
+                continue;
+            }
+            match Op::from_name(name) {
+                Some(op) => allowed.push(op),
+                None => {
+                    let suggestion = crate::primitive::suggest(name, &[]);
+                    return Err(PrimitiveSetError::UnknownPrimitive { name: name.clone(), suggestion });
+                }
+            }
+        }
+        allowed.sort();
+        allowed.dedup();
+        if let Some(c) = file.constants.iter().find(|c| !c.is_finite()) {
+            return Err(PrimitiveSetError::BadConstant(*c));
+        }
+        let [lo, hi] = file.progn_arity;
+        if lo < 2 || lo > hi || hi > crate::primitive::PROGN_MAX_ARITY {
+            return Err(PrimitiveSetError::BadProgNArity(lo, hi));
+        }
+        let mut set = PrimitiveSet {
+            name: file.name,
+            description: file.description,
+            allowed,
+            constants: file.constants,
+            progn_arity: (lo, hi),
+            macros: Vec::new(),
+        };
+        for m in file.macros {
+            set.add_macro(&m.name, &m.description, &m.body)?;
+        }
+        if set.constants.is_empty()
+            && set.macros.is_empty()
+            && !set.allowed.iter().any(|op| op.info().is_some_and(|i| i.min_arity == 0))
+        {
+            return Err(PrimitiveSetError::NoTerminals);
+        }
+        Ok(set)
+    }
+
+    /// Adds a macro. Its body may use any registered primitive and earlier macros:
+    /// encapsulating primitives the set itself leaves out is the point of a macro.
+    pub fn add_macro(&mut self, name: &str, description: &str, body: &str) -> Result<(), PrimitiveSetError> {
+        if self.macro_index(name).is_some() || Op::from_name(name).is_some() {
+            return Err(PrimitiveSetError::DuplicateMacro(name.to_string()));
+        }
+        let mut scope = PrimitiveSet::full();
+        scope.macros = self.macros.clone();
+        let body = parse(body, &scope, ParseLimits::default())
+            .map_err(|errors| PrimitiveSetError::MacroBody { name: name.to_string(), errors })?;
+        self.macros.push(MacroDef { name: name.to_string(), description: description.to_string(), body });
+        Ok(())
+    }
+
+    /// The file form, for writing a set back out (e.g. after promoting a subtree).
+    pub fn to_file(&self) -> PrimitiveSetFile {
+        PrimitiveSetFile {
+            name: self.name.clone(),
+            description: self.description.clone(),
+            primitives: self.allowed.iter().map(|op| op.name().to_string()).collect(),
+            constants: self.constants.clone(),
+            progn_arity: [self.progn_arity.0, self.progn_arity.1],
+            macros: self
+                .macros
+                .iter()
+                .map(|m| MacroFile {
+                    name: m.name.clone(),
+                    description: m.description.clone(),
+                    body: m.body.to_string(),
+                })
+                .collect(),
+        }
+    }
+
+    pub fn allows(&self, op: Op) -> bool {
+        self.allowed.binary_search(&op).is_ok()
+    }
+
+    /// The allowed primitives in registry order.
+    pub fn allowed(&self) -> &[Op] {
+        &self.allowed
+    }
+
+    pub fn macros(&self) -> &[MacroDef] {
+        &self.macros
+    }
+
+    /// Looks a macro up by name in any letter case.
+    pub fn macro_index(&self, name: &str) -> Option<usize> {
+        self.macros.iter().position(|m| m.name.eq_ignore_ascii_case(name))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn yaml_set_with_macro() {
+        let set = PrimitiveSet::from_yaml(
+            "name: t\nprimitives: [If, Move, HandleGradient, RandDir]\nmacros:\n  - name: Seek\n    body: (If (HandleGradient) 1.0 (Move (RandDir)))\n",
+        )
+        .unwrap();
+        assert!(set.allows(Op::Move));
+        assert!(!set.allows(Op::Add));
+        assert_eq!(set.constants, PAPER_CONSTANTS.to_vec());
+        let p = parse("(If Seek (Move 0.2) (seek))", &set, ParseLimits::default()).unwrap();
+        assert_eq!(p.to_string(), "(If (Seek) (Move 0.2) (Seek))");
+        assert_eq!(p.visible_size(), 5);
+    }
+
+    #[test]
+    fn bad_files_get_clear_errors() {
+        let e = PrimitiveSet::from_yaml("name: t\nprimitives: [Mvoe]\n").unwrap_err();
+        assert_eq!(e.to_string(), "unknown primitive \"Mvoe\" (did you mean \"Move\"?)");
+        let e = PrimitiveSet::from_yaml("name: t\nprimitives: [Move]\nprogn_arity: [1, 3]\n").unwrap_err();
+        assert!(e.to_string().contains("progn_arity"));
+        let e =
+            PrimitiveSet::from_yaml("name: t\nprimitives: [Move]\nmacros: [{name: M, body: \"(Move\"}]\n")
+                .unwrap_err();
+        assert!(e.to_string().starts_with("macro \"M\": 1:1: unbalanced"), "{e}");
+        let e = PrimitiveSet::from_yaml("name: t\nprimitive: [Move]\n").unwrap_err();
+        assert!(e.to_string().contains("unknown field"), "{e}");
+    }
+}
