@@ -26,6 +26,8 @@ enum Command {
     Eval(commands::eval::Args),
     /// List primitives (all, or those of a primitive set) with arity and description.
     Primitives(commands::primitives::Args),
+    /// Run a program on a task's trials; print the costs (and optionally a trace).
+    Run(commands::run::Args),
 }
 
 fn main() -> ExitCode {
@@ -35,6 +37,7 @@ fn main() -> ExitCode {
         Command::Show(a) => commands::show::run(a),
         Command::Eval(a) => commands::eval::run(a),
         Command::Primitives(a) => commands::primitives::run(a),
+        Command::Run(a) => commands::run::run(a),
     };
     match result {
         Ok(code) => code,

@@ -1,0 +1,113 @@
+//! The lattice: a bounded 3-D grid of cells, each empty, wall, a module or an
+//! object. Everything outside the bounds is wall. Objects "in" a wall (the
+//! tunnel's) are not in the grid: they sit in a wall cell, can be sensed, and
+//! never block anything.
+
+use serde::{Deserialize, Serialize};
+use telecube_program::Dir;
+
+/// A cell coordinate.
+pub type Cell = [i32; 3];
+
+/// `c` moved `k` steps along `d`.
+#[inline]
+pub fn step(c: Cell, d: Dir, k: i32) -> Cell {
+    let o = d.offset();
+    [c[0] + o[0] * k, c[1] + o[1] * k, c[2] + o[2] * k]
+}
+
+/// Euclidean distance between cell centres.
+pub fn distance(a: Cell, b: Cell) -> f64 {
+    let d: [f64; 3] = std::array::from_fn(|i| (a[i] - b[i]) as f64);
+    (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt()
+}
+
+/// What occupies a cell.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Occupant {
+    Empty,
+    Wall,
+    Module(u32),
+    Object(u32),
+}
+
+/// An object: a body with a value attribute that gravity pulls down.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Object {
+    pub cell: Cell,
+    pub value: f64,
+    /// Sits in a wall: sensed by adjacent modules, never blocks or falls.
+    pub embedded: bool,
+}
+
+/// The grid of cells inside the world's bounds.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Lattice {
+    size: [i32; 3],
+    cells: Vec<Occupant>,
+}
+
+impl Lattice {
+    /// An empty lattice of `size` cells (each dimension at least 1).
+    pub fn new(size: [i32; 3]) -> Lattice {
+        let n = size.iter().map(|&s| s.max(1) as usize).product();
+        Lattice { size: size.map(|s| s.max(1)), cells: vec![Occupant::Empty; n] }
+    }
+
+    pub fn size(&self) -> [i32; 3] {
+        self.size
+    }
+
+    pub fn contains(&self, c: Cell) -> bool {
+        (0..3).all(|i| c[i] >= 0 && c[i] < self.size[i])
+    }
+
+    #[inline]
+    fn index(&self, c: Cell) -> usize {
+        (c[2] as usize * self.size[1] as usize + c[1] as usize) * self.size[0] as usize + c[0] as usize
+    }
+
+    /// The occupant of a cell; outside the bounds is wall.
+    #[inline]
+    pub fn get(&self, c: Cell) -> Occupant {
+        if self.contains(c) {
+            self.cells[self.index(c)]
+        } else {
+            Occupant::Wall
+        }
+    }
+
+    /// Sets a cell inside the bounds; cells outside are ignored (they are wall).
+    pub fn set(&mut self, c: Cell, o: Occupant) {
+        if self.contains(c) {
+            let i = self.index(c);
+            self.cells[i] = o;
+        }
+    }
+
+    /// Every cell inside the bounds, in index order.
+    pub fn cells(&self) -> impl Iterator<Item = (Cell, Occupant)> + '_ {
+        let [sx, sy, _] = self.size;
+        self.cells.iter().enumerate().map(move |(i, o)| {
+            let i = i as i32;
+            ([i % sx, (i / sx) % sy, i / (sx * sy)], *o)
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn outside_is_wall_and_index_round_trips() {
+        let mut l = Lattice::new([4, 3, 2]);
+        assert_eq!(l.get([-1, 0, 0]), Occupant::Wall);
+        assert_eq!(l.get([0, 3, 0]), Occupant::Wall);
+        l.set([3, 2, 1], Occupant::Module(7));
+        assert_eq!(l.get([3, 2, 1]), Occupant::Module(7));
+        let found: Vec<_> = l.cells().filter(|(_, o)| *o != Occupant::Empty).collect();
+        assert_eq!(found, vec![([3, 2, 1], Occupant::Module(7))]);
+        assert_eq!(step([1, 1, 1], Dir::NZ, 2), [1, 1, -1]);
+    }
+}

@@ -1,0 +1,26 @@
+//! The lattice world: TeleCube modules, objects, walls and gravity on a 3-D grid,
+//! stepped in synchronous ticks, and the paper's tasks with their costs.
+//!
+//! - [`lattice`]: cells, occupants, objects; outside the bounds is wall.
+//! - [`controller`]: one module's view during a tick ([`Controller`] implements the
+//!   language's `ModuleContext`) and the [`Intent`] it hands the world.
+//! - [`world`]: the world and its tick (decide, arbitrate, move, latches, messages,
+//!   gradients, gravity).
+//! - [`task`]: tunnel, filtering and sorting membranes as YAML, trials and costs.
+//! - [`trace`]: serialisable snapshots of the world for traces and pictures.
+//! - [`seeds`]: seed derivation, so a run is a pure function of its seed.
+//!
+//! The crate is pure: no I/O, no threads, no DDS. docs/MODEL.md states every rule.
+
+pub mod controller;
+pub mod lattice;
+pub mod seeds;
+pub mod task;
+pub mod trace;
+pub mod world;
+
+pub use controller::{Controller, Intent, Message, ModuleState, Physics, Surroundings};
+pub use lattice::{Cell, Lattice, Object, Occupant};
+pub use task::{Evaluation, Goal, Membrane, TaskError, TaskKind, TaskSpec, Trial};
+pub use trace::Snapshot;
+pub use world::{TickReport, World, WorldError};
