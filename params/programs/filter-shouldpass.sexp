@@ -1,5 +1,8 @@
 ; Filtering-membrane reference controller: a module with an acceptable object
-; resting on it (ReadSensorShouldPass looking up, +Z) moves out from under it
-; (Drop), so the object falls a cell; the module below then sees it and does the
-; same, until it leaves through the bottom. Rejected objects are left alone.
-(If (ReadSensorShouldPass 0.4) (Drop) 0.0)
+; resting on it (ReadSensorShouldPass looking up, +Z) steps out from under it
+; (-X, +X, +Y, -Y in turn), so the object falls a cell; the module below then
+; sees it and does the same, until it leaves through the bottom. Rejected
+; objects are left alone. (The built-in Drop does the same for any object.)
+(If (ReadSensorShouldPass 0.4)
+    (If (Move 1.0) 1.0 (If (Move 0.8) 1.0 (If (Move 0.0) 1.0 (Move 0.2))))
+    0.0)

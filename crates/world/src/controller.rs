@@ -26,6 +26,9 @@ pub trait Surroundings {
     fn object_value(&self, object: u32) -> f64;
     /// A module's gradient levels at the start of the tick: [positive, negative].
     fn gradient(&self, module: u32) -> [f64; 2];
+    /// Calls `f(module, cell)` for every module within Chebyshev distance `r` of
+    /// `c` (the cube of side 2r+1 around it), `c` itself included.
+    fn for_each_module_near(&self, c: Cell, r: i32, f: &mut dyn FnMut(u32, Cell));
 }
 
 /// Constants of the physics that programs see.
@@ -129,12 +132,10 @@ impl<S: Surroundings> Controller<'_, S> {
     fn ray(&self, d: Dir) -> Option<(i32, Body)> {
         for k in 1..=self.physics.sensor_range {
             let c = step(self.state.cell, d, k);
-            if let Some(o) = self.world.embedded_object(c) {
-                return Some((k, Body::Object(o)));
-            }
             match self.occupant(c) {
                 Occupant::Empty => continue,
-                Occupant::Wall => return None,
+                // Embedded objects sit in wall cells: only a wall can hold one.
+                Occupant::Wall => return self.world.embedded_object(c).map(|o| (k, Body::Object(o))),
                 Occupant::Module(m) => return Some((k, Body::Module(m))),
                 Occupant::Object(o) => return Some((k, Body::Object(o))),
             }
@@ -194,31 +195,19 @@ impl<S: Surroundings> Controller<'_, S> {
 
     /// Horizontal direction toward the clearly less crowded side, if any.
     fn sparser_side(&self) -> Option<Dir> {
-        let r = self.physics.sensor_range;
         let c = self.state.cell;
         // counts[d] = modules in the half of the neighbourhood beyond face d.
         let mut counts = [0u32; 6];
-        for dz in -r..=r {
-            for dy in -r..=r {
-                for dx in -r..=r {
-                    if (dx, dy, dz) == (0, 0, 0) {
-                        continue;
-                    }
-                    if let Occupant::Module(_) = self.occupant([c[0] + dx, c[1] + dy, c[2] + dz]) {
-                        if dy > 0 {
-                            counts[Dir::PY.index()] += 1;
-                        } else if dy < 0 {
-                            counts[Dir::NY.index()] += 1;
-                        }
-                        if dx > 0 {
-                            counts[Dir::PX.index()] += 1;
-                        } else if dx < 0 {
-                            counts[Dir::NX.index()] += 1;
-                        }
-                    }
-                }
+        self.world.for_each_module_near(c, self.physics.sensor_range, &mut |m, at| {
+            if m == self.id {
+                return;
             }
-        }
+            let (dx, dy) = (at[0] - c[0], at[1] - c[1]);
+            counts[Dir::PY.index()] += u32::from(dy > 0);
+            counts[Dir::NY.index()] += u32::from(dy < 0);
+            counts[Dir::PX.index()] += u32::from(dx > 0);
+            counts[Dir::NX.index()] += u32::from(dx < 0);
+        });
         Dir::HORIZONTAL
             .into_iter()
             .filter(|d| counts[d.opposite().index()] >= counts[d.index()] + 2)
@@ -345,31 +334,31 @@ impl<S: Surroundings> ModuleContext for Controller<'_, S> {
     }
 
     /// Follows the gradients: toward the strongest positive level above its own
-    /// among the modules of its neighbourhood, else away from the strongest negative
-    /// one. It tries the face directions that bring it closer (or farther), larger
+    /// among the modules of its neighbourhood (ties: the lowest module id), else
+    /// away from the strongest negative one. It tries the face directions that bring it closer (or farther), larger
     /// offset first; true when it moved.
     fn handle_gradient(&mut self) -> bool {
         let own = self.world.gradient(self.id);
         let here = self.state.cell;
-        let r = self.physics.sensor_range;
-        let mut best: [Option<(f64, [i32; 3])>; 2] = [None, None];
-        for dz in -r..=r {
-            for dy in -r..=r {
-                for dx in -r..=r {
-                    let c = [here[0] + dx, here[1] + dy, here[2] + dz];
-                    let Occupant::Module(m) = self.occupant(c) else { continue };
-                    let g = self.world.gradient(m);
-                    for sign in 0..2 {
-                        if g[sign] > own[sign] && best[sign].is_none_or(|(b, _)| g[sign] > b) {
-                            best[sign] = Some((g[sign], [dx, dy, dz]));
-                        }
-                    }
+        // Per sign: (level, module id, offset); ties go to the lower id, so the
+        // order the neighbourhood is visited in never matters.
+        let mut best: [Option<(f64, u32, [i32; 3])>; 2] = [None, None];
+        let world = self.world;
+        world.for_each_module_near(here, self.physics.sensor_range, &mut |m, at| {
+            if m == self.id {
+                return;
+            }
+            let g = world.gradient(m);
+            for sign in 0..2 {
+                let better = best[sign].is_none_or(|(b, id, _)| g[sign] > b || (g[sign] == b && m < id));
+                if g[sign] > own[sign] && better {
+                    best[sign] = Some((g[sign], m, [at[0] - here[0], at[1] - here[1], at[2] - here[2]]));
                 }
             }
-        }
+        });
         let (offset, toward) = match best {
-            [Some((_, o)), _] => (o, true),
-            [None, Some((_, o))] => (o, false),
+            [Some((_, _, o)), _] => (o, true),
+            [None, Some((_, _, o))] => (o, false),
             [None, None] => return false,
         };
         // Axes by decreasing |offset|; the stable sort keeps X, Y, Z order on ties.

@@ -24,3 +24,6 @@ pub use lattice::{Cell, Lattice, Object, Occupant};
 pub use task::{Evaluation, Goal, Membrane, TaskError, TaskKind, TaskSpec, Trial};
 pub use trace::Snapshot;
 pub use world::{TickReport, World, WorldError};
+
+#[cfg(test)]
+mod rules_tests;

@@ -35,6 +35,11 @@ pub struct World {
     intents: Vec<Intent>,
     next_inbox: Vec<f64>,
     next_gradients: Vec<[f64; 2]>,
+    /// Module cells (small swarms only; empty otherwise), see [`modules_near`].
+    cells: Vec<Cell>,
+    /// Reused each tick by the arbitration.
+    claims: Vec<(Cell, u32)>,
+    refused: Vec<bool>,
 }
 
 /// What happened in one tick.
@@ -66,6 +71,38 @@ struct Start<'a> {
     gradients: &'a [[f64; 2]],
     /// Whether any object is embedded in a wall (most worlds have none to look for).
     any_embedded: bool,
+    /// Module cells at the start of the tick, for small swarms (see [`modules_near`]).
+    cells: &'a [Cell],
+}
+
+/// Swarms up to this size find neighbours by checking every module; larger ones
+/// scan the lattice cube around the cell (for radius 2, 125 cells).
+const PAIRWISE_MAX: usize = 64;
+
+/// Calls `f` for every module within Chebyshev distance `r` of `c`: over the
+/// module list when it is short (`cells`), else over the lattice cube, clipped to
+/// the bounds (outside is wall, never a module).
+fn modules_near(lattice: &Lattice, cells: &[Cell], c: Cell, r: i32, f: &mut dyn FnMut(u32, Cell)) {
+    if !cells.is_empty() {
+        for (id, m) in cells.iter().enumerate() {
+            if (0..3).all(|i| (m[i] - c[i]).abs() <= r) {
+                f(id as u32, *m);
+            }
+        }
+        return;
+    }
+    let size = lattice.size();
+    let lo: [i32; 3] = std::array::from_fn(|i| (c[i] - r).max(0));
+    let hi: [i32; 3] = std::array::from_fn(|i| (c[i] + r).min(size[i] - 1));
+    for z in lo[2]..=hi[2] {
+        for y in lo[1]..=hi[1] {
+            for x in lo[0]..=hi[0] {
+                if let Occupant::Module(m) = lattice.get([x, y, z]) {
+                    f(m, [x, y, z]);
+                }
+            }
+        }
+    }
 }
 
 impl Surroundings for Start<'_> {
@@ -83,6 +120,9 @@ impl Surroundings for Start<'_> {
     }
     fn gradient(&self, module: u32) -> [f64; 2] {
         self.gradients[module as usize]
+    }
+    fn for_each_module_near(&self, c: Cell, r: i32, f: &mut dyn FnMut(u32, Cell)) {
+        modules_near(self.lattice, self.cells, c, r, f)
     }
 }
 
@@ -111,6 +151,9 @@ impl World {
             intents: Vec::new(),
             next_inbox: Vec::new(),
             next_gradients: Vec::new(),
+            cells: Vec::new(),
+            claims: Vec::new(),
+            refused: Vec::new(),
         })
     }
 
@@ -171,13 +214,23 @@ impl World {
         report
     }
 
+    /// Refreshes the module-cell list that small swarms search instead of the lattice.
+    fn small_swarm_cells(&mut self) {
+        self.cells.clear();
+        if self.modules.len() <= PAIRWISE_MAX {
+            self.cells.extend(self.modules.iter().map(|m| m.cell));
+        }
+    }
+
     /// Phase 1: every module evaluates against the start-of-tick world.
     fn decide(&mut self, program: &Program, interp: &mut Interpreter, report: &mut TickReport) {
+        self.small_swarm_cells();
         let start = Start {
             lattice: &self.lattice,
             objects: &self.objects,
             gradients: &self.gradients,
             any_embedded: self.objects.iter().any(|o| o.embedded),
+            cells: &self.cells,
         };
         let r = self.physics.registers;
         let inbox_len = 6 * self.physics.message_types;
@@ -203,7 +256,8 @@ impl World {
     /// Phases 2 and 3: refuse every move whose target cell (or pushed object's
     /// target) is claimed twice, then apply the rest.
     fn arbitrate_and_move(&mut self, report: &mut TickReport) {
-        let mut claims: Vec<(Cell, u32)> = Vec::new();
+        let claims = &mut self.claims;
+        claims.clear();
         for (id, (m, intent)) in self.modules.iter().zip(&self.intents).enumerate() {
             if let (Some(_), Some(d)) = (intent.moved_from, intent.moved_dir) {
                 claims.push((m.cell, id as u32));
@@ -216,7 +270,9 @@ impl World {
             return;
         }
         claims.sort_unstable();
-        let mut refused = vec![false; self.modules.len()];
+        let refused = &mut self.refused;
+        refused.clear();
+        refused.resize(self.modules.len(), false);
         for group in claims.chunk_by(|a, b| a.0 == b.0) {
             if group.len() > 1 {
                 for &(_, id) in group {
@@ -307,21 +363,16 @@ impl World {
         }
         let decay = self.physics.gradient_decay;
         let r = self.physics.sensor_range;
+        self.small_swarm_cells();
         for (id, m) in self.modules.iter().enumerate() {
             let mut level = [0.0f64; 2];
-            let c = m.cell;
-            for dz in -r..=r {
-                for dy in -r..=r {
-                    for dx in -r..=r {
-                        if let Occupant::Module(n) = self.lattice.get([c[0] + dx, c[1] + dy, c[2] + dz]) {
-                            if n as usize != id {
-                                let g = self.gradients[n as usize];
-                                level = [level[0].max(g[0] - decay), level[1].max(g[1] - decay)];
-                            }
-                        }
-                    }
+            let gradients = &self.gradients;
+            modules_near(&self.lattice, &self.cells, m.cell, r, &mut |n, _| {
+                if n as usize != id {
+                    let g = gradients[n as usize];
+                    level = [level[0].max(g[0] - decay), level[1].max(g[1] - decay)];
                 }
-            }
+            });
             for (s, l) in level.iter_mut().enumerate() {
                 if self.intents[id].emit[s] {
                     *l = 1.0;

@@ -1,0 +1,122 @@
+//! Invariants under random programs, and determinism across runs and threads.
+
+use proptest::prelude::*;
+use rand::SeedableRng;
+use rayon::prelude::*;
+use telecube_program::{Generator, Interpreter, Method, PrimitiveSet, Program};
+use telecube_world::{Occupant, Snapshot, TaskSpec, World};
+
+fn task(name: &str) -> TaskSpec {
+    let path = format!("{}/../../params/tasks/{name}.yaml", env!("CARGO_MANIFEST_DIR"));
+    TaskSpec::from_yaml(&std::fs::read_to_string(path).unwrap()).unwrap()
+}
+
+fn random_program(seed: u64) -> Program {
+    let g = Generator::new(&PrimitiveSet::full());
+    let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(seed);
+    g.tree(&mut rng, 2 + (seed % 5) as usize, if seed % 2 == 0 { Method::Grow } else { Method::Full })
+}
+
+/// Every module's cell holds it, every free object's cell holds it, nothing else is a body.
+fn check_consistent(w: &World, modules: usize) -> Result<(), TestCaseError> {
+    prop_assert_eq!(w.modules.len(), modules);
+    for (id, m) in w.modules.iter().enumerate() {
+        prop_assert!(w.lattice.contains(m.cell), "module {} left the world: {:?}", id, m.cell);
+        prop_assert_eq!(w.lattice.get(m.cell), Occupant::Module(id as u32));
+    }
+    for (id, o) in w.objects.iter().enumerate().filter(|(_, o)| !o.embedded) {
+        prop_assert!(w.lattice.contains(o.cell));
+        prop_assert_eq!(w.lattice.get(o.cell), Occupant::Object(id as u32));
+    }
+    let bodies =
+        w.lattice.cells().filter(|(_, o)| matches!(o, Occupant::Module(_) | Occupant::Object(_))).count();
+    prop_assert_eq!(bodies, modules + w.objects.iter().filter(|o| !o.embedded).count());
+    Ok(())
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(64))]
+
+    #[test]
+    fn bodies_are_conserved_and_never_share_a_cell(seed in any::<u64>(), which in 0usize..3) {
+        let spec = task(["tunnel", "filter", "sort"][which]);
+        let program = random_program(seed);
+        let mut trial = spec.trial(0, seed).unwrap();
+        let n = trial.world.modules.len();
+        let mut interp = Interpreter::default();
+        for _ in 0..40 {
+            let before: Vec<_> = trial.world.modules.iter().map(|m| m.cell).collect();
+            let report = trial.world.step(&program, &mut interp);
+            check_consistent(&trial.world, n)?;
+            // Only granted moves change cells, each by exactly one step.
+            let moved = trial.world.modules.iter().zip(&before).filter(|(m, b)| m.cell != **b).count();
+            prop_assert_eq!(moved as u32, report.moves);
+            for (m, b) in trial.world.modules.iter().zip(&before) {
+                let d: i32 = (0..3).map(|i| (m.cell[i] - b[i]).abs()).sum();
+                prop_assert!(d <= 1);
+            }
+        }
+    }
+
+    #[test]
+    fn a_refused_move_changes_nothing(seed in any::<u64>()) {
+        // Moves into other modules (the whole block pushes inward) are all refused.
+        let spec = task("tunnel");
+        let mut trial = spec.trial(0, seed).unwrap();
+        let before = Snapshot::of(&trial.world);
+        // Every module tries to move toward the block's centre cell (1, 1, 0).
+        let p = telecube_program::parse_any(
+            "(If (LT (GetX) 0.5) (Move 0.8) (If (LT 1.5 (GetX)) (Move 1.0) (If (LT (GetY) 0.5) (Move 0.0) (If (LT 1.5 (GetY)) (Move 0.2) 0.0))))",
+        ).unwrap();
+        trial.world.step(&p, &mut Interpreter::default());
+        let mut after = Snapshot::of(&trial.world);
+        after.tick = before.tick;
+        prop_assert_eq!(after, before);
+    }
+}
+
+#[test]
+fn the_same_seed_gives_the_same_trace() {
+    let spec = task("tunnel");
+    let program = random_program(11);
+    let run = || {
+        let mut trace = Vec::new();
+        spec.run_trial(&program, 0, 5, &mut Interpreter::default(), |w, _| trace.push(Snapshot::of(w)))
+            .unwrap();
+        trace
+    };
+    assert_eq!(run(), run());
+}
+
+#[test]
+fn worlds_stepped_on_different_threads_agree() {
+    let spec = task("filter");
+    let programs: Vec<Program> = (0..16).map(random_program).collect();
+    let sequential: Vec<f64> =
+        programs.iter().map(|p| spec.evaluate(p, 3, &mut Interpreter::default()).unwrap().mean).collect();
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(4).build().unwrap();
+    let parallel: Vec<f64> = pool.install(|| {
+        programs.par_iter().map(|p| spec.evaluate(p, 3, &mut Interpreter::default()).unwrap().mean).collect()
+    });
+    assert_eq!(sequential, parallel);
+}
+
+#[test]
+fn reference_controllers_beat_doing_nothing() {
+    let nothing = telecube_program::parse_any("0.0").unwrap();
+    for (task_name, program) in [
+        ("tunnel", "tunnel-gradient"),
+        ("tunnel", "tunnel-nocomm"),
+        ("filter", "filter-shouldpass"),
+        ("sort", "sort-push"),
+    ] {
+        let mut spec = task(task_name);
+        spec.trials = 16;
+        let path = format!("{}/../../params/programs/{program}.sexp", env!("CARGO_MANIFEST_DIR"));
+        let p = telecube_program::parse_any(&std::fs::read_to_string(path).unwrap()).unwrap();
+        let mut interp = Interpreter::default();
+        let ours = spec.evaluate(&p, 1, &mut interp).unwrap().mean;
+        let idle = spec.evaluate(&nothing, 1, &mut interp).unwrap().mean;
+        assert!(ours < 0.8 * idle, "{program}: {ours} vs doing nothing {idle}");
+    }
+}
