@@ -159,7 +159,7 @@ impl TaskSpec {
             }
             TaskKind::Filter(m) | TaskKind::Sort(m) => {
                 let (mut world, object_cell) = membrane_world(m, &self.physics, seed, &mut rng)?;
-                let accept = k % 2 == 0;
+                let accept = k.is_multiple_of(2);
                 let u: f64 = rng.random();
                 let value = if accept { 1.0 - 0.5 * u } else { 0.5 * u };
                 world.add_object(object_cell, value, false)?;
