@@ -14,7 +14,11 @@ fn task(name: &str) -> TaskSpec {
 fn random_program(seed: u64) -> Program {
     let g = Generator::new(&PrimitiveSet::full());
     let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(seed);
-    g.tree(&mut rng, 2 + (seed % 5) as usize, if seed % 2 == 0 { Method::Grow } else { Method::Full })
+    g.tree(
+        &mut rng,
+        2 + (seed % 5) as usize,
+        if seed.is_multiple_of(2) { Method::Grow } else { Method::Full },
+    )
 }
 
 /// Every module's cell holds it, every free object's cell holds it, nothing else is a body.
