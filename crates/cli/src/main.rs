@@ -28,6 +28,8 @@ enum Command {
     Primitives(commands::primitives::Args),
     /// Run a program on a task's trials; print the costs (and optionally a trace).
     Run(commands::run::Args),
+    /// Draw a trace or a state: a PNG of one tick, an animated GIF, or PNG frames.
+    Render(commands::render::Args),
 }
 
 fn main() -> ExitCode {
@@ -38,6 +40,7 @@ fn main() -> ExitCode {
         Command::Eval(a) => commands::eval::run(a),
         Command::Primitives(a) => commands::primitives::run(a),
         Command::Run(a) => commands::run::run(a),
+        Command::Render(a) => commands::render::run(a),
     };
     match result {
         Ok(code) => code,

@@ -188,13 +188,13 @@ impl TaskSpec {
         k: u32,
         seed: u64,
         interp: &mut Interpreter,
-        mut observe: impl FnMut(&World, &TickReport),
+        mut observe: impl FnMut(&Trial, &TickReport),
     ) -> Result<f64, TaskError> {
         let mut trial = self.trial(k, trial_seed(seed, k))?;
-        observe(&trial.world, &TickReport::default());
+        observe(&trial, &TickReport::default());
         for _ in 0..self.ticks {
             let report = trial.world.step(program, interp);
-            observe(&trial.world, &report);
+            observe(&trial, &report);
         }
         Ok(trial.goal.cost(&trial.world))
     }

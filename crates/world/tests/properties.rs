@@ -85,8 +85,10 @@ fn the_same_seed_gives_the_same_trace() {
     let program = random_program(11);
     let run = || {
         let mut trace = Vec::new();
-        spec.run_trial(&program, 0, 5, &mut Interpreter::default(), |w, _| trace.push(Snapshot::of(w)))
-            .unwrap();
+        spec.run_trial(&program, 0, 5, &mut Interpreter::default(), |t, _| {
+            trace.push(Snapshot::of(&t.world))
+        })
+        .unwrap();
         trace
     };
     assert_eq!(run(), run());

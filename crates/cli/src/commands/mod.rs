@@ -3,6 +3,7 @@
 pub mod check;
 pub mod eval;
 pub mod primitives;
+pub mod render;
 pub mod run;
 pub mod show;
 

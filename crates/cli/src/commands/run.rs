@@ -67,10 +67,10 @@ pub fn run(a: Args) -> Result<ExitCode> {
     let mut costs = Vec::new();
     let mut trace_error = None;
     for k in 0..spec.trials {
-        let cost = spec.run_trial(&program, k, a.seed, &mut interp, |world, _| {
+        let cost = spec.run_trial(&program, k, a.seed, &mut interp, |trial, _| {
             if let Some(out) = trace.as_mut() {
-                let mut snap = Snapshot::of(world);
-                snap.walls.clear();
+                let mut snap = Snapshot::of(&trial.world);
+                snap.cost = Some(trial.goal.cost(&trial.world));
                 let line = serde_json::json!({ "trial": k, "state": snap });
                 if let Err(e) = writeln!(out, "{line}") {
                     trace_error.get_or_insert(e);
