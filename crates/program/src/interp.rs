@@ -68,6 +68,8 @@ pub struct Interpreter {
     skipped: bool,
     /// Nodes in branches not taken this tick (so `evaluated` needs no per-node count).
     untaken: u32,
+    /// Per node: evaluated at least once (filled only by [`Interpreter::run_covered`]).
+    visited: Vec<bool>,
 }
 
 /// Default per-tick budget: as many node evaluations as the largest default program has nodes.
@@ -82,7 +84,7 @@ impl Default for Interpreter {
 impl Interpreter {
     /// An interpreter that evaluates at most `budget` nodes per tick.
     pub fn new(budget: u32) -> Interpreter {
-        Interpreter { budget, remaining: budget, skipped: false, untaken: 0 }
+        Interpreter { budget, remaining: budget, skipped: false, untaken: 0, visited: Vec::new() }
     }
 
     /// Evaluates `program` once.
@@ -101,10 +103,30 @@ impl Interpreter {
             return Outcome { value: 0.0, evaluated: 0, exhausted: false };
         }
         if nodes.len() <= self.budget as usize {
-            let value = self.eval::<false, C>(nodes, 0, ctx);
+            let value = self.eval::<false, false, C>(nodes, 0, ctx);
             return Outcome { value, evaluated: nodes.len() as u32 - self.untaken, exhausted: false };
         }
-        let value = self.eval::<true, C>(nodes, 0, ctx);
+        let value = self.eval::<true, false, C>(nodes, 0, ctx);
+        let exhausted = std::mem::take(&mut self.skipped);
+        Outcome { value, evaluated: self.budget - self.remaining, exhausted }
+    }
+
+    /// Like [`Interpreter::run`], and marks in `visited` (one flag per node of
+    /// `program`, kept across calls) every node evaluated. For dead-code analysis.
+    pub fn run_covered<C: ModuleContext + ?Sized>(
+        &mut self,
+        program: &Program,
+        ctx: &mut C,
+        visited: &mut Vec<bool>,
+    ) -> Outcome {
+        let nodes = program.nodes();
+        visited.resize(nodes.len(), false);
+        std::mem::swap(&mut self.visited, visited);
+        self.remaining = self.budget;
+        self.skipped = false;
+        self.untaken = 0;
+        let value = if nodes.is_empty() { 0.0 } else { self.eval::<true, true, C>(nodes, 0, ctx) };
+        std::mem::swap(&mut self.visited, visited);
         let exhausted = std::mem::take(&mut self.skipped);
         Outcome { value, evaluated: self.budget - self.remaining, exhausted }
     }
@@ -118,23 +140,23 @@ impl Interpreter {
 
     /// Evaluates a child: constants (about half of all nodes) without a call.
     #[inline(always)]
-    fn arg<const CHECKED: bool, C: ModuleContext + ?Sized>(
+    fn arg<const CHECKED: bool, const COVER: bool, C: ModuleContext + ?Sized>(
         &mut self,
         n: &[Node],
         i: usize,
         ctx: &mut C,
     ) -> f64 {
         let node = &n[i];
-        if node.op == Op::Const && (!CHECKED || self.remaining > 0) {
+        if !COVER && node.op == Op::Const && (!CHECKED || self.remaining > 0) {
             if CHECKED {
                 self.remaining -= 1;
             }
             return node.value;
         }
-        self.eval::<CHECKED, C>(n, i, ctx)
+        self.eval::<CHECKED, COVER, C>(n, i, ctx)
     }
 
-    fn eval<const CHECKED: bool, C: ModuleContext + ?Sized>(
+    fn eval<const CHECKED: bool, const COVER: bool, C: ModuleContext + ?Sized>(
         &mut self,
         n: &[Node],
         i: usize,
@@ -147,63 +169,66 @@ impl Interpreter {
             }
             self.remaining -= 1;
         }
+        if COVER {
+            self.visited[i] = true;
+        }
         let node = &n[i];
         let a = i + 1;
         match node.op {
             Op::Const => node.value,
-            Op::Macro => self.arg::<CHECKED, C>(n, a, ctx),
+            Op::Macro => self.arg::<CHECKED, COVER, C>(n, a, ctx),
             Op::Add => {
-                let x = self.arg::<CHECKED, C>(n, a, ctx);
-                x + self.arg::<CHECKED, C>(n, Self::next(n, a), ctx)
+                let x = self.arg::<CHECKED, COVER, C>(n, a, ctx);
+                x + self.arg::<CHECKED, COVER, C>(n, Self::next(n, a), ctx)
             }
             Op::Sub => {
-                let x = self.arg::<CHECKED, C>(n, a, ctx);
-                x - self.arg::<CHECKED, C>(n, Self::next(n, a), ctx)
+                let x = self.arg::<CHECKED, COVER, C>(n, a, ctx);
+                x - self.arg::<CHECKED, COVER, C>(n, Self::next(n, a), ctx)
             }
             Op::If => {
                 let then = Self::next(n, a);
                 let other = Self::next(n, then);
-                if truth(self.arg::<CHECKED, C>(n, a, ctx)) {
+                if truth(self.arg::<CHECKED, COVER, C>(n, a, ctx)) {
                     self.untaken += n[other].len;
-                    self.arg::<CHECKED, C>(n, then, ctx)
+                    self.arg::<CHECKED, COVER, C>(n, then, ctx)
                 } else {
                     self.untaken += n[then].len;
-                    self.arg::<CHECKED, C>(n, other, ctx)
+                    self.arg::<CHECKED, COVER, C>(n, other, ctx)
                 }
             }
             Op::ProgN => {
                 let mut c = a;
                 let mut v = 0.0;
                 for _ in 0..node.arity {
-                    v = self.arg::<CHECKED, C>(n, c, ctx);
+                    v = self.arg::<CHECKED, COVER, C>(n, c, ctx);
                     c = Self::next(n, c);
                 }
                 v
             }
             Op::LT => {
-                let x = self.arg::<CHECKED, C>(n, a, ctx);
-                boolean(x < self.arg::<CHECKED, C>(n, Self::next(n, a), ctx))
+                let x = self.arg::<CHECKED, COVER, C>(n, a, ctx);
+                boolean(x < self.arg::<CHECKED, COVER, C>(n, Self::next(n, a), ctx))
             }
             Op::And => {
                 let b = Self::next(n, a);
-                if truth(self.arg::<CHECKED, C>(n, a, ctx)) {
-                    boolean(truth(self.arg::<CHECKED, C>(n, b, ctx)))
+                if truth(self.arg::<CHECKED, COVER, C>(n, a, ctx)) {
+                    boolean(truth(self.arg::<CHECKED, COVER, C>(n, b, ctx)))
                 } else {
                     self.untaken += n[b].len;
                     0.0
                 }
             }
-            Op::Not => boolean(!truth(self.arg::<CHECKED, C>(n, a, ctx))),
-            Op::OppDir => direction(self.arg::<CHECKED, C>(n, a, ctx)).opposite().value(),
+            Op::Not => boolean(!truth(self.arg::<CHECKED, COVER, C>(n, a, ctx))),
+            Op::OppDir => direction(self.arg::<CHECKED, COVER, C>(n, a, ctx)).opposite().value(),
             Op::RandDir => ctx.random_direction().value(),
             Op::ReadReg => {
-                let v = self.arg::<CHECKED, C>(n, a, ctx);
+                let v = self.arg::<CHECKED, COVER, C>(n, a, ctx);
                 let regs = ctx.registers();
                 regs[index(v, regs.len())]
             }
             Op::SetReg => {
-                let r = self.arg::<CHECKED, C>(n, a, ctx);
-                let v = self.arg::<CHECKED, C>(n, Self::next(n, a), ctx);
+                let r = self.arg::<CHECKED, COVER, C>(n, a, ctx);
+                let v = self.arg::<CHECKED, COVER, C>(n, Self::next(n, a), ctx);
                 if CHECKED && self.skipped {
                     return 0.0;
                 }
@@ -215,74 +240,74 @@ impl Interpreter {
             Op::GetY => ctx.position()[1] as f64,
             Op::GetZ => ctx.position()[2] as f64,
             Op::ExtendArm => {
-                let d = direction(self.arg::<CHECKED, C>(n, a, ctx));
+                let d = direction(self.arg::<CHECKED, COVER, C>(n, a, ctx));
                 if CHECKED && self.skipped {
                     return 0.0;
                 }
                 boolean(ctx.extend_arm(d))
             }
             Op::RetractArm => {
-                let d = direction(self.arg::<CHECKED, C>(n, a, ctx));
+                let d = direction(self.arg::<CHECKED, COVER, C>(n, a, ctx));
                 if CHECKED && self.skipped {
                     return 0.0;
                 }
                 boolean(ctx.retract_arm(d))
             }
             Op::Connect => {
-                let d = direction(self.arg::<CHECKED, C>(n, a, ctx));
+                let d = direction(self.arg::<CHECKED, COVER, C>(n, a, ctx));
                 if CHECKED && self.skipped {
                     return 0.0;
                 }
                 boolean(ctx.connect(d))
             }
             Op::Disconnect => {
-                let d = direction(self.arg::<CHECKED, C>(n, a, ctx));
+                let d = direction(self.arg::<CHECKED, COVER, C>(n, a, ctx));
                 if CHECKED && self.skipped {
                     return 0.0;
                 }
                 boolean(ctx.disconnect(d))
             }
             Op::SendMessage => {
-                let d = direction(self.arg::<CHECKED, C>(n, a, ctx));
+                let d = direction(self.arg::<CHECKED, COVER, C>(n, a, ctx));
                 let b = Self::next(n, a);
-                let t = index(self.arg::<CHECKED, C>(n, b, ctx), ctx.message_types());
-                let v = self.arg::<CHECKED, C>(n, Self::next(n, b), ctx);
+                let t = index(self.arg::<CHECKED, COVER, C>(n, b, ctx), ctx.message_types());
+                let v = self.arg::<CHECKED, COVER, C>(n, Self::next(n, b), ctx);
                 if CHECKED && self.skipped {
                     return 0.0;
                 }
                 boolean(ctx.send_message(d, t, v))
             }
             Op::GetMessage => {
-                let d = direction(self.arg::<CHECKED, C>(n, a, ctx));
-                let t = index(self.arg::<CHECKED, C>(n, Self::next(n, a), ctx), ctx.message_types());
+                let d = direction(self.arg::<CHECKED, COVER, C>(n, a, ctx));
+                let t = index(self.arg::<CHECKED, COVER, C>(n, Self::next(n, a), ctx), ctx.message_types());
                 ctx.get_message(d, t)
             }
             Op::HasNeighbor => {
-                let d = direction(self.arg::<CHECKED, C>(n, a, ctx));
+                let d = direction(self.arg::<CHECKED, COVER, C>(n, a, ctx));
                 boolean(ctx.has_neighbor(d))
             }
             Op::ReadSensorNeighborDist => {
-                let d = direction(self.arg::<CHECKED, C>(n, a, ctx));
+                let d = direction(self.arg::<CHECKED, COVER, C>(n, a, ctx));
                 ctx.neighbor_nearness(d)
             }
             Op::ReadSensorObjectDist => {
-                let d = direction(self.arg::<CHECKED, C>(n, a, ctx));
+                let d = direction(self.arg::<CHECKED, COVER, C>(n, a, ctx));
                 ctx.object_nearness(d)
             }
             Op::ReadObjectVal => {
-                let d = direction(self.arg::<CHECKED, C>(n, a, ctx));
+                let d = direction(self.arg::<CHECKED, COVER, C>(n, a, ctx));
                 ctx.object_value(d)
             }
             Op::ReadSensorShouldPass => {
-                let d = direction(self.arg::<CHECKED, C>(n, a, ctx));
+                let d = direction(self.arg::<CHECKED, COVER, C>(n, a, ctx));
                 boolean(ctx.object_nearness(d) > 0.0 && ctx.object_value(d) > 0.5)
             }
             Op::ReadSensorIsObject => {
-                let d = direction(self.arg::<CHECKED, C>(n, a, ctx));
+                let d = direction(self.arg::<CHECKED, COVER, C>(n, a, ctx));
                 boolean(ctx.is_object(d))
             }
             Op::Move => {
-                let d = direction(self.arg::<CHECKED, C>(n, a, ctx));
+                let d = direction(self.arg::<CHECKED, COVER, C>(n, a, ctx));
                 if CHECKED && self.skipped {
                     return 0.0;
                 }

@@ -213,6 +213,26 @@ impl TaskSpec {
         Ok(Evaluation { costs, mean })
     }
 
+    /// Which nodes of `program` any module evaluates in any of the evaluation's
+    /// trials (one flag per node), with the evaluation's mean cost.
+    pub fn coverage(
+        &self,
+        program: &Program,
+        seed: u64,
+        interp: &mut Interpreter,
+    ) -> Result<(Vec<bool>, f64), TaskError> {
+        let mut visited = vec![false; program.len()];
+        let mut total = 0.0;
+        for k in 0..self.trials {
+            let mut trial = self.trial(k, trial_seed(seed, k))?;
+            for _ in 0..self.ticks {
+                trial.world.step_covered(program, interp, &mut visited);
+            }
+            total += trial.goal.cost(&trial.world);
+        }
+        Ok((visited, total / self.trials.max(1) as f64))
+    }
+
     /// Modules in a trial of this task (the same in every trial).
     pub fn modules(&self) -> usize {
         self.trial(0, 0).map(|t| t.world.modules.len()).unwrap_or(0)

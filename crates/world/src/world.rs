@@ -203,8 +203,27 @@ impl World {
 
     /// Runs one tick with every module executing `program`.
     pub fn step(&mut self, program: &Program, interp: &mut Interpreter) -> TickReport {
+        self.step_inner(program, interp, None)
+    }
+
+    /// Like [`World::step`], and marks in `visited` every program node any module evaluated.
+    pub fn step_covered(
+        &mut self,
+        program: &Program,
+        interp: &mut Interpreter,
+        visited: &mut Vec<bool>,
+    ) -> TickReport {
+        self.step_inner(program, interp, Some(visited))
+    }
+
+    fn step_inner(
+        &mut self,
+        program: &Program,
+        interp: &mut Interpreter,
+        visited: Option<&mut Vec<bool>>,
+    ) -> TickReport {
         let mut report = TickReport::default();
-        self.decide(program, interp, &mut report);
+        self.decide(program, interp, visited, &mut report);
         self.arbitrate_and_move(&mut report);
         self.release_open_latches();
         self.deliver_messages();
@@ -223,7 +242,13 @@ impl World {
     }
 
     /// Phase 1: every module evaluates against the start-of-tick world.
-    fn decide(&mut self, program: &Program, interp: &mut Interpreter, report: &mut TickReport) {
+    fn decide(
+        &mut self,
+        program: &Program,
+        interp: &mut Interpreter,
+        mut visited: Option<&mut Vec<bool>>,
+        report: &mut TickReport,
+    ) {
         self.small_swarm_cells();
         let start = Start {
             lattice: &self.lattice,
@@ -247,7 +272,11 @@ impl World {
                 inbox: &self.inbox[id * inbox_len..][..inbox_len],
                 intent,
             };
-            if interp.run(program, &mut ctx).exhausted {
+            let outcome = match visited.as_deref_mut() {
+                Some(v) => interp.run_covered(program, &mut ctx, v),
+                None => interp.run(program, &mut ctx),
+            };
+            if outcome.exhausted {
                 report.exhausted += 1;
             }
         }

@@ -1,0 +1,230 @@
+//! A GP run as a pure function of its settings and seed.
+//!
+//! Generation g: evaluate every individual on the same trial seeds (derived from
+//! the run seed and g) in parallel, record statistics, then breed generation g+1
+//! with a random stream derived from the run seed and g. Because both streams
+//! derive from (seed, g), a run resumed from the checkpoint of any generation
+//! continues exactly as the uninterrupted run would, on any number of threads.
+
+use crate::config::GpConfig;
+use crate::operators::{better, Operators};
+use crate::stats::{median, GenerationStats};
+use rand::{Rng, SeedableRng};
+use rand_pcg::Pcg64Mcg;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use std::time::Instant;
+use telecube_program::{parse, Interpreter, ParseLimits, PrimitiveSet, Program};
+use telecube_world::seeds::mix;
+use telecube_world::{TaskError, TaskSpec};
+
+/// Everything a run depends on.
+pub struct Run<'a> {
+    pub task: &'a TaskSpec,
+    pub set: &'a PrimitiveSet,
+    pub config: &'a GpConfig,
+    pub seed: u64,
+}
+
+/// The state between generations: what a checkpoint holds.
+#[derive(Clone, Debug, PartialEq)]
+pub struct State {
+    /// The generation `population` belongs to (not yet evaluated).
+    pub generation: u32,
+    pub population: Vec<Program>,
+    pub history: Vec<GenerationStats>,
+    /// The best individual of the last evaluated generation and its cost.
+    pub best: Option<(Program, f64)>,
+}
+
+/// A state as written to disk: programs as text, which round-trips exactly.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct Checkpoint {
+    pub format: u32,
+    pub seed: u64,
+    pub task: String,
+    pub primitives: String,
+    pub generation: u32,
+    pub population: Vec<String>,
+    pub history: Vec<GenerationStats>,
+    pub best: Option<(String, f64)>,
+}
+
+/// Why a run could not go on.
+#[derive(Debug, thiserror::Error)]
+pub enum RunError {
+    #[error(transparent)]
+    Task(#[from] TaskError),
+    #[error("checkpoint does not match this run: {0}")]
+    Mismatch(String),
+    #[error("checkpoint program {index} does not parse: {message}")]
+    BadProgram { index: usize, message: String },
+}
+
+const CHECKPOINT_FORMAT: u32 = 1;
+
+impl Run<'_> {
+    fn trials(&self) -> TaskSpec {
+        let mut t = self.task.clone();
+        if let Some(k) = self.config.trials {
+            t.trials = k;
+        }
+        t
+    }
+
+    /// Generation 0, not yet evaluated.
+    pub fn initial(&self) -> State {
+        let ops = Operators::new(self.set, self.config);
+        let mut rng = Pcg64Mcg::seed_from_u64(mix(self.seed, 0x696e_6974));
+        State { generation: 0, population: ops.initial_population(&mut rng), history: Vec::new(), best: None }
+    }
+
+    /// The evaluation seed every individual of generation `g` shares.
+    pub fn evaluation_seed(&self, g: u32) -> u64 {
+        mix(self.seed, 0x6576_616c_0000_0000 | g as u64)
+    }
+
+    /// Mean cost of each program on the trials of generation `g`, in parallel.
+    pub fn evaluate(&self, population: &[Program], g: u32) -> Result<Vec<f64>, RunError> {
+        let task = self.trials();
+        let seed = self.evaluation_seed(g);
+        let budget = self.config.budget;
+        population
+            .par_iter()
+            .map_init(|| Interpreter::new(budget), |interp, p| Ok(task.evaluate(p, seed, interp)?.mean))
+            .collect()
+    }
+
+    /// Whether the run has done all its generations.
+    pub fn finished(&self, state: &State) -> bool {
+        state.generation >= self.config.generations
+    }
+
+    /// Evaluates the current generation, records its statistics and breeds the next.
+    pub fn step(&self, state: &mut State) -> Result<GenerationStats, RunError> {
+        let started = Instant::now();
+        let g = state.generation;
+        let costs = self.evaluate(&state.population, g)?;
+        let seconds = started.elapsed().as_secs_f64();
+        let sizes: Vec<usize> = state.population.iter().map(|p| p.visible_size()).collect();
+        let best = (0..costs.len())
+            .reduce(|a, b| {
+                if better(self.config.parsimony, (costs[b], sizes[b]), (costs[a], sizes[a])) {
+                    b
+                } else {
+                    a
+                }
+            })
+            .expect("population is never empty");
+        let task = self.trials();
+        let evaluations = costs.len() as u64;
+        let module_ticks = evaluations * task.trials as u64 * task.ticks as u64 * task.modules() as u64;
+        let distinct: std::collections::HashSet<String> =
+            state.population.iter().map(|p| p.to_string()).collect();
+        let stats = GenerationStats {
+            generation: g,
+            best: costs[best],
+            mean: costs.iter().sum::<f64>() / costs.len() as f64,
+            median: median(&costs),
+            worst: costs.iter().cloned().fold(f64::MIN, f64::max),
+            best_size: sizes[best],
+            best_depth: state.population[best].depth(),
+            mean_size: sizes.iter().sum::<usize>() as f64 / sizes.len() as f64,
+            diversity: distinct.len() as f64 / costs.len() as f64,
+            evaluations_per_second: evaluations as f64 / seconds.max(1e-9),
+            module_ticks_per_second: module_ticks as f64 / seconds.max(1e-9),
+            seconds,
+        };
+        state.best = Some((state.population[best].clone(), costs[best]));
+        state.history.push(stats.clone());
+        if g + 1 < self.config.generations {
+            state.population = self.breed(&state.population, &costs, &sizes, g);
+        }
+        state.generation = g + 1;
+        Ok(stats)
+    }
+
+    /// Generation g+1 from generation g: elites, then offspring by the configured rates.
+    fn breed(&self, population: &[Program], costs: &[f64], sizes: &[usize], g: u32) -> Vec<Program> {
+        let ops = Operators::new(self.set, self.config);
+        let c = self.config;
+        let mut rng = Pcg64Mcg::seed_from_u64(mix(self.seed, 0x6272_6565_6400_0000 | g as u64));
+        let mut order: Vec<usize> = (0..population.len()).collect();
+        order.sort_by(|&a, &b| costs[a].total_cmp(&costs[b]).then(sizes[a].cmp(&sizes[b])).then(a.cmp(&b)));
+        let mut next: Vec<Program> = order.iter().take(c.elitism).map(|&i| population[i].clone()).collect();
+        while next.len() < c.population {
+            let r: f64 = rng.random();
+            let parent = &population[ops.tournament(&mut rng, costs, sizes)];
+            let child = if r < c.crossover_rate {
+                let other = &population[ops.tournament(&mut rng, costs, sizes)];
+                ops.crossover(&mut rng, parent, other)
+            } else if r < c.crossover_rate + c.subtree_mutation_rate {
+                ops.subtree_mutation(&mut rng, parent)
+            } else if r < c.crossover_rate + c.subtree_mutation_rate + c.point_mutation_rate {
+                ops.point_mutation(&mut rng, parent)
+            } else {
+                parent.clone()
+            };
+            next.push(child);
+        }
+        next
+    }
+
+    /// Runs every remaining generation, calling `each` after each one.
+    pub fn run_to_end(
+        &self,
+        state: &mut State,
+        mut each: impl FnMut(&State, &GenerationStats),
+    ) -> Result<(), RunError> {
+        while !self.finished(state) {
+            let stats = self.step(state)?;
+            each(state, &stats);
+        }
+        Ok(())
+    }
+
+    /// Cost of `program` on `trials` fresh trials no generation saw.
+    pub fn validate(&self, program: &Program, trials: u32) -> Result<f64, RunError> {
+        let mut task = self.task.clone();
+        task.trials = trials.max(1);
+        let seed = mix(self.seed, 0x7661_6c69_6461_7465);
+        Ok(task.evaluate(program, seed, &mut Interpreter::new(self.config.budget))?.mean)
+    }
+
+    pub fn checkpoint(&self, state: &State) -> Checkpoint {
+        Checkpoint {
+            format: CHECKPOINT_FORMAT,
+            seed: self.seed,
+            task: self.task.name.clone(),
+            primitives: self.set.name.clone(),
+            generation: state.generation,
+            population: state.population.iter().map(|p| p.to_string()).collect(),
+            history: state.history.clone(),
+            best: state.best.as_ref().map(|(p, c)| (p.to_string(), *c)),
+        }
+    }
+
+    /// The state a checkpoint describes, checked against this run.
+    pub fn restore(&self, cp: &Checkpoint) -> Result<State, RunError> {
+        if cp.format != CHECKPOINT_FORMAT {
+            return Err(RunError::Mismatch(format!("format {} (expected {CHECKPOINT_FORMAT})", cp.format)));
+        }
+        if cp.seed != self.seed || cp.task != self.task.name || cp.primitives != self.set.name {
+            return Err(RunError::Mismatch(format!(
+                "it is seed {} / task \"{}\" / primitives \"{}\", this run is seed {} / \"{}\" / \"{}\"",
+                cp.seed, cp.task, cp.primitives, self.seed, self.task.name, self.set.name
+            )));
+        }
+        let limits = ParseLimits { max_depth: 64, max_nodes: self.config.max_nodes.max(10_000) };
+        let parse_one = |index: usize, text: &str| {
+            parse(text, self.set, limits).map_err(|e| RunError::BadProgram { index, message: e.to_string() })
+        };
+        let population =
+            cp.population.iter().enumerate().map(|(i, t)| parse_one(i, t)).collect::<Result<_, _>>()?;
+        let best = match &cp.best {
+            Some((t, c)) => Some((parse_one(usize::MAX, t)?, *c)),
+            None => None,
+        };
+        Ok(State { generation: cp.generation, population, history: cp.history.clone(), best })
+    }
+}

@@ -1,0 +1,24 @@
+//! The GP engine: breeds Telecube controller programs against the simulated
+//! swarm, reproducibly.
+//!
+//! - [`config`]: the settings of a run (`params/gp/*.yaml`).
+//! - [`operators`]: ramped half-and-half, tournament selection with optional
+//!   lexicographic parsimony, subtree crossover, subtree and point mutation.
+//! - [`engine`]: a run as a pure function of its settings and seed; generations,
+//!   parallel evaluation (rayon), checkpoints that resume exactly.
+//! - [`experiment`]: conditions x runs as described by `params/experiments/*.yaml`.
+//! - [`stats`]: per-generation statistics, summaries, the Mann-Whitney U test.
+//! - [`analysis`]: primitive usage, unused primitives, frequent subtrees, simplification.
+//!
+//! Pure: no file or terminal I/O (the `telecube` binary does that), no DDS.
+
+pub mod analysis;
+pub mod config;
+pub mod engine;
+pub mod experiment;
+pub mod operators;
+pub mod stats;
+
+pub use config::{ConfigError, GpConfig, Parsimony};
+pub use engine::{Checkpoint, Run, RunError, State};
+pub use stats::GenerationStats;

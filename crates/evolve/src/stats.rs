@@ -1,0 +1,173 @@
+//! Statistics: per-generation records, summaries over runs, and the Mann-Whitney
+//! U test the experiment tables use to compare conditions.
+
+use serde::{Deserialize, Serialize};
+
+/// One generation of one run (a line of stats.jsonl / a row of stats.csv).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct GenerationStats {
+    pub generation: u32,
+    pub best: f64,
+    pub mean: f64,
+    pub median: f64,
+    pub worst: f64,
+    pub best_size: usize,
+    pub best_depth: usize,
+    pub mean_size: f64,
+    /// Distinct programs / population size.
+    pub diversity: f64,
+    pub evaluations_per_second: f64,
+    pub module_ticks_per_second: f64,
+    pub seconds: f64,
+}
+
+impl GenerationStats {
+    pub const CSV_HEADER: &'static str = "generation,best,mean,median,worst,best_size,best_depth,mean_size,diversity,evaluations_per_second,module_ticks_per_second,seconds";
+
+    pub fn csv_row(&self) -> String {
+        format!(
+            "{},{},{},{},{},{},{},{},{},{:.1},{:.0},{:.4}",
+            self.generation,
+            self.best,
+            self.mean,
+            self.median,
+            self.worst,
+            self.best_size,
+            self.best_depth,
+            self.mean_size,
+            self.diversity,
+            self.evaluations_per_second,
+            self.module_ticks_per_second,
+            self.seconds
+        )
+    }
+}
+
+/// Median of a non-empty slice (NaN-free by construction of costs).
+pub fn median(xs: &[f64]) -> f64 {
+    let mut v = xs.to_vec();
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    if n == 0 {
+        return f64::NAN;
+    }
+    if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        (v[n / 2 - 1] + v[n / 2]) / 2.0
+    }
+}
+
+/// Mean and sample standard deviation.
+pub fn mean_sd(xs: &[f64]) -> (f64, f64) {
+    let n = xs.len() as f64;
+    if xs.is_empty() {
+        return (f64::NAN, f64::NAN);
+    }
+    let mean = xs.iter().sum::<f64>() / n;
+    let var = if xs.len() > 1 { xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0) } else { 0.0 };
+    (mean, var.sqrt())
+}
+
+/// Half-width of the 95% confidence interval of the mean (normal approximation).
+pub fn ci95(xs: &[f64]) -> f64 {
+    let (_, sd) = mean_sd(xs);
+    1.96 * sd / (xs.len().max(1) as f64).sqrt()
+}
+
+/// Result of a two-sided Mann-Whitney U test.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct MannWhitney {
+    /// U of the first sample.
+    pub u: f64,
+    /// Normal approximation with tie correction.
+    pub z: f64,
+    pub p: f64,
+}
+
+/// Two-sided Mann-Whitney U test of `a` against `b` (normal approximation, ties corrected).
+pub fn mann_whitney(a: &[f64], b: &[f64]) -> MannWhitney {
+    let (n1, n2) = (a.len() as f64, b.len() as f64);
+    let mut all: Vec<(f64, usize)> = a.iter().map(|&x| (x, 0)).chain(b.iter().map(|&x| (x, 1))).collect();
+    all.sort_by(|x, y| x.0.total_cmp(&y.0));
+    let n = all.len();
+    let mut ranks = vec![0.0; n];
+    let mut tie_term = 0.0;
+    let mut i = 0;
+    while i < n {
+        let mut j = i;
+        while j + 1 < n && all[j + 1].0 == all[i].0 {
+            j += 1;
+        }
+        let rank = (i + j) as f64 / 2.0 + 1.0;
+        for r in ranks.iter_mut().take(j + 1).skip(i) {
+            *r = rank;
+        }
+        let t = (j - i + 1) as f64;
+        tie_term += t * t * t - t;
+        i = j + 1;
+    }
+    let r1: f64 = all.iter().zip(&ranks).filter(|(x, _)| x.1 == 0).map(|(_, r)| r).sum();
+    let u = r1 - n1 * (n1 + 1.0) / 2.0;
+    let nn = n1 + n2;
+    let sigma = (n1 * n2 / 12.0 * ((nn + 1.0) - tie_term / (nn * (nn - 1.0)))).sqrt();
+    if sigma == 0.0 || !sigma.is_finite() {
+        return MannWhitney { u, z: 0.0, p: 1.0 };
+    }
+    let z = (u - n1 * n2 / 2.0) / sigma;
+    MannWhitney { u, z, p: (2.0 * (1.0 - normal_cdf(z.abs()))).clamp(0.0, 1.0) }
+}
+
+/// Standard normal CDF via erfc (Numerical Recipes' erfcc, |error| < 1.2e-7).
+fn normal_cdf(x: f64) -> f64 {
+    let z = x.abs() / std::f64::consts::SQRT_2;
+    let t = 1.0 / (1.0 + 0.5 * z);
+    let poly = -z * z - 1.265_512_23
+        + t * (1.000_023_68
+            + t * (0.374_091_96
+                + t * (0.096_784_18
+                    + t * (-0.186_288_06
+                        + t * (0.278_868_07
+                            + t * (-1.135_203_98
+                                + t * (1.488_515_87 + t * (-0.822_152_23 + t * 0.170_872_77))))))));
+    let erfc = t * poly.exp();
+    if x >= 0.0 {
+        1.0 - 0.5 * erfc
+    } else {
+        0.5 * erfc
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn medians_and_spread() {
+        assert_eq!(median(&[3.0, 1.0, 2.0]), 2.0);
+        assert_eq!(median(&[4.0, 1.0, 2.0, 3.0]), 2.5);
+        let (m, sd) = mean_sd(&[2.0, 4.0, 4.0, 4.0, 5.0, 5.0, 7.0, 9.0]);
+        assert_eq!(m, 5.0);
+        assert!((sd - 2.138).abs() < 1e-3);
+    }
+
+    #[test]
+    fn normal_cdf_matches_tables() {
+        assert!((normal_cdf(0.0) - 0.5).abs() < 1e-7);
+        assert!((normal_cdf(1.96) - 0.975).abs() < 1e-4);
+        assert!((normal_cdf(-1.0) - 0.158_655).abs() < 1e-5);
+    }
+
+    #[test]
+    fn mann_whitney_separates_and_does_not_overreach() {
+        // By hand: 6 pairs with a > b plus 4 ties at 1/2 give U = 8; four tied pairs
+        // give sigma = sqrt(64/12 * (17 - 24/240)) = 9.494, z = -2.528, p = 0.0115.
+        let a: Vec<f64> = (1..=8).map(f64::from).collect();
+        let b: Vec<f64> = (5..=12).map(f64::from).collect();
+        let r = mann_whitney(&a, &b);
+        assert_eq!(r.u, 8.0);
+        assert!((r.z + 2.528).abs() < 1e-3 && (r.p - 0.0115).abs() < 1e-4, "{r:?}");
+        let same = mann_whitney(&a, &a);
+        assert!((same.p - 1.0).abs() < 1e-9);
+    }
+}

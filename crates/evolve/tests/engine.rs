@@ -1,0 +1,87 @@
+//! A run is a pure function of its settings and seed: the same on any number of
+//! threads, and the same when resumed from any generation's checkpoint.
+
+use telecube_evolve::{GenerationStats, GpConfig, Run, State};
+use telecube_program::PrimitiveSet;
+use telecube_world::TaskSpec;
+
+fn params(path: &str) -> String {
+    std::fs::read_to_string(format!("{}/../../params/{path}", env!("CARGO_MANIFEST_DIR"))).unwrap()
+}
+
+fn fixture() -> (TaskSpec, PrimitiveSet, GpConfig) {
+    let mut task = TaskSpec::from_yaml(&params("tasks/tunnel.yaml")).unwrap();
+    task.ticks = 40;
+    let set = PrimitiveSet::from_yaml(&params("primitives/tunnel-gradient.yaml")).unwrap();
+    let config = GpConfig { population: 24, generations: 6, trials: Some(2), ..GpConfig::default() };
+    (task, set, config)
+}
+
+/// The parts of the statistics that do not depend on timing.
+fn costs(h: &[GenerationStats]) -> Vec<(u32, f64, f64, f64, usize)> {
+    h.iter().map(|s| (s.generation, s.best, s.mean, s.median, s.best_size)).collect()
+}
+
+fn run_with_threads(threads: usize) -> State {
+    let (task, set, config) = fixture();
+    let run = Run { task: &task, set: &set, config: &config, seed: 42 };
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+    pool.install(|| {
+        let mut state = run.initial();
+        run.run_to_end(&mut state, |_, _| {}).unwrap();
+        state
+    })
+}
+
+#[test]
+fn the_result_does_not_depend_on_the_number_of_threads() {
+    let one = run_with_threads(1);
+    let three = run_with_threads(3);
+    assert_eq!(one.population, three.population);
+    assert_eq!(costs(&one.history), costs(&three.history));
+    assert_eq!(one.best, three.best);
+}
+
+#[test]
+fn resuming_from_a_checkpoint_gives_the_same_run() {
+    let (task, set, config) = fixture();
+    let run = Run { task: &task, set: &set, config: &config, seed: 42 };
+    let mut straight = run.initial();
+    run.run_to_end(&mut straight, |_, _| {}).unwrap();
+
+    let mut first = run.initial();
+    for _ in 0..3 {
+        run.step(&mut first).unwrap();
+    }
+    let text = serde_json::to_string(&run.checkpoint(&first)).unwrap();
+    let mut resumed = run.restore(&serde_json::from_str(&text).unwrap()).unwrap();
+    run.run_to_end(&mut resumed, |_, _| {}).unwrap();
+    assert_eq!(resumed.population, straight.population);
+    assert_eq!(costs(&resumed.history), costs(&straight.history));
+    assert_eq!(resumed.best, straight.best);
+}
+
+#[test]
+fn evolution_improves_on_the_initial_population() {
+    let (task, set, mut config) = fixture();
+    config.generations = 8;
+    config.population = 40;
+    let run = Run { task: &task, set: &set, config: &config, seed: 7 };
+    let mut state = run.initial();
+    let initial = state.population.clone();
+    run.run_to_end(&mut state, |_, _| {}).unwrap();
+    // Compare both populations on the same unseen trials (generation 1000's seeds).
+    let mean = |c: Vec<f64>| c.iter().sum::<f64>() / c.len() as f64;
+    let before = mean(run.evaluate(&initial, 1000).unwrap());
+    let after = mean(run.evaluate(&state.population, 1000).unwrap());
+    assert!(after < before, "mean cost {before} -> {after}");
+}
+
+#[test]
+fn a_checkpoint_from_another_run_is_refused() {
+    let (task, set, config) = fixture();
+    let run = Run { task: &task, set: &set, config: &config, seed: 42 };
+    let other = Run { task: &task, set: &set, config: &config, seed: 43 };
+    let cp = other.checkpoint(&other.initial());
+    assert!(run.restore(&cp).unwrap_err().to_string().contains("seed 43"));
+}
