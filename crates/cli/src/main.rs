@@ -5,6 +5,7 @@
 
 mod commands;
 mod input;
+mod runs;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -30,6 +31,10 @@ enum Command {
     Run(commands::run::Args),
     /// Draw a trace or a state: a PNG of one tick, an animated GIF, or PNG frames.
     Render(commands::render::Args),
+    /// Evolve a controller by GP: checkpoints, statistics, the winner and a plot.
+    Evolve(commands::evolve::Args),
+    /// Run an experiment (conditions x runs) and write its plot and summary table.
+    Experiment(commands::experiment::Args),
 }
 
 fn main() -> ExitCode {
@@ -41,6 +46,8 @@ fn main() -> ExitCode {
         Command::Primitives(a) => commands::primitives::run(a),
         Command::Run(a) => commands::run::run(a),
         Command::Render(a) => commands::render::run(a),
+        Command::Evolve(a) => commands::evolve::run(a),
+        Command::Experiment(a) => commands::experiment::run(a),
     };
     match result {
         Ok(code) => code,

@@ -183,11 +183,16 @@ impl Run<'_> {
         Ok(())
     }
 
-    /// Cost of `program` on `trials` fresh trials no generation saw.
-    pub fn validate(&self, program: &Program, trials: u32) -> Result<f64, RunError> {
+    /// The seed of this run's validation trials, which no generation sees.
+    pub fn validation_seed(&self) -> u64 {
+        mix(self.seed, 0x7661_6c69_6461_7465)
+    }
+
+    /// Cost of `program` on `trials` trials of evaluation seed `seed` (see
+    /// [`Run::validation_seed`]; experiments pass one seed for all their runs).
+    pub fn validate(&self, program: &Program, trials: u32, seed: u64) -> Result<f64, RunError> {
         let mut task = self.task.clone();
         task.trials = trials.max(1);
-        let seed = mix(self.seed, 0x7661_6c69_6461_7465);
         Ok(task.evaluate(program, seed, &mut Interpreter::new(self.config.budget))?.mean)
     }
 

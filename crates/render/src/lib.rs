@@ -4,6 +4,7 @@
 //! Text uses the DejaVu Sans Mono font bundled in `assets/` (its licence is
 //! beside it), so pictures look the same on every machine.
 
+pub mod plot;
 pub mod world;
 
 use plotters::style::{FontStyle, IntoFont, TextStyle};

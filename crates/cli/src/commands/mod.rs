@@ -2,6 +2,8 @@
 
 pub mod check;
 pub mod eval;
+pub mod evolve;
+pub mod experiment;
 pub mod primitives;
 pub mod render;
 pub mod run;

@@ -1,0 +1,182 @@
+//! One GP run on disk: its directory, atomic checkpoints, statistics files,
+//! the winner and its fitness plot. Shared by `evolve` and `experiment`.
+//!
+//! A run directory holds:
+//! - `run.json`: what the run is (task, primitive set, GP settings, seed);
+//! - `checkpoint.json`: the state after the last finished generation (atomic);
+//! - `stats.jsonl`, `stats.csv`: one record per generation;
+//! - `best.sexp`: the winner (best of the last generation) with its costs;
+//! - `fitness.png`, `fitness.svg`: best, median and mean cost per generation.
+
+use anyhow::{bail, Context, Result};
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+use telecube_evolve::{Checkpoint, GenerationStats, GpConfig, Run, State};
+use telecube_program::PrimitiveSet;
+use telecube_render::plot::{line_plot, Series};
+use telecube_world::TaskSpec;
+
+/// What `run.json` records.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct RunInfo {
+    pub task_file: String,
+    pub primitives_file: String,
+    pub seed: u64,
+    pub task: TaskSpec,
+    pub gp: GpConfig,
+    pub primitives: telecube_program::primset::PrimitiveSetFile,
+}
+
+/// The winner of a finished run.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct Outcome {
+    pub program: String,
+    /// Cost on the last generation's trials.
+    pub cost: f64,
+    /// Cost on fresh validation trials.
+    pub validation: f64,
+    pub generations: u32,
+}
+
+/// Writes `text` to `path` atomically: a reader (or a crash) sees the old file or the new one.
+pub fn write_atomic(path: &Path, text: &str) -> Result<()> {
+    let tmp = path.with_extension("tmp");
+    {
+        use std::io::Write;
+        let mut f =
+            std::fs::File::create(&tmp).with_context(|| format!("cannot create {}", tmp.display()))?;
+        f.write_all(text.as_bytes()).with_context(|| format!("cannot write {}", tmp.display()))?;
+        f.sync_all().ok();
+    }
+    std::fs::rename(&tmp, path).with_context(|| format!("cannot replace {}", path.display()))
+}
+
+/// Everything a run needs, loaded and checked.
+pub struct RunSetup {
+    pub dir: PathBuf,
+    pub task: TaskSpec,
+    pub set: PrimitiveSet,
+    pub gp: GpConfig,
+    pub seed: u64,
+    pub task_file: String,
+    pub primitives_file: String,
+}
+
+impl RunSetup {
+    pub fn run(&self) -> Run<'_> {
+        Run { task: &self.task, set: &self.set, config: &self.gp, seed: self.seed }
+    }
+
+    fn checkpoint_path(&self) -> PathBuf {
+        self.dir.join("checkpoint.json")
+    }
+
+    /// The state to start from: a fresh generation 0, or the checkpoint when resuming.
+    pub fn start(&self, resume: bool) -> Result<State> {
+        std::fs::create_dir_all(&self.dir)
+            .with_context(|| format!("cannot create {}", self.dir.display()))?;
+        let cp_path = self.checkpoint_path();
+        let run = self.run();
+        if cp_path.exists() {
+            if !resume {
+                bail!(
+                    "{} already holds a run: pass --resume to continue it, or choose another --out",
+                    self.dir.display()
+                );
+            }
+            let text = std::fs::read_to_string(&cp_path)
+                .with_context(|| format!("cannot read {}", cp_path.display()))?;
+            let cp: Checkpoint = serde_json::from_str(&text)
+                .with_context(|| format!("{} is not a checkpoint", cp_path.display()))?;
+            return run.restore(&cp).with_context(|| cp_path.display().to_string());
+        }
+        let info = RunInfo {
+            task_file: self.task_file.clone(),
+            primitives_file: self.primitives_file.clone(),
+            seed: self.seed,
+            task: self.task.clone(),
+            gp: self.gp.clone(),
+            primitives: self.set.to_file(),
+        };
+        write_atomic(&self.dir.join("run.json"), &serde_json::to_string_pretty(&info)?)?;
+        Ok(run.initial())
+    }
+
+    /// After a generation: checkpoint first, then the statistics files.
+    pub fn save(&self, state: &State) -> Result<()> {
+        let run = self.run();
+        write_atomic(&self.checkpoint_path(), &serde_json::to_string(&run.checkpoint(state))?)?;
+        write_stats(&self.dir, &state.history)
+    }
+
+    /// Validates the winner, writes best.sexp, outcome.json and the fitness plot.
+    pub fn finish(&self, state: &State, validation_seed: u64) -> Result<Outcome> {
+        let run = self.run();
+        let Some((best, cost)) = &state.best else { bail!("the run has no evaluated generation") };
+        let validation = run.validate(best, self.gp.validation_trials, validation_seed)?;
+        let outcome =
+            Outcome { program: best.to_string(), cost: *cost, validation, generations: state.generation };
+        let text = format!(
+            "; winner of {} generations, task \"{}\", primitives \"{}\", seed {}\n; cost {:.3} on the last generation's trials, {:.3} on {} validation trials\n{}\n",
+            state.generation,
+            self.task.name,
+            self.set.name,
+            self.seed,
+            cost,
+            validation,
+            self.gp.validation_trials,
+            telecube_program::pretty(best, 80)
+        );
+        write_atomic(&self.dir.join("best.sexp"), &text)?;
+        write_atomic(&self.dir.join("outcome.json"), &serde_json::to_string_pretty(&outcome)?)?;
+        let curve = |name: &str, f: fn(&GenerationStats) -> f64| Series {
+            name: name.into(),
+            points: state.history.iter().map(|s| (s.generation as f64, f(s), 0.0)).collect(),
+        };
+        let series = [curve("best", |s| s.best), curve("median", |s| s.median), curve("mean", |s| s.mean)];
+        let title = format!("{} / {} (seed {})", self.task.name, self.set.name, self.seed);
+        for ext in ["png", "svg"] {
+            line_plot(&self.dir.join(format!("fitness.{ext}")), &title, "generation", "cost", &series)?;
+        }
+        Ok(outcome)
+    }
+}
+
+fn write_stats(dir: &Path, history: &[GenerationStats]) -> Result<()> {
+    let mut jsonl = String::new();
+    let mut csv = format!("{}\n", GenerationStats::CSV_HEADER);
+    for s in history {
+        jsonl.push_str(&serde_json::to_string(s)?);
+        jsonl.push('\n');
+        csv.push_str(&s.csv_row());
+        csv.push('\n');
+    }
+    write_atomic(&dir.join("stats.jsonl"), &jsonl)?;
+    write_atomic(&dir.join("stats.csv"), &csv)
+}
+
+/// Reads a GP settings file, or the defaults.
+pub fn gp_config(path: Option<&Path>) -> Result<GpConfig> {
+    match path {
+        None => Ok(GpConfig::default()),
+        Some(p) => {
+            let text = std::fs::read_to_string(p).with_context(|| format!("cannot read {}", p.display()))?;
+            GpConfig::from_yaml(&text).with_context(|| p.display().to_string())
+        }
+    }
+}
+
+/// One line describing a generation, for logs and non-terminal output.
+pub fn describe(s: &GenerationStats, of: u32) -> String {
+    format!(
+        "gen {:>4}/{of}  best {:>9.3}  median {:>9.3}  mean {:>9.3}  size {:>3}  diversity {:.2}  {:>7.0} evals/s  {:>5.1}M module-ticks/s",
+        s.generation + 1,
+        s.best,
+        s.median,
+        s.mean,
+        s.best_size,
+        s.diversity,
+        s.evaluations_per_second,
+        s.module_ticks_per_second / 1e6
+    )
+}
