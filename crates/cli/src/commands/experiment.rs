@@ -133,7 +133,7 @@ pub fn run(a: Args) -> Result<ExitCode> {
                 bar.inc(1);
                 let mut d = done.lock().expect("counter");
                 *d += 1;
-                if bar.is_hidden() && (*d % (total / 20).max(1) == 0 || *d == total) {
+                if bar.is_hidden() && ((*d).is_multiple_of((total / 20).max(1)) || *d == total) {
                     eprintln!("{}/{} generations done ({:.0} s)", *d, total, started.elapsed().as_secs_f64());
                 }
             })?;
