@@ -35,6 +35,10 @@ enum Command {
     Evolve(commands::evolve::Args),
     /// Run an experiment (conditions x runs) and write its plot and summary table.
     Experiment(commands::experiment::Args),
+    /// Report primitive usage, unused primitives and frequent subtrees of winners.
+    Analyse(commands::analyse::Args),
+    /// Remove dead code from a program without changing its cost on a task.
+    Simplify(commands::simplify::Args),
 }
 
 fn main() -> ExitCode {
@@ -48,6 +52,8 @@ fn main() -> ExitCode {
         Command::Render(a) => commands::render::run(a),
         Command::Evolve(a) => commands::evolve::run(a),
         Command::Experiment(a) => commands::experiment::run(a),
+        Command::Analyse(a) => commands::analyse::run(a),
+        Command::Simplify(a) => commands::simplify::run(a),
     };
     match result {
         Ok(code) => code,

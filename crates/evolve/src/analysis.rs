@@ -116,15 +116,15 @@ fn constant(p: &Program, i: usize) -> bool {
 
 /// Removes dead code from `program` without changing its cost on the task's
 /// trials for `seed`: branches no module ever took on those trials, side-effect
-/// free arguments of ProgN whose values are thrown away, and constant
-/// subexpressions (folded). The cost is checked before and after; if it
+/// free computations whose values are thrown away (ProgN's non-last arguments,
+/// arithmetic at the root), and constant subexpressions (folded). The cost is checked before and after; if it
 /// changed (it cannot for these rewrites, but the check is cheap) the original
 /// is returned.
 pub fn simplify(program: &Program, task: &TaskSpec, seed: u64, budget: u32) -> Result<Simplified, TaskError> {
     let mut interp = Interpreter::new(budget);
     let (visited, cost_before) = task.coverage(program, seed, &mut interp)?;
     let mut nodes = Vec::new();
-    rebuild(program, 0, &visited, &mut nodes);
+    rebuild(program, 0, &visited, false, &mut nodes);
     let simplified =
         Program::from_nodes(nodes, program.macro_names().to_vec()).unwrap_or_else(|_| program.clone());
     let cost_after = task.evaluate(&simplified, seed, &mut interp)?.mean;
@@ -138,9 +138,15 @@ fn push_constant(nodes: &mut Vec<Node>, v: f64) {
     nodes.push(Node::constant(v));
 }
 
-/// Appends the simplified subtree at `i` to `out`.
-fn rebuild(p: &Program, i: usize, visited: &[bool], out: &mut Vec<Node>) {
+/// Appends the simplified subtree at `i` to `out`. `used` says whether anything
+/// reads its value: the root's value and those of ProgN's non-last arguments are
+/// thrown away, so there only side effects need to survive.
+fn rebuild(p: &Program, i: usize, visited: &[bool], used: bool, out: &mut Vec<Node>) {
     let n = p.nodes()[i];
+    if !used && pure(p, i) {
+        push_constant(out, 0.0);
+        return;
+    }
     if n.op == Op::Macro || n.arity == 0 {
         out.extend_from_slice(p.subtree(i));
         return;
@@ -152,55 +158,56 @@ fn rebuild(p: &Program, i: usize, visited: &[bool], out: &mut Vec<Node>) {
         return;
     }
     let kids: Vec<usize> = p.children(i).collect();
+    let sequence = |out: &mut Vec<Node>, items: &[usize], last_used: bool| {
+        // ProgN of `items` (all but the last only for their effects), minus pure ones.
+        let last = *items.last().expect("non-empty");
+        let keep: Vec<usize> = items.iter().copied().filter(|&k| k == last || !pure(p, k)).collect();
+        if keep.len() == 1 {
+            rebuild(p, keep[0], visited, last_used, out);
+        } else {
+            out.push(Node::prim(Op::ProgN, keep.len() as u8));
+            for &k in &keep {
+                rebuild(p, k, visited, k == last && last_used, out);
+            }
+        }
+    };
     match n.op {
         Op::If => {
             let (cond, then, other) = (kids[0], kids[1], kids[2]);
-            let keep = match (visited[then], visited[other]) {
-                (true, true) | (false, false) => None,
-                (false, true) => Some(other),
-                (true, false) => Some(then),
-            };
-            match keep {
-                None => {
+            match (visited[then], visited[other]) {
+                (false, true) => sequence(out, &[cond, other], used),
+                (true, false) => sequence(out, &[cond, then], used),
+                _ => {
                     out.push(Node::prim(Op::If, 3));
-                    for k in kids {
-                        rebuild(p, k, visited, out);
-                    }
-                }
-                Some(branch) if pure(p, cond) => rebuild(p, branch, visited, out),
-                Some(branch) => {
-                    out.push(Node::prim(Op::ProgN, 2));
-                    rebuild(p, cond, visited, out);
-                    rebuild(p, branch, visited, out);
+                    rebuild(p, cond, visited, true, out);
+                    rebuild(p, then, visited, used, out);
+                    rebuild(p, other, visited, used, out);
                 }
             }
         }
         Op::And if !visited[kids[1]] => {
             // b never ran, so a was never true: the value is always 0.
-            if pure(p, kids[0]) {
+            if used {
+                out.push(Node::prim(Op::ProgN, 2));
+                rebuild(p, kids[0], visited, false, out);
                 push_constant(out, 0.0);
             } else {
-                out.push(Node::prim(Op::ProgN, 2));
-                rebuild(p, kids[0], visited, out);
-                push_constant(out, 0.0);
+                rebuild(p, kids[0], visited, false, out);
             }
         }
-        Op::ProgN => {
-            let last = *kids.last().expect("ProgN has children");
-            let keep: Vec<usize> = kids.iter().copied().filter(|&k| k == last || !pure(p, k)).collect();
-            if keep.len() == 1 {
-                rebuild(p, keep[0], visited, out);
-            } else {
-                out.push(Node::prim(Op::ProgN, keep.len() as u8));
-                for k in keep {
-                    rebuild(p, k, visited, out);
-                }
+        Op::ProgN => sequence(out, &kids, used),
+        // Value-only operations whose value nobody reads: keep their arguments' effects.
+        Op::Add | Op::Sub | Op::LT | Op::Not | Op::OppDir if !used => {
+            let effects: Vec<usize> = kids.iter().copied().filter(|&k| !pure(p, k)).collect();
+            match effects.len() {
+                0 => push_constant(out, 0.0),
+                _ => sequence(out, &effects, false),
             }
         }
         _ => {
             out.push(Node { len: 1, ..n });
             for k in kids {
-                rebuild(p, k, visited, out);
+                rebuild(p, k, visited, true, out);
             }
         }
     }
@@ -221,6 +228,22 @@ mod tests {
         let set =
             PrimitiveSet::from_yaml("name: s\nprimitives: [Move, RandDir, ProgN, HandleGradient]\n").unwrap();
         assert_eq!(unused(&set, &u), vec!["HandleGradient".to_string()]);
+    }
+
+    #[test]
+    fn simplify_drops_dead_code_and_keeps_the_cost() {
+        let path = format!("{}/../../params/tasks/filter.yaml", env!("CARGO_MANIFEST_DIR"));
+        let task = TaskSpec::from_yaml(&std::fs::read_to_string(path).unwrap()).unwrap();
+        // The root's Sub and Not are thrown away, GetX's value is discarded by the
+        // ProgN, (Add 0.1 0.3) folds; both branches of the If run (accept and
+        // reject trials), so it stays.
+        let p = parse_any(
+            "(Sub (ProgN (GetX) (If (ReadSensorShouldPass 0.4) (Move (Add 0.1 0.3)) (SetReg 0 1))) (Not 1.0))",
+        )
+        .unwrap();
+        let s = simplify(&p, &task, 1, telecube_program::DEFAULT_BUDGET).unwrap();
+        assert_eq!(s.cost_before, s.cost_after);
+        assert_eq!(s.program.to_string(), "(If (ReadSensorShouldPass 0.4) (Move 0.4) (SetReg 0.0 1.0))");
     }
 
     #[test]

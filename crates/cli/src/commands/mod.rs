@@ -1,5 +1,6 @@
 //! One module per subcommand: its clap arguments and its `run`.
 
+pub mod analyse;
 pub mod check;
 pub mod eval;
 pub mod evolve;
@@ -8,6 +9,7 @@ pub mod primitives;
 pub mod render;
 pub mod run;
 pub mod show;
+pub mod simplify;
 
 use clap::Args as ClapArgs;
 use std::path::PathBuf;
