@@ -1,8 +1,8 @@
 # GP settings of our Figure 2 reproduction (filtering membrane, with and without
 # ReadSensorShouldPass). Membrane trials are 128 modules x 60 ticks, 14 times
 # the tunnel's work, hence the smaller population.
-population: 100
-generations: 40
+population: 200
+generations: 80
 tournament: 4
 elitism: 2
 crossover_rate: 0.8

@@ -1,7 +1,7 @@
 # GP settings of our Figure 4 reproduction (tunnel, three communication conditions).
 # The paper does not give its population or trial count; these are chosen so the
 # whole experiment (3 x 24 runs x 150 generations) fits in 15 minutes on 2 cores.
-population: 200
+population: 160
 generations: 150
 tournament: 4
 elitism: 2
@@ -11,8 +11,8 @@ point_mutation_rate: 0.05
 point_mutation_per_node: 0.1
 internal_point_bias: 0.9
 init_depth: [2, 6]
-max_depth: 17
-max_nodes: 200             # keeps bloat (and evaluation time) in check
+max_depth: 12              # tighter than Koza's 17: evolved tunnel programs bloat
+max_nodes: 100             # keeps bloat (and evaluation time) in check
 mutation_depth: 4
 parsimony: lexicographic
 trials: 3                  # trials per evaluation, shared by the whole generation

@@ -15,6 +15,7 @@ physics:
   message_types: 2      # SendMessage/GetMessage type argument decodes over this many
   sensor_range: 2       # cells along a face that sensors, messages and gradients reach
   gradient_decay: 0.1   # strength lost per hop; a source emits 1.0
+  gradient_range: 5     # a gradient hop reaches modules up to 5 cells away (each axis)
 task:
   kind: tunnel
   size: [40, 10, 2]

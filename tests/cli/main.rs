@@ -1,6 +1,8 @@
 //! End-to-end tests of the `telecube` binary: real processes, real files from `params/`.
 
+mod evolve;
 mod program;
+mod world;
 
 use std::path::PathBuf;
 use std::process::{Command, Output, Stdio};

@@ -43,11 +43,14 @@ pub struct Physics {
     pub sensor_range: i32,
     /// Gradient strength lost per hop (a source emits 1.0).
     pub gradient_decay: f64,
+    /// How far a gradient hop reaches (Chebyshev distance, cells); the
+    /// neighbourhood HandleGradient looks in.
+    pub gradient_range: i32,
 }
 
 impl Default for Physics {
     fn default() -> Self {
-        Physics { registers: 4, message_types: 2, sensor_range: 2, gradient_decay: 0.1 }
+        Physics { registers: 4, message_types: 2, sensor_range: 2, gradient_decay: 0.1, gradient_range: 2 }
     }
 }
 
@@ -344,7 +347,7 @@ impl<S: Surroundings> ModuleContext for Controller<'_, S> {
         // order the neighbourhood is visited in never matters.
         let mut best: [Option<(f64, u32, [i32; 3])>; 2] = [None, None];
         let world = self.world;
-        world.for_each_module_near(here, self.physics.sensor_range, &mut |m, at| {
+        world.for_each_module_near(here, self.physics.gradient_range, &mut |m, at| {
             if m == self.id {
                 return;
             }

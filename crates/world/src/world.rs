@@ -40,6 +40,7 @@ pub struct World {
     /// Reused each tick by the arbitration.
     claims: Vec<(Cell, u32)>,
     refused: Vec<bool>,
+    falling: Vec<u32>,
 }
 
 /// What happened in one tick.
@@ -59,7 +60,7 @@ pub struct TickReport {
 pub enum WorldError {
     #[error("cell {0:?} is outside the world or already occupied")]
     Occupied(Cell),
-    #[error("physics needs at least one register and one message type, and a sensor range of 1 to 8")]
+    #[error("physics needs at least one register, 1 to 255 message types, a sensor range of 1 to 8, a gradient range of 1 to 64 and a finite decay")]
     BadPhysics,
     #[error("world size must be at least 1 in every dimension and at most 2^30 cells, got {0:?}")]
     BadSize([i32; 3]),
@@ -136,6 +137,8 @@ impl World {
             || physics.message_types == 0
             || physics.message_types > 255
             || !(1..=8).contains(&physics.sensor_range)
+            || !(1..=64).contains(&physics.gradient_range)
+            || !physics.gradient_decay.is_finite()
         {
             return Err(WorldError::BadPhysics);
         }
@@ -154,6 +157,7 @@ impl World {
             cells: Vec::new(),
             claims: Vec::new(),
             refused: Vec::new(),
+            falling: Vec::new(),
         })
     }
 
@@ -391,7 +395,7 @@ impl World {
             return; // No gradient anywhere: nothing to spread (the common case).
         }
         let decay = self.physics.gradient_decay;
-        let r = self.physics.sensor_range;
+        let r = self.physics.gradient_range;
         self.small_swarm_cells();
         for (id, m) in self.modules.iter().enumerate() {
             let mut level = [0.0f64; 2];
@@ -414,11 +418,12 @@ impl World {
 
     /// Phase 7: every free object with an empty cell below falls one cell, lowest first.
     fn apply_gravity(&mut self) -> u32 {
-        let mut order: Vec<u32> =
-            (0..self.objects.len() as u32).filter(|&o| !self.objects[o as usize].embedded).collect();
+        let mut order = std::mem::take(&mut self.falling);
+        order.clear();
+        order.extend((0..self.objects.len() as u32).filter(|&o| !self.objects[o as usize].embedded));
         order.sort_by_key(|&o| (self.objects[o as usize].cell[2], o));
         let mut falls = 0;
-        for o in order {
+        for &o in &order {
             let c = self.objects[o as usize].cell;
             let below = step(c, Dir::NZ, 1);
             if self.lattice.contains(below) && self.lattice.get(below) == Occupant::Empty {
@@ -428,6 +433,7 @@ impl World {
                 falls += 1;
             }
         }
+        self.falling = order;
         falls
     }
 

@@ -7,15 +7,17 @@ use indicatif::{ProgressBar, ProgressStyle};
 use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::process::ExitCode;
+use telecube_program::{Interpreter, ParseLimits, PrimitiveSet};
+use telecube_world::{Snapshot, TaskSpec};
 
 #[derive(clap::Args)]
 pub struct Args {
-    /// Task YAML file.
+    /// Task YAML file (default: the built-in tunnel, params/tasks/tunnel.yaml).
     #[arg(long, value_name = "FILE")]
-    task: PathBuf,
-    /// Primitive-set YAML file.
+    task: Option<PathBuf>,
+    /// Primitive-set YAML file (default: the built-in params/primitives/tunnel-gradient.yaml).
     #[arg(long, value_name = "FILE")]
-    primitives: PathBuf,
+    primitives: Option<PathBuf>,
     /// GP settings YAML file (default: built-in settings).
     #[arg(long, value_name = "FILE")]
     gp: Option<PathBuf>,
@@ -28,9 +30,12 @@ pub struct Args {
     trials: Option<u32>,
     #[arg(long, default_value_t = 1)]
     seed: u64,
-    /// Output directory (checkpoint, statistics, winner, plot).
-    #[arg(long, value_name = "DIR")]
+    /// Output directory (checkpoint, statistics, winner, plot, animation).
+    #[arg(long, value_name = "DIR", default_value = "out/evolve")]
     out: PathBuf,
+    /// Skip the animated GIF of the winner.
+    #[arg(long)]
+    no_gif: bool,
     /// Continue the run whose checkpoint is in --out.
     #[arg(long)]
     resume: bool,
@@ -54,23 +59,59 @@ pub fn run(a: Args) -> Result<ExitCode> {
         gp.trials = a.trials;
     }
     gp.validate()?;
-    let setup = RunSetup {
-        dir: a.out.clone(),
-        task: super::run::task(&a.task)?,
-        set: crate::input::primitive_set(Some(&a.primitives))?,
-        gp,
-        seed: a.seed,
-        task_file: a.task.display().to_string(),
-        primitives_file: a.primitives.display().to_string(),
+    let (task, task_file) = match &a.task {
+        Some(p) => (super::run::task(p)?, p.display().to_string()),
+        None => (TaskSpec::from_yaml(BUILTIN_TASK)?, "<built-in params/tasks/tunnel.yaml>".to_string()),
     };
+    let (set, primitives_file) = match &a.primitives {
+        Some(p) => (crate::input::primitive_set(Some(p))?, p.display().to_string()),
+        None => (
+            PrimitiveSet::from_yaml(BUILTIN_SET)?,
+            "<built-in params/primitives/tunnel-gradient.yaml>".into(),
+        ),
+    };
+    let setup = RunSetup { dir: a.out.clone(), task, set, gp, seed: a.seed, task_file, primitives_file };
+    eprintln!(
+        "evolving for task \"{}\" with primitives \"{}\": {} generations x {} programs, seed {}",
+        setup.task.name, setup.set.name, setup.gp.generations, setup.gp.population, setup.seed
+    );
     let outcome = evolve(&setup, a.resume)?;
+    if !a.no_gif {
+        animate_winner(&setup, &outcome.program)?;
+    }
     println!("winner: {}", outcome.program);
     println!(
         "cost {:.3} on the last generation's trials, {:.3} on {} validation trials",
         outcome.cost, outcome.validation, setup.gp.validation_trials
     );
-    println!("files: {}/best.sexp, stats.csv, stats.jsonl, fitness.png, checkpoint.json", a.out.display());
+    let gif = if a.no_gif { "" } else { ", winner.gif" };
+    println!(
+        "files: {}/best.sexp, stats.csv, stats.jsonl, fitness.png{gif}, checkpoint.json",
+        a.out.display()
+    );
     Ok(ExitCode::SUCCESS)
+}
+
+static BUILTIN_TASK: &str = include_str!("../../../../params/tasks/tunnel.yaml");
+static BUILTIN_SET: &str = include_str!("../../../../params/primitives/tunnel-gradient.yaml");
+
+/// Draws the winner's first validation trial as winner.gif.
+fn animate_winner(setup: &RunSetup, program: &str) -> Result<()> {
+    let program =
+        telecube_program::parse(program, &setup.set, ParseLimits { max_depth: 64, max_nodes: 100_000 })
+            .map_err(|e| anyhow::anyhow!("{e}"))?;
+    let mut frames = Vec::new();
+    let every = (setup.task.ticks / 75).max(1) as u64;
+    let mut interp = Interpreter::new(setup.gp.budget);
+    setup.task.run_trial(&program, 0, setup.run().validation_seed(), &mut interp, |trial, _| {
+        if trial.world.tick % every == 0 || trial.world.tick == setup.task.ticks as u64 {
+            let mut snap = Snapshot::of(&trial.world);
+            snap.cost = Some(trial.goal.cost(&trial.world));
+            frames.push(snap);
+        }
+    })?;
+    telecube_render::world::gif(&setup.dir.join("winner.gif"), &frames, "winner  ", 900, 80)?;
+    Ok(())
 }
 
 /// Runs (or resumes) to the end, showing progress; returns the validated winner.

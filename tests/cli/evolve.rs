@@ -1,0 +1,209 @@
+//! `evolve`, `experiment`, `analyse` and `simplify` as real processes: a run
+//! killed at any moment and resumed ends exactly like an uninterrupted one.
+
+use super::world::tempdir;
+use super::{stderr, stdout, telecube};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+const SMALL: [&str; 8] = ["--generations", "40", "--population", "40", "--trials", "2", "--seed", "9"];
+
+/// The timing-free columns of stats.csv (generation, best, mean, median, worst, sizes, diversity).
+fn costs(dir: &std::path::Path) -> Vec<String> {
+    std::fs::read_to_string(dir.join("stats.csv"))
+        .unwrap()
+        .lines()
+        .map(|l| l.split(',').take(9).collect::<Vec<_>>().join(","))
+        .collect()
+}
+
+fn evolve_args(out: &std::path::Path) -> Vec<String> {
+    let mut v: Vec<String> =
+        ["evolve", "--no-gif", "--out", out.to_str().unwrap()].iter().map(|s| s.to_string()).collect();
+    v.extend(SMALL.iter().map(|s| s.to_string()));
+    v
+}
+
+#[test]
+fn a_killed_run_resumes_to_exactly_the_same_result() {
+    let dir = tempdir("resume");
+    let (whole, killed) = (dir.join("whole"), dir.join("killed"));
+    let args: Vec<String> = evolve_args(&whole);
+    let o = telecube(&args.iter().map(|s| s.as_str()).collect::<Vec<_>>(), "");
+    assert!(o.status.success(), "{}", stderr(&o));
+
+    // Start the same run, kill -9 it once a few generations are checkpointed.
+    let args = evolve_args(&killed);
+    let mut child = Command::new(env!("CARGO_BIN_EXE_telecube"))
+        .args(&args)
+        .current_dir(super::root())
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let deadline = Instant::now() + Duration::from_secs(120);
+    loop {
+        let gens = std::fs::read_to_string(killed.join("stats.csv")).map(|s| s.lines().count()).unwrap_or(0);
+        if gens >= 5 || Instant::now() > deadline {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+    // Header plus finished generations: the kill must land mid-run.
+    let done = std::fs::read_to_string(killed.join("stats.csv")).map(|s| s.lines().count()).unwrap_or(0);
+    assert!((5..41).contains(&done), "killed after {} generations: not mid-run", done.saturating_sub(1));
+
+    let mut resume = evolve_args(&killed);
+    resume.push("--resume".into());
+    let o = telecube(&resume.iter().map(|s| s.as_str()).collect::<Vec<_>>(), "");
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(costs(&killed), costs(&whole));
+    assert_eq!(
+        std::fs::read_to_string(killed.join("best.sexp")).unwrap(),
+        std::fs::read_to_string(whole.join("best.sexp")).unwrap()
+    );
+}
+
+#[test]
+fn evolve_refuses_to_overwrite_a_run_and_writes_its_files() {
+    let dir = tempdir("files");
+    let out = dir.join("run");
+    let args = evolve_args(&out);
+    let args: Vec<&str> = args.iter().map(|s| s.as_str()).collect();
+    let o = telecube(&args, "");
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stdout(&o).contains("winner: "));
+    for f in [
+        "run.json",
+        "checkpoint.json",
+        "stats.csv",
+        "stats.jsonl",
+        "best.sexp",
+        "outcome.json",
+        "fitness.png",
+        "fitness.svg",
+    ] {
+        assert!(out.join(f).exists(), "{f} missing");
+    }
+    assert_eq!(costs(&out).len(), 41, "header and 40 generations");
+    // best.sexp is a valid program for its primitive set.
+    let o = telecube(
+        &[
+            "check",
+            "--primitives",
+            "params/primitives/tunnel-gradient.yaml",
+            out.join("best.sexp").to_str().unwrap(),
+        ],
+        "",
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = telecube(&args, "");
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("--resume"), "{}", stderr(&o));
+}
+
+#[test]
+fn an_experiment_writes_plot_and_table_and_analyse_and_simplify_read_it() {
+    let dir = tempdir("experiment");
+    let out = dir.join("fig4");
+    let o = telecube(
+        &[
+            "experiment",
+            "params/experiments/fig4-tunnel.yaml",
+            "--runs",
+            "2",
+            "--generations",
+            "4",
+            "--population",
+            "20",
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        "",
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let md = std::fs::read_to_string(out.join("summary.md")).unwrap();
+    for cond in ["no communication", "messaging", "positive gradients"] {
+        assert!(md.contains(&format!("| {cond} |")), "{md}");
+    }
+    assert!(md.contains("Mann-Whitney"));
+    assert_eq!(&std::fs::read(out.join("fig4-tunnel.png")).unwrap()[1..4], b"PNG");
+    assert!(std::fs::read_to_string(out.join("fig4-tunnel.svg")).unwrap().contains("<svg"));
+    assert_eq!(std::fs::read_to_string(out.join("curves.csv")).unwrap().lines().count(), 1 + 3 * 4);
+
+    let o = telecube(&["analyse", out.join("positive-gradients").to_str().unwrap()], "");
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stdout(&o).contains("primitive set \"tunnel-gradient\": 2 winners"), "{}", stdout(&o));
+
+    let best = out.join("positive-gradients/run-00/best.sexp");
+    let o = telecube(
+        &[
+            "simplify",
+            best.to_str().unwrap(),
+            "--task",
+            "params/tasks/tunnel.yaml",
+            "--primitives",
+            "params/primitives/tunnel-gradient.yaml",
+            "--trials",
+            "2",
+        ],
+        "",
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let last = stdout(&o).lines().last().unwrap().to_string();
+    // "cost A -> B": simplification never changes the cost.
+    let costs: Vec<&str> =
+        last.split("cost ").nth(1).unwrap().split(" on ").next().unwrap().split(" -> ").collect();
+    assert_eq!(costs[0], costs[1], "{last}");
+}
+
+#[test]
+fn promote_writes_a_macro_into_a_primitive_set() {
+    let dir = tempdir("promote");
+    let runs = dir.join("runs");
+    for (i, prog) in
+        ["(If (HandleGradient) 1.0 (Move (RandDir)))", "(ProgN (SetReg 0.0 1.0) (Move (RandDir)))"]
+            .iter()
+            .enumerate()
+    {
+        let run = runs.join(format!("run-{i}"));
+        std::fs::create_dir_all(&run).unwrap();
+        // A finished run as evolve writes it, minus the files analyse does not read.
+        let info = serde_json::json!({
+            "task_file": "t", "primitives_file": "p", "seed": 1,
+            "task": serde_yaml_ng::from_str::<serde_json::Value>(&std::fs::read_to_string(super::root().join("params/tasks/tunnel.yaml")).unwrap()).unwrap(),
+            "gp": serde_yaml_ng::from_str::<serde_json::Value>(&std::fs::read_to_string(super::root().join("params/gp/default.yaml")).unwrap()).unwrap(),
+            "primitives": serde_yaml_ng::from_str::<serde_json::Value>(&std::fs::read_to_string(super::root().join("params/primitives/tunnel-gradient.yaml")).unwrap()).unwrap(),
+        });
+        std::fs::write(run.join("run.json"), info.to_string()).unwrap();
+        std::fs::write(
+            run.join("outcome.json"),
+            serde_json::json!({"program": prog, "cost": 1.0, "validation": 1.0, "generations": 1})
+                .to_string(),
+        )
+        .unwrap();
+    }
+    let set = dir.join("with-macro.yaml");
+    let o = telecube(
+        &[
+            "analyse",
+            runs.to_str().unwrap(),
+            "--min-size",
+            "2",
+            "--promote",
+            "1",
+            "--name",
+            "Wander",
+            "--out",
+            set.to_str().unwrap(),
+        ],
+        "",
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = telecube(&["check", "--primitives", set.to_str().unwrap(), "-"], "(If (Wander) 0.0 (Move 0.2))");
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = telecube(&["primitives", "--set", set.to_str().unwrap()], "");
+    assert!(stdout(&o).contains("Wander") && stdout(&o).contains("(Move (RandDir))"), "{}", stdout(&o));
+}

@@ -1,0 +1,110 @@
+//! `run` and `render` on the shipped tasks and reference programs.
+
+use super::{root, stderr, stdout, telecube};
+
+fn mean_cost(task: &str, program: &str) -> f64 {
+    let o = telecube(&["run", "--task", task, "--program", program, "--trials", "8", "--json"], "");
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_str(stdout(&o).trim()).unwrap();
+    v["mean"].as_f64().unwrap()
+}
+
+#[test]
+fn reference_programs_beat_doing_nothing() {
+    for (task, program) in [
+        ("params/tasks/tunnel.yaml", "params/programs/tunnel-gradient.sexp"),
+        ("params/tasks/filter.yaml", "params/programs/filter-shouldpass.sexp"),
+        ("params/tasks/sort.yaml", "params/programs/sort-push.sexp"),
+    ] {
+        let ours = mean_cost(task, program);
+        let idle = mean_cost(task, "params/programs/nothing.sexp");
+        assert!(ours < 0.8 * idle, "{program}: {ours} vs {idle}");
+    }
+}
+
+#[test]
+fn run_prints_each_trial_and_the_mean() {
+    let o = telecube(
+        &[
+            "run",
+            "--task",
+            "params/tasks/tunnel.yaml",
+            "--program",
+            "params/programs/nothing.sexp",
+            "--trials",
+            "3",
+        ],
+        "",
+    );
+    let out = stdout(&o);
+    assert_eq!(out.lines().filter(|l| l.starts_with("trial ")).count(), 3, "{out}");
+    assert!(out.contains("mean cost"), "{out}");
+}
+
+#[test]
+fn a_trace_renders_to_png_gif_and_frames() {
+    let dir = tempdir("render");
+    let trace = dir.join("t.jsonl");
+    let o = telecube(
+        &[
+            "run",
+            "--task",
+            "params/tasks/filter.yaml",
+            "--program",
+            "params/programs/filter-shouldpass.sexp",
+            "--trials",
+            "1",
+            "--ticks",
+            "12",
+            "--trace",
+            trace.to_str().unwrap(),
+        ],
+        "",
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let lines = std::fs::read_to_string(&trace).unwrap().lines().count();
+    assert_eq!(lines, 13, "tick 0 and 12 ticks");
+    let png = dir.join("t.png");
+    let gif = dir.join("t.gif");
+    let frames = dir.join("frames");
+    for args in [
+        vec!["render", trace.to_str().unwrap(), "--out", png.to_str().unwrap()],
+        vec![
+            "render",
+            trace.to_str().unwrap(),
+            "--out",
+            gif.to_str().unwrap(),
+            "--frames",
+            frames.to_str().unwrap(),
+        ],
+    ] {
+        let o = telecube(&args, "");
+        assert!(o.status.success(), "{}", stderr(&o));
+    }
+    assert_eq!(&std::fs::read(&png).unwrap()[1..4], b"PNG");
+    assert_eq!(&std::fs::read(&gif).unwrap()[..3], b"GIF");
+    assert_eq!(std::fs::read_dir(&frames).unwrap().count(), 13);
+}
+
+#[test]
+fn bad_task_files_are_refused_with_their_name() {
+    let dir = tempdir("badtask");
+    let bad = dir.join("bad.yaml");
+    std::fs::write(
+        &bad,
+        "name: x\nticks: 5\ntrials: 1\ntask: {kind: tunnel, size: [4, 4, 1], block: [5, 1, 1]}\n",
+    )
+    .unwrap();
+    let o =
+        telecube(&["run", "--task", bad.to_str().unwrap(), "--program", "params/programs/nothing.sexp"], "");
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("bad.yaml") && stderr(&o).contains("block must fit"), "{}", stderr(&o));
+}
+
+/// A fresh directory under the target dir for one test.
+pub fn tempdir(name: &str) -> std::path::PathBuf {
+    let d = root().join("target").join("test-tmp").join(format!("{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
