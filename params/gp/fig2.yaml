@@ -1,6 +1,6 @@
 # GP settings of our Figure 2 reproduction (filtering membrane, with and without
-# ReadSensorShouldPass). Membrane trials are 128 modules x 60 ticks, 14 times
-# the tunnel's work, hence the smaller population.
+# ReadSensorShouldPass). A membrane trial is 128 modules x 60 ticks, six times a
+# tunnel trial; 2 x 10 runs of these settings take about 4 minutes on 2 cores.
 population: 200
 generations: 80
 tournament: 4

@@ -13,7 +13,7 @@ trials: 4           # trials per fitness evaluation (seeds derive from the evalu
 physics:
   registers: 4          # per-module memory, zero at start
   message_types: 2      # SendMessage/GetMessage type argument decodes over this many
-  sensor_range: 2       # cells along a face that sensors, messages and gradients reach
+  sensor_range: 2       # cells along a face that sensors and messages reach
   gradient_decay: 0.1   # strength lost per hop; a source emits 1.0
   gradient_range: 5     # a gradient hop reaches modules up to 5 cells away (each axis)
 task:

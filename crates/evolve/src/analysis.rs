@@ -154,8 +154,11 @@ fn rebuild(p: &Program, i: usize, visited: &[bool], used: bool, out: &mut Vec<No
     if n.op != Op::Const && constant(p, i) {
         let sub = Program::from_nodes(p.subtree(i).to_vec(), Vec::new()).expect("subtree is well formed");
         let v = Interpreter::default().run(&sub, &mut LoneModule::new(vec![0.0], [0, 0, 0], 0)).value;
-        push_constant(out, v);
-        return;
+        // Only finite values can be written back as program text.
+        if v.is_finite() {
+            push_constant(out, v);
+            return;
+        }
     }
     let kids: Vec<usize> = p.children(i).collect();
     let sequence = |out: &mut Vec<Node>, items: &[usize], last_used: bool| {

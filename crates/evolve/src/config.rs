@@ -88,8 +88,11 @@ impl GpConfig {
 
     pub fn validate(&self) -> Result<(), ConfigError> {
         let bad = |m: String| Err(ConfigError::Invalid(m));
-        if self.population < 2 {
-            return bad("population must be at least 2".into());
+        if self.population < 2 || self.population > 1_000_000 {
+            return bad("population must be between 2 and 1,000,000".into());
+        }
+        if self.generations < 1 {
+            return bad("generations must be at least 1".into());
         }
         if self.tournament < 1 || self.tournament > self.population {
             return bad(format!("tournament must be between 1 and the population ({})", self.population));

@@ -44,6 +44,9 @@ pub struct Checkpoint {
     pub seed: u64,
     pub task: String,
     pub primitives: String,
+    /// Everything the run's result depends on but the generation count (which a
+    /// resumed run may extend): task, GP settings and primitive set, as JSON.
+    pub settings: String,
     pub generation: u32,
     pub population: Vec<String>,
     pub history: Vec<GenerationStats>,
@@ -61,7 +64,7 @@ pub enum RunError {
     BadProgram { index: usize, message: String },
 }
 
-const CHECKPOINT_FORMAT: u32 = 1;
+const CHECKPOINT_FORMAT: u32 = 2;
 
 impl Run<'_> {
     fn trials(&self) -> TaskSpec {
@@ -137,9 +140,9 @@ impl Run<'_> {
         };
         state.best = Some((state.population[best].clone(), costs[best]));
         state.history.push(stats.clone());
-        if g + 1 < self.config.generations {
-            state.population = self.breed(&state.population, &costs, &sizes, g);
-        }
+        // Breeding even after the last generation keeps a finished run extendable:
+        // resuming it with more generations continues exactly as a longer run would.
+        state.population = self.breed(&state.population, &costs, &sizes, g);
         state.generation = g + 1;
         Ok(stats)
     }
@@ -196,12 +199,20 @@ impl Run<'_> {
         Ok(task.evaluate(program, seed, &mut Interpreter::new(self.config.budget))?.mean)
     }
 
+    /// The run's settings but the generation count, as compared on resume.
+    fn settings(&self) -> String {
+        let mut gp = self.config.clone();
+        gp.generations = 0;
+        serde_json::json!({ "task": self.task, "gp": gp, "primitives": self.set.to_file() }).to_string()
+    }
+
     pub fn checkpoint(&self, state: &State) -> Checkpoint {
         Checkpoint {
             format: CHECKPOINT_FORMAT,
             seed: self.seed,
             task: self.task.name.clone(),
             primitives: self.set.name.clone(),
+            settings: self.settings(),
             generation: state.generation,
             population: state.population.iter().map(|p| p.to_string()).collect(),
             history: state.history.clone(),
@@ -218,6 +229,19 @@ impl Run<'_> {
             return Err(RunError::Mismatch(format!(
                 "it is seed {} / task \"{}\" / primitives \"{}\", this run is seed {} / \"{}\" / \"{}\"",
                 cp.seed, cp.task, cp.primitives, self.seed, self.task.name, self.set.name
+            )));
+        }
+        if cp.settings != self.settings() {
+            return Err(RunError::Mismatch(
+                "the task, GP settings or primitive set changed since it was written (only --generations may change)"
+                    .into(),
+            ));
+        }
+        if cp.population.len() != self.config.population {
+            return Err(RunError::Mismatch(format!(
+                "it holds {} programs, the population is {}",
+                cp.population.len(),
+                self.config.population
             )));
         }
         let limits = ParseLimits { max_depth: 64, max_nodes: self.config.max_nodes.max(10_000) };

@@ -53,10 +53,14 @@ impl ExperimentSpec {
         if e.runs == 0 || e.conditions.is_empty() {
             return Err(format!("experiment \"{}\" needs at least one run and one condition", e.name));
         }
-        let mut names: Vec<&str> = e.conditions.iter().map(|c| c.name.as_str()).collect();
-        names.sort();
-        if names.windows(2).any(|w| w[0] == w[1]) {
-            return Err(format!("experiment \"{}\": condition names must differ", e.name));
+        // Conditions write to directories named after them: the names must differ there too.
+        let mut slugs: Vec<String> = e.conditions.iter().map(|c| Self::slug(&c.name)).collect();
+        slugs.sort();
+        if slugs.iter().any(|s| s.is_empty()) || slugs.windows(2).any(|w| w[0] == w[1]) {
+            return Err(format!(
+                "experiment \"{}\": condition names must differ in their letters and digits (they name directories)",
+                e.name
+            ));
         }
         Ok(e)
     }
@@ -90,6 +94,8 @@ mod tests {
             (0..2).flat_map(|c| (0..2).map(move |r| (c, r))).map(|(c, r)| e.run_seed(c, r)).collect();
         assert_eq!(seeds.len(), 4);
         assert_eq!(ExperimentSpec::slug("No communication!"), "no-communication");
+        let clash = "name: e\ntask: t\nruns: 1\nseed: 1\nconditions: [{name: a b, primitives: p}, {name: a-b, primitives: p}]\n";
+        assert!(ExperimentSpec::from_yaml(clash).unwrap_err().contains("must differ"));
     }
     use std::collections::HashSet;
 }

@@ -52,12 +52,12 @@ impl<'a> Operators<'a> {
         for i in 0..n {
             let depth = lo + i % (hi - lo + 1);
             let method = if (i / (hi - lo + 1)) % 2 == 0 { Method::Grow } else { Method::Full };
-            let mut p = self.generator.tree(rng, depth, method);
+            let mut p = self.generator.tree_capped(rng, depth, method, self.config.max_nodes);
             for _ in 0..TRIES {
                 if self.fits(&p) && !seen.contains(&p.to_string()) {
                     break;
                 }
-                p = self.generator.tree(rng, depth, Method::Grow);
+                p = self.generator.tree_capped(rng, depth, Method::Grow, self.config.max_nodes);
             }
             if !self.fits(&p) {
                 p = self.generator.tree(rng, 1, Method::Grow);
@@ -111,7 +111,12 @@ impl<'a> Operators<'a> {
     /// Subtree mutation: a random subtree is replaced by a freshly grown one.
     pub fn subtree_mutation<R: Rng>(&self, rng: &mut R, a: &Program) -> Program {
         for _ in 0..TRIES {
-            let graft = self.generator.tree(rng, self.config.mutation_depth, Method::Grow);
+            let graft = self.generator.tree_capped(
+                rng,
+                self.config.mutation_depth,
+                Method::Grow,
+                self.config.max_nodes,
+            );
             let child = a.splice(self.point(rng, a), &graft, 0);
             if self.fits(&child) {
                 return child;

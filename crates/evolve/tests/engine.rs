@@ -62,6 +62,32 @@ fn resuming_from_a_checkpoint_gives_the_same_run() {
 }
 
 #[test]
+fn a_finished_run_extended_with_more_generations_equals_a_longer_run() {
+    let (task, set, config) = fixture();
+    let longer = GpConfig { generations: 8, ..config.clone() };
+    let short = Run { task: &task, set: &set, config: &config, seed: 5 };
+    let long = Run { task: &task, set: &set, config: &longer, seed: 5 };
+    let mut straight = long.initial();
+    long.run_to_end(&mut straight, |_, _| {}).unwrap();
+    let mut first = short.initial();
+    short.run_to_end(&mut first, |_, _| {}).unwrap();
+    let mut extended = long.restore(&short.checkpoint(&first)).unwrap();
+    long.run_to_end(&mut extended, |_, _| {}).unwrap();
+    assert_eq!(costs(&extended.history), costs(&straight.history));
+    assert_eq!(extended.best, straight.best);
+}
+
+#[test]
+fn a_checkpoint_of_other_settings_is_refused() {
+    let (task, set, config) = fixture();
+    let run = Run { task: &task, set: &set, config: &config, seed: 42 };
+    let cp = run.checkpoint(&run.initial());
+    let other_config = GpConfig { tournament: 7, ..config.clone() };
+    let other = Run { task: &task, set: &set, config: &other_config, seed: 42 };
+    assert!(other.restore(&cp).unwrap_err().to_string().contains("changed"));
+}
+
+#[test]
 fn evolution_improves_on_the_initial_population() {
     let (task, set, mut config) = fixture();
     config.generations = 8;

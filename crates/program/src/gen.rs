@@ -58,9 +58,22 @@ impl Generator {
 
     /// A random tree of at most `max_depth` levels (at least 1).
     pub fn tree<R: Rng + ?Sized>(&self, rng: &mut R, max_depth: usize, method: Method) -> Program {
+        self.tree_capped(rng, max_depth, method, usize::MAX)
+    }
+
+    /// Like [`Generator::tree`], but once `max_nodes` nodes exist every further
+    /// choice is a leaf, so wide sets and deep limits cannot explode (the result
+    /// can still exceed `max_nodes` by the leaves that close open branches).
+    pub fn tree_capped<R: Rng + ?Sized>(
+        &self,
+        rng: &mut R,
+        max_depth: usize,
+        method: Method,
+        max_nodes: usize,
+    ) -> Program {
         let mut nodes = Vec::new();
         let mut names: Vec<Arc<str>> = Vec::new();
-        self.grow(rng, max_depth.max(1), method, &mut nodes, &mut names);
+        self.grow(rng, max_depth.max(1), method, max_nodes, &mut nodes, &mut names);
         Program::from_nodes(nodes, names).expect("generated trees are well formed")
     }
 
@@ -69,12 +82,14 @@ impl Generator {
         rng: &mut R,
         depth: usize,
         method: Method,
+        cap: usize,
         nodes: &mut Vec<Node>,
         names: &mut Vec<Arc<str>>,
     ) {
         let n_f = self.functions.len();
         let n_t = self.terminals.len();
         let pick_function = depth > 1
+            && nodes.len() < cap
             && n_f > 0
             && (n_t == 0 || method == Method::Full || rng.random_range(0..n_f + n_t) < n_f);
         if pick_function {
@@ -87,7 +102,7 @@ impl Generator {
             };
             nodes.push(Node::prim(op, arity));
             for _ in 0..arity {
-                self.grow(rng, depth - 1, method, nodes, names);
+                self.grow(rng, depth - 1, method, cap, nodes, names);
             }
             return;
         }

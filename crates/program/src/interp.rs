@@ -5,8 +5,10 @@
 //! touching them. Nothing is allocated per evaluation. Arguments are evaluated
 //! left to right, and side effects happen in exactly that order.
 //!
-//! A per-tick budget bounds the nodes evaluated: once it is spent, every node
-//! still to be evaluated yields 0.0 without side effects, and the outcome says so.
+//! A per-tick budget bounds the nodes evaluated: once it is spent, nodes not yet
+//! started yield 0.0, no further action (move, message, register write, ...)
+//! happens, and the outcome says so. Nodes already started finish their pure
+//! computation on those 0.0 arguments (so `(Not x)` with x skipped gives 1.0).
 
 use crate::decode::{boolean, direction, index, truth, Dir};
 use crate::primitive::Op;

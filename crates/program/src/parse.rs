@@ -183,13 +183,10 @@ impl Parser<'_, '_> {
     }
 
     /// Pushes a macro node and its inline body.
-    fn push_macro(&mut self, index: usize, pos: Pos, depth: usize) -> Result<(), Fatal> {
+    /// A macro counts as a leaf for the depth limit (as in [`Program::depth`]); its
+    /// body's own nesting is bounded when the macro is defined.
+    fn push_macro(&mut self, index: usize, pos: Pos) -> Result<(), Fatal> {
         let def = &self.set.macros()[index];
-        let body_depth = def.body.depth();
-        if depth + body_depth > self.limits.max_depth {
-            let limit = self.limits.max_depth;
-            return Err(self.fatal(pos, ParseErrorKind::TooDeep { limit }));
-        }
         if self.nodes.len() + def.body.len() + 1 > self.limits.max_nodes {
             let limit = self.limits.max_nodes;
             return Err(self.fatal(pos, ParseErrorKind::TooLarge { limit }));
@@ -239,7 +236,7 @@ impl Parser<'_, '_> {
                     return Ok(());
                 }
                 match self.resolve(text, pos) {
-                    Some(Resolved::Macro(i)) => self.push_macro(i, pos, depth)?,
+                    Some(Resolved::Macro(i)) => self.push_macro(i, pos)?,
                     Some(Resolved::Op(op)) => {
                         let info = op.info().expect("registered");
                         if info.min_arity > 0 {
@@ -265,7 +262,7 @@ impl Parser<'_, '_> {
                 let resolved = self.resolve(head, head_pos);
                 let index = match resolved {
                     Some(Resolved::Macro(i)) => {
-                        self.push_macro(i, head_pos, depth)?;
+                        self.push_macro(i, head_pos)?;
                         None
                     }
                     Some(Resolved::Op(op)) => Some(self.push(Node::prim(op, 0), head_pos)?),

@@ -21,6 +21,10 @@ use crate::primitive::{Op, PRIMITIVES};
 use crate::tree::Program;
 use serde::{Deserialize, Serialize};
 
+/// The deepest a macro body may nest, macros it uses included. A program's real
+/// nesting is then at most its parse limit plus this.
+pub const MACRO_MAX_DEPTH: usize = 64;
+
 /// The paper's numeric constants.
 pub const PAPER_CONSTANTS: [f64; 7] = [0.0, 0.1, 0.2, 0.4, 0.6, 0.8, 1.0];
 
@@ -57,6 +61,12 @@ pub enum PrimitiveSetError {
     BadProgNArity(u8, u8),
     #[error("macro \"{0}\" is defined twice or shadows a primitive")]
     DuplicateMacro(String),
+    #[error("macro name \"{0}\" must be a letter followed by letters, digits or '_'")]
+    BadMacroName(String),
+    #[error(
+        "macro \"{name}\" nests {depth} deep with the macros it uses inlined; the limit is {MACRO_MAX_DEPTH}"
+    )]
+    MacroTooDeep { name: String, depth: usize },
     #[error("macro \"{name}\": {errors}")]
     MacroBody { name: String, errors: ParseErrors },
     #[error("the set allows nothing a program could be made of (no terminals: constants, zero-argument primitives or macros)")]
@@ -165,6 +175,12 @@ impl PrimitiveSet {
     /// Adds a macro. Its body may use any registered primitive and earlier macros:
     /// encapsulating primitives the set itself leaves out is the point of a macro.
     pub fn add_macro(&mut self, name: &str, description: &str, body: &str) -> Result<(), PrimitiveSetError> {
+        let mut chars = name.chars();
+        let identifier = chars.next().is_some_and(|c| c.is_ascii_alphabetic())
+            && chars.all(|c| c.is_ascii_alphanumeric() || c == '_');
+        if !identifier || name.eq_ignore_ascii_case("all") {
+            return Err(PrimitiveSetError::BadMacroName(name.to_string()));
+        }
         if self.macro_index(name).is_some() || Op::from_name(name).is_some() {
             return Err(PrimitiveSetError::DuplicateMacro(name.to_string()));
         }
@@ -172,6 +188,11 @@ impl PrimitiveSet {
         scope.macros = self.macros.clone();
         let body = parse(body, &scope, ParseLimits::default())
             .map_err(|errors| PrimitiveSetError::MacroBody { name: name.to_string(), errors })?;
+        // Bodies are inlined, so chains of macros could otherwise nest without bound.
+        let depth = body.nested_depth();
+        if depth > MACRO_MAX_DEPTH {
+            return Err(PrimitiveSetError::MacroTooDeep { name: name.to_string(), depth });
+        }
         self.macros.push(MacroDef { name: name.to_string(), description: description.to_string(), body });
         Ok(())
     }
@@ -243,6 +264,16 @@ mod tests {
             PrimitiveSet::from_yaml("name: t\nprimitives: [Move]\nmacros: [{name: M, body: \"(Move\"}]\n")
                 .unwrap_err();
         assert!(e.to_string().starts_with("macro \"M\": 1:1: unbalanced"), "{e}");
+        let e = PrimitiveSet::from_yaml(
+            "name: t\nprimitives: [Move]\nmacros: [{name: \"a b\", body: \"1.0\"}]\n",
+        )
+        .unwrap_err();
+        assert!(e.to_string().contains("must be a letter"), "{e}");
+        let deep = format!("{}1.0{}", "(Not ".repeat(40), ")".repeat(40));
+        let mut set = PrimitiveSet::full();
+        set.add_macro("A", "", &deep).unwrap();
+        let e = set.add_macro("B", "", &format!("{}(A){}", "(Not ".repeat(30), ")".repeat(30))).unwrap_err();
+        assert!(matches!(e, PrimitiveSetError::MacroTooDeep { .. }), "{e}");
         let e = PrimitiveSet::from_yaml("name: t\nprimitive: [Move]\n").unwrap_err();
         assert!(e.to_string().contains("unknown field"), "{e}");
     }

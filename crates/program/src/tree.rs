@@ -105,6 +105,11 @@ impl Program {
         subtree_depth(&self.nodes, 0)
     }
 
+    /// Depth with macro bodies counted: how deep evaluation really recurses.
+    pub fn nested_depth(&self) -> usize {
+        nested_depth(&self.nodes, 0)
+    }
+
     /// The subtree rooted at `i` as a slice.
     pub fn subtree(&self, i: usize) -> &[Node] {
         &self.nodes[i..i + self.nodes[i].len as usize]
@@ -234,6 +239,10 @@ fn subtree_depth(nodes: &[Node], i: usize) -> usize {
         return 1;
     }
     1 + children(nodes, i).map(|c| subtree_depth(nodes, c)).max().unwrap_or(0)
+}
+
+fn nested_depth(nodes: &[Node], i: usize) -> usize {
+    1 + children(nodes, i).map(|c| nested_depth(nodes, c)).max().unwrap_or(0)
 }
 
 /// Recomputes `len` for the subtree starting at `i`; returns the index after it.

@@ -9,6 +9,9 @@ use plotters::prelude::*;
 use std::path::Path;
 use telecube_world::trace::Snapshot;
 
+/// Largest picture side in pixels (GIF frames cannot exceed 65535).
+const MAX_PIXELS: u32 = 4096;
+
 /// Pixel geometry of the isometric projection for one world size.
 #[derive(Clone, Copy, Debug)]
 pub struct View {
@@ -23,9 +26,14 @@ impl View {
     /// A view that fits `size` into at most `max_width` pixels across.
     pub fn fit(size: [i32; 3], max_width: u32) -> View {
         let [sx, sy, sz] = size.map(|s| s.max(1) as f64);
-        let a = ((max_width as f64 - 40.0) / (sx + sy)).clamp(3.0, 40.0);
-        let width = ((sx + sy) * a + 40.0) as u32;
-        let height = ((sx + sy) * a * 0.5 + sz * a * 1.15 + 70.0) as u32;
+        let max_width = max_width.clamp(200, MAX_PIXELS) as f64;
+        // Cube size: fit the width, at most 40 px, and keep the height within bounds.
+        let a = ((max_width - 40.0) / (sx + sy))
+            .min(40.0)
+            .min((MAX_PIXELS as f64 - 70.0) / ((sx + sy) * 0.5 + sz * 1.15))
+            .max(0.05);
+        let width = (((sx + sy) * a + 40.0) as u32).min(MAX_PIXELS);
+        let height = (((sx + sy) * a * 0.5 + sz * a * 1.15 + 70.0) as u32).min(MAX_PIXELS);
         View { a, origin: (20.0 + sy * a, 50.0 + sz * a * 1.15), width, height }
     }
 
@@ -105,7 +113,7 @@ pub fn draw<DB: DrawingBackend>(
     bodies.extend(snap.walls.iter().map(|c| (*c, Body::Wall)));
     bodies.extend(snap.modules.iter().map(|m| (m.cell, Body::Module(m))));
     bodies.extend(snap.objects.iter().filter(|o| !o.embedded).map(|o| (o.cell, Body::Object(o.value))));
-    bodies.sort_by_key(|(c, _)| (c[0] + c[1] + c[2], c[2]));
+    bodies.sort_by_key(|(c, _)| (c[0] as i64 + c[1] as i64 + c[2] as i64, c[2]));
     let module_color = RGBColor(70, 120, 190);
     for (c, body) in &bodies {
         match body {

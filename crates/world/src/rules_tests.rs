@@ -207,3 +207,64 @@ fn the_swarm_counts_its_pieces() {
     let w = world([5, 1, 1], &[[0, 0, 0], [1, 0, 0], [3, 0, 0]]);
     assert_eq!(w.components(), 2);
 }
+
+#[test]
+fn should_pass_and_is_object_read_the_object_above() {
+    let mut w = world([3, 1, 3], &[[1, 0, 0]]);
+    w.add_object([1, 0, 1], 0.8, false).unwrap();
+    step(&mut w, "(ProgN (SetReg 0.0 (ReadSensorShouldPass 0.4)) (SetReg 0.3 (ReadSensorIsObject 0.4)))");
+    assert_eq!(w.registers_of(0)[..2], [1.0, 1.0]);
+    w.objects[0].value = 0.3;
+    step(&mut w, "(ProgN (SetReg 0.0 (ReadSensorShouldPass 0.4)) (SetReg 0.3 (ReadSensorIsObject 0.6)))");
+    assert_eq!(w.registers_of(0)[..2], [0.0, 0.0], "low value; nothing below");
+}
+
+#[test]
+fn drop_steps_out_from_under_an_object_minus_x_first() {
+    let mut w = world([3, 1, 3], &[[1, 0, 0]]);
+    w.add_object([1, 0, 1], 0.8, false).unwrap();
+    step(&mut w, "(SetReg 0.0 (Drop))");
+    assert_eq!(cells(&w), vec![[0, 0, 0]]);
+    assert_eq!(w.registers_of(0)[0], 1.0);
+    assert_eq!(w.objects[0].cell, [1, 0, 0], "the object fell into the vacated cell");
+}
+
+#[test]
+fn normalize_density_moves_toward_the_emptier_side() {
+    // Module 0 at x=2 has three modules at -X within range and none at +X.
+    let mut w = world([6, 2, 1], &[[2, 0, 0], [1, 0, 0], [0, 0, 0], [1, 1, 0]]);
+    step(&mut w, "(If (LT 1.5 (GetX)) (NormalizeDensity) 0.0)");
+    assert_eq!(cells(&w)[0], [3, 0, 0]);
+    // Balanced: no move.
+    let mut w = world([5, 1, 1], &[[2, 0, 0], [1, 0, 0], [3, 0, 0]]);
+    step(&mut w, "(If (LT (GetX) 2.5) (If (LT 1.5 (GetX)) (NormalizeDensity) 0.0) 0.0)");
+    assert_eq!(cells(&w)[0], [2, 0, 0]);
+}
+
+#[test]
+fn two_pushes_of_one_object_are_both_refused() {
+    let mut w = world([5, 3, 1], &[[1, 1, 0], [2, 0, 0]]);
+    w.add_object([2, 1, 0], 0.5, false).unwrap();
+    // Module 0 pushes the object +X (to (3,1)), module 1 pushes it +Y (to (2,2)):
+    // both claim the object's cell as their own target, so both are refused.
+    let r = step(&mut w, "(If (LT (GetX) 1.5) (Move 0.8) (Move 0.0))");
+    assert_eq!(r.conflicts, 2);
+    assert_eq!(cells(&w), vec![[1, 1, 0], [2, 0, 0]]);
+    assert_eq!(w.objects[0].cell, [2, 1, 0]);
+}
+
+#[test]
+fn task_costs_follow_their_definitions() {
+    use crate::{Goal, TaskSpec};
+    let path = format!("{}/../../params/tasks/filter.yaml", env!("CARGO_MANIFEST_DIR"));
+    let spec = TaskSpec::from_yaml(&std::fs::read_to_string(path).unwrap()).unwrap();
+    let accept = spec.trial(0, 3).unwrap();
+    let reject = spec.trial(1, 3).unwrap();
+    assert!(accept.world.objects[0].value > 0.5 && reject.world.objects[0].value < 0.5);
+    // At the start the object rests on top (z = 5): an accept trial is 4 cells from z < 2.
+    assert_eq!(accept.goal.cost(&accept.world), 4.0);
+    assert_eq!(reject.goal.cost(&reject.world), 0.0);
+    // Tunnel: the sum of Euclidean distances to the object.
+    let w = world([4, 1, 1], &[[0, 0, 0], [3, 0, 0]]);
+    assert_eq!(Goal::Gather { object: [0, -1, 0] }.cost(&w), 1.0 + 10f64.sqrt());
+}

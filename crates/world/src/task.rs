@@ -118,6 +118,10 @@ impl TaskSpec {
                 }
             }
             TaskKind::Filter(m) | TaskKind::Sort(m) => {
+                if [m.width, m.depth, m.layers, m.gap, m.headroom, m.hole_period].iter().any(|&v| v > 65_536)
+                {
+                    return bad("membrane sizes must be at most 65536");
+                }
                 if m.width < 2
                     || m.depth < 1
                     || m.layers < 1

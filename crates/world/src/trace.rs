@@ -3,7 +3,22 @@
 
 use crate::lattice::{Cell, Occupant};
 use crate::world::World;
-use serde::{Deserialize, Serialize};
+use serde::{Deserialize, Deserializer, Serialize};
+
+/// JSON has no inf or NaN: serde_json writes them as null. Read null back as NaN
+/// so a trace with a non-finite register stays readable.
+fn nullable<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))
+}
+
+fn nullable_vec<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<f64>, D::Error> {
+    Ok(Vec::<Option<f64>>::deserialize(d)?.into_iter().map(|v| v.unwrap_or(f64::NAN)).collect())
+}
+
+fn nullable_pair<'de, D: Deserializer<'de>>(d: D) -> Result<[f64; 2], D::Error> {
+    let [a, b] = <[Option<f64>; 2]>::deserialize(d)?;
+    Ok([a.unwrap_or(f64::NAN), b.unwrap_or(f64::NAN)])
+}
 
 /// One module as drawn and traced.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -14,8 +29,10 @@ pub struct ModuleSnapshot {
     pub arms: u8,
     /// Bit d: latch on face d engaged.
     pub latches: u8,
+    #[serde(deserialize_with = "nullable_vec")]
     pub registers: Vec<f64>,
     /// [positive, negative] gradient levels.
+    #[serde(deserialize_with = "nullable_pair")]
     pub gradient: [f64; 2],
 }
 
@@ -23,6 +40,7 @@ pub struct ModuleSnapshot {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ObjectSnapshot {
     pub cell: Cell,
+    #[serde(deserialize_with = "nullable")]
     pub value: f64,
     pub embedded: bool,
 }

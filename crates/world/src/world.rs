@@ -60,9 +60,11 @@ pub struct TickReport {
 pub enum WorldError {
     #[error("cell {0:?} is outside the world or already occupied")]
     Occupied(Cell),
-    #[error("physics needs at least one register, 1 to 255 message types, a sensor range of 1 to 8, a gradient range of 1 to 64 and a finite decay")]
+    #[error("physics needs 1 to 256 registers, 1 to 255 message types, a sensor range of 1 to 8, a gradient range of 1 to 64 and a finite decay")]
     BadPhysics,
-    #[error("world size must be at least 1 in every dimension and at most 2^30 cells, got {0:?}")]
+    #[error(
+        "world size must be 1 to 65536 cells in every dimension and at most 2^26 cells in all, got {0:?}"
+    )]
     BadSize([i32; 3]),
 }
 
@@ -75,6 +77,10 @@ struct Start<'a> {
     /// Module cells at the start of the tick, for small swarms (see [`modules_near`]).
     cells: &'a [Cell],
 }
+
+/// Largest world side, and largest world (2^26 cells: 512 MiB of lattice).
+const MAX_SIDE: i32 = 1 << 16;
+const MAX_CELLS: i64 = 1 << 26;
 
 /// Swarms up to this size find neighbours by checking every module; larger ones
 /// scan the lattice cube around the cell (for radius 2, 125 cells).
@@ -130,10 +136,18 @@ impl Surroundings for Start<'_> {
 impl World {
     /// An empty world of `size` cells.
     pub fn new(size: [i32; 3], physics: Physics) -> Result<World, WorldError> {
-        if size.iter().any(|&s| s < 1) || size.iter().map(|&s| s as i64).product::<i64>() > 1 << 30 {
+        let cells = size.iter().try_fold(1i64, |acc, &s| {
+            if !(1..=MAX_SIDE).contains(&s) {
+                None
+            } else {
+                acc.checked_mul(s as i64)
+            }
+        });
+        if cells.is_none_or(|c| c > MAX_CELLS) {
             return Err(WorldError::BadSize(size));
         }
         if physics.registers == 0
+            || physics.registers > 256
             || physics.message_types == 0
             || physics.message_types > 255
             || !(1..=8).contains(&physics.sensor_range)
@@ -387,8 +401,8 @@ impl World {
     }
 
     /// Phase 6: a module's new level is 1.0 if it emitted, else the strongest level
-    /// among the modules of its neighbourhood (the cube of sensor range around it,
-    /// after this tick's moves) minus the decay, never below 0.
+    /// among the modules of its gradient neighbourhood (the cube of gradient range
+    /// around it, after this tick's moves) minus the decay, never below 0.
     fn spread_gradients(&mut self) {
         let emitted = self.intents.iter().any(|i| i.emit[0] || i.emit[1]);
         if !emitted && self.gradients.iter().all(|g| g[0] <= 0.0 && g[1] <= 0.0) {

@@ -125,20 +125,15 @@ pub fn run(a: Args) -> Result<ExitCode> {
             let mut state = setup.start(a.resume)?;
             *done.lock().expect("counter") += state.generation as u64;
             bar.inc(state.generation as u64);
-            let mut failure = None;
-            run.run_to_end(&mut state, |state, _| {
-                if failure.is_none() {
-                    failure = setup.save(state).err();
-                }
+            while !run.finished(&state) {
+                run.step(&mut state)?;
+                setup.save(&state)?;
                 bar.inc(1);
                 let mut d = done.lock().expect("counter");
                 *d += 1;
                 if bar.is_hidden() && ((*d).is_multiple_of((total / 20).max(1)) || *d == total) {
                     eprintln!("{}/{} generations done ({:.0} s)", *d, total, started.elapsed().as_secs_f64());
                 }
-            })?;
-            if let Some(e) = failure {
-                return Err(e);
             }
             let outcome = setup.finish(&state, validation_seed)?;
             Ok(Finished { condition: *c, outcome, history: state.history })

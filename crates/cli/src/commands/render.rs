@@ -27,11 +27,11 @@ pub struct Args {
     /// Draw every Nth tick in animations (default: about 100 frames in all).
     #[arg(long)]
     every: Option<usize>,
-    /// Picture width in pixels.
-    #[arg(long, default_value_t = 900)]
+    /// Picture width in pixels (200 to 4096).
+    #[arg(long, default_value_t = 900, value_parser = clap::value_parser!(u32).range(200..=4096))]
     width: u32,
-    /// Milliseconds per GIF frame.
-    #[arg(long, default_value_t = 80)]
+    /// Milliseconds per GIF frame (10 to 60000).
+    #[arg(long, default_value_t = 80, value_parser = clap::value_parser!(u32).range(10..=60_000))]
     delay: u32,
 }
 
