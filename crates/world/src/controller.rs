@@ -28,7 +28,7 @@ pub trait Surroundings {
     fn gradient(&self, module: u32) -> [f64; 2];
     /// Calls `f(module, cell)` for every module within Chebyshev distance `r` of
     /// `c` (the cube of side 2r+1 around it), `c` itself included.
-    fn for_each_module_near(&self, c: Cell, r: i32, f: &mut dyn FnMut(u32, Cell));
+    fn for_each_module_near<F: FnMut(u32, Cell)>(&self, c: Cell, r: i32, f: F);
 }
 
 /// Constants of the physics that programs see.
@@ -201,7 +201,7 @@ impl<S: Surroundings> Controller<'_, S> {
         let c = self.state.cell;
         // counts[d] = modules in the half of the neighbourhood beyond face d.
         let mut counts = [0u32; 6];
-        self.world.for_each_module_near(c, self.physics.sensor_range, &mut |m, at| {
+        self.world.for_each_module_near(c, self.physics.sensor_range, |m, at| {
             if m == self.id {
                 return;
             }
@@ -347,7 +347,7 @@ impl<S: Surroundings> ModuleContext for Controller<'_, S> {
         // order the neighbourhood is visited in never matters.
         let mut best: [Option<(f64, u32, [i32; 3])>; 2] = [None, None];
         let world = self.world;
-        world.for_each_module_near(here, self.physics.gradient_range, &mut |m, at| {
+        world.for_each_module_near(here, self.physics.gradient_range, |m, at| {
             if m == self.id {
                 return;
             }

@@ -89,7 +89,7 @@ const PAIRWISE_MAX: usize = 64;
 /// Calls `f` for every module within Chebyshev distance `r` of `c`: over the
 /// module list when it is short (`cells`), else over the lattice cube, clipped to
 /// the bounds (outside is wall, never a module).
-fn modules_near(lattice: &Lattice, cells: &[Cell], c: Cell, r: i32, f: &mut dyn FnMut(u32, Cell)) {
+fn modules_near(lattice: &Lattice, cells: &[Cell], c: Cell, r: i32, mut f: impl FnMut(u32, Cell)) {
     if !cells.is_empty() {
         for (id, m) in cells.iter().enumerate() {
             if (0..3).all(|i| (m[i] - c[i]).abs() <= r) {
@@ -128,7 +128,7 @@ impl Surroundings for Start<'_> {
     fn gradient(&self, module: u32) -> [f64; 2] {
         self.gradients[module as usize]
     }
-    fn for_each_module_near(&self, c: Cell, r: i32, f: &mut dyn FnMut(u32, Cell)) {
+    fn for_each_module_near<F: FnMut(u32, Cell)>(&self, c: Cell, r: i32, f: F) {
         modules_near(self.lattice, self.cells, c, r, f)
     }
 }
@@ -414,7 +414,7 @@ impl World {
         for (id, m) in self.modules.iter().enumerate() {
             let mut level = [0.0f64; 2];
             let gradients = &self.gradients;
-            modules_near(&self.lattice, &self.cells, m.cell, r, &mut |n, _| {
+            modules_near(&self.lattice, &self.cells, m.cell, r, |n, _| {
                 if n as usize != id {
                     let g = gradients[n as usize];
                     level = [level[0].max(g[0] - decay), level[1].max(g[1] - decay)];
