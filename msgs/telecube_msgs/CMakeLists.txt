@@ -1,0 +1,20 @@
+cmake_minimum_required(VERSION 3.8)
+project(telecube_msgs)
+
+find_package(ament_cmake REQUIRED)
+find_package(rosidl_default_generators REQUIRED)
+
+rosidl_generate_interfaces(${PROJECT_NAME}
+  "msg/ModuleState.msg"
+  "msg/ObjectState.msg"
+  "msg/WorldState.msg"
+  "msg/NeighborMessage.msg"
+  "msg/Gradient.msg"
+  "msg/Winner.msg"
+  "msg/GpStats.msg"
+  "srv/Reset.srv"
+  "srv/Step.srv"
+)
+
+ament_export_dependencies(rosidl_default_runtime)
+ament_package()

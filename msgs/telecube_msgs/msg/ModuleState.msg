@@ -1,0 +1,12 @@
+# One module at the end of a tick (published per module, and inside WorldState).
+uint64 tick
+uint32 id
+# Lattice cell (x, y, z); Z is up.
+int32[3] cell
+# Bit d set: arm on face d extended (0:+Y 1:-Y 2:+Z 3:-Z 4:+X 5:-X).
+uint8 arms
+# Bit d set: latch on face d engaged.
+uint8 latches
+float64[] registers
+float64 gradient_positive
+float64 gradient_negative

@@ -1,0 +1,9 @@
+# A message from one module to the face neighbour it was sent toward; it is read
+# in the tick after it was sent.
+uint64 tick
+uint32 from_module
+uint32 to_module
+# The receiver's face it arrives on (0:+Y 1:-Y 2:+Z 3:-Z 4:+X 5:-X).
+uint8 face
+uint8 kind
+float64 value
