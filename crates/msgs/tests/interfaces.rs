@@ -81,6 +81,18 @@ fn every_interface_file_has_a_rust_type_and_is_built() {
     }
 }
 
+/// The sample values again, as typed Rust values, keyed by type name: what
+/// rclpy's bytes must decode to.
+fn decode_as(name: &str, bytes: &[u8]) -> serde_json::Value {
+    match name {
+        "ModuleState" => serde_json::to_value(decode::<ModuleState>(bytes).unwrap()).unwrap(),
+        "WorldState" => serde_json::to_value(decode::<WorldState>(bytes).unwrap()).unwrap(),
+        "Winner" => serde_json::to_value(decode::<Winner>(bytes).unwrap()).unwrap(),
+        "NeighborMessage" => serde_json::to_value(decode::<NeighborMessage>(bytes).unwrap()).unwrap(),
+        other => panic!("no sample of {other}"),
+    }
+}
+
 /// Sample messages with awkward values (negative cells, empty and non-empty
 /// sequences, strings of odd length) to exercise CDR alignment.
 fn samples() -> Vec<(&'static str, Vec<u8>, serde_json::Value)> {
@@ -147,4 +159,41 @@ fn rosbags_agrees_with_our_cdr() {
         String::from_utf8_lossy(&out.stderr)
     );
     assert!(String::from_utf8_lossy(&out.stdout).contains("4 messages agree"));
+}
+
+/// Real ROS 2 Jazzy rclpy, with telecube_msgs built by rosidl, reads our bytes
+/// back to the same values, and we read rclpy's bytes back to ours.
+/// Runs when TELECUBE_ROS_PREFIX names that build (`./.ci/test` makes it).
+#[test]
+fn rclpy_agrees_with_our_cdr() {
+    let (Ok(python), Ok(_)) = (std::env::var("TELECUBE_PYTHON"), std::env::var("TELECUBE_ROS_PREFIX")) else {
+        eprintln!("TELECUBE_ROS_PREFIX is not set: run ./.ci/test, which builds telecube_msgs for rclpy");
+        return;
+    };
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../target/test-tmp/rclpy");
+    std::fs::create_dir_all(&dir).unwrap();
+    let samples = samples();
+    let cases: Vec<serde_json::Value> = samples
+        .iter()
+        .map(|(name, bytes, value)| serde_json::json!({"type": name, "hex": bytes.iter().map(|b| format!("{b:02x}")).collect::<String>(), "value": value}))
+        .collect();
+    let (input, output) = (dir.join("cases.json"), dir.join("rclpy.json"));
+    std::fs::write(&input, serde_json::to_string(&cases).unwrap()).unwrap();
+    let script = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../tests/interop/rclpy_check.py");
+    let out = std::process::Command::new(&python).arg(&script).arg(&input).arg(&output).output().unwrap();
+    assert!(
+        out.status.success(),
+        "rclpy disagrees:\n{}\n{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let theirs: Vec<serde_json::Value> =
+        serde_json::from_str(&std::fs::read_to_string(&output).unwrap()).unwrap();
+    assert_eq!(theirs.len(), samples.len());
+    for ((name, _, value), t) in samples.iter().zip(&theirs) {
+        let hex = t["hex"].as_str().unwrap();
+        let bytes: Vec<u8> =
+            (0..hex.len()).step_by(2).map(|i| u8::from_str_radix(&hex[i..i + 2], 16).unwrap()).collect();
+        assert_eq!(&decode_as(name, &bytes), value, "{name} from rclpy");
+    }
 }
