@@ -94,8 +94,9 @@ impl Interpreter {
         self.run_nodes(program.nodes(), ctx)
     }
 
-    /// Evaluates a well-formed prefix slice (as held by a [`Program`]) once.
-    pub fn run_nodes<C: ModuleContext + ?Sized>(&mut self, nodes: &[Node], ctx: &mut C) -> Outcome {
+    /// Evaluates a well-formed prefix slice (as held by a [`Program`], which
+    /// guarantees it: hence private) once.
+    fn run_nodes<C: ModuleContext + ?Sized>(&mut self, nodes: &[Node], ctx: &mut C) -> Outcome {
         self.remaining = self.budget;
         self.skipped = false;
         self.untaken = 0;

@@ -35,7 +35,7 @@ pub struct Args {
     out: Option<PathBuf>,
 }
 
-/// Winners found under a directory, grouped by primitive set.
+/// Winners found under a directory, grouped by primitive set (keyed by its file form).
 struct Group {
     set: PrimitiveSet,
     winners: Vec<Program>,
@@ -75,11 +75,9 @@ fn load(dir: &Path) -> Result<BTreeMap<String, Group>> {
         let limits = ParseLimits { max_depth: 64, max_nodes: 100_000 };
         let program = parse(&outcome.program, &set, limits)
             .map_err(|e| anyhow::anyhow!("{}: {e}", run.join("outcome.json").display()))?;
-        groups
-            .entry(set.name.clone())
-            .or_insert_with(|| Group { set, winners: Vec::new() })
-            .winners
-            .push(program);
+        // Group by the whole set, not its name: two sets may share a name.
+        let key = serde_json::to_string(&set.to_file())?;
+        groups.entry(key).or_insert_with(|| Group { set, winners: Vec::new() }).winners.push(program);
     }
     Ok(groups)
 }
@@ -89,8 +87,8 @@ pub fn run(a: Args) -> Result<ExitCode> {
     if a.promote.is_some() && groups.len() != 1 {
         bail!("--promote needs runs of a single primitive set; {} holds {}", a.dir.display(), groups.len());
     }
-    for (name, g) in &groups {
-        println!("== primitive set \"{name}\": {} winners", g.winners.len());
+    for g in groups.values() {
+        println!("== primitive set \"{}\": {} winners", g.set.name, g.winners.len());
         let usage = primitive_usage(&g.winners);
         let mut rows: Vec<_> = usage.iter().collect();
         rows.sort_by(|x, y| y.1.runs.cmp(&x.1.runs).then(y.1.uses.cmp(&x.1.uses)).then(x.0.cmp(y.0)));
