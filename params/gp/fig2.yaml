@@ -1,7 +1,8 @@
 # GP settings of our Figure 2 reproduction (filtering membrane, with and without
 # ReadSensorShouldPass). A membrane trial is 128 modules x 60 ticks, six times a
-# tunnel trial; 2 x 10 runs of these settings take about 4 minutes on 2 cores.
-population: 200
+# tunnel trial; 2 x 10 runs of these settings take about 5.5 minutes on 2 cores.
+# Eight trials per evaluation: with four, selection mostly rewarded luck.
+population: 150
 generations: 80
 tournament: 4
 elitism: 2
@@ -15,6 +16,6 @@ max_depth: 17
 max_nodes: 200
 mutation_depth: 4
 parsimony: lexicographic
-trials: 4                  # two accept and two reject trials
+trials: 8                  # four accept and four reject trials
 validation_trials: 20
 budget: 10000
