@@ -3,8 +3,8 @@ telecube_msgs package built by rosidl (tests/interop/setup.sh).
 
 usage: rclpy_check.py CASES_JSON OUT_JSON
 
-For each case (a telecube_msgs type, the bytes our Rust code wrote as hex, and
-their values as JSON): rclpy deserializes our bytes and must find the values,
+For each case (a telecube_msgs interface, "msg/Name" or "srv/Name_Request", the
+bytes our Rust code wrote as hex, and their values as JSON): rclpy deserializes our bytes and must find the values,
 then serializes the values itself; its bytes go to OUT_JSON for the Rust side
 to decode. (Bytes are not compared directly: CDR leaves padding unspecified and
 Fast CDR does not zero it.)
@@ -17,8 +17,13 @@ from pathlib import Path
 from rclpy.serialization import deserialize_message, serialize_message
 
 
-def message_class(name):
-    return getattr(importlib.import_module("telecube_msgs.msg"), name)
+def message_class(interface):
+    """telecube_msgs.msg.Name for "msg/Name", telecube_msgs.srv.Name.Request for "srv/Name_Request"."""
+    kind, name = interface.split("/")
+    if kind == "msg":
+        return getattr(importlib.import_module("telecube_msgs.msg"), name)
+    service, part = name.rsplit("_", 1)
+    return getattr(getattr(importlib.import_module("telecube_msgs.srv"), service), part)
 
 
 def same(a, b, path="value"):
@@ -56,10 +61,10 @@ def main():
     cases = json.loads(Path(sys.argv[1]).read_text())
     out = []
     for case in cases:
-        cls = message_class(case["type"])
+        cls = message_class(case["interface"])
         decoded = deserialize_message(bytes.fromhex(case["hex"]), cls)
-        same(decoded, case["value"])
-        out.append({"type": case["type"], "hex": serialize_message(build(cls, case["value"])).hex()})
+        same(decoded, case["value"], case["interface"])
+        out.append({"interface": case["interface"], "hex": serialize_message(build(cls, case["value"])).hex()})
     Path(sys.argv[2]).write_text(json.dumps(out))
     print(f"{len(cases)} messages agree")
 

@@ -1,17 +1,18 @@
 """Check Telecube's CDR bytes against rosbags, an independent ROS 2 CDR codec.
 
-usage: rosbags_check.py MSGS_PACKAGE_DIR CASES_JSON
+usage: rosbags_check.py MSGS_PACKAGE_DIR CASES_JSON OUT_JSON
 
-Each case names a telecube_msgs type, gives the bytes our Rust code wrote (hex)
-and the values they hold (JSON). rosbags parses the package's .msg files,
-decodes the bytes and must find the same values, then encodes the values and
-must produce the same bytes.
+Each case names an interface ("msg/Name" or "srv/Name_Request"/"_Response"),
+gives the bytes our Rust code wrote (hex) and the values they hold (JSON).
+rosbags parses the package's .msg and .srv files, decodes our bytes and must find
+the same values; it then encodes the values itself, and its bytes go to OUT_JSON
+for the Rust side to compare.
 """
 import json
-import math
 import sys
 from pathlib import Path
 
+import numpy as np
 from rosbags.typesys import Stores, get_typestore, get_types_from_msg
 
 
@@ -20,6 +21,13 @@ def load(package: Path):
     types = {}
     for f in sorted((package / "msg").glob("*.msg")):
         types.update(get_types_from_msg(f.read_text(), f"telecube_msgs/msg/{f.stem}"))
+    for f in sorted((package / "srv").glob("*.srv")):
+        lines = f.read_text().splitlines()
+        split = next(i for i, line in enumerate(lines) if line.strip() == "---")
+        for part, text in (("Request", lines[:split]), ("Response", lines[split + 1:])):
+            # get_types_from_msg files any name under <pkg>/.../msg/: rename to the srv name.
+            for name, definition in get_types_from_msg("\n".join(text), f"telecube_msgs/srv/{f.stem}_{part}").items():
+                types[f"telecube_msgs/srv/{name.rsplit('/', 1)[1]}"] = definition
     store.register(types)
     return store
 
@@ -35,12 +43,11 @@ def same(a, b, path="value"):
             raise AssertionError(f"{path}: {len(a)} items, expected {len(b)}")
         for i, (x, y) in enumerate(zip(a, b)):
             same(x, y, f"{path}[{i}]")
-    elif isinstance(b, float):
-        if not (math.isclose(float(a), b, rel_tol=0, abs_tol=0) or float(a) == b):
+    elif isinstance(b, bool):
+        if bool(a) != b:
             raise AssertionError(f"{path}: {a!r} != {b!r}")
-    else:
-        if a != b and not (isinstance(b, bool) and bool(a) == b):
-            raise AssertionError(f"{path}: {a!r} != {b!r}")
+    elif a != b:
+        raise AssertionError(f"{path}: {a!r} != {b!r}")
 
 
 NUMPY_TYPES = {
@@ -59,8 +66,6 @@ def build(store, typename, value):
 def convert(store, desc, v):
     """One field: base values as they are, nested messages built, arrays and
     sequences of numbers as numpy arrays (what rosbags expects)."""
-    import numpy as np
-
     nodetype, detail = int(desc[0]), desc[1]
     if nodetype == 1:  # BASE
         return v
@@ -73,16 +78,16 @@ def convert(store, desc, v):
 
 
 def main():
-    package, cases = Path(sys.argv[1]), json.loads(Path(sys.argv[2]).read_text())
+    package, cases, out_path = Path(sys.argv[1]), json.loads(Path(sys.argv[2]).read_text()), Path(sys.argv[3])
     store = load(package)
+    out = []
     for case in cases:
-        typename = f"telecube_msgs/msg/{case['type']}"
-        ours = bytes.fromhex(case["hex"])
-        decoded = store.deserialize_cdr(ours, typename)
-        same(decoded, case["value"])
+        typename = f"telecube_msgs/{case['interface']}"
+        decoded = store.deserialize_cdr(bytes.fromhex(case["hex"]), typename)
+        same(decoded, case["value"], case["interface"])
         theirs = bytes(store.serialize_cdr(build(store, typename, case["value"]), typename))
-        if theirs != ours:
-            raise AssertionError(f"{case['type']}: rosbags writes {theirs.hex()}, we wrote {ours.hex()}")
+        out.append({"interface": case["interface"], "hex": theirs.hex()})
+    out_path.write_text(json.dumps(out))
     print(f"{len(cases)} messages agree")
 
 

@@ -3,8 +3,8 @@
 //! CDR is positional, so each struct lists its fields in the `.msg` file's order
 //! with the same types. Every struct also describes itself ([`RosMessage::FIELDS`],
 //! derived from the Rust field types through [`RosType`]); a test compares that
-//! description with the `.msg` text, and another decodes our CDR bytes with an
-//! independent implementation (rosbags) when one is installed.
+//! description with the `.msg` text, and the interop tests check our CDR bytes
+//! against rosbags and against real ROS 2 Jazzy rclpy (`tests/interop/`).
 //!
 //! [`encode`] and [`decode`] produce and read the serialized form ROS 2 puts on
 //! the wire and in bags: a 4-byte CDR little-endian encapsulation header, then
@@ -128,7 +128,7 @@ message!(
     /// A module's gradient levels after a tick.
     Gradient {
         tick: u64,
-        module: u32,
+        module_id: u32,
         cell: [i32; 3],
         positive: f64,
         negative: f64,
@@ -206,6 +206,8 @@ pub enum CodecError {
     Encapsulation(u8, u8),
     #[error("CDR: {0}")]
     Cdr(String),
+    #[error("{0} bytes after the end of the message")]
+    Trailing(usize),
 }
 
 /// The serialized form: CDR little-endian encapsulation header, then the body.
@@ -226,9 +228,14 @@ pub fn decode<T: DeserializeOwned>(bytes: &[u8]) -> Result<T, CodecError> {
     if bytes[..2] != [0x00, 0x01] {
         return Err(CodecError::Encapsulation(bytes[0], bytes[1]));
     }
-    cdr_encoding::from_bytes::<T, byteorder::LittleEndian>(&bytes[4..])
-        .map(|(v, _)| v)
-        .map_err(|e| CodecError::Cdr(e.to_string()))
+    let (value, used) = cdr_encoding::from_bytes::<T, byteorder::LittleEndian>(&bytes[4..])
+        .map_err(|e| CodecError::Cdr(e.to_string()))?;
+    // Writers may pad the end to a multiple of 4, never more.
+    let trailing = bytes.len() - 4 - used;
+    if trailing > 3 {
+        return Err(CodecError::Trailing(trailing));
+    }
+    Ok(value)
 }
 
 #[cfg(test)]
@@ -258,5 +265,8 @@ mod tests {
         assert_eq!(decode::<WorldState>(&bytes).unwrap(), w);
         assert!(matches!(decode::<WorldState>(&bytes[..2]), Err(CodecError::Short)));
         assert!(decode::<WorldState>(&bytes[..20]).is_err());
+        let mut long = bytes.clone();
+        long.extend_from_slice(&[0; 8]);
+        assert!(matches!(decode::<WorldState>(&long), Err(CodecError::Trailing(_))));
     }
 }

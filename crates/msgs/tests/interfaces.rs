@@ -1,6 +1,8 @@
-//! Each Rust type against its `.msg` / `.srv` text, and our CDR bytes against an
-//! independent implementation (rosbags, a pure-Python ROS 2 CDR codec).
+//! Each Rust type against its `.msg` / `.srv` text, and our CDR bytes against two
+//! independent implementations: rosbags (pure Python) and real ROS 2 Jazzy rclpy
+//! with telecube_msgs built by rosidl (both set up by tests/interop/setup.sh).
 
+use serde::Serialize;
 use std::path::PathBuf;
 use telecube_msgs::*;
 
@@ -8,19 +10,31 @@ fn package() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../msgs/telecube_msgs")
 }
 
-/// Fields of a `.msg` text (or one half of a `.srv`): `type name`, comments and
-/// constants (`type NAME=value`) skipped.
+/// Fields of a `.msg` text (or one half of a `.srv`) as (name, type). Comments
+/// are dropped; a constant (`type NAME=value`) is skipped; a default value
+/// (`type name value`) is ignored. Bounds stay part of the type (`string<=10`).
 fn parse_fields(text: &str) -> Vec<(String, String)> {
-    text.lines()
-        .map(|l| l.split('#').next().unwrap_or("").trim())
-        .filter(|l| !l.is_empty() && !l.contains('='))
-        .map(|l| {
-            let mut parts = l.split_whitespace();
-            let ty = parts.next().unwrap().to_string();
-            let name = parts.next().unwrap_or_else(|| panic!("no field name in {l:?}")).to_string();
-            (name, ty.trim_start_matches("telecube_msgs/").to_string())
-        })
-        .collect()
+    let mut out = Vec::new();
+    for line in text.lines() {
+        let line = line.split('#').next().unwrap_or("").trim();
+        if line.is_empty() {
+            continue;
+        }
+        let (ty, rest) =
+            line.split_once(char::is_whitespace).unwrap_or_else(|| panic!("no field name in {line:?}"));
+        let rest = rest.trim();
+        if let Some((name, _)) = rest.split_once('=') {
+            let name = name.trim();
+            if !name.is_empty()
+                && name.chars().all(|c| c.is_ascii_uppercase() || c.is_ascii_digit() || c == '_')
+            {
+                continue; // NAME=value: a constant
+            }
+        }
+        let name = rest.split_whitespace().next().expect("field name");
+        out.push((name.to_string(), ty.trim_start_matches("telecube_msgs/").to_string()));
+    }
+    out
 }
 
 fn rust_fields<T: RosMessage>() -> Vec<(String, String)> {
@@ -34,9 +48,18 @@ fn msg<T: RosMessage>() {
 
 fn srv<Req: RosMessage, Resp: RosMessage>(name: &str) {
     let text = std::fs::read_to_string(package().join(format!("srv/{name}.srv"))).unwrap();
-    let (req, resp) = text.split_once("---").expect("a .srv has a --- line");
-    assert_eq!(rust_fields::<Req>(), parse_fields(req), "{name} request");
-    assert_eq!(rust_fields::<Resp>(), parse_fields(resp), "{name} response");
+    let lines: Vec<&str> = text.lines().collect();
+    let split = lines.iter().position(|l| l.trim() == "---").expect("a .srv has a --- line");
+    let (req, resp) = (lines[..split].join("\n"), lines[split + 1..].join("\n"));
+    assert_eq!(rust_fields::<Req>(), parse_fields(&req), "{name} request");
+    assert_eq!(rust_fields::<Resp>(), parse_fields(&resp), "{name} response");
+}
+
+#[test]
+fn the_msg_parser_handles_constants_defaults_and_bounds() {
+    let text = "# c\nint32 FOO=3\nstring NAME = \"a=b\"\nint32 x 5 # default\nstring<=10 label\nint32[<=5] small\nfloat64[] v";
+    let got: Vec<String> = parse_fields(text).into_iter().map(|(n, t)| format!("{t} {n}")).collect();
+    assert_eq!(got, ["int32 x", "string<=10 label", "int32[<=5] small", "float64[] v"]);
 }
 
 #[test]
@@ -81,21 +104,20 @@ fn every_interface_file_has_a_rust_type_and_is_built() {
     }
 }
 
-/// The sample values again, as typed Rust values, keyed by type name: what
-/// rclpy's bytes must decode to.
-fn decode_as(name: &str, bytes: &[u8]) -> serde_json::Value {
-    match name {
-        "ModuleState" => serde_json::to_value(decode::<ModuleState>(bytes).unwrap()).unwrap(),
-        "WorldState" => serde_json::to_value(decode::<WorldState>(bytes).unwrap()).unwrap(),
-        "Winner" => serde_json::to_value(decode::<Winner>(bytes).unwrap()).unwrap(),
-        "NeighborMessage" => serde_json::to_value(decode::<NeighborMessage>(bytes).unwrap()).unwrap(),
-        other => panic!("no sample of {other}"),
-    }
+/// One sample: the interface ("msg/Name" or "srv/Name_Request"), our bytes, the values.
+struct Sample {
+    interface: &'static str,
+    bytes: Vec<u8>,
+    value: serde_json::Value,
 }
 
-/// Sample messages with awkward values (negative cells, empty and non-empty
-/// sequences, strings of odd length) to exercise CDR alignment.
-fn samples() -> Vec<(&'static str, Vec<u8>, serde_json::Value)> {
+fn sample<T: Serialize>(interface: &'static str, v: &T) -> Sample {
+    Sample { interface, bytes: encode(v).unwrap(), value: serde_json::to_value(v).unwrap() }
+}
+
+/// Every type, with awkward values (negative cells, empty and non-empty
+/// sequences, strings of odd length, extreme integers) to exercise CDR alignment.
+fn samples() -> Vec<Sample> {
     let module = ModuleState {
         tick: 42,
         id: 7,
@@ -106,94 +128,147 @@ fn samples() -> Vec<(&'static str, Vec<u8>, serde_json::Value)> {
         gradient_positive: 0.9,
         gradient_negative: 0.0,
     };
+    let object = ObjectState { cell: [12, -1, 0], value: 0.75, embedded: true };
     let world = WorldState {
         tick: 42,
         task: "tun".into(),
         size: [40, 10, 2],
         modules: vec![module.clone(), ModuleState { id: 8, ..Default::default() }],
-        objects: vec![ObjectState { cell: [12, -1, 0], value: 1.0, embedded: true }],
+        objects: vec![object.clone()],
         cost: 98.75,
     };
-    let winner = Winner {
-        program: "(If (ReadSensorShouldPass 0.0) (Move 1.0) (Move 0.4))".into(),
-        cost: 1.5,
-        validation_cost: 2.25,
-        generation: 149,
-        primitive_set: "membrane-shouldpass".into(),
-        task: "filter".into(),
-        seed: u64::MAX,
-    };
-    let message = NeighborMessage { tick: 3, from_module: 1, to_module: 2, face: 5, kind: 1, value: -0.5 };
     vec![
-        ("ModuleState", encode(&module).unwrap(), serde_json::to_value(&module).unwrap()),
-        ("WorldState", encode(&world).unwrap(), serde_json::to_value(&world).unwrap()),
-        ("Winner", encode(&winner).unwrap(), serde_json::to_value(&winner).unwrap()),
-        ("NeighborMessage", encode(&message).unwrap(), serde_json::to_value(&message).unwrap()),
+        sample("msg/ModuleState", &module),
+        sample("msg/ObjectState", &object),
+        sample("msg/WorldState", &world),
+        sample(
+            "msg/NeighborMessage",
+            &NeighborMessage { tick: 3, from_module: 1, to_module: 2, face: 5, kind: 1, value: -0.5 },
+        ),
+        sample(
+            "msg/Gradient",
+            &Gradient { tick: 9, module_id: 4, cell: [0, 9, 1], positive: 0.7, negative: 0.1 },
+        ),
+        sample(
+            "msg/Winner",
+            &Winner {
+                program: "(If (ReadSensorShouldPass 0.0) (Move 1.0) (Move 0.4))".into(),
+                cost: 1.5,
+                validation_cost: 2.25,
+                generation: 149,
+                primitive_set: "membrane-shouldpass".into(),
+                task: "filter".into(),
+                seed: u64::MAX,
+            },
+        ),
+        sample(
+            "msg/GpStats",
+            &GpStats {
+                generation: 3,
+                best: 12.5,
+                mean: 80.25,
+                median: 75.0,
+                worst: 190.0,
+                best_size: 31,
+                best_depth: 9,
+                mean_size: 27.5,
+                diversity: 0.98,
+                evaluations_per_second: 3500.0,
+                module_ticks_per_second: 1.9e7,
+            },
+        ),
+        sample("srv/Reset_Request", &ResetRequest { task_file: "params/tasks/sort.yaml".into(), seed: 11 }),
+        sample("srv/Reset_Response", &ResetResponse { success: false, message: "no such file".into() }),
+        sample("srv/Step_Request", &StepRequest { ticks: 5 }),
+        sample("srv/Step_Response", &StepResponse { success: true, tick: 1 << 40, cost: 3.0 }),
     ]
 }
 
-/// rosbags reads our bytes back to the same values and writes the same bytes.
-/// Runs when TELECUBE_PYTHON names a Python with rosbags (`./.ci/test` makes one).
-#[test]
-fn rosbags_agrees_with_our_cdr() {
-    let Ok(python) = std::env::var("TELECUBE_PYTHON") else {
-        eprintln!(
-            "TELECUBE_PYTHON is not set: run ./.ci/test, which installs rosbags into .venv and sets it"
-        );
-        return;
-    };
-    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../target/test-tmp/rosbags");
-    std::fs::create_dir_all(&dir).unwrap();
-    let cases: Vec<serde_json::Value> = samples()
-        .into_iter()
-        .map(|(name, bytes, value)| serde_json::json!({"type": name, "hex": bytes.iter().map(|b| format!("{b:02x}")).collect::<String>(), "value": value}))
-        .collect();
-    let input = dir.join("cases.json");
-    std::fs::write(&input, serde_json::to_string(&cases).unwrap()).unwrap();
-    let script = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../tests/interop/rosbags_check.py");
-    let out = std::process::Command::new(&python).arg(&script).arg(package()).arg(&input).output().unwrap();
-    assert!(
-        out.status.success(),
-        "rosbags disagrees:\n{}\n{}",
-        String::from_utf8_lossy(&out.stdout),
-        String::from_utf8_lossy(&out.stderr)
-    );
-    assert!(String::from_utf8_lossy(&out.stdout).contains("4 messages agree"));
+/// Decodes bytes as the Rust type of `interface`, back to JSON values.
+fn decode_as(interface: &str, bytes: &[u8]) -> serde_json::Value {
+    fn as_json<T: RosMessage>(bytes: &[u8]) -> serde_json::Value {
+        serde_json::to_value(decode::<T>(bytes).unwrap()).unwrap()
+    }
+    match interface {
+        "msg/ModuleState" => as_json::<ModuleState>(bytes),
+        "msg/ObjectState" => as_json::<ObjectState>(bytes),
+        "msg/WorldState" => as_json::<WorldState>(bytes),
+        "msg/NeighborMessage" => as_json::<NeighborMessage>(bytes),
+        "msg/Gradient" => as_json::<Gradient>(bytes),
+        "msg/Winner" => as_json::<Winner>(bytes),
+        "msg/GpStats" => as_json::<GpStats>(bytes),
+        "srv/Reset_Request" => as_json::<ResetRequest>(bytes),
+        "srv/Reset_Response" => as_json::<ResetResponse>(bytes),
+        "srv/Step_Request" => as_json::<StepRequest>(bytes),
+        "srv/Step_Response" => as_json::<StepResponse>(bytes),
+        other => panic!("no Rust type for {other}"),
+    }
 }
 
-/// Real ROS 2 Jazzy rclpy, with telecube_msgs built by rosidl, reads our bytes
-/// back to the same values, and we read rclpy's bytes back to ours.
-/// Runs when TELECUBE_ROS_PREFIX names that build (`./.ci/test` makes it).
-#[test]
-fn rclpy_agrees_with_our_cdr() {
-    let (Ok(python), Ok(_)) = (std::env::var("TELECUBE_PYTHON"), std::env::var("TELECUBE_ROS_PREFIX")) else {
-        eprintln!("TELECUBE_ROS_PREFIX is not set: run ./.ci/test, which builds telecube_msgs for rclpy");
-        return;
-    };
-    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../target/test-tmp/rclpy");
+fn hex(bytes: &[u8]) -> String {
+    bytes.iter().map(|b| format!("{b:02x}")).collect()
+}
+
+fn unhex(text: &str) -> Vec<u8> {
+    (0..text.len()).step_by(2).map(|i| u8::from_str_radix(&text[i..i + 2], 16).unwrap()).collect()
+}
+
+/// The interop peer's Python, or None (then the test is skipped, unless
+/// TELECUBE_REQUIRE_INTEROP=1, as `./.ci/test` sets, makes that a failure).
+fn peer(var: &str) -> Option<String> {
+    let python = std::env::var("TELECUBE_PYTHON").ok().filter(|_| std::env::var(var).is_ok());
+    if python.is_none() {
+        let required = std::env::var("TELECUBE_REQUIRE_INTEROP").is_ok_and(|v| v == "1");
+        assert!(!required, "{var} is not set but TELECUBE_REQUIRE_INTEROP=1: run tests/interop/setup.sh");
+        eprintln!("skipped: {var} is not set (./.ci/test sets it up with tests/interop/setup.sh)");
+    }
+    python
+}
+
+/// Runs a peer script on our samples; returns the bytes the peer wrote for each.
+fn run_peer(python: &str, script: &str, extra: &[PathBuf]) -> Vec<Vec<u8>> {
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(script.trim_end_matches(".py"));
     std::fs::create_dir_all(&dir).unwrap();
-    let samples = samples();
-    let cases: Vec<serde_json::Value> = samples
+    let cases: Vec<serde_json::Value> = samples()
         .iter()
-        .map(|(name, bytes, value)| serde_json::json!({"type": name, "hex": bytes.iter().map(|b| format!("{b:02x}")).collect::<String>(), "value": value}))
+        .map(|s| serde_json::json!({"interface": s.interface, "hex": hex(&s.bytes), "value": s.value}))
         .collect();
-    let (input, output) = (dir.join("cases.json"), dir.join("rclpy.json"));
+    let (input, output) = (dir.join("cases.json"), dir.join("theirs.json"));
     std::fs::write(&input, serde_json::to_string(&cases).unwrap()).unwrap();
-    let script = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../tests/interop/rclpy_check.py");
-    let out = std::process::Command::new(&python).arg(&script).arg(&input).arg(&output).output().unwrap();
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../tests/interop").join(script);
+    let out =
+        std::process::Command::new(python).arg(&path).args(extra).arg(&input).arg(&output).output().unwrap();
     assert!(
         out.status.success(),
-        "rclpy disagrees:\n{}\n{}",
+        "{script} disagrees:\n{}\n{}",
         String::from_utf8_lossy(&out.stdout),
         String::from_utf8_lossy(&out.stderr)
     );
+    assert!(String::from_utf8_lossy(&out.stdout).contains(&format!("{} messages agree", cases.len())));
     let theirs: Vec<serde_json::Value> =
         serde_json::from_str(&std::fs::read_to_string(&output).unwrap()).unwrap();
-    assert_eq!(theirs.len(), samples.len());
-    for ((name, _, value), t) in samples.iter().zip(&theirs) {
-        let hex = t["hex"].as_str().unwrap();
-        let bytes: Vec<u8> =
-            (0..hex.len()).step_by(2).map(|i| u8::from_str_radix(&hex[i..i + 2], 16).unwrap()).collect();
-        assert_eq!(&decode_as(name, &bytes), value, "{name} from rclpy");
+    assert_eq!(theirs.len(), cases.len());
+    theirs.iter().map(|t| unhex(t["hex"].as_str().unwrap())).collect()
+}
+
+/// rosbags decodes our bytes to the same values, and its own encoding of the
+/// values is byte for byte ours (rosbags zeroes padding, as we do).
+#[test]
+fn rosbags_agrees_with_our_cdr() {
+    let Some(python) = peer("TELECUBE_PYTHON") else { return };
+    let theirs = run_peer(&python, "rosbags_check.py", &[package()]);
+    for (s, t) in samples().iter().zip(&theirs) {
+        assert_eq!(&s.bytes, t, "{}: rosbags writes other bytes", s.interface);
+    }
+}
+
+/// Real rclpy decodes our bytes to the same values, and we decode rclpy's bytes
+/// to ours. (Bytes may differ in padding, which Fast CDR leaves unzeroed.)
+#[test]
+fn rclpy_agrees_with_our_cdr() {
+    let Some(python) = peer("TELECUBE_ROS_PREFIX") else { return };
+    let theirs = run_peer(&python, "rclpy_check.py", &[]);
+    for (s, t) in samples().iter().zip(&theirs) {
+        assert_eq!(decode_as(s.interface, t), s.value, "{} from rclpy", s.interface);
     }
 }

@@ -1,7 +1,7 @@
 # A module's gradient levels after a tick (a source emits 1.0; each hop loses the
 # task's gradient_decay).
 uint64 tick
-uint32 module
+uint32 module_id
 int32[3] cell
 float64 positive
 float64 negative
