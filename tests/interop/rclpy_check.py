@@ -14,6 +14,8 @@ import json
 import sys
 from pathlib import Path
 
+from compare import same
+
 from rclpy.serialization import deserialize_message, serialize_message
 
 
@@ -24,20 +26,6 @@ def message_class(interface):
         return getattr(importlib.import_module("telecube_msgs.msg"), name)
     service, part = name.rsplit("_", 1)
     return getattr(getattr(importlib.import_module("telecube_msgs.srv"), service), part)
-
-
-def same(a, b, path="value"):
-    if isinstance(b, dict):
-        for k, v in b.items():
-            same(getattr(a, k), v, f"{path}.{k}")
-    elif isinstance(b, list):
-        a = list(a)
-        if len(a) != len(b):
-            raise AssertionError(f"{path}: {len(a)} items, expected {len(b)}")
-        for i, (x, y) in enumerate(zip(a, b)):
-            same(x, y, f"{path}[{i}]")
-    elif a != b:
-        raise AssertionError(f"{path}: {a!r} != {b!r}")
 
 
 def build(cls, value):

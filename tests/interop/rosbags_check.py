@@ -12,6 +12,8 @@ import json
 import sys
 from pathlib import Path
 
+from compare import same
+
 import numpy as np
 from rosbags.typesys import Stores, get_typestore, get_types_from_msg
 
@@ -30,24 +32,6 @@ def load(package: Path):
                 types[f"telecube_msgs/srv/{name.rsplit('/', 1)[1]}"] = definition
     store.register(types)
     return store
-
-
-def same(a, b, path="value"):
-    """Compare a decoded rosbags value with the JSON the Rust side wrote."""
-    if isinstance(b, dict):
-        for k, v in b.items():
-            same(getattr(a, k), v, f"{path}.{k}")
-    elif isinstance(b, list):
-        a = list(a)
-        if len(a) != len(b):
-            raise AssertionError(f"{path}: {len(a)} items, expected {len(b)}")
-        for i, (x, y) in enumerate(zip(a, b)):
-            same(x, y, f"{path}[{i}]")
-    elif isinstance(b, bool):
-        if bool(a) != b:
-            raise AssertionError(f"{path}: {a!r} != {b!r}")
-    elif a != b:
-        raise AssertionError(f"{path}: {a!r} != {b!r}")
 
 
 NUMPY_TYPES = {
