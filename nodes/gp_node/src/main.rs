@@ -1,0 +1,318 @@
+//! `gp_node`: the GP engine as a ROS 2 node.
+//!
+//! It breeds programs against the in-process simulated swarm (crates/evolve),
+//! publishes each generation's statistics on `<ns>/gp/stats`
+//! (telecube_msgs/GpStats; reliable, volatile, keep-last 10, as rclpy's default)
+//! and each new best program on `<ns>/gp/winner` (telecube_msgs/Winner;
+//! reliable, transient-local, keep-last 1: a subscriber that joins late still
+//! gets the latest). At the end it publishes the winner with its validation
+//! cost and, unless `linger` is false, keeps serving it until SIGINT/SIGTERM.
+//!
+//! ```text
+//! gp_node --ros-args -r __ns:=/telecube -p task:=params/tasks/tunnel.yaml \
+//!     -p primitives:=params/primitives/tunnel-gradient.yaml -p generations:=20
+//! ```
+//!
+//! Parameters: `task`, `primitives`, `gp` (settings file; empty = built-in),
+//! `seed`, `generations` and `population` (0 = the settings file's), `linger`,
+//! `wait_for_subscribers` (seconds to wait for a statistics subscriber first).
+//! Honours ROS_DOMAIN_ID, `--ros-args` (see ros_args.rs) and logs to /rosout.
+
+mod ros_args;
+
+use anyhow::{Context as _, Result};
+use ros2_client::{
+    qos::{Durability, History, WhenFull},
+    ros2, rosout, Context, ContextOptions, MessageTypeName, Name, NodeName, NodeOptions, ParameterValue,
+    QosProfile,
+};
+use ros_args::{RosArgs, Value};
+use std::process::ExitCode;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use telecube_evolve::{GpConfig, Run};
+use telecube_msgs::{GpStats, Winner};
+use telecube_program::PrimitiveSet;
+use telecube_world::TaskSpec;
+use tokio::sync::mpsc;
+
+const NODE: &str = "gp_node";
+
+/// What the GP thread reports to the publishing side.
+enum Event {
+    Generation(GpStats, Option<Winner>),
+    Finished(Winner),
+    Failed(String),
+}
+
+struct Settings {
+    task: TaskSpec,
+    set: PrimitiveSet,
+    gp: GpConfig,
+    seed: u64,
+    linger: bool,
+    /// Seconds to wait for a statistics subscriber before breeding (0: none).
+    wait_for_subscribers: f64,
+}
+
+fn text(params: &std::collections::BTreeMap<String, Value>, name: &str, default: &str) -> Result<String> {
+    match params.get(name) {
+        None => Ok(default.to_string()),
+        Some(v) => v.as_str().map(String::from).with_context(|| format!("parameter {name} must be a string")),
+    }
+}
+
+fn integer(params: &std::collections::BTreeMap<String, Value>, name: &str, default: i64) -> Result<i64> {
+    match params.get(name) {
+        None => Ok(default),
+        Some(v) => v.as_i64().with_context(|| format!("parameter {name} must be an integer")),
+    }
+}
+
+fn settings(args: &RosArgs) -> Result<Settings> {
+    let p = &args.params;
+    let task_file = text(p, "task", "params/tasks/tunnel.yaml")?;
+    let set_file = text(p, "primitives", "params/primitives/tunnel-gradient.yaml")?;
+    let gp_file = text(p, "gp", "")?;
+    let read = |f: &str| std::fs::read_to_string(f).with_context(|| format!("cannot read {f}"));
+    let task = TaskSpec::from_yaml(&read(&task_file)?).with_context(|| task_file.clone())?;
+    let set = PrimitiveSet::from_yaml(&read(&set_file)?).with_context(|| set_file.clone())?;
+    let mut gp = if gp_file.is_empty() {
+        GpConfig::default()
+    } else {
+        GpConfig::from_yaml(&read(&gp_file)?).with_context(|| gp_file.clone())?
+    };
+    let generations = integer(p, "generations", 0)?;
+    let population = integer(p, "population", 0)?;
+    if generations > 0 {
+        gp.generations = u32::try_from(generations).context("generations is too large")?;
+    }
+    if population > 0 {
+        gp.population = usize::try_from(population).context("population is too large")?;
+    }
+    gp.validate()?;
+    let seed = u64::try_from(integer(p, "seed", 1)?).context("seed must not be negative")?;
+    let linger = match p.get("linger") {
+        None => true,
+        Some(v) => v.as_bool().context("parameter linger must be true or false")?,
+    };
+    let wait_for_subscribers = match p.get("wait_for_subscribers") {
+        None => 0.0,
+        Some(v) => v
+            .as_f64()
+            .filter(|w| (0.0..=3600.0).contains(w))
+            .context("wait_for_subscribers must be 0 to 3600 s")?,
+    };
+    Ok(Settings { task, set, gp, seed, linger, wait_for_subscribers })
+}
+
+fn stats_message(s: &telecube_evolve::GenerationStats) -> GpStats {
+    GpStats {
+        generation: s.generation,
+        best: s.best,
+        mean: s.mean,
+        median: s.median,
+        worst: s.worst,
+        best_size: s.best_size as u32,
+        best_depth: s.best_depth as u32,
+        mean_size: s.mean_size,
+        diversity: s.diversity,
+        evaluations_per_second: s.evaluations_per_second,
+        module_ticks_per_second: s.module_ticks_per_second,
+    }
+}
+
+/// Runs the GP to the end on this (blocking) thread, reporting every generation.
+fn breed(s: &Settings, events: mpsc::UnboundedSender<Event>, stop: &AtomicBool) -> Result<()> {
+    let run = Run { task: &s.task, set: &s.set, config: &s.gp, seed: s.seed };
+    let winner = |program: String, cost: f64, validation_cost: f64, generation: u32| Winner {
+        program,
+        cost,
+        validation_cost,
+        generation,
+        primitive_set: s.set.name.clone(),
+        task: s.task.name.clone(),
+        seed: s.seed,
+    };
+    let mut state = run.initial();
+    let mut best_so_far = f64::INFINITY;
+    while !run.finished(&state) && !stop.load(Ordering::Relaxed) {
+        let stats = run.step(&mut state)?;
+        let (program, cost) = state.best.clone().expect("a generation was evaluated");
+        // A new best: lower than any generation's best so far (NaN never counts).
+        let new_best = (cost < best_so_far).then(|| {
+            best_so_far = cost;
+            winner(program.to_string(), cost, f64::NAN, stats.generation)
+        });
+        if events.send(Event::Generation(stats_message(&stats), new_best)).is_err() {
+            return Ok(());
+        }
+    }
+    if let Some((program, cost)) = state.best.clone() {
+        let validation = run.validate(&program, s.gp.validation_trials, run.validation_seed())?;
+        let _ =
+            events.send(Event::Finished(winner(program.to_string(), cost, validation, state.generation - 1)));
+    }
+    Ok(())
+}
+
+fn domain_id() -> Result<u16> {
+    match std::env::var("ROS_DOMAIN_ID") {
+        Ok(v) if !v.trim().is_empty() => {
+            let id: u16 = v.trim().parse().with_context(|| format!("ROS_DOMAIN_ID={v} is not a number"))?;
+            anyhow::ensure!(id <= 232, "ROS_DOMAIN_ID={id} is out of range (0..=232)");
+            Ok(id)
+        }
+        _ => Ok(0),
+    }
+}
+
+async fn run_node(args: RosArgs) -> Result<()> {
+    let s = Arc::new(settings(&args)?);
+    let namespace = args.namespace.clone().unwrap_or_else(|| "/telecube".to_string());
+    let name = args.node_name.clone().unwrap_or_else(|| NODE.to_string());
+    let context = Context::with_options(ContextOptions::new().domain_id(domain_id()?))?;
+    let options = NodeOptions::new()
+        .enable_rosout(true)
+        .declare_parameter("task", ParameterValue::String(s.task.name.clone()))
+        .declare_parameter("primitives", ParameterValue::String(s.set.name.clone()))
+        .declare_parameter("seed", ParameterValue::Integer(s.seed as i64))
+        .declare_parameter("generations", ParameterValue::Integer(s.gp.generations as i64))
+        .declare_parameter("population", ParameterValue::Integer(s.gp.population as i64))
+        .declare_parameter("linger", ParameterValue::Boolean(s.linger))
+        .declare_parameter("wait_for_subscribers", ParameterValue::Double(s.wait_for_subscribers));
+    let mut node = context.new_node(NodeName::new(&namespace, &name)?, options)?;
+    tokio::spawn(node.spinner()?.spin());
+
+    let gp_ns = if namespace == "/" { "/gp".to_string() } else { format!("{namespace}/gp") };
+    let stats_qos = QosProfile::publisher_default()
+        .reliability_reliable(WhenFull::DEFAULT)
+        .durability(Durability::Volatile)
+        .history(History::KeepLast { depth: 10 });
+    let winner_qos = QosProfile::publisher_default()
+        .reliability_reliable(WhenFull::DEFAULT)
+        .durability(Durability::TransientLocal)
+        .history(History::KeepLast { depth: 1 });
+    let stats_topic = node.create_topic(
+        &Name::new(&gp_ns, "stats")?,
+        MessageTypeName::new("telecube_msgs", "GpStats"),
+        &stats_qos,
+    )?;
+    let winner_topic = node.create_topic(
+        &Name::new(&gp_ns, "winner")?,
+        MessageTypeName::new("telecube_msgs", "Winner"),
+        &winner_qos,
+    )?;
+    let stats_pub = node.create_publisher::<GpStats>(&stats_topic, None)?;
+    let winner_pub = node.create_publisher::<Winner>(&winner_topic, None)?;
+
+    rosout!(
+        node,
+        ros2::LogLevel::Info,
+        "breeding for task {} with primitives {}: {} generations x {} programs, seed {}",
+        s.task.name,
+        s.set.name,
+        s.gp.generations,
+        s.gp.population,
+        s.seed
+    );
+    println!("{name}: publishing on {gp_ns}/stats and {gp_ns}/winner");
+    // Optionally let a statistics subscriber match first: volatile samples sent
+    // before matching are never delivered.
+    let waited = std::time::Instant::now();
+    while s.wait_for_subscribers > 0.0
+        && stats_pub.get_subscription_count(&node) == 0
+        && waited.elapsed().as_secs_f64() < s.wait_for_subscribers
+    {
+        tokio::time::sleep(std::time::Duration::from_millis(50)).await;
+    }
+
+    let (tx, mut rx) = mpsc::unbounded_channel();
+    let stop = Arc::new(AtomicBool::new(false));
+    let gp = {
+        let (s, stop) = (s.clone(), stop.clone());
+        tokio::task::spawn_blocking(move || {
+            if let Err(e) = breed(&s, tx.clone(), &stop) {
+                let _ = tx.send(Event::Failed(format!("{e:#}")));
+            }
+        })
+    };
+    let mut shutdown = Box::pin(shutdown_signal());
+    let mut finished = false;
+    loop {
+        tokio::select! {
+            _ = &mut shutdown => {
+                rosout!(node, ros2::LogLevel::Info, "shutting down");
+                break;
+            }
+            event = rx.recv(), if !finished => match event {
+                Some(Event::Generation(stats, new_best)) => {
+                    println!("generation {} best {:.3} mean {:.3}", stats.generation, stats.best, stats.mean);
+                    stats_pub.async_publish(stats).await.map_err(|e| anyhow::anyhow!("publishing stats: {e:?}"))?;
+                    if let Some(w) = new_best {
+                        winner_pub.async_publish(w).await.map_err(|e| anyhow::anyhow!("publishing a winner: {e:?}"))?;
+                    }
+                }
+                Some(Event::Finished(w)) => {
+                    println!("finished: winner {} cost {:.3} validation {:.3}", w.program, w.cost, w.validation_cost);
+                    rosout!(node, ros2::LogLevel::Info, "winner {} (validation cost {:.3})", w.program, w.validation_cost);
+                    winner_pub.async_publish(w).await.map_err(|e| anyhow::anyhow!("publishing the winner: {e:?}"))?;
+                    finished = true;
+                    if !s.linger {
+                        // Give reliable delivery a moment before the writer goes away.
+                        tokio::time::sleep(std::time::Duration::from_millis(500)).await;
+                        break;
+                    }
+                }
+                Some(Event::Failed(e)) => anyhow::bail!("the GP run failed: {e}"),
+                None => finished = true,
+            },
+        }
+    }
+    stop.store(true, Ordering::Relaxed);
+    let _ = gp.await;
+    Ok(())
+}
+
+/// Resolves on SIGINT or SIGTERM.
+async fn shutdown_signal() {
+    let mut term = match tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate()) {
+        Ok(t) => t,
+        Err(_) => return std::future::pending().await,
+    };
+    tokio::select! {
+        _ = tokio::signal::ctrl_c() => {}
+        _ = term.recv() => {}
+    }
+}
+
+fn main() -> ExitCode {
+    let (args, rest) = match RosArgs::parse(std::env::args(), NODE) {
+        Ok(a) => a,
+        Err(e) => {
+            eprintln!("{NODE}: {e:#}");
+            return ExitCode::from(2);
+        }
+    };
+    if rest.len() > 1 {
+        eprintln!(
+            "{NODE}: unexpected arguments {:?}; settings are ROS parameters (--ros-args -p name:=value)",
+            &rest[1..]
+        );
+        return ExitCode::from(2);
+    }
+    let runtime = match tokio::runtime::Builder::new_multi_thread().worker_threads(2).enable_all().build() {
+        Ok(r) => r,
+        Err(e) => {
+            eprintln!("{NODE}: cannot start the runtime: {e}");
+            return ExitCode::FAILURE;
+        }
+    };
+    match runtime.block_on(run_node(args)) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("{NODE}: error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}

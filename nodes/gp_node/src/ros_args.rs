@@ -1,0 +1,205 @@
+//! The ROS 2 command-line conventions a node honours: everything after
+//! `--ros-args` (up to `--`): `-r __ns:=/ns`, `-r __node:=name`, `-p name:=value`,
+//! `--params-file FILE` (`/**:` or `<node>:` then `ros__parameters:`), and
+//! `--log-level LEVEL`. Parameter values are YAML scalars, as in rcl.
+
+use anyhow::{bail, Context, Result};
+use std::collections::BTreeMap;
+
+/// A parameter value as the command line or a params file gives it.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Value {
+    Bool(bool),
+    Integer(i64),
+    Double(f64),
+    String(String),
+}
+
+impl Value {
+    /// Reads a YAML scalar the way rcl does: true/false, integers, floats, else a string.
+    pub fn parse(text: &str) -> Value {
+        match serde_yaml_ng::from_str::<serde_yaml_ng::Value>(text) {
+            Ok(v) => Value::from_yaml(&v).unwrap_or_else(|| Value::String(text.to_string())),
+            Err(_) => Value::String(text.to_string()),
+        }
+    }
+
+    fn from_yaml(v: &serde_yaml_ng::Value) -> Option<Value> {
+        use serde_yaml_ng::Value as Y;
+        match v {
+            Y::Bool(b) => Some(Value::Bool(*b)),
+            Y::Number(n) => n.as_i64().map(Value::Integer).or_else(|| n.as_f64().map(Value::Double)),
+            Y::String(s) => Some(Value::String(s.clone())),
+            _ => None,
+        }
+    }
+
+    pub fn as_str(&self) -> Option<&str> {
+        match self {
+            Value::String(s) => Some(s),
+            _ => None,
+        }
+    }
+
+    pub fn as_i64(&self) -> Option<i64> {
+        match self {
+            Value::Integer(i) => Some(*i),
+            _ => None,
+        }
+    }
+
+    /// A number (integers convert).
+    pub fn as_f64(&self) -> Option<f64> {
+        match self {
+            Value::Double(d) => Some(*d),
+            Value::Integer(i) => Some(*i as f64),
+            _ => None,
+        }
+    }
+
+    pub fn as_bool(&self) -> Option<bool> {
+        match self {
+            Value::Bool(b) => Some(*b),
+            _ => None,
+        }
+    }
+}
+
+/// What `--ros-args` said.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct RosArgs {
+    pub node_name: Option<String>,
+    pub namespace: Option<String>,
+    /// Topic remappings `from:=to`.
+    pub remaps: Vec<(String, String)>,
+    /// Parameters: params files first, then `-p` (later wins, as in rcl).
+    pub params: BTreeMap<String, Value>,
+    pub log_level: Option<String>,
+}
+
+impl RosArgs {
+    /// Parses the whole command line; arguments outside `--ros-args` are returned apart.
+    pub fn parse(args: impl IntoIterator<Item = String>, node: &str) -> Result<(RosArgs, Vec<String>)> {
+        let mut out = RosArgs::default();
+        let mut rest = Vec::new();
+        let mut files = Vec::new();
+        let mut cli_params = Vec::new();
+        let mut it = args.into_iter().peekable();
+        let mut in_ros = false;
+        while let Some(a) = it.next() {
+            if a == "--ros-args" {
+                in_ros = true;
+                continue;
+            }
+            if !in_ros {
+                rest.push(a);
+                continue;
+            }
+            let mut value = |flag: &str| it.next().with_context(|| format!("{flag} needs a value"));
+            match a.as_str() {
+                "--" => in_ros = false,
+                "-r" | "--remap" => {
+                    let v = value(&a)?;
+                    let (from, to) =
+                        v.split_once(":=").with_context(|| format!("-r {v}: expected from:=to"))?;
+                    let from = from.rsplit_once(':').map_or(from, |(n, f)| if n == node { f } else { from });
+                    match from {
+                        "__ns" => out.namespace = Some(to.to_string()),
+                        "__node" | "__name" => out.node_name = Some(to.to_string()),
+                        _ => out.remaps.push((from.to_string(), to.to_string())),
+                    }
+                }
+                "-p" | "--param" => {
+                    let v = value(&a)?;
+                    let (name, val) =
+                        v.split_once(":=").with_context(|| format!("-p {v}: expected name:=value"))?;
+                    cli_params.push((name.to_string(), Value::parse(val)));
+                }
+                "--params-file" => files.push(value(&a)?),
+                "--log-level" => out.log_level = Some(value(&a)?),
+                "-e" | "--enclave" => {
+                    value(&a)?;
+                }
+                other => bail!("unknown ROS argument {other:?}"),
+            }
+        }
+        let name = out.node_name.clone().unwrap_or_else(|| node.to_string());
+        for f in files {
+            let text = std::fs::read_to_string(&f).with_context(|| format!("cannot read params file {f}"))?;
+            out.params.extend(params_file(&text, &name).with_context(|| format!("params file {f}"))?);
+        }
+        out.params.extend(cli_params);
+        Ok((out, rest))
+    }
+}
+
+/// The parameters a params file gives node `node`: `/**:` applies to every
+/// node, `node:` (or `/ns/node:`) to this one; nested maps flatten with dots.
+pub fn params_file(text: &str, node: &str) -> Result<BTreeMap<String, Value>> {
+    let doc: serde_yaml_ng::Value = serde_yaml_ng::from_str(text)?;
+    let map = doc.as_mapping().context("a params file is a map of node names")?;
+    let mut out = BTreeMap::new();
+    for (key, body) in map {
+        let key = key.as_str().context("node names are strings")?;
+        let applies = key == "/**" || key == node || key.rsplit('/').next() == Some(node);
+        if !applies {
+            continue;
+        }
+        let params =
+            body.get("ros__parameters").with_context(|| format!("{key}: expected a ros__parameters: map"))?;
+        flatten("", params, &mut out)?;
+    }
+    Ok(out)
+}
+
+fn flatten(prefix: &str, v: &serde_yaml_ng::Value, out: &mut BTreeMap<String, Value>) -> Result<()> {
+    let map = v.as_mapping().context("ros__parameters must be a map")?;
+    for (k, v) in map {
+        let k = k.as_str().context("parameter names are strings")?;
+        let name = if prefix.is_empty() { k.to_string() } else { format!("{prefix}.{k}") };
+        if v.is_mapping() {
+            flatten(&name, v, out)?;
+        } else if let Some(value) = Value::from_yaml(v) {
+            out.insert(name, value);
+        } else {
+            bail!("parameter {name}: arrays and nulls are not supported here");
+        }
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn args(s: &str) -> Vec<String> {
+        s.split_whitespace().map(String::from).collect()
+    }
+
+    #[test]
+    fn ros_args_are_parsed_and_the_rest_kept() {
+        let (r, rest) = RosArgs::parse(
+            args("gp_node --verbose --ros-args -r __ns:=/lab -r gp_node:__node:=breeder -p seed:=7 -p task:=t.yaml -p fast:=true --log-level debug -- extra"),
+            "gp_node",
+        )
+        .unwrap();
+        assert_eq!(rest, args("gp_node --verbose extra"));
+        assert_eq!(r.namespace.as_deref(), Some("/lab"));
+        assert_eq!(r.node_name.as_deref(), Some("breeder"));
+        assert_eq!(r.params["seed"], Value::Integer(7));
+        assert_eq!(r.params["task"], Value::String("t.yaml".into()));
+        assert_eq!(r.params["fast"], Value::Bool(true));
+        assert_eq!(r.log_level.as_deref(), Some("debug"));
+        assert!(RosArgs::parse(args("x --ros-args -p seed"), "x").is_err());
+        assert!(RosArgs::parse(args("x --ros-args --bogus"), "x").is_err());
+    }
+
+    #[test]
+    fn params_files_select_this_node() {
+        let text = "/**:\n  ros__parameters:\n    seed: 3\ngp_node:\n  ros__parameters:\n    gp: {population: 20}\nother:\n  ros__parameters:\n    seed: 9\n";
+        let p = params_file(text, "gp_node").unwrap();
+        assert_eq!(p["seed"], Value::Integer(3));
+        assert_eq!(p["gp.population"], Value::Integer(20));
+        assert!(params_file("gp_node: {}\n", "gp_node").is_err());
+    }
+}

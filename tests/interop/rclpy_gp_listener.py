@@ -1,0 +1,45 @@
+"""A real rclpy (Jazzy) node that listens to gp_node, for tests/cli/gp_node.rs.
+
+usage: rclpy_gp_listener.py NAMESPACE TIMEOUT_S OUT_JSON
+
+Subscribes to NAMESPACE/gp/winner with transient-local QoS (so it must receive
+the last winner even though it joins after gp_node published it) and to
+NAMESPACE/gp/stats with rclpy's default QoS; writes what it got as JSON and
+exits once a winner with a validation cost has arrived (or at the timeout).
+"""
+import json
+import math
+import sys
+import time
+from pathlib import Path
+
+import rclpy
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from telecube_msgs.msg import GpStats, Winner
+
+
+def main():
+    ns, timeout, out = sys.argv[1], float(sys.argv[2]), Path(sys.argv[3])
+    rclpy.init()
+    node = rclpy.create_node("gp_listener")
+    got = {"winners": [], "stats": [], "nodes": []}
+    latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL, history=HistoryPolicy.KEEP_LAST)
+    node.create_subscription(Winner, f"{ns}/gp/winner", lambda m: got["winners"].append(
+        {"program": m.program, "cost": m.cost, "validation_cost": None if math.isnan(m.validation_cost) else m.validation_cost,
+         "generation": m.generation, "primitive_set": m.primitive_set, "task": m.task, "seed": m.seed}), latched)
+    node.create_subscription(GpStats, f"{ns}/gp/stats", lambda m: got["stats"].append(m.generation), 10)
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        rclpy.spin_once(node, timeout_sec=0.1)
+        if any(w["validation_cost"] is not None for w in got["winners"]):
+            break
+    got["nodes"] = sorted(f"{n_ns.rstrip('/')}/{n}" for n, n_ns in node.get_node_names_and_namespaces())
+    out.write_text(json.dumps(got))
+    node.destroy_node()
+    rclpy.shutdown()
+    print(f"winners {len(got['winners'])} stats {len(got['stats'])}")
+
+
+if __name__ == "__main__":
+    main()
