@@ -4,6 +4,8 @@
 //! - [`lattice`]: cells, occupants, objects; outside the bounds is wall.
 //! - [`controller`]: one module's view during a tick ([`Controller`] implements the
 //!   language's `ModuleContext`) and the [`Intent`] it hands the world.
+//! - [`remote`]: a module run elsewhere: the [`LocalView`] it is sent, its
+//!   [`ModuleMind`], the [`Decision`] it answers, and [`World::step_decided`].
 //! - [`world`]: the world and its tick (decide, arbitrate, move, latches, messages,
 //!   gradients, gravity).
 //! - [`task`]: tunnel, filtering and sorting membranes as YAML, trials and costs.
@@ -14,6 +16,7 @@
 
 pub mod controller;
 pub mod lattice;
+pub mod remote;
 pub mod seeds;
 pub mod task;
 pub mod trace;
@@ -21,6 +24,7 @@ pub mod world;
 
 pub use controller::{Controller, Intent, Message, ModuleState, Physics, Surroundings};
 pub use lattice::{Cell, Lattice, Object, Occupant};
+pub use remote::{Decision, Envelope, LocalView, ModuleMind};
 pub use task::{Evaluation, Goal, Membrane, TaskError, TaskKind, TaskSpec, Trial};
 pub use trace::Snapshot;
 pub use world::{TickReport, World, WorldError};

@@ -32,7 +32,7 @@ pub struct World {
     /// Gradient levels at the start of the tick: [positive, negative] per module.
     pub gradients: Vec<[f64; 2]>,
     pub tick: u64,
-    intents: Vec<Intent>,
+    pub(crate) intents: Vec<Intent>,
     next_inbox: Vec<f64>,
     next_gradients: Vec<[f64; 2]>,
     /// Module cells (small swarms only; empty otherwise), see [`modules_near`].
@@ -68,7 +68,7 @@ pub enum WorldError {
     BadSize([i32; 3]),
 }
 
-struct Start<'a> {
+pub(crate) struct Start<'a> {
     lattice: &'a Lattice,
     objects: &'a [Object],
     gradients: &'a [[f64; 2]],
@@ -242,17 +242,33 @@ impl World {
     ) -> TickReport {
         let mut report = TickReport::default();
         self.decide(program, interp, visited, &mut report);
-        self.arbitrate_and_move(&mut report);
+        self.finish_tick(&mut report);
+        report
+    }
+
+    /// Phases 2 to 7, once every module's intent is in.
+    pub(crate) fn finish_tick(&mut self, report: &mut TickReport) {
+        self.arbitrate_and_move(report);
         self.release_open_latches();
         self.deliver_messages();
         self.spread_gradients();
         report.falls = self.apply_gravity();
         self.tick += 1;
-        report
+    }
+
+    /// The start-of-tick world as modules sense it (call [`World::small_swarm_cells`] first).
+    pub(crate) fn start_view(&self) -> Start<'_> {
+        Start {
+            lattice: &self.lattice,
+            objects: &self.objects,
+            gradients: &self.gradients,
+            any_embedded: self.objects.iter().any(|o| o.embedded),
+            cells: &self.cells,
+        }
     }
 
     /// Refreshes the module-cell list that small swarms search instead of the lattice.
-    fn small_swarm_cells(&mut self) {
+    pub(crate) fn small_swarm_cells(&mut self) {
         self.cells.clear();
         if self.modules.len() <= PAIRWISE_MAX {
             self.cells.extend(self.modules.iter().map(|m| m.cell));

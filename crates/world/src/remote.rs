@@ -1,0 +1,476 @@
+//! Running a module away from the world: what it is sent, what it keeps, what it
+//! answers.
+//!
+//! The world owns the physical state (cells, arms, latches, objects) and
+//! arbitrates; a module owns its mind (registers, random stream, inbox, gradient
+//! level). Each tick the world hands every module a [`LocalView`] (its own body and
+//! every non-empty cell within [`LocalView::radius`]); the module's [`ModuleMind`]
+//! runs the program on it through the same [`Controller`] the in-process
+//! simulation uses and answers with a [`Decision`]; [`World::step_decided`] applies
+//! the decisions with the same phases as [`World::step`].
+//!
+//! Neighbour messages and gradient levels do not pass through the world: the
+//! mind produces outgoing [`Message`]s and takes incoming ones, and computes its
+//! level from its neighbours' levels of the previous tick, however they travel.
+//! With everything delivered, the result is exactly the in-process tick (tested
+//! below for every task).
+
+use crate::controller::{Controller, Intent, Message, ModuleState, Physics, Surroundings};
+use crate::lattice::{Cell, Occupant};
+use crate::world::{module_rng, TickReport, World};
+use telecube_program::{Dir, Interpreter, ModuleContext, Outcome, Program};
+
+/// What a module is told at the start of a tick.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct LocalView {
+    pub tick: u64,
+    pub id: u32,
+    /// World bounds: everything outside is wall.
+    pub size: [i32; 3],
+    pub cell: Cell,
+    pub arms: u8,
+    pub latches: u8,
+    /// Every non-empty cell inside the bounds within the radius, sorted by cell.
+    pub bodies: Vec<(Cell, Occupant)>,
+    /// Objects embedded in walls within the radius (the tunnel's).
+    pub embedded: Vec<(Cell, u32)>,
+    /// Values of the objects in `bodies` and `embedded`.
+    pub object_values: Vec<(u32, f64)>,
+    /// Gradient levels at the start of the tick of the module itself and the
+    /// modules within gradient range, sorted by id; the module fills these in
+    /// from its neighbours (the world does not send them).
+    pub gradients: Vec<(u32, [f64; 2])>,
+}
+
+impl LocalView {
+    /// How far a module can look or reach in one tick (Chebyshev cells): the
+    /// farthest of sensing, gradients and a slide's checks, plus the one cell it
+    /// may have moved before sensing again.
+    pub fn radius(physics: &Physics) -> i32 {
+        physics.sensor_range.max(physics.gradient_range).max(2) + 1
+    }
+
+    fn inside(&self, c: Cell) -> bool {
+        (0..3).all(|i| (0..self.size[i]).contains(&c[i]))
+    }
+
+    /// The modules in the view within Chebyshev distance `r` of the module's cell.
+    pub fn modules_within(&self, r: i32) -> impl Iterator<Item = u32> + '_ {
+        self.bodies.iter().filter_map(move |&(c, o)| match o {
+            Occupant::Module(m) if (0..3).all(|i| (c[i] - self.cell[i]).abs() <= r) => Some(m),
+            _ => None,
+        })
+    }
+}
+
+impl Surroundings for LocalView {
+    fn occupant(&self, c: Cell) -> Occupant {
+        if !self.inside(c) {
+            return Occupant::Wall;
+        }
+        match self.bodies.binary_search_by(|(b, _)| cell_order(*b).cmp(&cell_order(c))) {
+            Ok(i) => self.bodies[i].1,
+            Err(_) => Occupant::Empty,
+        }
+    }
+    fn embedded_object(&self, c: Cell) -> Option<u32> {
+        self.embedded.iter().find(|(e, _)| *e == c).map(|(_, o)| *o)
+    }
+    fn object_value(&self, object: u32) -> f64 {
+        self.object_values.iter().find(|(o, _)| *o == object).map_or(0.0, |(_, v)| *v)
+    }
+    fn gradient(&self, module: u32) -> [f64; 2] {
+        self.gradients.binary_search_by_key(&module, |(m, _)| *m).map_or([0.0; 2], |i| self.gradients[i].1)
+    }
+    fn for_each_module_near<F: FnMut(u32, Cell)>(&self, c: Cell, r: i32, mut f: F) {
+        for &(b, o) in &self.bodies {
+            if let Occupant::Module(m) = o {
+                if (0..3).all(|i| (b[i] - c[i]).abs() <= r) {
+                    f(m, b);
+                }
+            }
+        }
+    }
+}
+
+/// Bodies are sorted z, then y, then x (the lattice's scan order).
+fn cell_order(c: Cell) -> [i32; 3] {
+    [c[2], c[1], c[0]]
+}
+
+/// A module's answer for one tick.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Decision {
+    pub tick: u64,
+    pub id: u32,
+    pub arms: u8,
+    pub latches: u8,
+    /// The slide it made, and the object pushed ahead.
+    pub moved: Option<(Dir, Option<u32>)>,
+    /// Latches before the slide (restored if the world refuses it).
+    pub latches_before: u8,
+    /// Gradient emissions: [positive, negative].
+    pub emit: [bool; 2],
+    /// The program ran out of evaluation budget.
+    pub exhausted: bool,
+    /// Registers after the tick.
+    pub registers: Vec<f64>,
+    /// The gradient level it started the tick with.
+    pub level: [f64; 2],
+}
+
+/// What a module keeps between ticks.
+#[derive(Clone, Debug)]
+pub struct ModuleMind {
+    pub id: u32,
+    physics: Physics,
+    state: ModuleState,
+    registers: Vec<f64>,
+    /// `inbox[face * message_types + kind]`: what arrived from the last tick.
+    inbox: Vec<f64>,
+    /// Level at the start of the current tick, and last tick's emissions.
+    level: [f64; 2],
+    emitted: [bool; 2],
+    intent: Intent,
+}
+
+/// A message as it travels: its sender and its place in the sender's sends of the tick.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Envelope {
+    pub from: u32,
+    pub seq: u32,
+    pub message: Message,
+}
+
+impl ModuleMind {
+    /// A fresh module of a run seeded `seed` (zeroed memory, its own random stream).
+    pub fn new(id: u32, physics: Physics, seed: u64) -> ModuleMind {
+        ModuleMind {
+            id,
+            physics,
+            state: ModuleState { cell: [0; 3], arms: 0, latches: 0, rng: module_rng(seed, id) },
+            registers: vec![0.0; physics.registers],
+            inbox: vec![0.0; 6 * physics.message_types],
+            level: [0.0; 2],
+            emitted: [false; 2],
+            intent: Intent::default(),
+        }
+    }
+
+    pub fn level(&self) -> [f64; 2] {
+        self.level
+    }
+
+    pub fn registers(&self) -> &[f64] {
+        &self.registers
+    }
+
+    /// The modules whose gradient levels this module needs: those within gradient
+    /// range of its cell (itself excluded).
+    pub fn gradient_neighbours<'v>(&self, view: &'v LocalView) -> impl Iterator<Item = u32> + 'v {
+        let id = self.id;
+        view.modules_within(self.physics.gradient_range).filter(move |&m| m != id)
+    }
+
+    /// Moves the gradient on to the start of `view.tick`: 1.0 where the module
+    /// emitted last tick, else the strongest of its neighbours' previous levels
+    /// minus the decay (never below 0). `previous` gives a neighbour's level at
+    /// the start of the last tick. Call once per tick, before [`ModuleMind::decide`];
+    /// at tick 0 every level is 0.
+    pub fn advance_level(&mut self, view: &LocalView, previous: impl Fn(u32) -> [f64; 2]) -> [f64; 2] {
+        if view.tick == 0 {
+            self.level = [0.0; 2];
+            return self.level;
+        }
+        let decay = self.physics.gradient_decay;
+        let mut level = [0.0f64; 2];
+        for m in self.gradient_neighbours(view) {
+            let g = previous(m);
+            level = [level[0].max(g[0] - decay), level[1].max(g[1] - decay)];
+        }
+        for (s, l) in level.iter_mut().enumerate() {
+            if self.emitted[s] {
+                *l = 1.0;
+            }
+        }
+        self.level = level.map(|l| l.max(0.0));
+        self.level
+    }
+
+    /// Runs `program` for one tick on `view` (its `gradients` filled in with the
+    /// start-of-tick levels of the module and its gradient neighbours), after
+    /// reading `arrived`: the messages sent to it last tick. Returns the decision
+    /// for the world and the messages to send.
+    pub fn decide(
+        &mut self,
+        view: &LocalView,
+        arrived: &mut [Envelope],
+        program: &Program,
+        interp: &mut Interpreter,
+    ) -> (Decision, Vec<Envelope>) {
+        // Senders in id order, each in its own order: the in-process delivery order.
+        arrived.sort_by_key(|e| (e.from, e.seq));
+        let t = self.physics.message_types;
+        self.inbox.fill(0.0);
+        for e in arrived.iter() {
+            let (face, kind) = (e.message.face as usize, e.message.kind as usize);
+            if face < 6 && kind < t {
+                self.inbox[face * t + kind] = e.message.value;
+            }
+        }
+        self.state.cell = view.cell;
+        self.state.arms = view.arms;
+        self.state.latches = view.latches;
+        self.intent.clear();
+        let outcome: Outcome = {
+            let mut ctx = Controller {
+                world: view,
+                id: self.id,
+                physics: &self.physics,
+                state: &mut self.state,
+                registers: &mut self.registers,
+                inbox: &self.inbox,
+                intent: &mut self.intent,
+            };
+            interp.run(program, &mut ctx)
+        };
+        self.emitted = self.intent.emit;
+        let decision = Decision {
+            tick: view.tick,
+            id: self.id,
+            arms: self.state.arms,
+            latches: self.state.latches,
+            moved: self.intent.moved_dir.map(|d| (d, self.intent.pushed)),
+            latches_before: self.intent.latches_before,
+            emit: self.intent.emit,
+            exhausted: outcome.exhausted,
+            registers: self.registers.clone(),
+            level: self.level,
+        };
+        let sent = self
+            .intent
+            .messages
+            .iter()
+            .enumerate()
+            .map(|(seq, m)| Envelope { from: self.id, seq: seq as u32, message: *m })
+            .collect();
+        (decision, sent)
+    }
+}
+
+impl World {
+    /// What module `id` is told at the start of this tick (`gradients` left empty).
+    pub fn local_view(&self, id: u32) -> Option<LocalView> {
+        let m = self.modules.get(id as usize)?;
+        let r = LocalView::radius(&self.physics);
+        let size = self.lattice.size();
+        let lo: [i32; 3] = std::array::from_fn(|i| (m.cell[i] - r).max(0));
+        let hi: [i32; 3] = std::array::from_fn(|i| (m.cell[i] + r).min(size[i] - 1));
+        let mut view = LocalView {
+            tick: self.tick,
+            id,
+            size,
+            cell: m.cell,
+            arms: m.arms,
+            latches: m.latches,
+            ..LocalView::default()
+        };
+        for z in lo[2]..=hi[2] {
+            for y in lo[1]..=hi[1] {
+                for x in lo[0]..=hi[0] {
+                    let o = self.lattice.get([x, y, z]);
+                    if o != Occupant::Empty {
+                        view.bodies.push(([x, y, z], o));
+                    }
+                    if let Occupant::Object(o) = o {
+                        view.object_values.push((o, self.objects[o as usize].value));
+                    }
+                }
+            }
+        }
+        for (o, obj) in self.objects.iter().enumerate() {
+            if obj.embedded && (0..3).all(|i| (obj.cell[i] - m.cell[i]).abs() <= r) {
+                view.embedded.push((obj.cell, o as u32));
+                view.object_values.push((o as u32, obj.value));
+            }
+        }
+        Some(view)
+    }
+
+    /// Runs one tick on decisions made elsewhere: `decisions[id]` for module `id`,
+    /// `None` (missed, or for another tick) meaning no action. A decision the
+    /// rules do not allow (a slide into an occupied cell, say) loses its slide;
+    /// everything after that is [`World::step`]'s phases 2 to 7.
+    pub fn step_decided(&mut self, decisions: &[Option<Decision>]) -> TickReport {
+        let mut report = TickReport::default();
+        self.small_swarm_cells();
+        for id in 0..self.modules.len() {
+            self.intents[id].clear();
+            let Some(d) = decisions.get(id).and_then(|d| d.as_ref()).filter(|d| d.tick == self.tick) else {
+                continue;
+            };
+            report.exhausted += u32::from(d.exhausted);
+            let mut state = self.modules[id].clone();
+            state.arms = d.arms & 0x3f;
+            state.latches = d.latches & 0x3f;
+            let mut intent = std::mem::take(&mut self.intents[id]);
+            intent.emit = d.emit;
+            if let Some((dir, pushed)) = d.moved {
+                // Replay the slide against the start-of-tick world: the same rule
+                // the module applied, so an honest decision always passes.
+                state.latches = d.latches_before & 0x3f;
+                let start = self.start_view();
+                let mut check = Intent::default();
+                let mut ctx = Controller {
+                    world: &start,
+                    id: id as u32,
+                    physics: &self.physics,
+                    state: &mut state,
+                    registers: &mut [],
+                    inbox: &[],
+                    intent: &mut check,
+                };
+                if ctx.slide(dir) && check.pushed == pushed {
+                    state.latches = d.latches & 0x3f;
+                    intent.moved_from = check.moved_from;
+                    intent.moved_dir = check.moved_dir;
+                    intent.pushed = check.pushed;
+                    intent.latches_before = d.latches_before & 0x3f;
+                } else {
+                    state.cell = self.modules[id].cell;
+                }
+            }
+            let r = self.physics.registers;
+            if d.registers.len() == r {
+                self.registers[id * r..][..r].copy_from_slice(&d.registers);
+            }
+            self.modules[id] = state;
+            self.intents[id] = intent;
+        }
+        self.finish_tick(&mut report);
+        report
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::task::TaskSpec;
+    use std::collections::HashMap;
+    use telecube_program::PrimitiveSet;
+
+    fn root(path: &str) -> String {
+        std::fs::read_to_string(format!("{}/../../{path}", env!("CARGO_MANIFEST_DIR"))).unwrap()
+    }
+
+    /// Steps one world in-process and a twin through views, minds and decisions,
+    /// routing messages and levels between minds as a transport would, and
+    /// requires identical worlds after every tick.
+    fn lockstep(task_file: &str, program: &Program, seed: u64, ticks: u32) -> u32 {
+        let spec = TaskSpec::from_yaml(&root(task_file)).unwrap();
+        let trial = spec.trial(0, seed).unwrap();
+        let (mut world, mut twin) = (trial.world.clone(), trial.world);
+        let mut minds: Vec<ModuleMind> =
+            (0..twin.modules.len() as u32).map(|id| ModuleMind::new(id, twin.physics, seed)).collect();
+        let mut interp = Interpreter::new(telecube_program::DEFAULT_BUDGET);
+        let mut levels: HashMap<u32, [f64; 2]> = HashMap::new();
+        let mut mail: HashMap<u32, Vec<Envelope>> = HashMap::new();
+        let mut moves = 0;
+        for _ in 0..ticks {
+            let mut views: Vec<LocalView> =
+                (0..twin.modules.len() as u32).map(|id| twin.local_view(id).unwrap()).collect();
+            let now: HashMap<u32, [f64; 2]> = views
+                .iter()
+                .map(|v| {
+                    let l = minds[v.id as usize].advance_level(v, |m| levels[&m]);
+                    (v.id, l)
+                })
+                .collect();
+            for (id, level) in &now {
+                assert_eq!(*level, twin.gradients[*id as usize], "module {id}'s level at tick {}", twin.tick);
+            }
+            let mut next_mail: HashMap<u32, Vec<Envelope>> = HashMap::new();
+            let mut decisions = Vec::new();
+            for v in &mut views {
+                let mind = &mut minds[v.id as usize];
+                v.gradients =
+                    std::iter::once(v.id).chain(mind.gradient_neighbours(v)).map(|m| (m, now[&m])).collect();
+                v.gradients.sort_by_key(|g| g.0);
+                let mut arrived = mail.remove(&v.id).unwrap_or_default();
+                let (d, sent) = mind.decide(v, &mut arrived, program, &mut interp);
+                for e in sent {
+                    next_mail.entry(e.message.to).or_default().push(e);
+                }
+                decisions.push(Some(d));
+            }
+            levels = now;
+            mail = next_mail;
+            moves += world.step(program, &mut interp).moves;
+            twin.step_decided(&decisions);
+            assert_eq!(crate::Snapshot::of(&world), crate::Snapshot::of(&twin), "tick {}", world.tick);
+            for (id, mind) in minds.iter().enumerate() {
+                assert_eq!(mind.registers(), world.registers_of(id as u32));
+            }
+        }
+        moves
+    }
+
+    #[test]
+    fn reference_programs_run_identically_through_views() {
+        for (task, program, set) in [
+            ("params/tasks/tunnel.yaml", "params/programs/tunnel-gradient.sexp", "tunnel-gradient"),
+            ("params/tasks/tunnel.yaml", "params/programs/tunnel-nocomm.sexp", "tunnel-nocomm"),
+            ("params/tasks/filter.yaml", "params/programs/paper-filter.sexp", "membrane-shouldpass"),
+            ("params/tasks/sort.yaml", "params/programs/sort-push.sexp", "sort"),
+            ("params/tasks/tunnel.yaml", "params/programs/counter.sexp", "all"),
+        ] {
+            let set = PrimitiveSet::from_yaml(&root(&format!("params/primitives/{set}.yaml"))).unwrap();
+            let program = telecube_program::parse(&root(program), &set, Default::default()).unwrap();
+            for seed in [1, 7] {
+                let moves = lockstep(task, &program, seed, 60);
+                assert!(
+                    moves > 0 || set.name == "all",
+                    "{task} seed {seed}: nothing moved, the test proves little"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn random_programs_run_identically_through_views() {
+        use rand::SeedableRng;
+        let set = PrimitiveSet::from_yaml(&root("params/primitives/all.yaml")).unwrap();
+        let generator = telecube_program::Generator::new(&set);
+        let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(5);
+        for (i, task) in ["params/tasks/tunnel.yaml", "params/tasks/filter.yaml", "params/tasks/sort.yaml"]
+            .iter()
+            .cycle()
+            .take(30)
+            .enumerate()
+        {
+            let method =
+                if i % 2 == 0 { telecube_program::Method::Grow } else { telecube_program::Method::Full };
+            let program = generator.tree(&mut rng, 5, method);
+            lockstep(task, &program, i as u64, 25);
+        }
+    }
+
+    #[test]
+    fn illegal_and_missing_decisions_change_nothing_but_time() {
+        let spec = TaskSpec::from_yaml(&root("params/tasks/tunnel.yaml")).unwrap();
+        let mut world = spec.trial(0, 3).unwrap().world;
+        let before = crate::Snapshot::of(&world);
+        // Module 0 sits in the corner: sliding -X leaves the world; module 4 is
+        // surrounded; a decision for another tick counts as missing.
+        let bad = |id, dir| Decision { tick: 0, id, moved: Some((dir, None)), ..Decision::default() };
+        let mut stale = bad(1, Dir::PX);
+        stale.tick = 9;
+        world.step_decided(&[Some(bad(0, Dir::NX)), Some(stale), None, None, Some(bad(4, Dir::PX))]);
+        let after = crate::Snapshot::of(&world);
+        assert_eq!(after.tick, 1);
+        assert_eq!(
+            before.modules.iter().map(|m| m.cell).collect::<Vec<_>>(),
+            after.modules.iter().map(|m| m.cell).collect::<Vec<_>>()
+        );
+    }
+}
