@@ -12,6 +12,8 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/Gradient.msg"
   "msg/Winner.msg"
   "msg/GpStats.msg"
+  "msg/ModuleView.msg"
+  "msg/ModuleDecision.msg"
   "srv/Reset.srv"
   "srv/Step.srv"
 )

@@ -6,11 +6,16 @@
 //! description with the `.msg` text, and the interop tests check our CDR bytes
 //! against rosbags and against real ROS 2 Jazzy rclpy (`tests/interop/`).
 //!
+//! [`protocol`] converts the world-module messages to and from the pure world
+//! crate's types.
+//!
 //! [`encode`] and [`decode`] produce and read the serialized form ROS 2 puts on
 //! the wire and in bags: a 4-byte CDR little-endian encapsulation header, then
 //! the CDR body.
 
 use serde::{de::DeserializeOwned, Deserialize, Serialize};
+
+pub mod protocol;
 
 /// The ROS 2 interface type a Rust type stands for.
 pub trait RosType {
@@ -115,9 +120,11 @@ message!(
 message!(
     /// A message between face neighbours, read the tick after it was sent.
     NeighborMessage {
+        episode: u32,
         tick: u64,
         from_module: u32,
         to_module: u32,
+        seq: u32,
         face: u8,
         kind: u8,
         value: f64,
@@ -125,13 +132,70 @@ message!(
 );
 
 message!(
-    /// A module's gradient levels after a tick.
+    /// A module's gradient levels at the start of a tick.
     Gradient {
+        episode: u32,
         tick: u64,
         module_id: u32,
         cell: [i32; 3],
         positive: f64,
         negative: f64,
+    }
+);
+
+message!(
+    /// What the world tells one module at the start of a tick.
+    ModuleView {
+        episode: u32,
+        seed: u64,
+        tick: u64,
+        module_id: u32,
+        size: [i32; 3],
+        cell: [i32; 3],
+        arms: u8,
+        latches: u8,
+        registers: u32,
+        message_types: u32,
+        sensor_range: i32,
+        gradient_range: i32,
+        gradient_decay: f64,
+        /// x, y, z of each body in turn.
+        body_cells: Vec<i32>,
+        /// [`BODY_WALL`], [`BODY_MODULE`], [`BODY_OBJECT`] or [`BODY_EMBEDDED_OBJECT`].
+        body_kinds: Vec<u8>,
+        body_ids: Vec<u32>,
+        body_values: Vec<f64>,
+        expected_messages: u32,
+        silent: Vec<u32>,
+    }
+);
+
+/// `ModuleView` body kinds (the .msg file's constants).
+pub const BODY_WALL: u8 = 1;
+pub const BODY_MODULE: u8 = 2;
+pub const BODY_OBJECT: u8 = 3;
+pub const BODY_EMBEDDED_OBJECT: u8 = 4;
+
+message!(
+    /// A module's answer for one tick.
+    ModuleDecision {
+        episode: u32,
+        tick: u64,
+        module_id: u32,
+        arms: u8,
+        latches: u8,
+        /// Face 0..5, or -1 for no slide.
+        moved_dir: i8,
+        /// Object id, or -1.
+        pushed_object: i64,
+        latches_before: u8,
+        emit_positive: bool,
+        emit_negative: bool,
+        exhausted: bool,
+        registers: Vec<f64>,
+        gradient_positive: f64,
+        gradient_negative: f64,
+        message_to: Vec<u32>,
     }
 );
 
@@ -194,6 +258,21 @@ message!(
         success: bool,
         tick: u64,
         cost: f64,
+    }
+);
+
+message!(
+    /// `std_srvs/srv/Trigger` request (an empty message is one placeholder byte in CDR).
+    TriggerRequest {
+        structure_needs_at_least_one_member: u8,
+    }
+);
+
+message!(
+    /// `std_srvs/srv/Trigger` response.
+    TriggerResponse {
+        success: bool,
+        message: String,
     }
 );
 

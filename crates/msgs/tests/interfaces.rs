@@ -71,6 +71,8 @@ fn every_rust_type_matches_its_interface_file() {
     msg::<Gradient>();
     msg::<Winner>();
     msg::<GpStats>();
+    msg::<ModuleView>();
+    msg::<ModuleDecision>();
     srv::<ResetRequest, ResetResponse>("Reset");
     srv::<StepRequest, StepResponse>("Step");
 }
@@ -90,7 +92,9 @@ fn every_interface_file_has_a_rust_type_and_is_built() {
     let known = [
         "msg/GpStats.msg",
         "msg/Gradient.msg",
+        "msg/ModuleDecision.msg",
         "msg/ModuleState.msg",
+        "msg/ModuleView.msg",
         "msg/NeighborMessage.msg",
         "msg/ObjectState.msg",
         "msg/Winner.msg",
@@ -143,11 +147,64 @@ fn samples() -> Vec<Sample> {
         sample("msg/WorldState", &world),
         sample(
             "msg/NeighborMessage",
-            &NeighborMessage { tick: 3, from_module: 1, to_module: 2, face: 5, kind: 1, value: -0.5 },
+            &NeighborMessage {
+                episode: 2,
+                tick: 3,
+                from_module: 1,
+                to_module: 2,
+                seq: 1,
+                face: 5,
+                kind: 1,
+                value: -0.5,
+            },
         ),
         sample(
             "msg/Gradient",
-            &Gradient { tick: 9, module_id: 4, cell: [0, 9, 1], positive: 0.7, negative: 0.1 },
+            &Gradient { episode: 1, tick: 9, module_id: 4, cell: [0, 9, 1], positive: 0.7, negative: 0.1 },
+        ),
+        sample(
+            "msg/ModuleView",
+            &ModuleView {
+                episode: 3,
+                seed: u64::MAX - 1,
+                tick: 17,
+                module_id: 5,
+                size: [8, 8, 7],
+                cell: [2, 3, 4],
+                arms: 1,
+                latches: 0b11,
+                registers: 4,
+                message_types: 2,
+                sensor_range: 2,
+                gradient_range: 5,
+                gradient_decay: 0.1,
+                body_cells: vec![1, 3, 4, 2, -1, 4],
+                body_kinds: vec![BODY_MODULE, BODY_EMBEDDED_OBJECT],
+                body_ids: vec![4, 0],
+                body_values: vec![0.0, 0.625],
+                expected_messages: 2,
+                silent: vec![9],
+            },
+        ),
+        sample(
+            "msg/ModuleDecision",
+            &ModuleDecision {
+                episode: 3,
+                tick: 17,
+                module_id: 5,
+                arms: 0b100,
+                latches: 0,
+                moved_dir: -1,
+                pushed_object: i64::MIN,
+                latches_before: 1,
+                emit_positive: true,
+                emit_negative: false,
+                exhausted: true,
+                registers: vec![1.0, f64::MAX],
+                gradient_positive: 0.5,
+                gradient_negative: 0.25,
+                message_to: vec![4, 6, 4],
+            },
         ),
         sample(
             "msg/Winner",
@@ -197,6 +254,8 @@ fn decode_as(interface: &str, bytes: &[u8]) -> serde_json::Value {
         "msg/Gradient" => as_json::<Gradient>(bytes),
         "msg/Winner" => as_json::<Winner>(bytes),
         "msg/GpStats" => as_json::<GpStats>(bytes),
+        "msg/ModuleView" => as_json::<ModuleView>(bytes),
+        "msg/ModuleDecision" => as_json::<ModuleDecision>(bytes),
         "srv/Reset_Request" => as_json::<ResetRequest>(bytes),
         "srv/Reset_Response" => as_json::<ResetResponse>(bytes),
         "srv/Step_Request" => as_json::<StepRequest>(bytes),

@@ -1,8 +1,11 @@
 # A message from one module to the face neighbour it was sent toward; it is read
-# in the tick after it was sent.
+# in the tick after it was sent (shared topic /telecube/swarm/messages).
+uint32 episode
 uint64 tick
 uint32 from_module
 uint32 to_module
+# Position among the sender's messages of the tick (the order they apply in).
+uint32 seq
 # The receiver's face it arrives on (0:+Y 1:-Y 2:+Z 3:-Z 4:+X 5:-X).
 uint8 face
 uint8 kind
