@@ -71,6 +71,9 @@ macro_rules! message {
             }
         }
 
+        #[cfg(feature = "ros2")]
+        impl ros2_client::Message for $name {}
+
         impl RosMessage for $name {
             const NAME: &'static str = stringify!($name);
             fn fields() -> Vec<(&'static str, String)> {
@@ -275,6 +278,15 @@ message!(
         message: String,
     }
 );
+
+/// `std_msgs/msg/Float64`: what plotting tools (rqt_plot, PlotJuggler) read.
+#[derive(Clone, Debug, PartialEq, Default, Serialize, Deserialize)]
+pub struct Float64 {
+    pub data: f64,
+}
+
+#[cfg(feature = "ros2")]
+impl ros2_client::Message for Float64 {}
 
 /// Why bytes could not be read as a message.
 #[derive(Debug, thiserror::Error)]

@@ -18,20 +18,14 @@
 //! `wait_for_subscribers` (seconds to wait for a statistics subscriber first).
 //! Honours ROS_DOMAIN_ID, `--ros-args` (see ros_args.rs) and logs to /rosout.
 
-mod ros_args;
-
 use anyhow::{Context as _, Result};
-use ros2_client::{
-    qos::{Durability, History, WhenFull},
-    ros2, rosout, Context, ContextOptions, MessageTypeName, Name, NodeName, NodeOptions, ParameterValue,
-    QosProfile,
-};
-use ros_args::{RosArgs, Value};
+use ros2_client::{ros2, rosout, MessageTypeName, NodeOptions, ParameterValue};
 use std::process::ExitCode;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use telecube_evolve::{GpConfig, Run};
 use telecube_msgs::{GpStats, Winner};
+use telecube_node_common::{data_qos, latched_qos, run_main, shutdown_signal, NodeShell, Params};
 use telecube_program::PrimitiveSet;
 use telecube_world::TaskSpec;
 use tokio::sync::mpsc;
@@ -55,25 +49,10 @@ struct Settings {
     wait_for_subscribers: f64,
 }
 
-fn text(params: &std::collections::BTreeMap<String, Value>, name: &str, default: &str) -> Result<String> {
-    match params.get(name) {
-        None => Ok(default.to_string()),
-        Some(v) => v.as_str().map(String::from).with_context(|| format!("parameter {name} must be a string")),
-    }
-}
-
-fn integer(params: &std::collections::BTreeMap<String, Value>, name: &str, default: i64) -> Result<i64> {
-    match params.get(name) {
-        None => Ok(default),
-        Some(v) => v.as_i64().with_context(|| format!("parameter {name} must be an integer")),
-    }
-}
-
-fn settings(args: &RosArgs) -> Result<Settings> {
-    let p = &args.params;
-    let task_file = text(p, "task", "params/tasks/tunnel.yaml")?;
-    let set_file = text(p, "primitives", "params/primitives/tunnel-gradient.yaml")?;
-    let gp_file = text(p, "gp", "")?;
+fn settings(p: &Params) -> Result<Settings> {
+    let task_file = p.text("task", "params/tasks/tunnel.yaml")?;
+    let set_file = p.text("primitives", "params/primitives/tunnel-gradient.yaml")?;
+    let gp_file = p.text("gp", "")?;
     let read = |f: &str| std::fs::read_to_string(f).with_context(|| format!("cannot read {f}"));
     let task = TaskSpec::from_yaml(&read(&task_file)?).with_context(|| task_file.clone())?;
     let set = PrimitiveSet::from_yaml(&read(&set_file)?).with_context(|| set_file.clone())?;
@@ -82,27 +61,18 @@ fn settings(args: &RosArgs) -> Result<Settings> {
     } else {
         GpConfig::from_yaml(&read(&gp_file)?).with_context(|| gp_file.clone())?
     };
-    let generations = integer(p, "generations", 0)?;
-    let population = integer(p, "population", 0)?;
+    let generations: u32 = p.count("generations", 0)?;
+    let population: usize = p.count("population", 0)?;
     if generations > 0 {
-        gp.generations = u32::try_from(generations).context("generations is too large")?;
+        gp.generations = generations;
     }
     if population > 0 {
-        gp.population = usize::try_from(population).context("population is too large")?;
+        gp.population = population;
     }
     gp.validate()?;
-    let seed = u64::try_from(integer(p, "seed", 1)?).context("seed must not be negative")?;
-    let linger = match p.get("linger") {
-        None => true,
-        Some(v) => v.as_bool().context("parameter linger must be true or false")?,
-    };
-    let wait_for_subscribers = match p.get("wait_for_subscribers") {
-        None => 0.0,
-        Some(v) => v
-            .as_f64()
-            .filter(|w| (0.0..=3600.0).contains(w))
-            .context("wait_for_subscribers must be 0 to 3600 s")?,
-    };
+    let seed = p.count("seed", 1u64)?;
+    let linger = p.flag("linger", true)?;
+    let wait_for_subscribers = p.number("wait_for_subscribers", 0.0, 0.0..=3600.0)?;
     Ok(Settings { task, set, gp, seed, linger, wait_for_subscribers })
 }
 
@@ -156,22 +126,10 @@ fn breed(s: &Settings, events: mpsc::UnboundedSender<Event>, stop: &AtomicBool) 
     Ok(())
 }
 
-fn domain_id() -> Result<u16> {
-    match std::env::var("ROS_DOMAIN_ID") {
-        Ok(v) if !v.trim().is_empty() => {
-            let id: u16 = v.trim().parse().with_context(|| format!("ROS_DOMAIN_ID={v} is not a number"))?;
-            anyhow::ensure!(id <= 232, "ROS_DOMAIN_ID={id} is out of range (0..=232)");
-            Ok(id)
-        }
-        _ => Ok(0),
-    }
-}
-
-async fn run_node(args: RosArgs) -> Result<()> {
-    let s = Arc::new(settings(&args)?);
-    let namespace = args.namespace.clone().unwrap_or_else(|| "/telecube".to_string());
-    let name = args.node_name.clone().unwrap_or_else(|| NODE.to_string());
-    let context = Context::with_options(ContextOptions::new().domain_id(domain_id()?))?;
+async fn run_node(shell: NodeShell) -> Result<()> {
+    let s = Arc::new(settings(&shell.params())?);
+    let name = shell.name.clone();
+    let context = shell.context()?;
     let options = NodeOptions::new()
         .enable_rosout(true)
         .declare_parameter("task", ParameterValue::String(s.task.name.clone()))
@@ -181,28 +139,14 @@ async fn run_node(args: RosArgs) -> Result<()> {
         .declare_parameter("population", ParameterValue::Integer(s.gp.population as i64))
         .declare_parameter("linger", ParameterValue::Boolean(s.linger))
         .declare_parameter("wait_for_subscribers", ParameterValue::Double(s.wait_for_subscribers));
-    let mut node = context.new_node(NodeName::new(&namespace, &name)?, options)?;
+    let mut node = context.new_node(shell.node_name()?, options)?;
     tokio::spawn(node.spinner()?.spin());
 
-    let gp_ns = if namespace == "/" { "/gp".to_string() } else { format!("{namespace}/gp") };
-    let stats_qos = QosProfile::publisher_default()
-        .reliability_reliable(WhenFull::DEFAULT)
-        .durability(Durability::Volatile)
-        .history(History::KeepLast { depth: 10 });
-    let winner_qos = QosProfile::publisher_default()
-        .reliability_reliable(WhenFull::DEFAULT)
-        .durability(Durability::TransientLocal)
-        .history(History::KeepLast { depth: 1 });
-    let stats_topic = node.create_topic(
-        &Name::new(&gp_ns, "stats")?,
-        MessageTypeName::new("telecube_msgs", "GpStats"),
-        &stats_qos,
-    )?;
-    let winner_topic = node.create_topic(
-        &Name::new(&gp_ns, "winner")?,
-        MessageTypeName::new("telecube_msgs", "Winner"),
-        &winner_qos,
-    )?;
+    let (stats_name, winner_name) = (shell.topic("gp/stats")?, shell.topic("gp/winner")?);
+    let stats_topic =
+        node.create_topic(&stats_name, MessageTypeName::new("telecube_msgs", "GpStats"), &data_qos(10))?;
+    let winner_topic =
+        node.create_topic(&winner_name, MessageTypeName::new("telecube_msgs", "Winner"), &latched_qos())?;
     let stats_pub = node.create_publisher::<GpStats>(&stats_topic, None)?;
     let winner_pub = node.create_publisher::<Winner>(&winner_topic, None)?;
 
@@ -216,7 +160,7 @@ async fn run_node(args: RosArgs) -> Result<()> {
         s.gp.population,
         s.seed
     );
-    println!("{name}: publishing on {gp_ns}/stats and {gp_ns}/winner");
+    println!("{name}: publishing on {stats_name} and {winner_name}");
     // Optionally let a statistics subscriber match first: volatile samples sent
     // before matching are never delivered.
     let waited = std::time::Instant::now();
@@ -274,45 +218,6 @@ async fn run_node(args: RosArgs) -> Result<()> {
     Ok(())
 }
 
-/// Resolves on SIGINT or SIGTERM.
-async fn shutdown_signal() {
-    let mut term = match tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate()) {
-        Ok(t) => t,
-        Err(_) => return std::future::pending().await,
-    };
-    tokio::select! {
-        _ = tokio::signal::ctrl_c() => {}
-        _ = term.recv() => {}
-    }
-}
-
 fn main() -> ExitCode {
-    let (args, rest) = match RosArgs::parse(std::env::args(), NODE) {
-        Ok(a) => a,
-        Err(e) => {
-            eprintln!("{NODE}: {e:#}");
-            return ExitCode::from(2);
-        }
-    };
-    if rest.len() > 1 {
-        eprintln!(
-            "{NODE}: unexpected arguments {:?}; settings are ROS parameters (--ros-args -p name:=value)",
-            &rest[1..]
-        );
-        return ExitCode::from(2);
-    }
-    let runtime = match tokio::runtime::Builder::new_multi_thread().worker_threads(2).enable_all().build() {
-        Ok(r) => r,
-        Err(e) => {
-            eprintln!("{NODE}: cannot start the runtime: {e}");
-            return ExitCode::FAILURE;
-        }
-    };
-    match runtime.block_on(run_node(args)) {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
-            eprintln!("{NODE}: error: {e:#}");
-            ExitCode::FAILURE
-        }
-    }
+    run_main(NODE, run_node)
 }

@@ -1,0 +1,250 @@
+//! What every Telecube ROS 2 node shares, so each executable stays a thin shell
+//! around the pure crates:
+//!
+//! - [`ros_args`]: `--ros-args` (remaps, `-p`, `--params-file`, `--log-level`).
+//! - [`Params`]: typed reads of the parameters those gave, with clear errors.
+//! - [`NodeShell`]: namespace, node name, topic names after remapping, the DDS
+//!   domain from `ROS_DOMAIN_ID`.
+//! - QoS profiles matching rclpy's defaults ([`data_qos`]) and for late joiners
+//!   ([`latched_qos`]); [`shutdown_signal`] for SIGINT/SIGTERM; [`run_main`] for
+//!   the runtime and the exit code.
+
+pub mod ros_args;
+
+use anyhow::{Context as _, Result};
+use ros2_client::{
+    qos::{Durability, History, WhenFull},
+    Context, ContextOptions, Name, NodeName, QosProfile,
+};
+use ros_args::{RosArgs, Value};
+use std::collections::BTreeMap;
+use std::future::Future;
+use std::process::ExitCode;
+
+/// Typed access to a node's parameters.
+pub struct Params<'a>(pub &'a BTreeMap<String, Value>);
+
+impl Params<'_> {
+    pub fn text(&self, name: &str, default: &str) -> Result<String> {
+        match self.0.get(name) {
+            None => Ok(default.to_string()),
+            Some(v) => {
+                v.as_str().map(String::from).with_context(|| format!("parameter {name} must be a string"))
+            }
+        }
+    }
+
+    pub fn integer(&self, name: &str, default: i64) -> Result<i64> {
+        match self.0.get(name) {
+            None => Ok(default),
+            Some(v) => v.as_i64().with_context(|| format!("parameter {name} must be an integer")),
+        }
+    }
+
+    /// A non-negative integer that fits `T`.
+    pub fn count<T: TryFrom<i64>>(&self, name: &str, default: T) -> Result<T> {
+        match self.0.get(name) {
+            None => Ok(default),
+            Some(v) => v
+                .as_i64()
+                .and_then(|i| T::try_from(i).ok())
+                .with_context(|| format!("parameter {name} must be a non-negative integer in range")),
+        }
+    }
+
+    /// A number within `range`.
+    pub fn number(&self, name: &str, default: f64, range: std::ops::RangeInclusive<f64>) -> Result<f64> {
+        let v = match self.0.get(name) {
+            None => default,
+            Some(v) => v.as_f64().with_context(|| format!("parameter {name} must be a number"))?,
+        };
+        anyhow::ensure!(
+            range.contains(&v),
+            "parameter {name} must be {} to {}, got {v}",
+            range.start(),
+            range.end()
+        );
+        Ok(v)
+    }
+
+    pub fn flag(&self, name: &str, default: bool) -> Result<bool> {
+        match self.0.get(name) {
+            None => Ok(default),
+            Some(v) => v.as_bool().with_context(|| format!("parameter {name} must be true or false")),
+        }
+    }
+}
+
+/// A node's identity after `--ros-args`.
+pub struct NodeShell {
+    pub args: RosArgs,
+    pub namespace: String,
+    pub name: String,
+}
+
+impl NodeShell {
+    pub fn new(args: RosArgs, default_name: &str) -> NodeShell {
+        let namespace = args.namespace.clone().unwrap_or_else(|| "/telecube".to_string());
+        let name = args.node_name.clone().unwrap_or_else(|| default_name.to_string());
+        NodeShell { args, namespace, name }
+    }
+
+    pub fn params(&self) -> Params<'_> {
+        Params(&self.args.params)
+    }
+
+    pub fn node_name(&self) -> Result<NodeName> {
+        NodeName::new(&self.namespace, &self.name)
+            .map_err(|e| anyhow::anyhow!("node name {}/{}: {e:?}", self.namespace, self.name))
+    }
+
+    /// The full name of a topic given relative to the node's namespace
+    /// (`world/views` -> `/telecube/world/views`), after `-r from:=to` remaps
+    /// (matched against the relative or the full name).
+    pub fn topic(&self, relative: &str) -> Result<Name> {
+        let ns = self.namespace.trim_end_matches('/');
+        let full = format!("{ns}/{relative}");
+        let mapped = self
+            .args
+            .remaps
+            .iter()
+            .find(|(from, _)| from == relative || *from == full)
+            .map(|(_, to)| if to.starts_with('/') { to.clone() } else { format!("{ns}/{to}") })
+            .unwrap_or(full);
+        let (parent, base) = mapped.rsplit_once('/').context("topic names have a /")?;
+        let parent = if parent.is_empty() { "/" } else { parent };
+        Name::new(parent, base).map_err(|e| anyhow::anyhow!("topic name {mapped}: {e:?}"))
+    }
+
+    /// A service of this node (`~/reset` -> `/telecube/lattice_world/reset`).
+    pub fn private(&self, service: &str) -> Result<Name> {
+        let ns = self.namespace.trim_end_matches('/');
+        Name::new(&format!("{ns}/{}", self.name), service)
+            .map_err(|e| anyhow::anyhow!("service name {ns}/{}/{service}: {e:?}", self.name))
+    }
+
+    /// A DDS context on the domain `ROS_DOMAIN_ID` names (default 0).
+    pub fn context(&self) -> Result<Context> {
+        Ok(Context::with_options(ContextOptions::new().domain_id(domain_id()?))?)
+    }
+}
+
+/// The DDS domain from `ROS_DOMAIN_ID` (0 when unset), checked as ROS does.
+pub fn domain_id() -> Result<u16> {
+    match std::env::var("ROS_DOMAIN_ID") {
+        Ok(v) if !v.trim().is_empty() => {
+            let id: u16 = v.trim().parse().with_context(|| format!("ROS_DOMAIN_ID={v} is not a number"))?;
+            anyhow::ensure!(id <= 232, "ROS_DOMAIN_ID={id} is out of range (0..=232)");
+            Ok(id)
+        }
+        _ => Ok(0),
+    }
+}
+
+/// rclpy's default for data topics: reliable, volatile, keep-last `depth`.
+pub fn data_qos(depth: usize) -> QosProfile {
+    QosProfile::publisher_default()
+        .reliability_reliable(WhenFull::DEFAULT)
+        .durability(Durability::Volatile)
+        .history(History::KeepLast { depth })
+}
+
+/// For what a late subscriber must still get (winners): reliable,
+/// transient-local, keep-last 1.
+pub fn latched_qos() -> QosProfile {
+    QosProfile::publisher_default()
+        .reliability_reliable(WhenFull::DEFAULT)
+        .durability(Durability::TransientLocal)
+        .history(History::KeepLast { depth: 1 })
+}
+
+/// Resolves on SIGINT or SIGTERM.
+pub async fn shutdown_signal() {
+    let mut term = match tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate()) {
+        Ok(t) => t,
+        Err(_) => return std::future::pending().await,
+    };
+    tokio::select! {
+        _ = tokio::signal::ctrl_c() => {}
+        _ = term.recv() => {}
+    }
+}
+
+/// Parses `--ros-args`, refuses other arguments, runs `node` on a tokio runtime
+/// and turns its error into a message and exit code 1 (2 for bad arguments).
+pub fn run_main<F, Fut>(default_name: &str, node: F) -> ExitCode
+where
+    F: FnOnce(NodeShell) -> Fut,
+    Fut: Future<Output = Result<()>>,
+{
+    let (args, rest) = match RosArgs::parse(std::env::args(), default_name) {
+        Ok(a) => a,
+        Err(e) => {
+            eprintln!("{default_name}: {e:#}");
+            return ExitCode::from(2);
+        }
+    };
+    if rest.len() > 1 {
+        eprintln!(
+            "{default_name}: unexpected arguments {:?}; settings are ROS parameters (--ros-args -p name:=value)",
+            &rest[1..]
+        );
+        return ExitCode::from(2);
+    }
+    let runtime = match tokio::runtime::Builder::new_multi_thread().worker_threads(2).enable_all().build() {
+        Ok(r) => r,
+        Err(e) => {
+            eprintln!("{default_name}: cannot start the runtime: {e}");
+            return ExitCode::FAILURE;
+        }
+    };
+    match runtime.block_on(node(NodeShell::new(args, default_name))) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("{default_name}: error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn topics_are_namespaced_and_remapped() {
+        let (args, _) = RosArgs::parse(
+            [
+                "n",
+                "--ros-args",
+                "-r",
+                "__ns:=/lab",
+                "-r",
+                "world/state:=/other/state",
+                "-r",
+                "gp/winner:=best",
+            ]
+            .map(String::from),
+            "n",
+        )
+        .unwrap();
+        let shell = NodeShell::new(args, "n");
+        assert_eq!(format!("{}", shell.topic("world/views").unwrap()), "/lab/world/views");
+        assert_eq!(format!("{}", shell.topic("world/state").unwrap()), "/other/state");
+        assert_eq!(format!("{}", shell.topic("gp/winner").unwrap()), "/lab/best");
+        assert_eq!(format!("{}", shell.private("reset").unwrap()), "/lab/n/reset");
+    }
+
+    #[test]
+    fn parameters_are_typed_and_checked() {
+        let (args, _) =
+            RosArgs::parse(["n", "--ros-args", "-p", "rate:=5", "-p", "name:=x"].map(String::from), "n")
+                .unwrap();
+        let p = Params(&args.params);
+        assert_eq!(p.number("rate", 0.0, 0.0..=10.0).unwrap(), 5.0);
+        assert!(p.number("rate", 0.0, 0.0..=1.0).is_err());
+        assert!(p.integer("name", 0).is_err());
+        assert_eq!(p.count::<u32>("missing", 3).unwrap(), 3);
+        assert!(p.flag("name", false).is_err());
+    }
+}

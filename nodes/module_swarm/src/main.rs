@@ -1,0 +1,512 @@
+//! `module_swarm`: Telecube modules as ROS 2 tasks.
+//!
+//! Runs the modules named by `modules` (`0-8`, `5-8,12`; empty: every module of
+//! `task`), each as its own tokio task owning its [`ModuleMind`]. A module's
+//! tick, on receiving its view from `<ns>/world/views`:
+//!
+//! 1. wait for its gradient neighbours' levels of the last tick, compute its own
+//!    level for this tick and publish it on `<ns>/swarm/gradients`;
+//! 2. wait for its neighbours' levels of this tick and for the messages sent to
+//!    it last tick (`<ns>/swarm/messages`; the view says how many);
+//! 3. run the program, publish the messages it sends and its decision
+//!    (`<ns>/swarm/decisions`), and its state on `<ns>/mNNN/state`.
+//!
+//! Waits are bounded by `wait_timeout`; neighbours the world reports silent are
+//! not waited for, and a module that has just (re)started does not wait for the
+//! previous tick. A repeated view gets the cached answer again, so the world can
+//! re-send what DDS lost right after matching. Each topic has one reader and one
+//! writer per process, demultiplexed by module id (per-module endpoints slow
+//! rustdds down sharply past a hundred modules).
+//!
+//! The program comes from the `program` or `program_file` parameter; setting
+//! either (`ros2 param set /telecube/swarm program "(Move 0.8)"`) swaps it on
+//! every module of the process at the next tick boundary, and a program that
+//! does not parse is refused with the parse error. With `follow_winners` the
+//! swarm deploys each new winner from `<ns>/gp/winner`.
+
+use anyhow::{Context as _, Result};
+use ros2_client::{ros2, rosout, MessageTypeName, Node, NodeOptions, ParameterValue, Publisher};
+use std::collections::{BTreeMap, HashMap};
+use std::process::ExitCode;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex};
+use std::time::Duration;
+use telecube_msgs::protocol::{decision_message, envelope_from_message, envelope_message, view_from_message};
+use telecube_msgs::{Gradient, ModuleDecision, ModuleState, ModuleView, NeighborMessage, Winner};
+use telecube_node_common::{data_qos, latched_qos, run_main, shutdown_signal, NodeShell, Params};
+use telecube_program::{Interpreter, ParseLimits, PrimitiveSet, Program, DEFAULT_BUDGET};
+use telecube_world::{Envelope, ModuleMind, TaskSpec};
+use tokio::sync::{mpsc, watch, Notify};
+
+const NODE: &str = "swarm";
+
+/// Reads program text against the swarm's primitive set; the error is the parse report.
+fn parse_program(text: &str, set: &PrimitiveSet) -> Result<Program, String> {
+    telecube_program::parse(text, set, ParseLimits::default()).map_err(|e| e.to_string())
+}
+
+/// `0-8,12` -> [0..=8, 12].
+fn module_list(spec: &str) -> Result<Vec<u32>> {
+    let mut out = Vec::new();
+    for part in spec.split(',').map(str::trim).filter(|p| !p.is_empty()) {
+        let (a, b) = part.split_once('-').unwrap_or((part, part));
+        let (a, b): (u32, u32) = (
+            a.trim().parse().with_context(|| format!("modules: {part:?} is not a number or range"))?,
+            b.trim().parse().with_context(|| format!("modules: {part:?} is not a number or range"))?,
+        );
+        anyhow::ensure!(a <= b && b - a < 1_000_000, "modules: bad range {part:?}");
+        out.extend(a..=b);
+    }
+    out.sort_unstable();
+    out.dedup();
+    Ok(out)
+}
+
+/// What arrived from other modules, keyed by (episode, tick, module).
+#[derive(Default)]
+struct Board {
+    levels: HashMap<(u32, u64, u32), [f64; 2]>,
+    /// Messages to a module, by (sender, seq) so re-sends count once.
+    mail: HashMap<(u32, u64, u32), BTreeMap<(u32, u32), Envelope>>,
+    newest: (u32, u64),
+}
+
+impl Board {
+    fn insert_level(&mut self, g: &Gradient) {
+        self.levels.insert((g.episode, g.tick, g.module_id), [g.positive, g.negative]);
+        self.advance(g.episode, g.tick);
+    }
+
+    fn insert_mail(&mut self, m: &NeighborMessage) {
+        let e = envelope_from_message(m);
+        self.mail.entry((m.episode, m.tick, m.to_module)).or_default().insert((e.from, e.seq), e);
+        self.advance(m.episode, m.tick);
+    }
+
+    /// Forgets what is more than a few ticks old.
+    fn advance(&mut self, episode: u32, tick: u64) {
+        if (episode, tick) <= self.newest {
+            return;
+        }
+        self.newest = (episode, tick);
+        let keep = |k: &(u32, u64, u32)| k.0 == episode && k.1 + 3 >= tick;
+        self.levels.retain(|k, _| keep(k));
+        self.mail.retain(|k, _| keep(k));
+    }
+}
+
+/// What every module task of the process shares.
+struct Shared {
+    board: Mutex<Board>,
+    arrived: Notify,
+    gradients: Publisher<Gradient>,
+    messages: Publisher<NeighborMessage>,
+    decisions: Publisher<ModuleDecision>,
+    wait: Duration,
+}
+
+impl Shared {
+    fn board(&self) -> std::sync::MutexGuard<'_, Board> {
+        self.board.lock().unwrap_or_else(|e| e.into_inner())
+    }
+
+    /// Waits until `ready` holds for the board, or the timeout; true if it held.
+    async fn wait_for(&self, ready: impl Fn(&Board) -> bool) -> bool {
+        let until = tokio::time::Instant::now() + self.wait;
+        loop {
+            let notified = self.arrived.notified();
+            if ready(&self.board()) {
+                return true;
+            }
+            if tokio::time::timeout_at(until, notified).await.is_err() {
+                return ready(&self.board());
+            }
+        }
+    }
+}
+
+/// A module's last answer, sent again when its view is repeated.
+struct Answer {
+    episode: u32,
+    tick: u64,
+    gradient: Gradient,
+    messages: Vec<NeighborMessage>,
+    decision: ModuleDecision,
+}
+
+async fn publish_answer(shared: &Shared, a: &Answer) {
+    let _ = shared.gradients.async_publish(a.gradient.clone()).await;
+    for m in &a.messages {
+        let _ = shared.messages.async_publish(m.clone()).await;
+    }
+    let _ = shared.decisions.async_publish(a.decision.clone()).await;
+}
+
+/// One module: its mind, driven by its views.
+async fn module_task(
+    id: u32,
+    mut views: mpsc::UnboundedReceiver<(ModuleView, Arc<Program>)>,
+    shared: Arc<Shared>,
+    state_pub: Option<Publisher<ModuleState>>,
+) {
+    let mut mind: Option<(u32, ModuleMind)> = None;
+    let mut last: Option<Answer> = None;
+    let mut interp = Interpreter::new(DEFAULT_BUDGET);
+    while let Some((mut message, mut program)) = views.recv().await {
+        // Fell behind (a slow tick, a restart): only the newest view matters.
+        while let Ok(newer) = views.try_recv() {
+            (message, program) = newer;
+        }
+        let (episode, tick) = (message.episode, message.tick);
+        if let Some(a) = &last {
+            if (a.episode, a.tick) == (episode, tick) {
+                publish_answer(&shared, a).await;
+                continue;
+            }
+            if a.episode == episode && a.tick > tick {
+                continue;
+            }
+        }
+        let (mut view, physics) = match view_from_message(&message) {
+            Ok(v) => v,
+            Err(e) => {
+                log::warn!("module {id}: {e}");
+                continue;
+            }
+        };
+        let fresh = last.as_ref().is_none_or(|a| a.episode != episode || a.tick + 1 != tick);
+        if mind.as_ref().is_none_or(|(e, _)| *e != episode) {
+            mind = Some((episode, ModuleMind::new(id, physics, message.seed)));
+        }
+        let Some((_, mind)) = mind.as_mut() else { continue };
+        let neighbours: Vec<u32> = mind.gradient_neighbours(&view).collect();
+        let awaited: Vec<u32> = neighbours.iter().copied().filter(|n| !message.silent.contains(n)).collect();
+
+        // Phase 1: this tick's level from the neighbours' levels of the last tick.
+        if !fresh && tick > 0 {
+            shared
+                .wait_for(|b| awaited.iter().all(|n| b.levels.contains_key(&(episode, tick - 1, *n))))
+                .await;
+        }
+        let previous: HashMap<u32, [f64; 2]> = {
+            let b = shared.board();
+            neighbours
+                .iter()
+                .filter_map(|n| b.levels.get(&(episode, tick.wrapping_sub(1), *n)).map(|l| (*n, *l)))
+                .collect()
+        };
+        let level = mind.advance_level(&view, |n| previous.get(&n).copied().unwrap_or([0.0; 2]));
+        let gradient = Gradient {
+            episode,
+            tick,
+            module_id: id,
+            cell: view.cell,
+            positive: level[0],
+            negative: level[1],
+        };
+        shared.board().insert_level(&gradient);
+        shared.arrived.notify_waiters();
+        let _ = shared.gradients.async_publish(gradient.clone()).await;
+
+        // Phase 2: the neighbours' levels of this tick, and last tick's mail.
+        shared.wait_for(|b| awaited.iter().all(|n| b.levels.contains_key(&(episode, tick, *n)))).await;
+        if !fresh && tick > 0 {
+            let expected = message.expected_messages as usize;
+            shared
+                .wait_for(|b| b.mail.get(&(episode, tick - 1, id)).map_or(0, |m| m.len()) >= expected)
+                .await;
+        }
+        let mut arrived: Vec<Envelope> = {
+            let b = shared.board();
+            view.gradients = std::iter::once(id)
+                .chain(neighbours.iter().copied())
+                .map(|n| (n, b.levels.get(&(episode, tick, n)).copied().unwrap_or([0.0; 2])))
+                .collect();
+            b.mail
+                .get(&(episode, tick.wrapping_sub(1), id))
+                .map(|m| m.values().copied().collect())
+                .unwrap_or_default()
+        };
+        view.gradients.sort_by_key(|g| g.0);
+
+        // Phase 3: decide, tell the neighbours and the world.
+        let (decision, sent) = mind.decide(&view, &mut arrived, &program, &mut interp);
+        let messages: Vec<NeighborMessage> =
+            sent.iter().map(|e| envelope_message(e, episode, tick)).collect();
+        {
+            let mut b = shared.board();
+            for m in &messages {
+                b.insert_mail(m);
+            }
+        }
+        shared.arrived.notify_waiters();
+        let answer = Answer {
+            episode,
+            tick,
+            gradient,
+            decision: decision_message(&decision, episode, sent.iter().map(|e| e.message.to).collect()),
+            messages,
+        };
+        for m in &answer.messages {
+            let _ = shared.messages.async_publish(m.clone()).await;
+        }
+        let _ = shared.decisions.async_publish(answer.decision.clone()).await;
+        if let Some(p) = &state_pub {
+            let _ = p
+                .async_publish(ModuleState {
+                    tick,
+                    id,
+                    cell: view.cell,
+                    arms: decision.arms,
+                    latches: decision.latches,
+                    registers: decision.registers.clone(),
+                    gradient_positive: level[0],
+                    gradient_negative: level[1],
+                })
+                .await;
+        }
+        last = Some(answer);
+    }
+}
+
+struct Settings {
+    modules: Vec<u32>,
+    set_file: String,
+    set: PrimitiveSet,
+    program: Program,
+    program_text: String,
+    program_file: String,
+    follow_winners: bool,
+    wait: Duration,
+    module_topics: bool,
+    queue_depth: usize,
+}
+
+fn settings(p: &Params) -> Result<Settings> {
+    let set_file = p.text("primitives", "params/primitives/all.yaml")?;
+    let set = PrimitiveSet::from_yaml(
+        &std::fs::read_to_string(&set_file)
+            .with_context(|| format!("cannot read primitive set {set_file}"))?,
+    )
+    .with_context(|| set_file.clone())?;
+    let program_file = p.text("program_file", "")?;
+    let mut program_text = p.text("program", "")?;
+    if !program_file.is_empty() {
+        program_text = std::fs::read_to_string(&program_file)
+            .with_context(|| format!("cannot read program file {program_file}"))?;
+    }
+    if program_text.trim().is_empty() {
+        program_text = "0.0".to_string();
+    }
+    let program = parse_program(&program_text, &set).map_err(|e| anyhow::anyhow!("program: {e}"))?;
+    let modules_spec = p.text("modules", "")?;
+    let modules = if modules_spec.trim().is_empty() {
+        let task_file = p.text("task", "params/tasks/tunnel.yaml")?;
+        let text = std::fs::read_to_string(&task_file)
+            .with_context(|| format!("cannot read task file {task_file}"))?;
+        let n = TaskSpec::from_yaml(&text).with_context(|| task_file.clone())?.modules() as u32;
+        (0..n).collect()
+    } else {
+        module_list(&modules_spec)?
+    };
+    anyhow::ensure!(!modules.is_empty(), "no modules to run");
+    Ok(Settings {
+        modules,
+        set_file,
+        set,
+        program,
+        program_text,
+        program_file,
+        follow_winners: p.flag("follow_winners", false)?,
+        wait: Duration::from_secs_f64(p.number("wait_timeout", 2.0, 0.0..=3600.0)?),
+        module_topics: p.flag("module_topics", true)?,
+        queue_depth: p.count("queue_depth", 4096usize)?,
+    })
+}
+
+/// A program change from a parameter or a winner.
+enum Swap {
+    Text(String, &'static str),
+    File(String),
+    Follow(bool),
+}
+
+async fn run_node(shell: NodeShell) -> Result<()> {
+    let s = settings(&shell.params())?;
+    let set = Arc::new(s.set.clone());
+    let (swap_tx, mut swap_rx) = mpsc::unbounded_channel::<Swap>();
+    let validator_set = set.clone();
+    let options = NodeOptions::new()
+        .enable_rosout(true)
+        .declare_parameter("program", ParameterValue::String(s.program_text.clone()))
+        .declare_parameter("program_file", ParameterValue::String(s.program_file.clone()))
+        .declare_parameter("primitives", ParameterValue::String(s.set_file.clone()))
+        .declare_parameter("follow_winners", ParameterValue::Boolean(s.follow_winners))
+        .parameter_validator(Box::new(move |name, value| match (name, value) {
+            ("program", ParameterValue::String(text)) => parse_program(text, &validator_set).map(|_| ()),
+            ("program_file", ParameterValue::String(f)) if f.is_empty() => Ok(()),
+            ("program_file", ParameterValue::String(f)) => {
+                let text = std::fs::read_to_string(f).map_err(|e| format!("cannot read {f}: {e}"))?;
+                parse_program(&text, &validator_set).map(|_| ())
+            }
+            ("program" | "program_file", _) => Err(format!("{name} must be a string")),
+            ("follow_winners", ParameterValue::Boolean(_)) => Ok(()),
+            ("follow_winners", _) => Err("follow_winners must be true or false".into()),
+            ("primitives", _) => Err("primitives is read-only (restart the swarm to change it)".into()),
+            _ => Ok(()),
+        }))
+        .parameter_set_action(Box::new(move |name, value| {
+            let swap = match (name, value) {
+                ("program", ParameterValue::String(t)) => Swap::Text(t.clone(), "parameter program"),
+                ("program_file", ParameterValue::String(f)) if !f.is_empty() => Swap::File(f.clone()),
+                ("follow_winners", ParameterValue::Boolean(b)) => Swap::Follow(*b),
+                _ => return Ok(()),
+            };
+            let _ = swap_tx.send(swap);
+            Ok(())
+        }));
+    let context = shell.context()?;
+    let mut node = context.new_node(shell.node_name()?, options)?;
+    tokio::spawn(node.spinner()?.spin());
+
+    let depth = s.queue_depth;
+    let topic = |node: &Node, name: &str, ty: &str, qos: ros2_client::QosProfile| {
+        let name = shell.topic(name)?;
+        node.create_topic(&name, MessageTypeName::new("telecube_msgs", ty), &qos)
+            .map_err(|e| anyhow::anyhow!("topic {name}: {e:?}"))
+    };
+    let views_sub = node.create_subscription::<ModuleView>(
+        &topic(&node, "world/views", "ModuleView", data_qos(depth))?,
+        None,
+    )?;
+    let gradients_topic = topic(&node, "swarm/gradients", "Gradient", data_qos(depth))?;
+    let messages_topic = topic(&node, "swarm/messages", "NeighborMessage", data_qos(depth))?;
+    let shared = Arc::new(Shared {
+        board: Mutex::new(Board::default()),
+        arrived: Notify::new(),
+        gradients: node.create_publisher(&gradients_topic, None)?,
+        messages: node.create_publisher(&messages_topic, None)?,
+        decisions: node
+            .create_publisher(&topic(&node, "swarm/decisions", "ModuleDecision", data_qos(depth))?, None)?,
+        wait: s.wait,
+    });
+    let gradients_sub = node.create_subscription::<Gradient>(&gradients_topic, None)?;
+    let messages_sub = node.create_subscription::<NeighborMessage>(&messages_topic, None)?;
+    let winners_sub =
+        node.create_subscription::<Winner>(&topic(&node, "gp/winner", "Winner", latched_qos())?, None)?;
+
+    // One task per module.
+    let mut routes: HashMap<u32, mpsc::UnboundedSender<(ModuleView, Arc<Program>)>> = HashMap::new();
+    for &id in &s.modules {
+        let state_pub = if s.module_topics {
+            let t = topic(&node, &format!("m{id:03}/state"), "ModuleState", data_qos(10))?;
+            Some(node.create_publisher::<ModuleState>(&t, None)?)
+        } else {
+            None
+        };
+        let (tx, rx) = mpsc::unbounded_channel();
+        routes.insert(id, tx);
+        tokio::spawn(module_task(id, rx, shared.clone(), state_pub));
+    }
+    let (program_tx, program_rx) = watch::channel(Arc::new(s.program.clone()));
+    println!(
+        "{}: {} modules ({}..={}) running {}",
+        shell.name,
+        s.modules.len(),
+        s.modules[0],
+        s.modules[s.modules.len() - 1],
+        s.program
+    );
+    rosout!(node, ros2::LogLevel::Info, "{} modules, program {}", s.modules.len(), s.program);
+
+    // Levels and mail from every module, local ones included.
+    let board_feed = {
+        let shared = shared.clone();
+        async move {
+            loop {
+                tokio::select! {
+                    g = gradients_sub.async_take() => if let Ok((g, _)) = g {
+                        shared.board().insert_level(&g);
+                        shared.arrived.notify_waiters();
+                    },
+                    m = messages_sub.async_take() => if let Ok((m, _)) = m {
+                        shared.board().insert_mail(&m);
+                        shared.arrived.notify_waiters();
+                    },
+                }
+            }
+        }
+    };
+    tokio::spawn(board_feed);
+
+    // Views to their modules, with the program of the tick: a swap applies to
+    // every module at the first view of a new tick.
+    let dispatch = async move {
+        let mut key = (u32::MAX, u64::MAX);
+        let mut program = program_rx.borrow().clone();
+        loop {
+            let Ok((view, _)) = views_sub.async_take().await else { continue };
+            if (view.episode, view.tick) != key {
+                key = (view.episode, view.tick);
+                program = program_rx.borrow().clone();
+            }
+            if let Some(route) = routes.get(&view.module_id) {
+                let _ = route.send((view, program.clone()));
+            }
+        }
+    };
+    tokio::spawn(dispatch);
+
+    // Program swaps (parameters, winners) until shutdown.
+    let follow = AtomicBool::new(s.follow_winners);
+    let mut current = s.program_text.clone();
+    let mut shutdown = Box::pin(shutdown_signal());
+    loop {
+        let (text, source) = tokio::select! {
+            _ = &mut shutdown => break,
+            swap = swap_rx.recv() => match swap {
+                Some(Swap::Text(t, source)) => (t, source.to_string()),
+                Some(Swap::File(f)) => match std::fs::read_to_string(&f) {
+                    Ok(t) => (t, format!("program_file {f}")),
+                    Err(e) => { log::warn!("cannot read {f}: {e}"); continue }
+                },
+                Some(Swap::Follow(b)) => { follow.store(b, Ordering::Relaxed); continue }
+                None => break,
+            },
+            w = winners_sub.async_take() => match w {
+                Ok((w, _)) if follow.load(Ordering::Relaxed) => (w.program, format!("winner of generation {} (cost {:.3})", w.generation, w.cost)),
+                _ => continue,
+            },
+        };
+        if text == current {
+            continue;
+        }
+        match parse_program(&text, &set) {
+            Ok(p) => {
+                rosout!(node, ros2::LogLevel::Info, "new program from {source}: {p}");
+                println!("{}: new program from {source}: {p}", shell.name);
+                let _ = program_tx.send(Arc::new(p));
+                current = text;
+            }
+            Err(e) => rosout!(node, ros2::LogLevel::Warn, "program from {source} refused: {e}"),
+        }
+    }
+    Ok(())
+}
+
+fn main() -> ExitCode {
+    run_main(NODE, run_node)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn module_lists_read_ranges_and_refuse_nonsense() {
+        assert_eq!(module_list("0-2, 5,4").unwrap(), vec![0, 1, 2, 4, 5]);
+        assert!(module_list("3-1").is_err());
+        assert!(module_list("a").is_err());
+        assert!(module_list("").unwrap().is_empty());
+    }
+}
