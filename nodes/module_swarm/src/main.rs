@@ -336,6 +336,7 @@ async fn run_node(shell: NodeShell) -> Result<()> {
     let set = Arc::new(s.set.clone());
     let (swap_tx, mut swap_rx) = mpsc::unbounded_channel::<Swap>();
     let validator_set = set.clone();
+    let set_file = s.set_file.clone();
     let options = NodeOptions::new()
         .enable_rosout(true)
         .declare_parameter("program", ParameterValue::String(s.program_text.clone()))
@@ -352,6 +353,7 @@ async fn run_node(shell: NodeShell) -> Result<()> {
             ("program" | "program_file", _) => Err(format!("{name} must be a string")),
             ("follow_winners", ParameterValue::Boolean(_)) => Ok(()),
             ("follow_winners", _) => Err("follow_winners must be true or false".into()),
+            ("primitives", ParameterValue::String(f)) if *f == set_file => Ok(()),
             ("primitives", _) => Err("primitives is read-only (restart the swarm to change it)".into()),
             _ => Ok(()),
         }))
