@@ -34,6 +34,18 @@ impl Params<'_> {
         }
     }
 
+    /// A string, also when the command line's YAML read it as a number or a
+    /// boolean (`-p program:=0.0` is the program `0.0`).
+    pub fn scalar_text(&self, name: &str, default: &str) -> String {
+        match self.0.get(name) {
+            None => default.to_string(),
+            Some(Value::String(s)) => s.clone(),
+            Some(Value::Integer(i)) => i.to_string(),
+            Some(Value::Double(d)) => format!("{d:?}"),
+            Some(Value::Bool(b)) => b.to_string(),
+        }
+    }
+
     pub fn integer(&self, name: &str, default: i64) -> Result<i64> {
         match self.0.get(name) {
             None => Ok(default),

@@ -1,29 +1,13 @@
 //! gp_node over real DDS, with real ROS 2 Jazzy rclpy as the peer: a subscriber
 //! present from the start gets statistics and the final winner; one that joins
 //! after the run still gets the winner (transient-local); SIGTERM ends the node
-//! cleanly. Runs only inside a private network namespace (`./.ci/test` makes one).
+//! cleanly.
 
+use crate::common::{rclpy, root, scratch};
 use std::io::{BufRead, BufReader};
 use std::path::PathBuf;
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..").canonicalize().unwrap()
-}
-
-/// The rclpy Python, or None when this is not a namespaced interop run.
-fn peer() -> Option<String> {
-    let ok = std::env::var("TELECUBE_IN_NETNS").is_ok_and(|v| v == "1")
-        && std::env::var("TELECUBE_ROS_PREFIX").is_ok();
-    if !ok {
-        let required = std::env::var("TELECUBE_REQUIRE_INTEROP").is_ok_and(|v| v == "1");
-        assert!(!required, "DDS tests need TELECUBE_IN_NETNS=1 and TELECUBE_ROS_PREFIX (run ./.ci/test)");
-        eprintln!("skipped: DDS tests run only inside ./.ci/test's private network namespace");
-        return None;
-    }
-    std::env::var("TELECUBE_PYTHON").ok()
-}
 
 fn gp_node(extra: &[&str]) -> Child {
     Command::new(env!("CARGO_BIN_EXE_gp_node"))
@@ -73,9 +57,8 @@ fn final_winner(got: &serde_json::Value) -> serde_json::Value {
 
 #[test]
 fn rclpy_receives_statistics_and_winners_early_and_late() {
-    let Some(python) = peer() else { return };
-    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("gp_node");
-    std::fs::create_dir_all(&dir).unwrap();
+    let Some(python) = rclpy() else { return };
+    let dir = scratch("gp_node");
     let (early, late) = (dir.join("early.json"), dir.join("late.json"));
 
     // 1. A listener from the start; a run long enough for discovery to settle.

@@ -33,7 +33,7 @@ use telecube_msgs::{
     Float64, ModuleDecision, ModuleState, ModuleView, ObjectState, ResetRequest, ResetResponse, StepRequest,
     StepResponse, TriggerRequest, TriggerResponse, WorldState,
 };
-use telecube_node_common::{data_qos, run_main, shutdown_signal, NodeShell, Params};
+use telecube_nodes::{data_qos, run_main, shutdown_signal, NodeShell, Params};
 use telecube_world::seeds::trial_seed;
 use telecube_world::{Decision, Snapshot, TaskSpec, Trial};
 use tokio::sync::{mpsc, oneshot};
@@ -495,8 +495,10 @@ async fn run_node(shell: NodeShell) -> Result<()> {
             if answered != alive[id] {
                 alive[id] = answered;
                 if answered {
-                    rosout!(node, ros2::LogLevel::Info, "module {id} answers again (tick {tick})");
+                    println!("module {id} answers again at tick {tick}");
+                    rosout!(node, ros2::LogLevel::Info, "module {id} answers again at tick {tick}");
                 } else {
+                    println!("module {id} missed the deadline at tick {tick}: no action until it answers");
                     rosout!(
                         node,
                         ros2::LogLevel::Warn,

@@ -33,7 +33,7 @@ use std::sync::{Arc, Mutex};
 use std::time::Duration;
 use telecube_msgs::protocol::{decision_message, envelope_from_message, envelope_message, view_from_message};
 use telecube_msgs::{Gradient, ModuleDecision, ModuleState, ModuleView, NeighborMessage, Winner};
-use telecube_node_common::{data_qos, latched_qos, run_main, shutdown_signal, NodeShell, Params};
+use telecube_nodes::{data_qos, latched_qos, run_main, shutdown_signal, NodeShell, Params};
 use telecube_program::{Interpreter, ParseLimits, PrimitiveSet, Program, DEFAULT_BUDGET};
 use telecube_world::{Envelope, ModuleMind, TaskSpec};
 use tokio::sync::{mpsc, watch, Notify};
@@ -290,7 +290,7 @@ fn settings(p: &Params) -> Result<Settings> {
     )
     .with_context(|| set_file.clone())?;
     let program_file = p.text("program_file", "")?;
-    let mut program_text = p.text("program", "")?;
+    let mut program_text = p.scalar_text("program", "");
     if !program_file.is_empty() {
         program_text = std::fs::read_to_string(&program_file)
             .with_context(|| format!("cannot read program file {program_file}"))?;

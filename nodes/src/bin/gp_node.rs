@@ -25,7 +25,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use telecube_evolve::{GpConfig, Run};
 use telecube_msgs::{GpStats, Winner};
-use telecube_node_common::{data_qos, latched_qos, run_main, shutdown_signal, NodeShell, Params};
+use telecube_nodes::{data_qos, latched_qos, run_main, shutdown_signal, NodeShell, Params};
 use telecube_program::PrimitiveSet;
 use telecube_world::TaskSpec;
 use tokio::sync::mpsc;

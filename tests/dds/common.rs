@@ -1,0 +1,119 @@
+//! Shared by the DDS tests: where things are, whether DDS may run, processes
+//! that die with the test.
+
+use std::io::{BufRead, BufReader};
+use std::path::PathBuf;
+use std::process::{Child, ChildStdout, Command, Stdio};
+use std::sync::mpsc;
+use std::time::Duration;
+
+pub fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..").canonicalize().unwrap()
+}
+
+pub fn scratch(name: &str) -> PathBuf {
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(name);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// True inside the test namespace; otherwise the test skips (or fails, when
+/// TELECUBE_REQUIRE_INTEROP=1 says it must run).
+pub fn in_netns() -> bool {
+    let ok = std::env::var("TELECUBE_IN_NETNS").is_ok_and(|v| v == "1");
+    if !ok {
+        let required = std::env::var("TELECUBE_REQUIRE_INTEROP").is_ok_and(|v| v == "1");
+        assert!(!required, "DDS tests need TELECUBE_IN_NETNS=1 (run ./.ci/test)");
+        eprintln!("skipped: DDS tests run only inside ./.ci/test's private network namespace");
+    }
+    ok
+}
+
+/// The rclpy Python, when this is a namespaced interop run.
+pub fn rclpy() -> Option<String> {
+    if !in_netns() {
+        return None;
+    }
+    let python =
+        std::env::var("TELECUBE_PYTHON").ok().filter(|_| std::env::var("TELECUBE_ROS_PREFIX").is_ok());
+    if python.is_none() {
+        let required = std::env::var("TELECUBE_REQUIRE_INTEROP").is_ok_and(|v| v == "1");
+        assert!(!required, "TELECUBE_PYTHON/TELECUBE_ROS_PREFIX missing: run tests/interop/setup.sh");
+        eprintln!("skipped: no rclpy peer (tests/interop/setup.sh)");
+    }
+    python
+}
+
+/// A node process, killed when dropped; its stdout lines arrive on a channel.
+pub struct Proc {
+    pub child: Child,
+    pub lines: mpsc::Receiver<String>,
+}
+
+impl Proc {
+    /// Starts `exe --ros-args ARGS` on DDS domain `domain` (one per test, so
+    /// tests running at once never see each other).
+    pub fn node(exe: &str, domain: u16, args: &[&str]) -> Proc {
+        let mut child = Command::new(exe)
+            .current_dir(root())
+            .env("ROS_DOMAIN_ID", domain.to_string())
+            .arg("--ros-args")
+            .args(args)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::inherit())
+            .spawn()
+            .unwrap_or_else(|e| panic!("{exe} starts: {e}"));
+        let lines = forward(child.stdout.take().unwrap());
+        Proc { child, lines }
+    }
+
+    /// The first line containing `needle` within `timeout` (panics otherwise).
+    pub fn expect_line(&self, needle: &str, timeout: Duration) -> String {
+        let end = std::time::Instant::now() + timeout;
+        loop {
+            let left = end.saturating_duration_since(std::time::Instant::now());
+            match self.lines.recv_timeout(left) {
+                Ok(l) if l.contains(needle) => return l,
+                Ok(_) => continue,
+                Err(_) => panic!("no line with {needle:?} within {timeout:?}"),
+            }
+        }
+    }
+
+    /// Every line until the process exits; its exit status.
+    pub fn finish(mut self, timeout: Duration) -> (Vec<String>, std::process::ExitStatus) {
+        let end = std::time::Instant::now() + timeout;
+        let mut out = Vec::new();
+        loop {
+            if let Some(status) = self.child.try_wait().unwrap() {
+                out.extend(self.lines.try_iter());
+                return (out, status);
+            }
+            assert!(std::time::Instant::now() < end, "still running after {timeout:?}; output: {out:?}");
+            out.extend(self.lines.recv_timeout(Duration::from_millis(50)).ok());
+        }
+    }
+
+    pub fn signal(&self, sig: &str) {
+        Command::new("kill").arg(format!("-{sig}")).arg(self.child.id().to_string()).status().unwrap();
+    }
+}
+
+impl Drop for Proc {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+fn forward(out: ChildStdout) -> mpsc::Receiver<String> {
+    let (tx, rx) = mpsc::channel();
+    std::thread::spawn(move || {
+        for line in BufReader::new(out).lines().map_while(Result::ok) {
+            if tx.send(line).is_err() {
+                break;
+            }
+        }
+    });
+    rx
+}

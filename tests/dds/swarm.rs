@@ -1,0 +1,238 @@
+//! lattice_world and module_swarm over real DDS: lockstep with the in-process
+//! simulation for every task (the tunnel with its swarm split over two
+//! processes), hot swap of the program by a real rclpy node through the
+//! parameter services, a bad program refused, a module process killed while the
+//! world goes on, and a restarted swarm rejoining.
+
+use crate::common::{in_netns, rclpy, root, scratch, Proc};
+use std::time::Duration;
+use telecube_program::{parse, PrimitiveSet};
+use telecube_world::seeds::trial_seed;
+use telecube_world::{Snapshot, TaskSpec};
+
+const WORLD: &str = env!("CARGO_BIN_EXE_lattice_world");
+const SWARM: &str = env!("CARGO_BIN_EXE_module_swarm");
+
+fn read(path: &str) -> String {
+    std::fs::read_to_string(root().join(path)).unwrap()
+}
+
+/// What `telecube run --trace` writes: every tick of trials 0..trials, in process.
+fn simulated_trace(task: &str, program: &str, set: &str, seed: u64, trials: u32) -> Vec<String> {
+    let spec = TaskSpec::from_yaml(&read(task)).unwrap();
+    let set = PrimitiveSet::from_yaml(&read(set)).unwrap();
+    let program = parse(&read(program), &set, Default::default()).unwrap();
+    let mut interp = telecube_program::Interpreter::new(telecube_program::DEFAULT_BUDGET);
+    let mut lines = Vec::new();
+    for k in 0..trials {
+        let mut trial = spec.trial(k, trial_seed(seed, k)).unwrap();
+        for t in 0..=spec.ticks {
+            if t > 0 {
+                trial.world.step(&program, &mut interp);
+            }
+            let mut snap = Snapshot::of(&trial.world);
+            snap.cost = Some(trial.goal.cost(&trial.world));
+            lines.push(serde_json::json!({ "trial": k, "state": snap }).to_string());
+        }
+    }
+    lines
+}
+
+/// Runs the world for `episodes` episodes against swarms of the given module
+/// ranges; returns the world's trace and its episode summaries.
+fn dds_trace(
+    domain: u16,
+    task: &str,
+    program: &str,
+    set: &str,
+    seed: u64,
+    episodes: u32,
+    swarms: &[&str],
+) -> (Vec<String>, Vec<String>) {
+    let trace = scratch("lockstep").join(format!("domain{domain}.jsonl"));
+    let _swarms: Vec<Proc> = swarms
+        .iter()
+        .enumerate()
+        .map(|(i, modules)| {
+            Proc::node(
+                SWARM,
+                domain,
+                &[
+                    "-r",
+                    &format!("__node:=swarm{i}"),
+                    "-p",
+                    &format!("task:={task}"),
+                    "-p",
+                    &format!("modules:={modules}"),
+                    "-p",
+                    &format!("program_file:={program}"),
+                    "-p",
+                    &format!("primitives:={set}"),
+                    // Generous: the two cores here run several tests at once.
+                    "-p",
+                    "wait_timeout:=30.0",
+                ],
+            )
+        })
+        .collect();
+    let world = Proc::node(
+        WORLD,
+        domain,
+        &[
+            "-p",
+            &format!("task:={task}"),
+            "-p",
+            &format!("seed:={seed}"),
+            "-p",
+            &format!("episodes:={episodes}"),
+            "-p",
+            &format!("trace:={}", trace.display()),
+            "-p",
+            "tick_deadline:=60.0",
+        ],
+    );
+    let (out, status) = world.finish(Duration::from_secs(240));
+    assert!(status.success(), "lattice_world: {status}; {out:?}");
+    let summaries: Vec<String> = out.into_iter().filter(|l| l.starts_with("episode ")).collect();
+    let lines = std::fs::read_to_string(&trace).unwrap().lines().map(String::from).collect();
+    (lines, summaries)
+}
+
+fn lockstep(domain: u16, task: &str, program: &str, set: &str, swarms: &[&str]) {
+    if !in_netns() {
+        return;
+    }
+    let (seed, episodes) = (5, 2);
+    let expected = simulated_trace(task, program, set, seed, episodes);
+    let (got, summaries) = dds_trace(domain, task, program, set, seed, episodes, swarms);
+    assert_eq!(summaries.len(), episodes as usize, "{summaries:?}");
+    for s in &summaries {
+        assert!(s.contains(" 0 missed decisions, 0 gradient mismatches"), "{s}");
+    }
+    assert_eq!(got.len(), expected.len(), "trace lengths differ");
+    for (i, (g, e)) in got.iter().zip(&expected).enumerate() {
+        assert_eq!(g, e, "line {i} of the trace differs");
+    }
+    // The run must have done something worth comparing.
+    let cells = |line: &str| {
+        let v: serde_json::Value = serde_json::from_str(line).unwrap();
+        v["state"]["modules"].as_array().unwrap().iter().map(|m| m["cell"].clone()).collect::<Vec<_>>()
+    };
+    assert_ne!(cells(&got[0]), cells(&got[got.len() / 2 - 1]), "no module moved in the first trial");
+}
+
+#[test]
+fn lockstep_tunnel_with_the_swarm_split_over_two_processes() {
+    lockstep(
+        11,
+        "params/tasks/tunnel.yaml",
+        "params/programs/tunnel-gradient.sexp",
+        "params/primitives/tunnel-gradient.yaml",
+        &["0-4", "5-8"],
+    );
+}
+
+#[test]
+fn lockstep_filter_membrane() {
+    lockstep(
+        12,
+        "params/tasks/filter.yaml",
+        "params/programs/paper-filter.sexp",
+        "params/primitives/membrane-shouldpass.yaml",
+        &[""],
+    );
+}
+
+#[test]
+fn lockstep_sort_membrane() {
+    lockstep(
+        13,
+        "params/tasks/sort.yaml",
+        "params/programs/sort-push.sexp",
+        "params/primitives/sort.yaml",
+        &[""],
+    );
+}
+
+#[test]
+fn rclpy_watches_a_module_and_swaps_the_program_by_parameter() {
+    let Some(python) = rclpy() else { return };
+    let domain = 14;
+    let _world =
+        Proc::node(WORLD, domain, &["-p", "episodes:=0", "-p", "tick_rate:=30.0", "-p", "ticks:=100000"]);
+    let swarm = Proc::node(SWARM, domain, &["-p", "program:=0.0"]);
+    let out = scratch("hot_swap").join("operator.json");
+    let status = std::process::Command::new(&python)
+        .current_dir(root())
+        .env("ROS_DOMAIN_ID", domain.to_string())
+        .arg("tests/interop/rclpy_swarm_operator.py")
+        .args(["/telecube", "7"])
+        .arg(&out)
+        .status()
+        .unwrap();
+    assert!(status.success());
+    let got: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    // Watching one module's own topic.
+    let before = got["before"].as_array().unwrap();
+    assert!(before.len() >= 5, "module 7's state topic was silent: {got}");
+    assert!(before.iter().all(|s| s["id"] == 7));
+    assert!(before.windows(2).all(|w| w[0]["cell"] == w[1]["cell"]), "program 0.0 moved: {got}");
+    // A program that does not parse is refused with the parse error.
+    assert_eq!(got["refused"]["successful"], false, "{got}");
+    let reason = got["refused"]["reason"].as_str().unwrap();
+    assert!(reason.contains("1:1") || reason.contains("unclosed") || reason.contains("paren"), "{reason}");
+    // A good one is accepted, reported by get_parameters, and runs.
+    assert_eq!(got["accepted"]["successful"], true, "{got}");
+    assert_eq!(got["program"], "(Move 0.8)");
+    let after = got["after"].as_array().unwrap();
+    assert!(
+        after.windows(2).any(|w| w[0]["cell"] != w[1]["cell"]),
+        "module 7 did not move after the swap: {got}"
+    );
+    swarm.expect_line("new program from parameter program: (Move 0.8)", Duration::from_secs(5));
+}
+
+#[test]
+fn a_killed_module_process_leaves_the_world_running_and_a_restart_rejoins() {
+    if !in_netns() {
+        return;
+    }
+    let domain = 15;
+    let swarm = |modules: &str| {
+        Proc::node(
+            SWARM,
+            domain,
+            &[
+                "-r",
+                &format!("__node:=swarm_{}", modules.replace('-', "_")),
+                "-p",
+                &format!("modules:={modules}"),
+                "-p",
+                "program_file:=params/programs/tunnel-gradient.sexp",
+                "-p",
+                "primitives:=params/primitives/tunnel-gradient.yaml",
+                "-p",
+                "wait_timeout:=0.1",
+            ],
+        )
+    };
+    let _a = swarm("0-4");
+    let b = swarm("5-8");
+    let world = Proc::node(
+        WORLD,
+        domain,
+        &["-p", "episodes:=0", "-p", "ticks:=100000", "-p", "tick_deadline:=0.5", "-p", "tick_rate:=50.0"],
+    );
+    std::thread::sleep(Duration::from_secs(3));
+    drop(b); // SIGKILL: no goodbye.
+    let missed = world.expect_line("missed the deadline", Duration::from_secs(20));
+    assert!(["5", "6", "7", "8"].iter().any(|m| missed.starts_with(&format!("module {m} "))), "{missed}");
+    // The world keeps ticking without them...
+    std::thread::sleep(Duration::from_secs(2));
+    // ... and a new process for the same modules rejoins.
+    let _b = swarm("5-8");
+    world.expect_line("answers again", Duration::from_secs(30));
+    world.signal("TERM");
+    let (_, status) = world.finish(Duration::from_secs(10));
+    assert!(status.success(), "lattice_world after SIGTERM: {status}");
+}

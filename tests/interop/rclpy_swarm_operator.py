@@ -1,0 +1,70 @@
+"""A real rclpy (Jazzy) node operating a running swarm, for tests/dds/swarm.rs.
+
+usage: rclpy_swarm_operator.py NAMESPACE MODULE OUT_JSON
+
+What a researcher at a ROS 2 console would do: echo one module's state topic
+(NAMESPACE/mNNN/state), then set the swarm's `program` parameter through its
+rcl_interfaces/SetParameters service (what `ros2 param set` calls): first a
+program that does not parse (it must be refused with the parse error), then
+"(Move 0.8)" (it must be accepted, and the module must start moving). Writes
+what happened as JSON.
+"""
+import json
+import sys
+import time
+from pathlib import Path
+
+import rclpy
+from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
+from rcl_interfaces.srv import GetParameters, SetParameters
+from telecube_msgs.msg import ModuleState
+
+
+def main():
+    ns, module, out = sys.argv[1], int(sys.argv[2]), Path(sys.argv[3])
+    rclpy.init()
+    node = rclpy.create_node("swarm_operator")
+    states = []
+    node.create_subscription(ModuleState, f"{ns}/m{module:03d}/state",
+                             lambda m: states.append({"tick": m.tick, "id": m.id, "cell": [int(c) for c in m.cell]}), 10)
+    got = {"before": [], "after": [], "refused": None, "accepted": None, "program": None}
+
+    def spin_for(seconds):
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            rclpy.spin_once(node, timeout_sec=0.05)
+
+    def call(client, request, timeout=10.0):
+        future = client.call_async(request)
+        end = time.monotonic() + timeout
+        while not future.done() and time.monotonic() < end:
+            rclpy.spin_once(node, timeout_sec=0.05)
+        return future.result()
+
+    def set_program(text):
+        req = SetParameters.Request()
+        req.parameters = [Parameter(name="program", value=ParameterValue(
+            type=ParameterType.PARAMETER_STRING, string_value=text))]
+        res = call(setter, req)
+        return None if res is None else {"successful": res.results[0].successful, "reason": res.results[0].reason}
+
+    setter = node.create_client(SetParameters, f"{ns}/swarm/set_parameters")
+    getter = node.create_client(GetParameters, f"{ns}/swarm/get_parameters")
+    end = time.monotonic() + 20
+    while not (setter.service_is_ready() and len(states) >= 5) and time.monotonic() < end:
+        rclpy.spin_once(node, timeout_sec=0.1)
+    got["before"] = states[-5:]
+    got["refused"] = set_program("(Move 0.8")
+    got["accepted"] = set_program("(Move 0.8)")
+    res = call(getter, GetParameters.Request(names=["program"]))
+    got["program"] = None if res is None else res.values[0].string_value
+    states.clear()
+    spin_for(3.0)
+    got["after"] = states[-20:]
+    out.write_text(json.dumps(got))
+    node.destroy_node()
+    rclpy.shutdown()
+
+
+if __name__ == "__main__":
+    main()
