@@ -180,15 +180,14 @@ fn rclpy_watches_a_module_and_swaps_the_program_by_parameter() {
     // A program that does not parse is refused with the parse error.
     assert_eq!(got["refused"]["successful"], false, "{got}");
     let reason = got["refused"]["reason"].as_str().unwrap();
-    assert!(reason.contains("1:1") || reason.contains("unclosed") || reason.contains("paren"), "{reason}");
+    assert!(reason.contains("1:1: unbalanced parentheses"), "{reason}");
     // A good one is accepted, reported by get_parameters, and runs.
     assert_eq!(got["accepted"]["successful"], true, "{got}");
     assert_eq!(got["program"], "(Move 0.8)");
     let after = got["after"].as_array().unwrap();
-    assert!(
-        after.windows(2).any(|w| w[0]["cell"] != w[1]["cell"]),
-        "module 7 did not move after the swap: {got}"
-    );
+    assert!(!after.is_empty(), "module 7's state topic went silent: {got}");
+    let (first, last) = (&before[before.len() - 1]["cell"], &after[after.len() - 1]["cell"]);
+    assert_ne!(first, last, "module 7 did not move after the swap: {got}");
     swarm.expect_line("new program from parameter program: (Move 0.8)", Duration::from_secs(5));
 }
 
