@@ -21,6 +21,26 @@ use std::collections::BTreeMap;
 use std::future::Future;
 use std::process::ExitCode;
 
+/// Where a file parameter points: the path as given when it exists (relative to
+/// the working directory), else the same path under the installed share
+/// directory (`<prefix>/share/telecube_nodes/`, next to `lib/telecube_nodes/`
+/// where the executables live), so installed nodes find the shipped params.
+pub fn resolve(path: &str) -> std::path::PathBuf {
+    let given = std::path::PathBuf::from(path);
+    if given.is_absolute() || given.exists() {
+        return given;
+    }
+    let installed = std::env::current_exe()
+        .ok()
+        .and_then(|exe| Some(exe.parent()?.parent()?.parent()?.join("share/telecube_nodes").join(path)));
+    installed.filter(|p| p.exists()).unwrap_or(given)
+}
+
+/// Reads a file parameter (see [`resolve`]).
+pub fn read_file(path: &str) -> Result<String> {
+    std::fs::read_to_string(resolve(path)).with_context(|| format!("cannot read {path}"))
+}
+
 /// Typed access to a node's parameters.
 pub struct Params<'a>(pub &'a BTreeMap<String, Value>);
 

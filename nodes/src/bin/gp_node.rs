@@ -53,7 +53,7 @@ fn settings(p: &Params) -> Result<Settings> {
     let task_file = p.text("task", "params/tasks/tunnel.yaml")?;
     let set_file = p.text("primitives", "params/primitives/tunnel-gradient.yaml")?;
     let gp_file = p.text("gp", "")?;
-    let read = |f: &str| std::fs::read_to_string(f).with_context(|| format!("cannot read {f}"));
+    let read = telecube_nodes::read_file;
     let task = TaskSpec::from_yaml(&read(&task_file)?).with_context(|| task_file.clone())?;
     let set = PrimitiveSet::from_yaml(&read(&set_file)?).with_context(|| set_file.clone())?;
     let mut gp = if gp_file.is_empty() {

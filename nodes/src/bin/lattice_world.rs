@@ -59,7 +59,7 @@ struct Settings {
 }
 
 fn load_task(file: &str) -> Result<TaskSpec> {
-    let text = std::fs::read_to_string(file).with_context(|| format!("cannot read task file {file}"))?;
+    let text = telecube_nodes::read_file(file)?;
     TaskSpec::from_yaml(&text).with_context(|| format!("task file {file}"))
 }
 

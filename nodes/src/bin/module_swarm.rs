@@ -284,16 +284,12 @@ struct Settings {
 
 fn settings(p: &Params) -> Result<Settings> {
     let set_file = p.text("primitives", "params/primitives/all.yaml")?;
-    let set = PrimitiveSet::from_yaml(
-        &std::fs::read_to_string(&set_file)
-            .with_context(|| format!("cannot read primitive set {set_file}"))?,
-    )
-    .with_context(|| set_file.clone())?;
+    let set =
+        PrimitiveSet::from_yaml(&telecube_nodes::read_file(&set_file)?).with_context(|| set_file.clone())?;
     let program_file = p.text("program_file", "")?;
     let mut program_text = p.scalar_text("program", "");
     if !program_file.is_empty() {
-        program_text = std::fs::read_to_string(&program_file)
-            .with_context(|| format!("cannot read program file {program_file}"))?;
+        program_text = telecube_nodes::read_file(&program_file)?;
     }
     if program_text.trim().is_empty() {
         program_text = "0.0".to_string();
@@ -302,8 +298,7 @@ fn settings(p: &Params) -> Result<Settings> {
     let modules_spec = p.text("modules", "")?;
     let modules = if modules_spec.trim().is_empty() {
         let task_file = p.text("task", "params/tasks/tunnel.yaml")?;
-        let text = std::fs::read_to_string(&task_file)
-            .with_context(|| format!("cannot read task file {task_file}"))?;
+        let text = telecube_nodes::read_file(&task_file)?;
         let n = TaskSpec::from_yaml(&text).with_context(|| task_file.clone())?.modules() as u32;
         (0..n).collect()
     } else {
@@ -347,7 +342,7 @@ async fn run_node(shell: NodeShell) -> Result<()> {
             ("program", ParameterValue::String(text)) => parse_program(text, &validator_set).map(|_| ()),
             ("program_file", ParameterValue::String(f)) if f.is_empty() => Ok(()),
             ("program_file", ParameterValue::String(f)) => {
-                let text = std::fs::read_to_string(f).map_err(|e| format!("cannot read {f}: {e}"))?;
+                let text = telecube_nodes::read_file(f).map_err(|e| format!("{e:#}"))?;
                 parse_program(&text, &validator_set).map(|_| ())
             }
             ("program" | "program_file", _) => Err(format!("{name} must be a string")),
@@ -468,7 +463,7 @@ async fn run_node(shell: NodeShell) -> Result<()> {
             _ = &mut shutdown => break,
             swap = swap_rx.recv() => match swap {
                 Some(Swap::Text(t, source)) => (t, source.to_string()),
-                Some(Swap::File(f)) => match std::fs::read_to_string(&f) {
+                Some(Swap::File(f)) => match telecube_nodes::read_file(&f) {
                     Ok(t) => (t, format!("program_file {f}")),
                     Err(e) => { log::warn!("cannot read {f}: {e}"); continue }
                 },

@@ -1,0 +1,77 @@
+#!/usr/bin/env bash
+# The main job over DDS, with no ROS install: evolve a tunnel controller for a
+# short default (gp_node), let the swarm deploy each new winner as it is
+# published (module_swarm, follow_winners), then run the final winner on the
+# DDS swarm, one world node and nine module tasks, for three episodes, and check
+# the costs against the in-process simulation. Runs inside a private network
+# namespace (nodes/netns-run) so no DDS traffic leaves the machine.
+#
+#   nodes/demo.sh                 # 10 generations x 60 programs, seed 1
+#   GENERATIONS=30 POPULATION=100 SEED=7 nodes/demo.sh
+set -euo pipefail
+cd "$(dirname "$0")/.."
+generations=${GENERATIONS:-10}
+population=${POPULATION:-60}
+seed=${SEED:-1}
+episodes=3
+params=params/nodes/tunnel.yaml
+out=out/demo
+bin=target/release
+
+if [ "${TELECUBE_IN_NETNS:-}" != 1 ]; then
+  echo "== building the nodes (cargo build --release)"
+  cargo build --release --locked -p telecube-nodes -p telecube
+  exec nodes/netns-run "$0" "$@"
+fi
+
+mkdir -p "$out"
+pids=()
+trap 'kill "${pids[@]}" 2>/dev/null || true; wait 2>/dev/null || true' EXIT
+
+echo "== starting the swarm: 9 module tasks, following gp/winner (log: $out/swarm.log)"
+"$bin/module_swarm" --ros-args --params-file "$params" -p program_file:= -p program:=0.0 \
+  -p follow_winners:=true >"$out/swarm.log" 2>&1 &
+pids+=($!)
+
+echo "== 1/2 evolving a tunnel controller: $generations generations x $population programs, seed $seed"
+"$bin/gp_node" --ros-args --params-file "$params" -p generations:="$generations" \
+  -p population:="$population" -p seed:="$seed" -p linger:=false -p wait_for_subscribers:=10.0 \
+  | tee "$out/gp.log"
+winner=$(sed -n 's/^finished: winner \(.*\) cost [^ ]* validation [^ ]*$/\1/p' "$out/gp.log")
+[ -n "$winner" ] || { echo "demo: gp_node reported no winner" >&2; exit 1; }
+printf '%s\n' "$winner" >"$out/winner.sexp"
+
+# The swarm deploys the winner at the next tick boundary; make sure it has it.
+for _ in $(seq 100); do
+  grep -qF "new program from winner" "$out/swarm.log" && \
+    [ "$(grep -F 'new program from winner' "$out/swarm.log" | tail -1 | sed 's/.*: //')" = "$winner" ] && break
+  sleep 0.1
+done
+echo "== the swarm runs: $(grep -F 'new program from' "$out/swarm.log" | tail -1 | sed 's/^swarm: //')"
+
+echo "== 2/2 the winner on the DDS swarm: $episodes episodes (trace: $out/trace.jsonl)"
+"$bin/lattice_world" --ros-args --params-file "$params" -p episodes:=$episodes -p tick_rate:=0.0 \
+  -p seed:="$seed" -p trace:="$out/trace.jsonl" | tee "$out/world.log"
+
+echo "== the same winner in the in-process simulation"
+"$bin/telecube" run --task params/tasks/tunnel.yaml --primitives params/primitives/tunnel-gradient.yaml \
+  --program "$out/winner.sexp" --seed "$seed" --trials $episodes --trace "$out/simulated.jsonl"
+if cmp -s "$out/trace.jsonl" "$out/simulated.jsonl"; then
+  echo "== lockstep: the DDS run and the simulation agree tick for tick ($(wc -l <"$out/trace.jsonl") states)"
+else
+  echo "demo: the DDS trace differs from the simulation (compare $out/trace.jsonl and $out/simulated.jsonl)" >&2
+  exit 1
+fi
+
+cat <<EOT
+
+To watch it live from a ROS 2 Jazzy shell on the same DDS domain, start the
+world with episodes:=0 (launch_py/tunnel.launch.py does) and try:
+  ros2 topic echo /telecube/m004/state            # one module: cell, arms, latches, registers, gradients
+  ros2 topic echo /telecube/world/cost            # the task's cost, every tick
+  ros2 topic echo /telecube/swarm/gradients       # gradient levels, module to module
+  ros2 param set /telecube/swarm program "(Move 0.8)"   # swap every module's program
+  ros2 service call /telecube/lattice_world/pause std_srvs/srv/Trigger
+  ros2 service call /telecube/lattice_world/step telecube_msgs/srv/Step "{ticks: 5}"
+  ros2 service call /telecube/lattice_world/reset telecube_msgs/srv/Reset "{task_file: '', seed: 2}"
+EOT

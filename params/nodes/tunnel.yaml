@@ -1,0 +1,39 @@
+# Every Telecube node's parameters for the tunnel demo (launch_py/tunnel.launch.py).
+#   lattice_world --ros-args --params-file params/nodes/tunnel.yaml
+#   module_swarm  --ros-args --params-file params/nodes/tunnel.yaml
+#   gp_node       --ros-args --params-file params/nodes/tunnel.yaml
+# File paths are relative to the working directory or, when installed, to
+# share/telecube_nodes/ of the install prefix.
+lattice_world:
+  ros__parameters:
+    task: params/tasks/tunnel.yaml
+    seed: 1               # evaluation seed; episode e lays out trial e of it
+    episodes: 0           # 0: run episodes until shut down
+    ticks: 0              # ticks per episode; 0: the task's
+    tick_rate: 20.0        # Hz; 0: as fast as the swarm answers
+    tick_deadline: 1.0    # s a module has to answer; a late module does nothing that tick
+    wait_for_swarm: 30.0  # s the first tick waits for every module
+    resend_after: 0.25    # s before views are sent again while answers are missing
+    start_paused: false   # true: wait for ~/resume or ~/step
+    publish_state: true   # WorldState on world/state every tick
+    trace: ""             # a path: write every tick as telecube run --trace does
+swarm:
+  ros__parameters:
+    task: params/tasks/tunnel.yaml   # only to count the modules when 'modules' is empty
+    modules: ""           # "" = every module of the task; "0-4" (and "5-8" in another process) to split
+    primitives: params/primitives/tunnel-gradient.yaml
+    program_file: params/programs/tunnel-gradient.sexp
+    program: ""           # program text; overrides program_file when set at run time
+    follow_winners: true  # deploy each new winner from gp/winner
+    wait_timeout: 1.0     # s to wait for neighbours' gradients and messages each tick
+    module_topics: true   # publish mNNN/state per module
+gp_node:
+  ros__parameters:
+    task: params/tasks/tunnel.yaml
+    primitives: params/primitives/tunnel-gradient.yaml
+    gp: params/gp/default.yaml
+    seed: 1
+    generations: 30       # 0: the GP settings file's
+    population: 0         # 0: the GP settings file's
+    linger: true          # keep serving the winner (transient-local) after the run
+    wait_for_subscribers: 0.0
