@@ -1,6 +1,7 @@
 //! What every Telecube ROS 2 node shares, so each executable stays a thin shell
 //! around the pure crates:
 //!
+//! - [`markers`]: the world as RViz2 markers.
 //! - [`ros_args`]: `--ros-args` (remaps, `-p`, `--params-file`, `--log-level`).
 //! - [`Params`]: typed reads of the parameters those gave, with clear errors.
 //! - [`NodeShell`]: namespace, node name, topic names after remapping, the DDS
@@ -9,6 +10,7 @@
 //!   ([`latched_qos`]); [`shutdown_signal`] for SIGINT/SIGTERM; [`run_main`] for
 //!   the runtime and the exit code.
 
+pub mod markers;
 pub mod ros_args;
 
 use anyhow::{Context as _, Result};

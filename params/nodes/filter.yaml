@@ -17,6 +17,7 @@ lattice_world:
     start_paused: false   # true: wait for ~/resume or ~/step
     publish_state: true   # WorldState on world/state every tick
     trace: ""             # a path: write every tick as telecube run --trace does
+    frame_id: map         # frame of the RViz markers on world/markers
 swarm:
   ros__parameters:
     task: params/tasks/filter.yaml   # only to count the modules when 'modules' is empty

@@ -235,3 +235,52 @@ fn a_killed_module_process_leaves_the_world_running_and_a_restart_rejoins() {
     let (_, status) = world.finish(Duration::from_secs(10));
     assert!(status.success(), "lattice_world after SIGTERM: {status}");
 }
+
+#[test]
+fn rclpy_reads_cost_state_and_markers_and_drives_the_world_services() {
+    let Some(python) = rclpy() else { return };
+    let domain = 16;
+    let world =
+        Proc::node(WORLD, domain, &["-p", "episodes:=0", "-p", "tick_rate:=20.0", "-p", "ticks:=100000"]);
+    let _swarm = Proc::node(SWARM, domain, &["-p", "program_file:=params/programs/tunnel-nocomm.sexp"]);
+    let out = scratch("world_services").join("operator.json");
+    let status = std::process::Command::new(&python)
+        .current_dir(root())
+        .env("ROS_DOMAIN_ID", domain.to_string())
+        .arg("tests/interop/rclpy_world_operator.py")
+        .arg("/telecube")
+        .arg(&out)
+        .status()
+        .unwrap();
+    assert!(status.success());
+    let got: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    assert!(!got["costs"].as_array().unwrap().is_empty(), "no cost arrived: {got}");
+    // RViz2's view: modules (9 cubes, one colour each), arms, the object, walls, bounds.
+    let markers = got["markers"].as_array().unwrap_or_else(|| panic!("no markers: {got}"));
+    let names: Vec<&str> = markers.iter().map(|m| m["ns"].as_str().unwrap()).collect();
+    assert_eq!(names, ["modules", "arms", "objects", "walls", "bounds"]);
+    assert_eq!(markers[0]["points"], 9);
+    assert_eq!(markers[0]["colors"], 9);
+    assert_eq!(markers[0]["type"], 6);
+    assert_eq!(markers[2]["points"], 1);
+    assert_eq!(markers[4]["points"], 24);
+    assert!(markers.iter().all(|m| m["frame"] == "map" && m["w"] == 1.0));
+    // Pause, then step exactly 5 ticks and 1 more.
+    assert_eq!(got["pause"]["success"], true, "{got}");
+    let paused_at: u64 =
+        got["pause"]["message"].as_str().unwrap().rsplit(' ').next().unwrap().parse().unwrap();
+    assert_eq!(got["step"]["success"], true, "{got}");
+    assert_eq!(got["step"]["tick"].as_u64().unwrap(), paused_at + 5, "{got}");
+    assert_eq!(got["step_again"]["tick"].as_u64().unwrap(), paused_at + 6, "{got}");
+    assert_eq!(got["resume"]["success"], true, "{got}");
+    // Reset starts again from tick 0 with the new seed; a bad task file is refused.
+    assert_eq!(got["reset"]["success"], true, "{got}");
+    assert!(got["reset"]["message"].as_str().unwrap().contains("seed 9"));
+    assert_eq!(got["bad_reset"]["success"], false);
+    assert!(got["bad_reset"]["message"].as_str().unwrap().contains("cannot read no/such.yaml"), "{got}");
+    let ticks = got["ticks_after_reset"].as_array().unwrap();
+    assert!(!ticks.is_empty() && ticks[0].as_u64().unwrap() < 20, "{got}");
+    world.signal("INT");
+    let (_, status) = world.finish(Duration::from_secs(10));
+    assert!(status.success(), "lattice_world after SIGINT: {status}");
+}

@@ -6,7 +6,8 @@
 //! description with the `.msg` text, and the interop tests check our CDR bytes
 //! against rosbags and against real ROS 2 Jazzy rclpy (`tests/interop/`).
 //!
-//! [`protocol`] converts the world-module messages to and from the pure world
+//! [`standard`] holds the standard interfaces the nodes use (std_msgs/Float64,
+//! std_srvs/Trigger, visualization_msgs/MarkerArray). [`protocol`] converts the world-module messages to and from the pure world
 //! crate's types.
 //!
 //! [`encode`] and [`decode`] produce and read the serialized form ROS 2 puts on
@@ -16,6 +17,9 @@
 use serde::{de::DeserializeOwned, Deserialize, Serialize};
 
 pub mod protocol;
+pub mod standard;
+
+pub use standard::{Float64, MarkerArray, TriggerRequest, TriggerResponse};
 
 /// The ROS 2 interface type a Rust type stands for.
 pub trait RosType {
@@ -263,30 +267,6 @@ message!(
         cost: f64,
     }
 );
-
-message!(
-    /// `std_srvs/srv/Trigger` request (an empty message is one placeholder byte in CDR).
-    TriggerRequest {
-        structure_needs_at_least_one_member: u8,
-    }
-);
-
-message!(
-    /// `std_srvs/srv/Trigger` response.
-    TriggerResponse {
-        success: bool,
-        message: String,
-    }
-);
-
-/// `std_msgs/msg/Float64`: what plotting tools (rqt_plot, PlotJuggler) read.
-#[derive(Clone, Debug, PartialEq, Default, Serialize, Deserialize)]
-pub struct Float64 {
-    pub data: f64,
-}
-
-#[cfg(feature = "ros2")]
-impl ros2_client::Message for Float64 {}
 
 /// Why bytes could not be read as a message.
 #[derive(Debug, thiserror::Error)]

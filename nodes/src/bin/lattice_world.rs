@@ -30,8 +30,8 @@ use std::sync::Arc;
 use std::time::{Duration, Instant};
 use telecube_msgs::protocol::{decision_from_message, view_message};
 use telecube_msgs::{
-    Float64, ModuleDecision, ModuleState, ModuleView, ObjectState, ResetRequest, ResetResponse, StepRequest,
-    StepResponse, TriggerRequest, TriggerResponse, WorldState,
+    Float64, MarkerArray, ModuleDecision, ModuleState, ModuleView, ObjectState, ResetRequest, ResetResponse,
+    StepRequest, StepResponse, TriggerRequest, TriggerResponse, WorldState,
 };
 use telecube_nodes::{data_qos, run_main, shutdown_signal, NodeShell, Params};
 use telecube_world::seeds::trial_seed;
@@ -56,6 +56,7 @@ struct Settings {
     paused: bool,
     publish_state: bool,
     queue_depth: usize,
+    frame_id: String,
 }
 
 fn load_task(file: &str) -> Result<TaskSpec> {
@@ -82,6 +83,7 @@ fn settings(p: &Params) -> Result<Settings> {
         paused: p.flag("start_paused", false)?,
         publish_state: p.flag("publish_state", true)?,
         queue_depth: p.count("queue_depth", 4096usize)?,
+        frame_id: p.text("frame_id", "map")?,
     })
 }
 
@@ -269,6 +271,10 @@ async fn run_node(shell: NodeShell) -> Result<()> {
     )?;
     let state_pub = node.create_publisher::<WorldState>(
         &topic(&node, "world/state", "telecube_msgs/WorldState", 10)?,
+        None,
+    )?;
+    let markers_pub = node.create_publisher::<MarkerArray>(
+        &topic(&node, "world/markers", "visualization_msgs/MarkerArray", 10)?,
         None,
     )?;
     let cost_pub =
@@ -516,6 +522,12 @@ async fn run_node(shell: NodeShell) -> Result<()> {
         stage.trial.world.step_decided(&decisions);
         trace_line(&mut trace, &stage)?;
         if s.publish_state {
+            let markers =
+                telecube_nodes::markers::world_markers(&Snapshot::of(&stage.trial.world), &s.frame_id);
+            markers_pub
+                .async_publish(markers)
+                .await
+                .map_err(|e| anyhow::anyhow!("publishing markers: {e:?}"))?;
             state_pub
                 .async_publish(stage.state_message())
                 .await

@@ -62,12 +62,15 @@ fn module_list(spec: &str) -> Result<Vec<u32>> {
     Ok(out)
 }
 
-/// What arrived from other modules, keyed by (episode, tick, module).
+/// (episode, tick, module): whose level, or whose mail, of which tick.
+type Key = (u32, u64, u32);
+
+/// What arrived from other modules.
 #[derive(Default)]
 struct Board {
-    levels: HashMap<(u32, u64, u32), [f64; 2]>,
+    levels: HashMap<Key, [f64; 2]>,
     /// Messages to a module, by (sender, seq) so re-sends count once.
-    mail: HashMap<(u32, u64, u32), BTreeMap<(u32, u32), Envelope>>,
+    mail: HashMap<Key, BTreeMap<(u32, u32), Envelope>>,
     newest: (u32, u64),
 }
 
@@ -89,7 +92,7 @@ impl Board {
             return;
         }
         self.newest = (episode, tick);
-        let keep = |k: &(u32, u64, u32)| k.0 == episode && k.1 + 3 >= tick;
+        let keep = |k: &Key| k.0 == episode && k.1 + 3 >= tick;
         self.levels.retain(|k, _| keep(k));
         self.mail.retain(|k, _| keep(k));
     }
