@@ -54,8 +54,13 @@ impl Proc {
     /// Starts `exe --ros-args ARGS` on DDS domain `domain` (one per test, so
     /// tests running at once never see each other).
     pub fn node(exe: &str, domain: u16, args: &[&str]) -> Proc {
+        Proc::node_in(exe, domain, &root(), args)
+    }
+
+    /// Like [`Proc::node`], in working directory `dir`.
+    pub fn node_in(exe: &str, domain: u16, dir: &std::path::Path, args: &[&str]) -> Proc {
         let mut child = Command::new(exe)
-            .current_dir(root())
+            .current_dir(dir)
             .env("ROS_DOMAIN_ID", domain.to_string())
             .arg("--ros-args")
             .args(args)

@@ -6,4 +6,5 @@
 
 mod common;
 mod gp_node;
+mod launch;
 mod swarm;

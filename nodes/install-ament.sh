@@ -1,0 +1,47 @@
+#!/usr/bin/env bash
+# Installs the node suite into an ament-style prefix, so `ros2 run telecube_nodes
+# lattice_world` and `ros2 launch telecube_nodes tunnel.launch.py` find it once
+# the prefix is sourced (or on AMENT_PREFIX_PATH):
+#
+#   PREFIX/lib/telecube_nodes/{lattice_world,module_swarm,gp_node}
+#   PREFIX/share/ament_index/resource_index/packages/telecube_nodes
+#   PREFIX/share/telecube_nodes/{package.xml,launch/*.launch.py,params/...}
+#   PREFIX/share/telecube_nodes/local_setup.sh   (adds PREFIX to AMENT_PREFIX_PATH)
+#
+# usage: nodes/install-ament.sh PREFIX [--no-build] [--bin-dir DIR]
+# Into a colcon workspace's install/ directory, next to telecube_msgs built there:
+#   colcon build --packages-select telecube_msgs && nodes/install-ament.sh install
+set -euo pipefail
+cd "$(dirname "$0")/.."
+[ $# -ge 1 ] || { echo "usage: nodes/install-ament.sh PREFIX [--no-build] [--bin-dir DIR]" >&2; exit 2; }
+prefix=$1; shift
+build=1
+bin_dir=target/release
+while [ $# -gt 0 ]; do
+  case $1 in
+    --no-build) build=0 ;;
+    --bin-dir) bin_dir=$2; shift ;;
+    *) echo "install-ament.sh: unknown option $1" >&2; exit 2 ;;
+  esac
+  shift
+done
+if [ $build = 1 ]; then
+  cargo build --release --locked -p telecube-nodes
+fi
+package=telecube_nodes
+mkdir -p "$prefix/lib/$package" "$prefix/share/ament_index/resource_index/packages" \
+  "$prefix/share/$package/launch"
+prefix=$(cd "$prefix" && pwd)
+for exe in lattice_world module_swarm gp_node; do
+  install -m 755 "$bin_dir/$exe" "$prefix/lib/$package/$exe"
+done
+: >"$prefix/share/ament_index/resource_index/packages/$package"
+install -m 644 nodes/package.xml "$prefix/share/$package/package.xml"
+install -m 644 launch_py/*.launch.py "$prefix/share/$package/launch/"
+rm -rf "$prefix/share/$package/params"
+cp -r params "$prefix/share/$package/params"
+cat >"$prefix/share/$package/local_setup.sh" <<EOT
+# Puts $prefix on AMENT_PREFIX_PATH (what colcon's local_setup does for a package).
+export AMENT_PREFIX_PATH="$prefix\${AMENT_PREFIX_PATH:+:\$AMENT_PREFIX_PATH}"
+EOT
+echo "installed $package into $prefix (source $prefix/share/$package/local_setup.sh)"
