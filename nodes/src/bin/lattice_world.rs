@@ -520,6 +520,10 @@ async fn run_node(shell: NodeShell) -> Result<()> {
             }
         }
         stage.trial.world.step_decided(&decisions);
+        if stage.trial.world.tick == 1 {
+            // The rate leaves out tick 0, which includes discovery and start-up.
+            episode_started = Instant::now();
+        }
         trace_line(&mut trace, &stage)?;
         if s.publish_state {
             let markers =
@@ -549,14 +553,14 @@ async fn run_node(shell: NodeShell) -> Result<()> {
         if stage.trial.world.tick >= s.ticks as u64 {
             let elapsed = episode_started.elapsed().as_secs_f64();
             let summary = format!(
-                "episode {} (trial {}): cost {:.3} after {} ticks; {} missed decisions, {} gradient mismatches; {:.1} ticks/s",
+                "episode {} (trial {}): cost {:.3} after {} ticks; {} missed decisions, {} gradient mismatches; {:.1} ticks/s after tick 0",
                 stage.episode,
                 stage.trial_index,
                 stage.cost(),
                 s.ticks,
                 stage.missed_total,
                 stage.mismatches,
-                s.ticks as f64 / elapsed.max(1e-9)
+                s.ticks.saturating_sub(1) as f64 / elapsed.max(1e-9)
             );
             println!("{summary}");
             rosout!(node, ros2::LogLevel::Info, "{summary}");

@@ -113,16 +113,30 @@ impl Shared {
         self.board.lock().unwrap_or_else(|e| e.into_inner())
     }
 
-    /// Waits until `ready` holds for the board, or the timeout; true if it held.
-    async fn wait_for(&self, ready: impl Fn(&Board) -> bool) -> bool {
+    /// Waits until the board has `key(n)` for every `n` of `wanted`, or the
+    /// timeout. Each wake-up only looks at what is still missing.
+    async fn wait_for_all(&self, wanted: &[u32], has: impl Fn(&Board, u32) -> bool) {
+        let until = tokio::time::Instant::now() + self.wait;
+        let mut missing = wanted.to_vec();
+        loop {
+            let notified = self.arrived.notified();
+            {
+                let b = self.board();
+                missing.retain(|&n| !has(&b, n));
+            }
+            if missing.is_empty() || tokio::time::timeout_at(until, notified).await.is_err() {
+                return;
+            }
+        }
+    }
+
+    /// Waits until `ready` holds for the board, or the timeout.
+    async fn wait_until(&self, ready: impl Fn(&Board) -> bool) {
         let until = tokio::time::Instant::now() + self.wait;
         loop {
             let notified = self.arrived.notified();
-            if ready(&self.board()) {
-                return true;
-            }
-            if tokio::time::timeout_at(until, notified).await.is_err() {
-                return ready(&self.board());
+            if ready(&self.board()) || tokio::time::timeout_at(until, notified).await.is_err() {
+                return;
             }
         }
     }
@@ -187,9 +201,7 @@ async fn module_task(
 
         // Phase 1: this tick's level from the neighbours' levels of the last tick.
         if !fresh && tick > 0 {
-            shared
-                .wait_for(|b| awaited.iter().all(|n| b.levels.contains_key(&(episode, tick - 1, *n))))
-                .await;
+            shared.wait_for_all(&awaited, |b, n| b.levels.contains_key(&(episode, tick - 1, n))).await;
         }
         let previous: HashMap<u32, [f64; 2]> = {
             let b = shared.board();
@@ -212,12 +224,10 @@ async fn module_task(
         let _ = shared.gradients.async_publish(gradient.clone()).await;
 
         // Phase 2: the neighbours' levels of this tick, and last tick's mail.
-        shared.wait_for(|b| awaited.iter().all(|n| b.levels.contains_key(&(episode, tick, *n)))).await;
+        shared.wait_for_all(&awaited, |b, n| b.levels.contains_key(&(episode, tick, n))).await;
         if !fresh && tick > 0 {
             let expected = message.expected_messages as usize;
-            shared
-                .wait_for(|b| b.mail.get(&(episode, tick - 1, id)).map_or(0, |m| m.len()) >= expected)
-                .await;
+            shared.wait_until(|b| b.mail.get(&(episode, tick - 1, id)).map_or(0, |m| m.len()) >= expected).await;
         }
         let mut arrived: Vec<Envelope> = {
             let b = shared.board();
@@ -419,7 +429,8 @@ async fn run_node(shell: NodeShell) -> Result<()> {
     );
     rosout!(node, ros2::LogLevel::Info, "{} modules, program {}", s.modules.len(), s.program);
 
-    // Levels and mail from every module, local ones included.
+    // Levels and mail from every module, local ones included. Everything that
+    // has arrived goes on the board before the waiting modules are woken once.
     let board_feed = {
         let shared = shared.clone();
         async move {
@@ -427,13 +438,21 @@ async fn run_node(shell: NodeShell) -> Result<()> {
                 tokio::select! {
                     g = gradients_sub.async_take() => if let Ok((g, _)) = g {
                         shared.board().insert_level(&g);
-                        shared.arrived.notify_waiters();
                     },
                     m = messages_sub.async_take() => if let Ok((m, _)) = m {
                         shared.board().insert_mail(&m);
-                        shared.arrived.notify_waiters();
                     },
                 }
+                {
+                    let mut b = shared.board();
+                    while let Ok(Some((g, _))) = gradients_sub.take() {
+                        b.insert_level(&g);
+                    }
+                    while let Ok(Some((m, _))) = messages_sub.take() {
+                        b.insert_mail(&m);
+                    }
+                }
+                shared.arrived.notify_waiters();
             }
         }
     };
