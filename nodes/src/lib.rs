@@ -204,7 +204,7 @@ pub async fn shutdown_signal() {
     }
 }
 
-/// Parses `--ros-args`, refuses other arguments, runs `node` on a tokio runtime
+/// Parses `--ros-args` (and `--name value` shorthands), runs `node` on a tokio runtime
 /// and turns its error into a message and exit code 1 (2 for bad arguments).
 pub fn run_main<F, Fut>(default_name: &str, node: F) -> ExitCode
 where
@@ -218,11 +218,9 @@ where
             return ExitCode::from(2);
         }
     };
-    if rest.len() > 1 {
-        eprintln!(
-            "{default_name}: unexpected arguments {:?}; settings are ROS parameters (--ros-args -p name:=value)",
-            &rest[1..]
-        );
+    let mut args = args;
+    if let Err(e) = shorthand_params(&rest[1.min(rest.len())..], &mut args.params) {
+        eprintln!("{default_name}: {e}; settings are ROS parameters (--ros-args -p name:=value)");
         return ExitCode::from(2);
     }
     let runtime = match tokio::runtime::Builder::new_multi_thread().worker_threads(2).enable_all().build() {
@@ -239,6 +237,23 @@ where
             ExitCode::FAILURE
         }
     }
+}
+
+/// `--name value` or `--name=value` outside `--ros-args`: the same as
+/// `-p name:=value` (`module_swarm --modules 0-4`); `-p` and params files win.
+fn shorthand_params(rest: &[String], params: &mut BTreeMap<String, Value>) -> Result<(), String> {
+    let mut it = rest.iter();
+    while let Some(a) = it.next() {
+        let Some(flag) = a.strip_prefix("--").filter(|f| !f.is_empty()) else {
+            return Err(format!("unexpected argument {a:?}"));
+        };
+        let (name, value) = match flag.split_once('=') {
+            Some((n, v)) => (n.to_string(), v.to_string()),
+            None => (flag.to_string(), it.next().ok_or_else(|| format!("--{flag} needs a value"))?.clone()),
+        };
+        params.entry(name.replace('-', "_")).or_insert_with(|| Value::parse(&value));
+    }
+    Ok(())
 }
 
 #[cfg(test)]
@@ -267,6 +282,20 @@ mod tests {
         assert_eq!(format!("{}", shell.topic("world/state").unwrap()), "/other/state");
         assert_eq!(format!("{}", shell.topic("gp/winner").unwrap()), "/lab/best");
         assert_eq!(format!("{}", shell.private("reset").unwrap()), "/lab/n/reset");
+    }
+
+    #[test]
+    fn long_options_are_parameter_shorthands() {
+        let mut params = BTreeMap::new();
+        params.insert("seed".to_string(), Value::Integer(1));
+        let rest: Vec<String> =
+            ["--modules", "0-4", "--seed=9", "--wait-timeout=0.5"].map(String::from).into();
+        shorthand_params(&rest, &mut params).unwrap();
+        assert_eq!(params["modules"], Value::String("0-4".into()));
+        assert_eq!(params["seed"], Value::Integer(1), "-p wins");
+        assert_eq!(params["wait_timeout"], Value::Double(0.5));
+        assert!(shorthand_params(&["stray".to_string()], &mut params).is_err());
+        assert!(shorthand_params(&["--modules".to_string()], &mut params).is_err());
     }
 
     #[test]

@@ -284,3 +284,20 @@ fn rclpy_reads_cost_state_and_markers_and_drives_the_world_services() {
     let (_, status) = world.finish(Duration::from_secs(10));
     assert!(status.success(), "lattice_world after SIGINT: {status}");
 }
+
+#[test]
+fn a_swarm_outlives_its_world_and_serves_the_next_one() {
+    if !in_netns() {
+        return;
+    }
+    let domain = 17;
+    // The shorthand form of -p modules:=0-8.
+    let _swarm = Proc::node(SWARM, domain, &["--", "--modules", "0-8", "--program", "(Move 0.8)"]);
+    for run in 0..2 {
+        let world = Proc::node(WORLD, domain, &["-p", "ticks:=30", "-p", "tick_deadline:=10.0"]);
+        let (out, status) = world.finish(Duration::from_secs(60));
+        assert!(status.success(), "world run {run}: {status}");
+        let summary = out.iter().find(|l| l.starts_with("episode ")).unwrap_or_else(|| panic!("{out:?}"));
+        assert!(summary.contains(" 0 missed decisions"), "world run {run}: {summary}");
+    }
+}

@@ -329,7 +329,13 @@ async fn run_node(shell: NodeShell) -> Result<()> {
         None => None,
     };
 
-    let mut stage = Stage::new(s.task.clone(), s.seed, 0, 0)?;
+    // Episode numbers start somewhere new for every run of the node, so a swarm
+    // that outlives a world takes the new world's first view for a new episode
+    // (not for a tick it has already answered).
+    let first_episode =
+        std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.as_nanos() as u32)
+            ^ std::process::id().rotate_left(16);
+    let mut stage = Stage::new(s.task.clone(), s.seed, first_episode, 0)?;
     let n = stage.trial.world.modules.len();
     rosout!(
         node,
@@ -400,7 +406,8 @@ async fn run_node(shell: NodeShell) -> Result<()> {
                     } else {
                         load_task(&req.task_file)
                     };
-                    let reset = spec.and_then(|spec| Stage::new(spec, req.seed, stage.episode + 1, 0));
+                    let reset =
+                        spec.and_then(|spec| Stage::new(spec, req.seed, stage.episode.wrapping_add(1), 0));
                     match reset {
                         Ok(new) => {
                             stage = new;
@@ -568,7 +575,12 @@ async fn run_node(shell: NodeShell) -> Result<()> {
             if s.episodes > 0 && episodes_done >= s.episodes {
                 break;
             }
-            let next = Stage::new(stage.spec.clone(), stage.seed, stage.episode + 1, stage.trial_index + 1)?;
+            let next = Stage::new(
+                stage.spec.clone(),
+                stage.seed,
+                stage.episode.wrapping_add(1),
+                stage.trial_index + 1,
+            )?;
             stage = Stage { first: false, ..next };
             episode_started = Instant::now();
             trace_line(&mut trace, &stage)?;

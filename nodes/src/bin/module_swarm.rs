@@ -227,7 +227,9 @@ async fn module_task(
         shared.wait_for_all(&awaited, |b, n| b.levels.contains_key(&(episode, tick, n))).await;
         if !fresh && tick > 0 {
             let expected = message.expected_messages as usize;
-            shared.wait_until(|b| b.mail.get(&(episode, tick - 1, id)).map_or(0, |m| m.len()) >= expected).await;
+            shared
+                .wait_until(|b| b.mail.get(&(episode, tick - 1, id)).map_or(0, |m| m.len()) >= expected)
+                .await;
         }
         let mut arrived: Vec<Envelope> = {
             let b = shared.board();
