@@ -58,7 +58,7 @@ run() {
   kill "${pids[@]}" 2>/dev/null || true
   wait 2>/dev/null || true
   local line
-  line=$(grep '^episode 0' "$dir/world-$n-$procs.log")
+  line=$(grep '^trial 0' "$dir/world-$n-$procs.log")
   case $line in *" 0 missed decisions, 0 gradient mismatches"*) ;; *) echo "not in lockstep: $line" >&2 ;; esac
   sed -n 's/.*; \([0-9.]*\) ticks\/s after tick 0/\1/p' <<<"$line"
 }

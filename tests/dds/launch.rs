@@ -1,16 +1,98 @@
-//! The launch files, checked by running what they describe: the node suite is
-//! installed into an ament-style prefix (nodes/install-ament.sh), each launch
-//! file from that prefix is read as `ros2 launch` would (tests/interop/
-//! launch_check.py, with the real ament_index_python resolving the package),
-//! and the nodes it names are started with the parameters it names, from a
-//! directory outside the repository, so every file they need must come from the
-//! install. Only what makes a demo end is added: one episode, a short GP run.
+//! A ROS 2 workspace, as a user would make one: `msgs/telecube_msgs` built by
+//! colcon (from PyPI, with the Jazzy rosidl generators), the node suite
+//! installed beside it by nodes/install-ament.sh, both found through the
+//! workspace's setup script. Then the launch files, checked by running what
+//! they describe: each one from the install is read as `ros2 launch` would
+//! (tests/interop/launch_check.py, with the real ament_index_python resolving
+//! the package), and the nodes it names are started with the parameters it
+//! names, from a directory outside the repository, so every file they need
+//! must come from the install. Only what makes a demo end is added: one
+//! episode, a short GP run.
 
 use crate::common::{rclpy, root, scratch, Proc};
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
 use std::process::Command;
+use std::sync::OnceLock;
 use std::time::Duration;
 
-fn install(prefix: &std::path::Path) {
+/// The workspace (built once for all tests) and the environment its setup
+/// scripts make.
+fn workspace(python: &str) -> &'static (PathBuf, BTreeMap<String, String>) {
+    static WS: OnceLock<(PathBuf, BTreeMap<String, String>)> = OnceLock::new();
+    WS.get_or_init(|| {
+        let ws = scratch("colcon_ws");
+        let _ = std::fs::remove_dir_all(ws.join("src"));
+        std::fs::create_dir_all(ws.join("src")).unwrap();
+        let status =
+            Command::new("cp").arg("-r").arg(root().join("msgs/telecube_msgs")).arg(ws.join("src")).status();
+        assert!(status.unwrap().success());
+        let venv = Path::new(python).parent().unwrap().parent().unwrap();
+        let path = format!("{}:{}", venv.join("bin").display(), std::env::var("PATH").unwrap_or_default());
+        let out = Command::new(venv.join("bin/colcon"))
+            .current_dir(&ws)
+            .env("AMENT_PREFIX_PATH", venv)
+            .env("CMAKE_PREFIX_PATH", venv)
+            .env("PATH", &path)
+            .args(["build", "--packages-select", "telecube_msgs", "--cmake-args"])
+            .arg(format!("-DPython3_EXECUTABLE={python}"))
+            .arg("-DBUILD_TESTING=OFF")
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "colcon build: {}", String::from_utf8_lossy(&out.stdout));
+        install(&ws.join("install/telecube_nodes"));
+        // Only what the workspace's setup scripts (and the venv) provide.
+        let out = Command::new("env")
+            .arg("-i")
+            .arg(format!("HOME={}", std::env::var("HOME").unwrap_or_default()))
+            .arg(format!("PATH={path}"))
+            .args([
+                "bash",
+                "-c",
+                ". install/setup.sh && . install/telecube_nodes/share/telecube_nodes/local_setup.sh && env",
+            ])
+            .current_dir(&ws)
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "sourcing the workspace: {}", String::from_utf8_lossy(&out.stderr));
+        let env = String::from_utf8(out.stdout)
+            .unwrap()
+            .lines()
+            .filter_map(|l| l.split_once('=').map(|(k, v)| (k.to_string(), v.to_string())))
+            .collect();
+        (ws, env)
+    })
+}
+
+#[test]
+fn telecube_msgs_builds_with_colcon_and_both_packages_are_found() {
+    let Some(python) = rclpy() else { return };
+    let (ws, env) = workspace(&python);
+    let out = Command::new(&python)
+        .env_clear()
+        .envs(env)
+        .arg("-c")
+        .arg(concat!(
+            "import telecube_msgs.msg as m\n",
+            "from ament_index_python.packages import get_package_prefix\n",
+            "print(m.__file__)\n",
+            "print(get_package_prefix('telecube_msgs'))\n",
+            "print(get_package_prefix('telecube_nodes'))\n",
+            "print(' '.join(m.ModuleView.get_fields_and_field_types()))\n",
+        ))
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let text = String::from_utf8(out.stdout).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    let install = ws.join("install");
+    assert!(lines[0].starts_with(install.join("telecube_msgs").to_str().unwrap()), "{text}");
+    assert_eq!(lines[1], install.join("telecube_msgs").to_str().unwrap());
+    assert_eq!(lines[2], install.join("telecube_nodes").to_str().unwrap());
+    assert!(lines[3].starts_with("episode seed tick module_id"), "{text}");
+}
+
+fn install(prefix: &Path) {
     let bin_dir = std::path::Path::new(env!("CARGO_BIN_EXE_lattice_world")).parent().unwrap().to_path_buf();
     let status = Command::new(root().join("nodes/install-ament.sh"))
         .arg(prefix)
@@ -21,14 +103,16 @@ fn install(prefix: &std::path::Path) {
     assert!(status.success(), "install-ament.sh failed");
 }
 
-/// (executable, args) per node of a launch file.
-fn described(python: &str, prefix: &std::path::Path, launch: &str) -> Vec<(String, String, Vec<String>)> {
-    let ament = match std::env::var("AMENT_PREFIX_PATH") {
-        Ok(p) if !p.is_empty() => format!("{}:{p}", prefix.display()),
-        _ => prefix.display().to_string(),
-    };
+/// (name, executable, args) per node of a launch file.
+fn described(
+    python: &str,
+    env: &BTreeMap<String, String>,
+    prefix: &Path,
+    launch: &str,
+) -> Vec<(String, String, Vec<String>)> {
     let out = Command::new(python)
-        .env("AMENT_PREFIX_PATH", ament)
+        .env_clear()
+        .envs(env)
         .arg(root().join("tests/interop/launch_check.py"))
         .arg(prefix.join("share/telecube_nodes/launch").join(launch))
         .output()
@@ -47,15 +131,15 @@ fn described(python: &str, prefix: &std::path::Path, launch: &str) -> Vec<(Strin
 }
 
 #[test]
-fn every_launch_file_runs_its_nodes_from_an_ament_install() {
+fn every_launch_file_runs_its_nodes_from_the_workspace() {
     let Some(python) = rclpy() else { return };
-    let prefix = scratch("ament").join("install");
-    install(&prefix);
+    let (ws, env) = workspace(&python);
+    let prefix = ws.join("install/telecube_nodes");
     assert!(prefix.join("share/ament_index/resource_index/packages/telecube_nodes").exists());
     let elsewhere = scratch("ament").join("cwd");
     std::fs::create_dir_all(&elsewhere).unwrap();
     for (domain, task) in [(21u16, "tunnel"), (22, "filter"), (23, "sort")] {
-        let nodes = described(&python, &prefix, &format!("{task}.launch.py"));
+        let nodes = described(&python, env, &prefix, &format!("{task}.launch.py"));
         let names: Vec<&str> = nodes.iter().map(|n| n.0.as_str()).collect();
         assert_eq!(names, ["lattice_world", "swarm", "gp_node"], "{task}");
         let mut procs = Vec::new();
@@ -81,7 +165,7 @@ fn every_launch_file_runs_its_nodes_from_an_ament_install() {
         }
         let (out, status) = world.unwrap().finish(Duration::from_secs(240));
         assert!(status.success(), "{task}: lattice_world {status}: {out:?}");
-        let summary = out.iter().find(|l| l.starts_with("episode 0")).unwrap_or_else(|| panic!("{out:?}"));
+        let summary = out.iter().find(|l| l.starts_with("trial 0")).unwrap_or_else(|| panic!("{out:?}"));
         assert!(summary.contains("0 missed decisions, 0 gradient mismatches"), "{task}: {summary}");
     }
 }

@@ -93,7 +93,7 @@ fn dds_trace(
     );
     let (out, status) = world.finish(Duration::from_secs(240));
     assert!(status.success(), "lattice_world: {status}; {out:?}");
-    let summaries: Vec<String> = out.into_iter().filter(|l| l.starts_with("episode ")).collect();
+    let summaries: Vec<String> = out.into_iter().filter(|l| l.starts_with("trial ")).collect();
     let lines = std::fs::read_to_string(&trace).unwrap().lines().map(String::from).collect();
     (lines, summaries)
 }
@@ -297,7 +297,7 @@ fn a_swarm_outlives_its_world_and_serves_the_next_one() {
         let world = Proc::node(WORLD, domain, &["-p", "ticks:=30", "-p", "tick_deadline:=10.0"]);
         let (out, status) = world.finish(Duration::from_secs(60));
         assert!(status.success(), "world run {run}: {status}");
-        let summary = out.iter().find(|l| l.starts_with("episode ")).unwrap_or_else(|| panic!("{out:?}"));
+        let summary = out.iter().find(|l| l.starts_with("trial ")).unwrap_or_else(|| panic!("{out:?}"));
         assert!(summary.contains(" 0 missed decisions"), "world run {run}: {summary}");
     }
 }

@@ -560,9 +560,9 @@ async fn run_node(shell: NodeShell) -> Result<()> {
         if stage.trial.world.tick >= s.ticks as u64 {
             let elapsed = episode_started.elapsed().as_secs_f64();
             let summary = format!(
-                "episode {} (trial {}): cost {:.3} after {} ticks; {} missed decisions, {} gradient mismatches; {:.1} ticks/s after tick 0",
-                stage.episode,
+                "trial {} (seed {}): cost {:.3} after {} ticks; {} missed decisions, {} gradient mismatches; {:.1} ticks/s after tick 0",
                 stage.trial_index,
+                stage.seed,
                 stage.cost(),
                 s.ticks,
                 stage.missed_total,
