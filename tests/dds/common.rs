@@ -74,13 +74,18 @@ impl Proc {
 
     /// The first line containing `needle` within `timeout` (panics otherwise).
     pub fn expect_line(&self, needle: &str, timeout: Duration) -> String {
+        self.expect_matching(|l| l.contains(needle), needle, timeout)
+    }
+
+    /// The first line for which `wanted` holds within `timeout`.
+    pub fn expect_matching(&self, wanted: impl Fn(&str) -> bool, what: &str, timeout: Duration) -> String {
         let end = std::time::Instant::now() + timeout;
         loop {
             let left = end.saturating_duration_since(std::time::Instant::now());
             match self.lines.recv_timeout(left) {
-                Ok(l) if l.contains(needle) => return l,
+                Ok(l) if wanted(&l) => return l,
                 Ok(_) => continue,
-                Err(_) => panic!("no line with {needle:?} within {timeout:?}"),
+                Err(_) => panic!("no line with {what:?} within {timeout:?}"),
             }
         }
     }

@@ -223,14 +223,15 @@ fn a_killed_module_process_leaves_the_world_running_and_a_restart_rejoins() {
         &["-p", "episodes:=0", "-p", "ticks:=100000", "-p", "tick_deadline:=0.5", "-p", "tick_rate:=50.0"],
     );
     std::thread::sleep(Duration::from_secs(3));
+    let of_b = |l: &str, what: &str| (5..=8).any(|m| l.starts_with(&format!("module {m} {what}")));
     drop(b); // SIGKILL: no goodbye.
-    let missed = world.expect_line("missed the deadline", Duration::from_secs(20));
-    assert!(["5", "6", "7", "8"].iter().any(|m| missed.starts_with(&format!("module {m} "))), "{missed}");
+    world.expect_matching(|l| of_b(l, "missed the deadline"), "modules 5-8 missing", Duration::from_secs(20));
     // The world keeps ticking without them...
     std::thread::sleep(Duration::from_secs(2));
+    while world.lines.try_recv().is_ok() {}
     // ... and a new process for the same modules rejoins.
     let _b = swarm("5-8");
-    world.expect_line("answers again", Duration::from_secs(30));
+    world.expect_matching(|l| of_b(l, "answers again"), "modules 5-8 back", Duration::from_secs(30));
     world.signal("TERM");
     let (_, status) = world.finish(Duration::from_secs(10));
     assert!(status.success(), "lattice_world after SIGTERM: {status}");

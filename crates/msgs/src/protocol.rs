@@ -17,6 +17,8 @@ pub enum ProtocolError {
     BodyKind(u32, u8),
     #[error("view of module {0}: physics out of range")]
     Physics(u32),
+    #[error("view of module {0}: world size, cell or a body outside the world or the view")]
+    Geometry(u32),
     #[error("decision of module {0}: no face {1}")]
     Face(u32, i8),
 }
@@ -90,6 +92,14 @@ pub fn view_from_message(m: &ModuleView) -> Result<(LocalView, Physics), Protoco
     {
         return Err(ProtocolError::Physics(m.module_id));
     }
+    // Everything the module will compute on is bounded: world sides as the
+    // world's own limit, cells inside, bodies within the view's radius.
+    let inside = |c: [i32; 3]| (0..3).all(|i| (0..m.size[i]).contains(&c[i]));
+    let radius = LocalView::radius(&physics);
+    let near = |c: [i32; 3], margin: i32| (0..3).all(|i| (c[i] - m.cell[i]).abs() <= radius + margin);
+    if m.size.iter().any(|&s| !(1..=65_536).contains(&s)) || !inside(m.cell) {
+        return Err(ProtocolError::Geometry(m.module_id));
+    }
     let mut view = LocalView {
         tick: m.tick,
         id: m.module_id,
@@ -102,6 +112,12 @@ pub fn view_from_message(m: &ModuleView) -> Result<(LocalView, Physics), Protoco
     for i in 0..n {
         let c = [m.body_cells[3 * i], m.body_cells[3 * i + 1], m.body_cells[3 * i + 2]];
         let id = m.body_ids[i];
+        // Embedded objects sit in the wall cells just outside the bounds.
+        let embedded = m.body_kinds[i] == BODY_EMBEDDED_OBJECT;
+        let within = if embedded { (0..3).all(|k| (-1..=m.size[k]).contains(&c[k])) } else { inside(c) };
+        if !within || !near(c, 0) {
+            return Err(ProtocolError::Geometry(m.module_id));
+        }
         match m.body_kinds[i] {
             BODY_WALL => view.bodies.push((c, Occupant::Wall)),
             BODY_MODULE => view.bodies.push((c, Occupant::Module(id))),
@@ -230,6 +246,7 @@ mod tests {
             message_types: 2,
             sensor_range: 2,
             gradient_range: 2,
+            size: [5, 5, 5],
             ..Default::default()
         };
         assert!(view_from_message(&m).is_ok());
@@ -243,6 +260,19 @@ mod tests {
             ..m.clone()
         };
         assert_eq!(view_from_message(&bad), Err(ProtocolError::BodyKind(0, 9)));
+        let bad = ModuleView { size: [0, 5, 5], ..m.clone() };
+        assert_eq!(view_from_message(&bad), Err(ProtocolError::Geometry(0)));
+        let bad = ModuleView { cell: [i32::MAX, 0, 0], ..m.clone() };
+        assert_eq!(view_from_message(&bad), Err(ProtocolError::Geometry(0)));
+        let far = ModuleView {
+            size: [100, 5, 5],
+            body_kinds: vec![BODY_MODULE],
+            body_cells: vec![50, 0, 0],
+            body_ids: vec![1],
+            body_values: vec![0.0],
+            ..m.clone()
+        };
+        assert_eq!(view_from_message(&far), Err(ProtocolError::Geometry(0)));
         let bad = ModuleView { registers: 0, ..m };
         assert_eq!(view_from_message(&bad), Err(ProtocolError::Physics(0)));
         let d = ModuleDecision { moved_dir: 6, ..Default::default() };

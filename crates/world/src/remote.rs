@@ -165,6 +165,12 @@ impl ModuleMind {
         &self.registers
     }
 
+    /// Forgets last tick's emissions: for a module that skipped ticks (it was
+    /// late, or has just rejoined), what it emitted then no longer counts.
+    pub fn forget_emissions(&mut self) {
+        self.emitted = [false; 2];
+    }
+
     /// The modules whose gradient levels this module needs: those within gradient
     /// range of its cell (itself excluded).
     pub fn gradient_neighbours<'v>(&self, view: &'v LocalView) -> impl Iterator<Item = u32> + 'v {

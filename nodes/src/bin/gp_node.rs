@@ -118,6 +118,9 @@ fn breed(s: &Settings, events: mpsc::UnboundedSender<Event>, stop: &AtomicBool) 
             return Ok(());
         }
     }
+    if stop.load(Ordering::Relaxed) {
+        return Ok(()); // Shutting down: no validation run.
+    }
     if let Some((program, cost)) = state.best.clone() {
         let validation = run.validate(&program, s.gp.validation_trials, run.validation_seed())?;
         let _ =
@@ -183,6 +186,9 @@ async fn run_node(shell: NodeShell) -> Result<()> {
     };
     let mut shutdown = Box::pin(shutdown_signal());
     let mut finished = false;
+    // Whatever ends the loop (a signal, the end, an error), the GP thread is
+    // told to stop before the runtime waits for it.
+    let outcome: Result<()> = async {
     loop {
         tokio::select! {
             _ = &mut shutdown => {
@@ -213,9 +219,12 @@ async fn run_node(shell: NodeShell) -> Result<()> {
             },
         }
     }
+    Ok(())
+    }
+    .await;
     stop.store(true, Ordering::Relaxed);
     let _ = gp.await;
-    Ok(())
+    outcome
 }
 
 fn main() -> ExitCode {

@@ -46,6 +46,7 @@ struct Settings {
     seed: u64,
     /// Episodes to run (0: until shut down).
     episodes: u32,
+    /// Ticks per episode (0: the task's).
     ticks: u32,
     /// Ticks per second (0: as fast as the swarm answers).
     tick_rate: f64,
@@ -70,12 +71,17 @@ fn settings(p: &Params) -> Result<Settings> {
     let ticks = p.count("ticks", 0u32)?;
     let trace = p.text("trace", "")?;
     Ok(Settings {
-        ticks: if ticks == 0 { task.ticks } else { ticks },
+        ticks,
         task_file,
         task,
         seed: p.count("seed", 1u64)?,
         episodes: p.count("episodes", 1u32)?,
-        tick_rate: p.number("tick_rate", 0.0, 0.0..=10_000.0)?,
+        tick_rate: match p.number("tick_rate", 0.0, 0.0..=10_000.0)? {
+            r if r > 0.0 && r < 0.001 => {
+                anyhow::bail!("tick_rate must be 0 (as fast as the swarm answers) or at least 0.001 Hz")
+            }
+            r => r,
+        },
         deadline: Duration::from_secs_f64(p.number("tick_deadline", 1.0, 0.001..=3600.0)?),
         wait_for_swarm: Duration::from_secs_f64(p.number("wait_for_swarm", 30.0, 0.0..=3600.0)?),
         resend_after: Duration::from_secs_f64(p.number("resend_after", 0.25, 0.01..=60.0)?),
@@ -140,6 +146,8 @@ struct Stage {
     episode: u32,
     trial_index: u32,
     trial: Trial,
+    /// Ticks in this episode.
+    ticks: u32,
     /// Messages each module was sent last tick (it waits for that many).
     expected: Vec<u32>,
     /// Modules that missed last tick's deadline.
@@ -151,10 +159,11 @@ struct Stage {
 }
 
 impl Stage {
-    fn new(spec: TaskSpec, seed: u64, episode: u32, trial_index: u32) -> Result<Stage> {
+    fn new(spec: TaskSpec, seed: u64, episode: u32, trial_index: u32, ticks: u32) -> Result<Stage> {
         let trial = spec.trial(trial_index, trial_seed(seed, trial_index))?;
         let n = trial.world.modules.len();
         Ok(Stage {
+            ticks: if ticks == 0 { spec.ticks } else { ticks },
             spec,
             seed,
             episode,
@@ -335,7 +344,7 @@ async fn run_node(shell: NodeShell) -> Result<()> {
     let first_episode =
         std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.as_nanos() as u32)
             ^ std::process::id().rotate_left(16);
-    let mut stage = Stage::new(s.task.clone(), s.seed, first_episode, 0)?;
+    let mut stage = Stage::new(s.task.clone(), s.seed, first_episode, 0, s.ticks)?;
     let n = stage.trial.world.modules.len();
     rosout!(
         node,
@@ -364,6 +373,7 @@ async fn run_node(shell: NodeShell) -> Result<()> {
     let mut episode_started = Instant::now();
     let mut episodes_done = 0u32;
     let mut alive = vec![true; n];
+    let mut twice = std::collections::HashSet::new();
     while !stopping.load(Ordering::Relaxed) {
         // Commands between ticks; while paused, wait for one.
         loop {
@@ -406,8 +416,9 @@ async fn run_node(shell: NodeShell) -> Result<()> {
                     } else {
                         load_task(&req.task_file)
                     };
-                    let reset =
-                        spec.and_then(|spec| Stage::new(spec, req.seed, stage.episode.wrapping_add(1), 0));
+                    let reset = spec.and_then(|spec| {
+                        Stage::new(spec, req.seed, stage.episode.wrapping_add(1), 0, s.ticks)
+                    });
                     match reset {
                         Ok(new) => {
                             stage = new;
@@ -437,7 +448,12 @@ async fn run_node(shell: NodeShell) -> Result<()> {
             break;
         }
         if s.tick_rate > 0.0 {
-            tokio::time::sleep_until(next_tick_at.into()).await;
+            while Instant::now() < next_tick_at && !stopping.load(Ordering::Relaxed) {
+                tokio::time::sleep_until(
+                    next_tick_at.min(Instant::now() + Duration::from_millis(100)).into(),
+                )
+                .await;
+            }
             next_tick_at = next_tick_at.max(Instant::now() - Duration::from_secs(1))
                 + Duration::from_secs_f64(1.0 / s.tick_rate);
         }
@@ -462,7 +478,8 @@ async fn run_node(shell: NodeShell) -> Result<()> {
         send_views(&views).await?;
         let wait = if stage.first { s.wait_for_swarm.max(s.deadline) } else { s.deadline };
         let deadline = Instant::now() + wait;
-        let mut resend_at = Instant::now() + s.resend_after;
+        let mut resend_every = s.resend_after;
+        let mut resend_at = Instant::now() + resend_every;
         let mut decisions: Vec<Option<Decision>> = vec![None; n];
         let mut message_to: Vec<Vec<u32>> = vec![Vec::new(); n];
         let mut got = 0;
@@ -470,7 +487,16 @@ async fn run_node(shell: NodeShell) -> Result<()> {
             match tokio::time::timeout_at(deadline.min(resend_at).into(), decisions_sub.async_take()).await {
                 Ok(Ok((m, _))) => {
                     let id = m.module_id as usize;
-                    if m.episode != stage.episode || m.tick != tick || id >= n || decisions[id].is_some() {
+                    if m.episode != stage.episode || m.tick != tick || id >= n {
+                        continue;
+                    }
+                    if let Some(first) = &decisions[id] {
+                        // A re-sent answer is identical; a different one means the
+                        // module runs in two processes.
+                        if decision_from_message(&m).is_ok_and(|d| d != *first) && twice.insert(id) {
+                            println!("module {id} answered twice, differently: is it running in two swarm processes?");
+                            rosout!(node, ros2::LogLevel::Warn, "module {id} answered twice, differently: is it running in two swarm processes?");
+                        }
                         continue;
                     }
                     match decision_from_message(&m) {
@@ -485,7 +511,10 @@ async fn run_node(shell: NodeShell) -> Result<()> {
                 Ok(Err(e)) => log::warn!("reading decisions: {e:?}"),
                 Err(_) if Instant::now() >= deadline => break,
                 Err(_) => {
-                    resend_at = Instant::now() + s.resend_after;
+                    // Doubling: re-sends recover lost samples, but must not
+                    // become the load of a slow tick.
+                    resend_every = (resend_every * 2).min(Duration::from_secs(2));
+                    resend_at = Instant::now() + resend_every;
                     send_views(&views).await?;
                 }
             }
@@ -557,17 +586,17 @@ async fn run_node(shell: NodeShell) -> Result<()> {
             }
         }
 
-        if stage.trial.world.tick >= s.ticks as u64 {
+        if stage.trial.world.tick >= stage.ticks as u64 {
             let elapsed = episode_started.elapsed().as_secs_f64();
             let summary = format!(
                 "trial {} (seed {}): cost {:.3} after {} ticks; {} missed decisions, {} gradient mismatches; {:.1} ticks/s after tick 0",
                 stage.trial_index,
                 stage.seed,
                 stage.cost(),
-                s.ticks,
+                stage.ticks,
                 stage.missed_total,
                 stage.mismatches,
-                s.ticks.saturating_sub(1) as f64 / elapsed.max(1e-9)
+                stage.ticks.saturating_sub(1) as f64 / elapsed.max(1e-9)
             );
             println!("{summary}");
             rosout!(node, ros2::LogLevel::Info, "{summary}");
@@ -580,6 +609,7 @@ async fn run_node(shell: NodeShell) -> Result<()> {
                 stage.seed,
                 stage.episode.wrapping_add(1),
                 stage.trial_index + 1,
+                s.ticks,
             )?;
             stage = Stage { first: false, ..next };
             episode_started = Instant::now();

@@ -65,36 +65,48 @@ fn module_list(spec: &str) -> Result<Vec<u32>> {
 /// (episode, tick, module): whose level, or whose mail, of which tick.
 type Key = (u32, u64, u32);
 
-/// What arrived from other modules.
+/// Ticks of this process an entry of the board is kept for.
+const BOARD_TICKS: u64 = 4;
+
+/// What arrived from other modules, each entry stamped with the process's tick
+/// count when it arrived, so the board stays small whatever arrives (stray
+/// samples, a world restarted with other episode numbers).
 #[derive(Default)]
 struct Board {
-    levels: HashMap<Key, [f64; 2]>,
+    levels: HashMap<Key, ([f64; 2], u64)>,
     /// Messages to a module, by (sender, seq) so re-sends count once.
-    mail: HashMap<Key, BTreeMap<(u32, u32), Envelope>>,
-    newest: (u32, u64),
+    mail: HashMap<Key, (BTreeMap<(u32, u32), Envelope>, u64)>,
+    /// Views of new ticks seen by this process.
+    clock: u64,
 }
 
 impl Board {
     fn insert_level(&mut self, g: &Gradient) {
-        self.levels.insert((g.episode, g.tick, g.module_id), [g.positive, g.negative]);
-        self.advance(g.episode, g.tick);
+        self.levels.insert((g.episode, g.tick, g.module_id), ([g.positive, g.negative], self.clock));
     }
 
     fn insert_mail(&mut self, m: &NeighborMessage) {
         let e = envelope_from_message(m);
-        self.mail.entry((m.episode, m.tick, m.to_module)).or_default().insert((e.from, e.seq), e);
-        self.advance(m.episode, m.tick);
+        let clock = self.clock;
+        let entry =
+            self.mail.entry((m.episode, m.tick, m.to_module)).or_insert_with(|| (BTreeMap::new(), clock));
+        entry.0.insert((e.from, e.seq), e);
     }
 
-    /// Forgets what is more than a few ticks old.
-    fn advance(&mut self, episode: u32, tick: u64) {
-        if (episode, tick) <= self.newest {
-            return;
-        }
-        self.newest = (episode, tick);
-        let keep = |k: &Key| k.0 == episode && k.1 + 3 >= tick;
-        self.levels.retain(|k, _| keep(k));
-        self.mail.retain(|k, _| keep(k));
+    fn level(&self, key: Key) -> Option<[f64; 2]> {
+        self.levels.get(&key).map(|l| l.0)
+    }
+
+    fn mail(&self, key: Key) -> Option<&BTreeMap<(u32, u32), Envelope>> {
+        self.mail.get(&key).map(|m| &m.0)
+    }
+
+    /// A view of a new tick reached the process: forget what is old.
+    fn next_tick(&mut self) {
+        self.clock += 1;
+        let keep = self.clock.saturating_sub(BOARD_TICKS);
+        self.levels.retain(|_, l| l.1 >= keep);
+        self.mail.retain(|_, m| m.1 >= keep);
     }
 }
 
@@ -113,10 +125,15 @@ impl Shared {
         self.board.lock().unwrap_or_else(|e| e.into_inner())
     }
 
-    /// Waits until the board has `key(n)` for every `n` of `wanted`, or the
-    /// timeout. Each wake-up only looks at what is still missing.
-    async fn wait_for_all(&self, wanted: &[u32], has: impl Fn(&Board, u32) -> bool) {
-        let until = tokio::time::Instant::now() + self.wait;
+    /// Waits until the board has what `has` asks for every `n` of `wanted`, or
+    /// `until`; true when nothing is missing. Each wake-up only looks at what
+    /// is still missing.
+    async fn wait_for_all(
+        &self,
+        wanted: &[u32],
+        until: tokio::time::Instant,
+        has: impl Fn(&Board, u32) -> bool,
+    ) -> bool {
         let mut missing = wanted.to_vec();
         loop {
             let notified = self.arrived.notified();
@@ -124,25 +141,30 @@ impl Shared {
                 let b = self.board();
                 missing.retain(|&n| !has(&b, n));
             }
-            if missing.is_empty() || tokio::time::timeout_at(until, notified).await.is_err() {
-                return;
+            if missing.is_empty() {
+                return true;
+            }
+            if tokio::time::timeout_at(until, notified).await.is_err() {
+                return false;
             }
         }
     }
 
-    /// Waits until `ready` holds for the board, or the timeout.
-    async fn wait_until(&self, ready: impl Fn(&Board) -> bool) {
-        let until = tokio::time::Instant::now() + self.wait;
+    /// Waits until `ready` holds for the board, or `until`; true if it held.
+    async fn wait_until(&self, until: tokio::time::Instant, ready: impl Fn(&Board) -> bool) -> bool {
         loop {
             let notified = self.arrived.notified();
-            if ready(&self.board()) || tokio::time::timeout_at(until, notified).await.is_err() {
-                return;
+            if ready(&self.board()) {
+                return true;
+            }
+            if tokio::time::timeout_at(until, notified).await.is_err() {
+                return false;
             }
         }
     }
 }
 
-/// A module's last answer, sent again when its view is repeated.
+/// A module's answer for one tick, sent again when its view is repeated.
 struct Answer {
     episode: u32,
     tick: u64,
@@ -151,12 +173,14 @@ struct Answer {
     decision: ModuleDecision,
 }
 
-async fn publish_answer(shared: &Shared, a: &Answer) {
+async fn publish_answer(shared: &Shared, a: &Answer, with_decision: bool) {
     let _ = shared.gradients.async_publish(a.gradient.clone()).await;
     for m in &a.messages {
         let _ = shared.messages.async_publish(m.clone()).await;
     }
-    let _ = shared.decisions.async_publish(a.decision.clone()).await;
+    if with_decision {
+        let _ = shared.decisions.async_publish(a.decision.clone()).await;
+    }
 }
 
 /// One module: its mind, driven by its views.
@@ -167,7 +191,11 @@ async fn module_task(
     state_pub: Option<Publisher<ModuleState>>,
 ) {
     let mut mind: Option<(u32, ModuleMind)> = None;
+    // The last two answers: a repeated view re-sends both, since what a
+    // neighbour may be missing is this tick's level or last tick's mail.
     let mut last: Option<Answer> = None;
+    let mut before_last: Option<Answer> = None;
+    let mut waits_timed_out = false;
     let mut interp = Interpreter::new(DEFAULT_BUDGET);
     while let Some((mut message, mut program)) = views.recv().await {
         // Fell behind (a slow tick, a restart): only the newest view matters.
@@ -177,7 +205,10 @@ async fn module_task(
         let (episode, tick) = (message.episode, message.tick);
         if let Some(a) = &last {
             if (a.episode, a.tick) == (episode, tick) {
-                publish_answer(&shared, a).await;
+                if let Some(b) = before_last.as_ref().filter(|b| b.episode == episode) {
+                    publish_answer(&shared, b, false).await;
+                }
+                publish_answer(&shared, a, true).await;
                 continue;
             }
             if a.episode == episode && a.tick > tick {
@@ -191,23 +222,30 @@ async fn module_task(
                 continue;
             }
         };
-        let fresh = last.as_ref().is_none_or(|a| a.episode != episode || a.tick + 1 != tick);
+        let until = tokio::time::Instant::now() + shared.wait;
+        let fresh = last.as_ref().is_none_or(|a| a.episode != episode || a.tick.checked_add(1) != Some(tick));
         if mind.as_ref().is_none_or(|(e, _)| *e != episode) {
             mind = Some((episode, ModuleMind::new(id, physics, message.seed)));
         }
         let Some((_, mind)) = mind.as_mut() else { continue };
+        if fresh {
+            // Ticks were skipped: whatever it emitted then is long gone.
+            mind.forget_emissions();
+        }
         let neighbours: Vec<u32> = mind.gradient_neighbours(&view).collect();
         let awaited: Vec<u32> = neighbours.iter().copied().filter(|n| !message.silent.contains(n)).collect();
+        let previous_tick = tick.checked_sub(1).filter(|_| !fresh);
 
         // Phase 1: this tick's level from the neighbours' levels of the last tick.
-        if !fresh && tick > 0 {
-            shared.wait_for_all(&awaited, |b, n| b.levels.contains_key(&(episode, tick - 1, n))).await;
+        let mut complete = true;
+        if let Some(t) = previous_tick {
+            complete &= shared.wait_for_all(&awaited, until, |b, n| b.level((episode, t, n)).is_some()).await;
         }
         let previous: HashMap<u32, [f64; 2]> = {
             let b = shared.board();
             neighbours
                 .iter()
-                .filter_map(|n| b.levels.get(&(episode, tick.wrapping_sub(1), *n)).map(|l| (*n, *l)))
+                .filter_map(|&n| previous_tick.and_then(|t| b.level((episode, t, n))).map(|l| (n, l)))
                 .collect()
         };
         let level = mind.advance_level(&view, |n| previous.get(&n).copied().unwrap_or([0.0; 2]));
@@ -224,21 +262,27 @@ async fn module_task(
         let _ = shared.gradients.async_publish(gradient.clone()).await;
 
         // Phase 2: the neighbours' levels of this tick, and last tick's mail.
-        shared.wait_for_all(&awaited, |b, n| b.levels.contains_key(&(episode, tick, n))).await;
-        if !fresh && tick > 0 {
+        complete &= shared.wait_for_all(&awaited, until, |b, n| b.level((episode, tick, n)).is_some()).await;
+        if let Some(t) = previous_tick {
             let expected = message.expected_messages as usize;
-            shared
-                .wait_until(|b| b.mail.get(&(episode, tick - 1, id)).map_or(0, |m| m.len()) >= expected)
+            complete &= shared
+                .wait_until(until, |b| b.mail((episode, t, id)).map_or(0, |m| m.len()) >= expected)
                 .await;
+        }
+        if complete == waits_timed_out {
+            waits_timed_out = !complete;
+            if waits_timed_out {
+                log::warn!("module {id}: neighbours' levels or messages missing at tick {tick}; deciding without them");
+            }
         }
         let mut arrived: Vec<Envelope> = {
             let b = shared.board();
             view.gradients = std::iter::once(id)
                 .chain(neighbours.iter().copied())
-                .map(|n| (n, b.levels.get(&(episode, tick, n)).copied().unwrap_or([0.0; 2])))
+                .map(|n| (n, b.level((episode, tick, n)).unwrap_or([0.0; 2])))
                 .collect();
-            b.mail
-                .get(&(episode, tick.wrapping_sub(1), id))
+            previous_tick
+                .and_then(|t| b.mail((episode, t, id)))
                 .map(|m| m.values().copied().collect())
                 .unwrap_or_default()
         };
@@ -280,7 +324,7 @@ async fn module_task(
                 })
                 .await;
         }
-        last = Some(answer);
+        before_last = last.replace(answer);
     }
 }
 
@@ -418,7 +462,12 @@ async fn run_node(shell: NodeShell) -> Result<()> {
         };
         let (tx, rx) = mpsc::unbounded_channel();
         routes.insert(id, tx);
-        tokio::spawn(module_task(id, rx, shared.clone(), state_pub));
+        let task = tokio::spawn(module_task(id, rx, shared.clone(), state_pub));
+        tokio::spawn(async move {
+            if let Err(e) = task.await {
+                eprintln!("module {id}: its task ended: {e}");
+            }
+        });
     }
     let (program_tx, program_rx) = watch::channel(Arc::new(s.program.clone()));
     println!(
@@ -462,6 +511,7 @@ async fn run_node(shell: NodeShell) -> Result<()> {
 
     // Views to their modules, with the program of the tick: a swap applies to
     // every module at the first view of a new tick.
+    let board = shared.clone();
     let dispatch = async move {
         let mut key = (u32::MAX, u64::MAX);
         let mut program = program_rx.borrow().clone();
@@ -470,6 +520,7 @@ async fn run_node(shell: NodeShell) -> Result<()> {
             if (view.episode, view.tick) != key {
                 key = (view.episode, view.tick);
                 program = program_rx.borrow().clone();
+                board.board().next_tick();
             }
             if let Some(route) = routes.get(&view.module_id) {
                 let _ = route.send((view, program.clone()));
@@ -481,6 +532,7 @@ async fn run_node(shell: NodeShell) -> Result<()> {
     // Program swaps (parameters, winners) until shutdown.
     let follow = AtomicBool::new(s.follow_winners);
     let mut current = s.program_text.clone();
+    let mut latest_winner: Option<(String, String)> = None;
     let mut shutdown = Box::pin(shutdown_signal());
     loop {
         let (text, source) = tokio::select! {
@@ -491,12 +543,26 @@ async fn run_node(shell: NodeShell) -> Result<()> {
                     Ok(t) => (t, format!("program_file {f}")),
                     Err(e) => { log::warn!("cannot read {f}: {e}"); continue }
                 },
-                Some(Swap::Follow(b)) => { follow.store(b, Ordering::Relaxed); continue }
+                Some(Swap::Follow(b)) => {
+                    let was = follow.swap(b, Ordering::Relaxed);
+                    // Turned on: deploy the winner already published.
+                    match latest_winner.clone() {
+                        Some(w) if b && !was => w,
+                        _ => continue,
+                    }
+                }
                 None => break,
             },
             w = winners_sub.async_take() => match w {
-                Ok((w, _)) if follow.load(Ordering::Relaxed) => (w.program, format!("winner of generation {} (cost {:.3})", w.generation, w.cost)),
-                _ => continue,
+                Ok((w, _)) => {
+                    let source = format!("winner of generation {} (cost {:.3})", w.generation, w.cost);
+                    latest_winner = Some((w.program.clone(), source.clone()));
+                    if !follow.load(Ordering::Relaxed) {
+                        continue;
+                    }
+                    (w.program, source)
+                }
+                Err(_) => continue,
             },
         };
         if text == current {
