@@ -65,6 +65,9 @@ fn module_list(spec: &str) -> Result<Vec<u32>> {
 /// (episode, tick, module): whose level, or whose mail, of which tick.
 type Key = (u32, u64, u32);
 
+/// The messages to one module in one tick, by (sender, seq).
+type Mailbox = BTreeMap<(u32, u32), Envelope>;
+
 /// Ticks of this process an entry of the board is kept for.
 const BOARD_TICKS: u64 = 4;
 
@@ -75,7 +78,7 @@ const BOARD_TICKS: u64 = 4;
 struct Board {
     levels: HashMap<Key, ([f64; 2], u64)>,
     /// Messages to a module, by (sender, seq) so re-sends count once.
-    mail: HashMap<Key, (BTreeMap<(u32, u32), Envelope>, u64)>,
+    mail: HashMap<Key, (Mailbox, u64)>,
     /// Views of new ticks seen by this process.
     clock: u64,
 }
@@ -89,7 +92,7 @@ impl Board {
         let e = envelope_from_message(m);
         let clock = self.clock;
         let entry =
-            self.mail.entry((m.episode, m.tick, m.to_module)).or_insert_with(|| (BTreeMap::new(), clock));
+            self.mail.entry((m.episode, m.tick, m.to_module)).or_insert_with(|| (Mailbox::new(), clock));
         entry.0.insert((e.from, e.seq), e);
     }
 
@@ -97,7 +100,7 @@ impl Board {
         self.levels.get(&key).map(|l| l.0)
     }
 
-    fn mail(&self, key: Key) -> Option<&BTreeMap<(u32, u32), Envelope>> {
+    fn mail(&self, key: Key) -> Option<&Mailbox> {
         self.mail.get(&key).map(|m| &m.0)
     }
 
