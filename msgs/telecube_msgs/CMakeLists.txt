@@ -13,6 +13,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/Winner.msg"
   "msg/GpStats.msg"
   "msg/ModuleView.msg"
+  "msg/WorldBodies.msg"
   "msg/ModuleDecision.msg"
   "srv/Reset.srv"
   "srv/Step.srv"

@@ -151,16 +151,26 @@ message!(
 );
 
 message!(
-    /// What the world tells one module at the start of a tick.
+    /// What the world tells one module at the start of a tick (the bodies
+    /// around it come in [`WorldBodies`]).
     ModuleView {
         episode: u32,
-        seed: u64,
         tick: u64,
         module_id: u32,
-        size: [i32; 3],
         cell: [i32; 3],
         arms: u8,
         latches: u8,
+        expected_messages: u32,
+    }
+);
+
+message!(
+    /// Every body of the world at the start of a tick, once for all modules.
+    WorldBodies {
+        episode: u32,
+        seed: u64,
+        tick: u64,
+        size: [i32; 3],
         registers: u32,
         message_types: u32,
         sensor_range: i32,
@@ -172,12 +182,11 @@ message!(
         body_kinds: Vec<u8>,
         body_ids: Vec<u32>,
         body_values: Vec<f64>,
-        expected_messages: u32,
         silent: Vec<u32>,
     }
 );
 
-/// `ModuleView` body kinds (the .msg file's constants).
+/// `WorldBodies` body kinds (the .msg file's constants).
 pub const BODY_WALL: u8 = 1;
 pub const BODY_MODULE: u8 = 2;
 pub const BODY_OBJECT: u8 = 3;

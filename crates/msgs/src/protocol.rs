@@ -3,79 +3,77 @@
 //! message from outside never panics the receiver).
 
 use crate::{
-    ModuleDecision, ModuleView, NeighborMessage, BODY_EMBEDDED_OBJECT, BODY_MODULE, BODY_OBJECT, BODY_WALL,
+    ModuleDecision, ModuleView, NeighborMessage, WorldBodies, BODY_EMBEDDED_OBJECT, BODY_MODULE, BODY_OBJECT,
+    BODY_WALL,
 };
 use telecube_program::Dir;
-use telecube_world::{Decision, Envelope, LocalView, Message, Occupant, Physics};
+use telecube_world::{Bodies, Decision, Envelope, LocalView, Message, Occupant, Physics};
 
 /// Why a protocol message was refused.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ProtocolError {
-    #[error("view of module {0}: body lists of different lengths")]
-    Bodies(u32),
-    #[error("view of module {0}: unknown body kind {1}")]
-    BodyKind(u32, u8),
-    #[error("view of module {0}: physics out of range")]
-    Physics(u32),
-    #[error("view of module {0}: world size, cell or a body outside the world or the view")]
-    Geometry(u32),
+    #[error("bodies: lists of different lengths")]
+    Bodies,
+    #[error("bodies: unknown body kind {0}")]
+    BodyKind(u8),
+    #[error("bodies: physics out of range")]
+    Physics,
+    #[error("bodies: world size out of range, or a body outside the world")]
+    Geometry,
+    #[error("view of module {0}: for another tick than its bodies, or a cell outside the world")]
+    View(u32),
     #[error("decision of module {0}: no face {1}")]
     Face(u32, i8),
 }
 
-/// The view message for `view` (its `gradients` are not sent: modules exchange them).
-pub fn view_message(
-    view: &LocalView,
+/// The bodies message for the world's `bodies` this tick.
+pub fn bodies_message(
+    b: &Bodies,
     episode: u32,
     seed: u64,
     physics: &Physics,
-    expected_messages: u32,
     silent: Vec<u32>,
-) -> ModuleView {
-    let mut m = ModuleView {
+) -> WorldBodies {
+    let mut m = WorldBodies {
         episode,
         seed,
-        tick: view.tick,
-        module_id: view.id,
-        size: view.size,
-        cell: view.cell,
-        arms: view.arms,
-        latches: view.latches,
+        tick: b.tick,
+        size: b.size,
         registers: physics.registers as u32,
         message_types: physics.message_types as u32,
         sensor_range: physics.sensor_range,
         gradient_range: physics.gradient_range,
         gradient_decay: physics.gradient_decay,
-        expected_messages,
         silent,
-        ..ModuleView::default()
+        ..WorldBodies::default()
     };
-    let value = |o: u32| view.object_values.iter().find(|(id, _)| *id == o).map_or(0.0, |v| v.1);
     let mut push = |c: [i32; 3], kind: u8, id: u32, v: f64| {
         m.body_cells.extend_from_slice(&c);
         m.body_kinds.push(kind);
         m.body_ids.push(id);
         m.body_values.push(v);
     };
-    for &(c, o) in &view.bodies {
+    for &(c, o) in &b.cells {
         match o {
             Occupant::Wall => push(c, BODY_WALL, 0, 0.0),
             Occupant::Module(id) => push(c, BODY_MODULE, id, 0.0),
-            Occupant::Object(id) => push(c, BODY_OBJECT, id, value(id)),
+            Occupant::Object(id) => push(c, BODY_OBJECT, id, b.value_of(id)),
             Occupant::Empty => {}
         }
     }
-    for &(c, id) in &view.embedded {
-        push(c, BODY_EMBEDDED_OBJECT, id, value(id));
+    for &(c, id) in &b.embedded {
+        push(c, BODY_EMBEDDED_OBJECT, id, b.value_of(id));
     }
     m
 }
 
-/// The view and physics a view message describes (bodies sorted as [`LocalView`] needs).
-pub fn view_from_message(m: &ModuleView) -> Result<(LocalView, Physics), ProtocolError> {
+/// The bodies and physics a bodies message describes, checked: physics in
+/// range, world sides as the world's own limit, every body inside the world
+/// (embedded objects in the wall just outside).
+pub fn bodies_from_message(m: &WorldBodies) -> Result<(Bodies, Physics), ProtocolError> {
     let n = m.body_kinds.len();
     if m.body_cells.len() != 3 * n || m.body_ids.len() != n || m.body_values.len() != n {
-        return Err(ProtocolError::Bodies(m.module_id));
+        return Err(ProtocolError::Bodies);
     }
     let physics = Physics {
         registers: m.registers as usize,
@@ -90,51 +88,60 @@ pub fn view_from_message(m: &ModuleView) -> Result<(LocalView, Physics), Protoco
         || !(1..=64).contains(&physics.gradient_range)
         || !physics.gradient_decay.is_finite()
     {
-        return Err(ProtocolError::Physics(m.module_id));
+        return Err(ProtocolError::Physics);
     }
-    // Everything the module will compute on is bounded: world sides as the
-    // world's own limit, cells inside, bodies within the view's radius.
-    let inside = |c: [i32; 3]| (0..3).all(|i| (0..m.size[i]).contains(&c[i]));
-    let radius = LocalView::radius(&physics);
-    let near = |c: [i32; 3], margin: i32| (0..3).all(|i| (c[i] - m.cell[i]).abs() <= radius + margin);
-    if m.size.iter().any(|&s| !(1..=65_536).contains(&s)) || !inside(m.cell) {
-        return Err(ProtocolError::Geometry(m.module_id));
+    if m.size.iter().any(|&s| !(1..=65_536).contains(&s)) {
+        return Err(ProtocolError::Geometry);
     }
-    let mut view = LocalView {
-        tick: m.tick,
-        id: m.module_id,
-        size: m.size,
-        cell: m.cell,
-        arms: m.arms & 0x3f,
-        latches: m.latches & 0x3f,
-        ..LocalView::default()
-    };
+    let mut bodies = Bodies { tick: m.tick, size: m.size, ..Bodies::default() };
     for i in 0..n {
         let c = [m.body_cells[3 * i], m.body_cells[3 * i + 1], m.body_cells[3 * i + 2]];
         let id = m.body_ids[i];
-        // Embedded objects sit in the wall cells just outside the bounds.
-        let embedded = m.body_kinds[i] == BODY_EMBEDDED_OBJECT;
-        let within = if embedded { (0..3).all(|k| (-1..=m.size[k]).contains(&c[k])) } else { inside(c) };
-        if !within || !near(c, 0) {
-            return Err(ProtocolError::Geometry(m.module_id));
+        let margin = i32::from(m.body_kinds[i] == BODY_EMBEDDED_OBJECT);
+        if !(0..3).all(|k| (-margin..m.size[k] + margin).contains(&c[k])) {
+            return Err(ProtocolError::Geometry);
         }
         match m.body_kinds[i] {
-            BODY_WALL => view.bodies.push((c, Occupant::Wall)),
-            BODY_MODULE => view.bodies.push((c, Occupant::Module(id))),
+            BODY_WALL => bodies.cells.push((c, Occupant::Wall)),
+            BODY_MODULE => bodies.cells.push((c, Occupant::Module(id))),
             BODY_OBJECT => {
-                view.bodies.push((c, Occupant::Object(id)));
-                view.object_values.push((id, m.body_values[i]));
+                bodies.cells.push((c, Occupant::Object(id)));
+                bodies.object_values.push((id, m.body_values[i]));
             }
             BODY_EMBEDDED_OBJECT => {
-                view.embedded.push((c, id));
-                view.object_values.push((id, m.body_values[i]));
+                bodies.embedded.push((c, id));
+                bodies.object_values.push((id, m.body_values[i]));
             }
-            k => return Err(ProtocolError::BodyKind(m.module_id, k)),
+            k => return Err(ProtocolError::BodyKind(k)),
         }
     }
-    view.bodies.sort_by_key(|(c, _)| [c[2], c[1], c[0]]);
-    view.bodies.dedup_by_key(|(c, _)| *c);
-    Ok((view, physics))
+    bodies.sort();
+    Ok((bodies, physics))
+}
+
+/// The per-module part of a view.
+pub fn view_message(view: &LocalView, episode: u32, expected_messages: u32) -> ModuleView {
+    ModuleView {
+        episode,
+        tick: view.tick,
+        module_id: view.id,
+        cell: view.cell,
+        arms: view.arms,
+        latches: view.latches,
+        expected_messages,
+    }
+}
+
+/// Module `m.module_id`'s view: its part, and its cut of the tick's bodies.
+pub fn view_from_message(
+    m: &ModuleView,
+    bodies: &Bodies,
+    physics: &Physics,
+) -> Result<LocalView, ProtocolError> {
+    if m.tick != bodies.tick || !(0..3).all(|i| (0..bodies.size[i]).contains(&m.cell[i])) {
+        return Err(ProtocolError::View(m.module_id));
+    }
+    Ok(bodies.view(m.module_id, m.cell, m.arms & 0x3f, m.latches & 0x3f, physics))
 }
 
 /// The decision message; `message_to` lists the receivers of the messages it sent.
@@ -209,25 +216,26 @@ pub fn envelope_from_message(m: &NeighborMessage) -> Envelope {
 mod tests {
     use super::*;
 
+    fn world(task: &str) -> telecube_world::World {
+        let path = format!("{}/../../params/tasks/{task}.yaml", env!("CARGO_MANIFEST_DIR"));
+        let spec = telecube_world::TaskSpec::from_yaml(&std::fs::read_to_string(path).unwrap()).unwrap();
+        spec.trial(0, 4).unwrap().world
+    }
+
     #[test]
     fn views_and_decisions_survive_the_trip() {
-        let spec = telecube_world::TaskSpec::from_yaml(
-            &std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../../params/tasks/tunnel.yaml"))
-                .unwrap(),
-        )
-        .unwrap();
-        let world = spec.trial(0, 4).unwrap().world;
-        for id in 0..world.modules.len() as u32 {
-            let view = world.local_view(id).unwrap();
-            let m = view_message(&view, 1, 4, &world.physics, 0, vec![]);
-            let (back, physics) =
-                view_from_message(&crate::decode(&crate::encode(&m).unwrap()).unwrap()).unwrap();
+        for task in ["tunnel", "filter"] {
+            let world = world(task);
+            let m = bodies_message(&world.bodies(), 1, 4, &world.physics, vec![2]);
+            let (bodies, physics) =
+                bodies_from_message(&crate::decode(&crate::encode(&m).unwrap()).unwrap()).unwrap();
             assert_eq!(physics, world.physics);
-            let mut sorted = view.clone();
-            sorted.object_values.sort_by_key(|v| v.0);
-            let mut got = back;
-            got.object_values.sort_by_key(|v| v.0);
-            assert_eq!(got, sorted);
+            assert_eq!(bodies, world.bodies());
+            for id in 0..world.modules.len() as u32 {
+                let view = world.local_view(id).unwrap();
+                let v = view_message(&view, 1, 0);
+                assert_eq!(view_from_message(&v, &bodies, &physics).unwrap(), view);
+            }
         }
         let d = Decision {
             tick: 3,
@@ -241,7 +249,7 @@ mod tests {
 
     #[test]
     fn malformed_messages_are_refused() {
-        let m = ModuleView {
+        let m = WorldBodies {
             registers: 4,
             message_types: 2,
             sensor_range: 2,
@@ -249,32 +257,31 @@ mod tests {
             size: [5, 5, 5],
             ..Default::default()
         };
-        assert!(view_from_message(&m).is_ok());
-        let bad = ModuleView { body_kinds: vec![1], ..m.clone() };
-        assert_eq!(view_from_message(&bad), Err(ProtocolError::Bodies(0)));
-        let bad = ModuleView {
-            body_kinds: vec![9],
-            body_cells: vec![0; 3],
+        let (bodies, physics) = bodies_from_message(&m).unwrap();
+        let one = |kind: u8, cell: [i32; 3]| WorldBodies {
+            body_kinds: vec![kind],
+            body_cells: cell.to_vec(),
             body_ids: vec![0],
             body_values: vec![0.0],
             ..m.clone()
         };
-        assert_eq!(view_from_message(&bad), Err(ProtocolError::BodyKind(0, 9)));
-        let bad = ModuleView { size: [0, 5, 5], ..m.clone() };
-        assert_eq!(view_from_message(&bad), Err(ProtocolError::Geometry(0)));
-        let bad = ModuleView { cell: [i32::MAX, 0, 0], ..m.clone() };
-        assert_eq!(view_from_message(&bad), Err(ProtocolError::Geometry(0)));
-        let far = ModuleView {
-            size: [100, 5, 5],
-            body_kinds: vec![BODY_MODULE],
-            body_cells: vec![50, 0, 0],
-            body_ids: vec![1],
-            body_values: vec![0.0],
-            ..m.clone()
-        };
-        assert_eq!(view_from_message(&far), Err(ProtocolError::Geometry(0)));
-        let bad = ModuleView { registers: 0, ..m };
-        assert_eq!(view_from_message(&bad), Err(ProtocolError::Physics(0)));
+        assert_eq!(
+            bodies_from_message(&WorldBodies { body_kinds: vec![1], ..m.clone() }),
+            Err(ProtocolError::Bodies)
+        );
+        assert_eq!(bodies_from_message(&one(9, [0; 3])), Err(ProtocolError::BodyKind(9)));
+        assert_eq!(bodies_from_message(&one(BODY_MODULE, [5, 0, 0])), Err(ProtocolError::Geometry));
+        assert_eq!(bodies_from_message(&one(BODY_MODULE, [i32::MIN, 0, 0])), Err(ProtocolError::Geometry));
+        assert!(bodies_from_message(&one(BODY_EMBEDDED_OBJECT, [2, -1, 0])).is_ok());
+        assert_eq!(
+            bodies_from_message(&WorldBodies { size: [0, 5, 5], ..m.clone() }),
+            Err(ProtocolError::Geometry)
+        );
+        assert_eq!(bodies_from_message(&WorldBodies { registers: 0, ..m }), Err(ProtocolError::Physics));
+        let view = ModuleView { cell: [i32::MAX, 0, 0], ..Default::default() };
+        assert_eq!(view_from_message(&view, &bodies, &physics), Err(ProtocolError::View(0)));
+        let view = ModuleView { tick: 1, ..Default::default() };
+        assert_eq!(view_from_message(&view, &bodies, &physics), Err(ProtocolError::View(0)));
         let d = ModuleDecision { moved_dir: 6, ..Default::default() };
         assert_eq!(decision_from_message(&d), Err(ProtocolError::Face(0, 6)));
     }

@@ -72,6 +72,7 @@ fn every_rust_type_matches_its_interface_file() {
     msg::<Winner>();
     msg::<GpStats>();
     msg::<ModuleView>();
+    msg::<WorldBodies>();
     msg::<ModuleDecision>();
     srv::<ResetRequest, ResetResponse>("Reset");
     srv::<StepRequest, StepResponse>("Step");
@@ -98,6 +99,7 @@ fn every_interface_file_has_a_rust_type_and_is_built() {
         "msg/NeighborMessage.msg",
         "msg/ObjectState.msg",
         "msg/Winner.msg",
+        "msg/WorldBodies.msg",
         "msg/WorldState.msg",
         "srv/Reset.srv",
         "srv/Step.srv",
@@ -166,13 +168,21 @@ fn samples() -> Vec<Sample> {
             "msg/ModuleView",
             &ModuleView {
                 episode: 3,
-                seed: u64::MAX - 1,
                 tick: 17,
                 module_id: 5,
-                size: [8, 8, 7],
                 cell: [2, 3, 4],
                 arms: 1,
                 latches: 0b11,
+                expected_messages: 2,
+            },
+        ),
+        sample(
+            "msg/WorldBodies",
+            &WorldBodies {
+                episode: 3,
+                seed: u64::MAX - 1,
+                tick: 17,
+                size: [8, 8, 7],
                 registers: 4,
                 message_types: 2,
                 sensor_range: 2,
@@ -182,7 +192,6 @@ fn samples() -> Vec<Sample> {
                 body_kinds: vec![BODY_MODULE, BODY_EMBEDDED_OBJECT],
                 body_ids: vec![4, 0],
                 body_values: vec![0.0, 0.625],
-                expected_messages: 2,
                 silent: vec![9],
             },
         ),
@@ -255,6 +264,7 @@ fn decode_as(interface: &str, bytes: &[u8]) -> serde_json::Value {
         "msg/Winner" => as_json::<Winner>(bytes),
         "msg/GpStats" => as_json::<GpStats>(bytes),
         "msg/ModuleView" => as_json::<ModuleView>(bytes),
+        "msg/WorldBodies" => as_json::<WorldBodies>(bytes),
         "msg/ModuleDecision" => as_json::<ModuleDecision>(bytes),
         "srv/Reset_Request" => as_json::<ResetRequest>(bytes),
         "srv/Reset_Response" => as_json::<ResetResponse>(bytes),

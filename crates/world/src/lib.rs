@@ -24,7 +24,7 @@ pub mod world;
 
 pub use controller::{Controller, Intent, Message, ModuleState, Physics, Surroundings};
 pub use lattice::{Cell, Lattice, Object, Occupant};
-pub use remote::{Decision, Envelope, LocalView, ModuleMind};
+pub use remote::{Bodies, Decision, Envelope, LocalView, ModuleMind};
 pub use task::{Evaluation, Goal, Membrane, TaskError, TaskKind, TaskSpec, Trial};
 pub use trace::Snapshot;
 pub use world::{TickReport, World, WorldError};

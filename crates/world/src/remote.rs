@@ -4,7 +4,8 @@
 //! The world owns the physical state (cells, arms, latches, objects) and
 //! arbitrates; a module owns its mind (registers, random stream, inbox, gradient
 //! level). Each tick the world hands every module a [`LocalView`] (its own body and
-//! every non-empty cell within [`LocalView::radius`]); the module's [`ModuleMind`]
+//! every non-empty cell within [`LocalView::radius`], cut from the world's
+//! [`Bodies`], which travel once per tick for all modules); the module's [`ModuleMind`]
 //! runs the program on it through the same [`Controller`] the in-process
 //! simulation uses and answers with a [`Decision`]; [`World::step_decided`] applies
 //! the decisions with the same phases as [`World::step`].
@@ -264,43 +265,87 @@ impl ModuleMind {
     }
 }
 
-impl World {
-    /// What module `id` is told at the start of this tick (`gradients` left empty).
-    pub fn local_view(&self, id: u32) -> Option<LocalView> {
-        let m = self.modules.get(id as usize)?;
-        let r = LocalView::radius(&self.physics);
-        let size = self.lattice.size();
-        let lo: [i32; 3] = std::array::from_fn(|i| (m.cell[i] - r).max(0));
-        let hi: [i32; 3] = std::array::from_fn(|i| (m.cell[i] + r).min(size[i] - 1));
-        let mut view = LocalView {
-            tick: self.tick,
-            id,
-            size,
-            cell: m.cell,
-            arms: m.arms,
-            latches: m.latches,
-            ..LocalView::default()
-        };
+/// Every body of the world at the start of a tick: what a swarm process cuts
+/// its modules' views from, so the world sends the bodies once per tick for
+/// all modules instead of once per module.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Bodies {
+    pub tick: u64,
+    pub size: [i32; 3],
+    /// Every non-empty cell inside the bounds, sorted z, then y, then x.
+    pub cells: Vec<(Cell, Occupant)>,
+    /// Objects embedded in walls.
+    pub embedded: Vec<(Cell, u32)>,
+    /// Value of every object, by id.
+    pub object_values: Vec<(u32, f64)>,
+}
+
+impl Bodies {
+    /// Sorts what arrived in any order into the order [`Bodies::view`] needs.
+    pub fn sort(&mut self) {
+        self.cells.sort_by_key(|(c, _)| cell_order(*c));
+        self.cells.dedup_by_key(|(c, _)| *c);
+        self.object_values.sort_by_key(|v| v.0);
+    }
+
+    /// The value of an object (0 if it is not known).
+    pub fn value_of(&self, object: u32) -> f64 {
+        self.object_values.binary_search_by_key(&object, |v| v.0).map_or(0.0, |i| self.object_values[i].1)
+    }
+
+    /// The view of module `id`, in `cell` with `arms` and `latches`: the bodies
+    /// within [`LocalView::radius`] of its cell (`gradients` left empty).
+    pub fn view(&self, id: u32, cell: Cell, arms: u8, latches: u8, physics: &Physics) -> LocalView {
+        let r = LocalView::radius(physics);
+        let lo: [i32; 3] = std::array::from_fn(|i| (cell[i] - r).max(0));
+        let hi: [i32; 3] = std::array::from_fn(|i| (cell[i] + r).min(self.size[i] - 1));
+        let mut view =
+            LocalView { tick: self.tick, id, size: self.size, cell, arms, latches, ..LocalView::default() };
+        // Rows of the cube: one binary search each, then a short scan.
         for z in lo[2]..=hi[2] {
             for y in lo[1]..=hi[1] {
-                for x in lo[0]..=hi[0] {
-                    let o = self.lattice.get([x, y, z]);
-                    if o != Occupant::Empty {
-                        view.bodies.push(([x, y, z], o));
-                    }
+                let start = self.cells.partition_point(|(c, _)| cell_order(*c) < [z, y, lo[0]]);
+                for &(c, o) in self.cells[start..].iter().take_while(|(c, _)| cell_order(*c) <= [z, y, hi[0]])
+                {
+                    view.bodies.push((c, o));
                     if let Occupant::Object(o) = o {
-                        view.object_values.push((o, self.objects[o as usize].value));
+                        view.object_values.push((o, self.value_of(o)));
                     }
                 }
             }
         }
-        for (o, obj) in self.objects.iter().enumerate() {
-            if obj.embedded && (0..3).all(|i| (obj.cell[i] - m.cell[i]).abs() <= r) {
-                view.embedded.push((obj.cell, o as u32));
-                view.object_values.push((o as u32, obj.value));
+        for &(c, o) in &self.embedded {
+            if (0..3).all(|i| (c[i] - cell[i]).abs() <= r) {
+                view.embedded.push((c, o));
+                view.object_values.push((o, self.value_of(o)));
             }
         }
-        Some(view)
+        view
+    }
+}
+
+impl World {
+    /// Every body of the world now (see [`Bodies`]).
+    pub fn bodies(&self) -> Bodies {
+        let mut bodies = Bodies {
+            tick: self.tick,
+            size: self.lattice.size(),
+            cells: self.lattice.cells().filter(|(_, o)| *o != Occupant::Empty).collect(),
+            embedded: (self.objects.iter().enumerate())
+                .filter(|(_, o)| o.embedded)
+                .map(|(i, o)| (o.cell, i as u32))
+                .collect(),
+            object_values: self.objects.iter().enumerate().map(|(i, o)| (i as u32, o.value)).collect(),
+        };
+        bodies.sort();
+        bodies
+    }
+
+    /// What module `id` is told at the start of this tick (`gradients` left
+    /// empty): its cut of [`World::bodies`].
+    pub fn local_view(&self, id: u32) -> Option<LocalView> {
+        let m = self.modules.get(id as usize)?;
+        Some(self.bodies().view(id, m.cell, m.arms, m.latches, &self.physics))
     }
 
     /// Runs one tick on decisions made elsewhere: `decisions[id]` for module `id`,
@@ -458,6 +503,24 @@ mod tests {
                 if i % 2 == 0 { telecube_program::Method::Grow } else { telecube_program::Method::Full };
             let program = generator.tree(&mut rng, 5, method);
             lockstep(task, &program, i as u64, 25);
+        }
+    }
+
+    #[test]
+    fn a_cut_view_holds_exactly_the_bodies_of_the_cube() {
+        for task in ["params/tasks/tunnel.yaml", "params/tasks/filter.yaml", "params/tasks/sort.yaml"] {
+            let world = TaskSpec::from_yaml(&root(task)).unwrap().trial(1, 9).unwrap().world;
+            let bodies = world.bodies();
+            let r = LocalView::radius(&world.physics);
+            for (id, m) in world.modules.iter().enumerate() {
+                let view = world.local_view(id as u32).unwrap();
+                let near = |c: Cell| (0..3).all(|i| (c[i] - m.cell[i]).abs() <= r);
+                let expected: Vec<_> = bodies.cells.iter().filter(|(c, _)| near(*c)).copied().collect();
+                assert_eq!(view.bodies, expected, "{task} module {id}");
+                assert!(view.bodies.contains(&(m.cell, Occupant::Module(id as u32))));
+                let embedded: Vec<_> = bodies.embedded.iter().filter(|(c, _)| near(*c)).copied().collect();
+                assert_eq!(view.embedded, embedded);
+            }
         }
     }
 

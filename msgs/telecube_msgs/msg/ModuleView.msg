@@ -1,35 +1,12 @@
-# What the world tells one module at the start of a tick. All modules share one
-# topic (/telecube/world/views) and pick their own by module_id.
-# Increments on every reset of the world: a module starts afresh when it changes.
+# What the world tells one module at the start of a tick, besides the bodies
+# around it (those travel once for all modules in WorldBodies). All modules
+# share one topic (/telecube/world/views) and pick their own by module_id.
 uint32 episode
-# The trial's seed: each module derives its random stream from it and its id.
-uint64 seed
 uint64 tick
 uint32 module_id
-# World bounds (x, y, z); everything outside is wall.
-int32[3] size
 int32[3] cell
 # Bit d set: arm (latch) on face d (0:+Y 1:-Y 2:+Z 3:-Z 4:+X 5:-X).
 uint8 arms
 uint8 latches
-# The physics the program runs under.
-uint32 registers
-uint32 message_types
-int32 sensor_range
-int32 gradient_range
-float64 gradient_decay
-# Every non-empty cell within the view radius: body i sits at
-# body_cells[3i..3i+3], is of body_kinds[i] and has id body_ids[i]; objects also
-# carry their value (0 for other bodies).
-uint8 WALL=1
-uint8 MODULE=2
-uint8 OBJECT=3
-uint8 EMBEDDED_OBJECT=4
-int32[] body_cells
-uint8[] body_kinds
-uint32[] body_ids
-float64[] body_values
 # How many neighbour messages were sent to this module last tick (wait for them).
 uint32 expected_messages
-# Modules in view that missed last tick's deadline: do not wait for their gradients.
-uint32[] silent

@@ -28,10 +28,10 @@ use std::process::ExitCode;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
-use telecube_msgs::protocol::{decision_from_message, view_message};
+use telecube_msgs::protocol::{bodies_message, decision_from_message};
 use telecube_msgs::{
     Float64, MarkerArray, ModuleDecision, ModuleState, ModuleView, ObjectState, ResetRequest, ResetResponse,
-    StepRequest, StepResponse, TriggerRequest, TriggerResponse, WorldState,
+    StepRequest, StepResponse, TriggerRequest, TriggerResponse, WorldBodies, WorldState,
 };
 use telecube_nodes::{data_qos, run_main, shutdown_signal, NodeShell, Params};
 use telecube_world::seeds::trial_seed;
@@ -181,29 +181,27 @@ impl Stage {
         self.trial.goal.cost(&self.trial.world)
     }
 
-    fn views(&self) -> Vec<ModuleView> {
+    /// This tick's bodies (once for all modules) and each module's own part.
+    fn views(&self) -> (WorldBodies, Vec<ModuleView>) {
         let world = &self.trial.world;
-        (0..world.modules.len() as u32)
-            .filter_map(|id| {
-                let view = world.local_view(id)?;
-                let silent = view
-                    .bodies
-                    .iter()
-                    .filter_map(|(_, o)| match o {
-                        telecube_world::Occupant::Module(m) if self.missed[*m as usize] => Some(*m),
-                        _ => None,
-                    })
-                    .collect();
-                Some(view_message(
-                    &view,
-                    self.episode,
-                    trial_seed(self.seed, self.trial_index),
-                    &world.physics,
-                    self.expected[id as usize],
-                    silent,
-                ))
+        let silent = (0..world.modules.len() as u32).filter(|&m| self.missed[m as usize]).collect();
+        let seed = trial_seed(self.seed, self.trial_index);
+        let bodies = bodies_message(&world.bodies(), self.episode, seed, &world.physics, silent);
+        let views = world
+            .modules
+            .iter()
+            .enumerate()
+            .map(|(id, m)| ModuleView {
+                episode: self.episode,
+                tick: world.tick,
+                module_id: id as u32,
+                cell: m.cell,
+                arms: m.arms,
+                latches: m.latches,
+                expected_messages: self.expected[id],
             })
-            .collect()
+            .collect();
+        (bodies, views)
     }
 
     fn state_message(&self) -> WorldState {
@@ -270,6 +268,10 @@ async fn run_node(shell: NodeShell) -> Result<()> {
         )
         .map_err(|e| anyhow::anyhow!("topic {name}: {e:?}"))
     };
+    let bodies_pub = node.create_publisher::<WorldBodies>(
+        &topic(&node, "world/bodies", "telecube_msgs/WorldBodies", 16)?,
+        None,
+    )?;
     let views_pub = node.create_publisher::<ModuleView>(
         &topic(&node, "world/views", "telecube_msgs/ModuleView", depth)?,
         None,
@@ -460,12 +462,16 @@ async fn run_node(shell: NodeShell) -> Result<()> {
 
         // One tick: views out, decisions in, arbitration.
         let tick = stage.trial.world.tick;
-        let views = stage.views();
+        let (bodies, views) = stage.views();
         let n = views.len();
         let send_views = |views: &[ModuleView]| {
             let views = views.to_vec();
-            let publisher = &views_pub;
+            let (publisher, bodies, bodies_pub) = (&views_pub, bodies.clone(), &bodies_pub);
             async move {
+                bodies_pub
+                    .async_publish(bodies)
+                    .await
+                    .map_err(|e| anyhow::anyhow!("publishing bodies: {e:?}"))?;
                 for v in views {
                     publisher
                         .async_publish(v)

@@ -26,16 +26,20 @@
 
 use anyhow::{Context as _, Result};
 use ros2_client::{ros2, rosout, MessageTypeName, Node, NodeOptions, ParameterValue, Publisher};
-use std::collections::{BTreeMap, HashMap};
+use std::collections::{BTreeMap, HashMap, VecDeque};
 use std::process::ExitCode;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
-use telecube_msgs::protocol::{decision_message, envelope_from_message, envelope_message, view_from_message};
-use telecube_msgs::{Gradient, ModuleDecision, ModuleState, ModuleView, NeighborMessage, Winner};
+use telecube_msgs::protocol::{
+    bodies_from_message, decision_message, envelope_from_message, envelope_message, view_from_message,
+};
+use telecube_msgs::{
+    Gradient, ModuleDecision, ModuleState, ModuleView, NeighborMessage, Winner, WorldBodies,
+};
 use telecube_nodes::{data_qos, latched_qos, run_main, shutdown_signal, NodeShell, Params};
 use telecube_program::{Interpreter, ParseLimits, PrimitiveSet, Program, DEFAULT_BUDGET};
-use telecube_world::{Envelope, ModuleMind, TaskSpec};
+use telecube_world::{Bodies, Envelope, LocalView, ModuleMind, Physics, TaskSpec};
 use tokio::sync::{mpsc, watch, Notify};
 
 const NODE: &str = "swarm";
@@ -167,6 +171,23 @@ impl Shared {
     }
 }
 
+/// One tick's bodies, as every module of the process cuts its view from them.
+struct Frame {
+    episode: u32,
+    seed: u64,
+    bodies: Bodies,
+    physics: Physics,
+    /// Modules that missed the last deadline.
+    silent: Vec<u32>,
+}
+
+/// What a module task gets each tick.
+struct Assignment {
+    frame: Arc<Frame>,
+    view: LocalView,
+    expected: u32,
+}
+
 /// A module's answer for one tick, sent again when its view is repeated.
 struct Answer {
     episode: u32,
@@ -189,7 +210,7 @@ async fn publish_answer(shared: &Shared, a: &Answer, with_decision: bool) {
 /// One module: its mind, driven by its views.
 async fn module_task(
     id: u32,
-    mut views: mpsc::UnboundedReceiver<(ModuleView, Arc<Program>)>,
+    mut views: mpsc::UnboundedReceiver<(Assignment, Arc<Program>)>,
     shared: Arc<Shared>,
     state_pub: Option<Publisher<ModuleState>>,
 ) {
@@ -200,12 +221,13 @@ async fn module_task(
     let mut before_last: Option<Answer> = None;
     let mut waits_timed_out = false;
     let mut interp = Interpreter::new(DEFAULT_BUDGET);
-    while let Some((mut message, mut program)) = views.recv().await {
+    while let Some((mut assignment, mut program)) = views.recv().await {
         // Fell behind (a slow tick, a restart): only the newest view matters.
         while let Ok(newer) = views.try_recv() {
-            (message, program) = newer;
+            (assignment, program) = newer;
         }
-        let (episode, tick) = (message.episode, message.tick);
+        let Assignment { frame, mut view, expected } = assignment;
+        let (episode, tick) = (frame.episode, view.tick);
         if let Some(a) = &last {
             if (a.episode, a.tick) == (episode, tick) {
                 if let Some(b) = before_last.as_ref().filter(|b| b.episode == episode) {
@@ -218,17 +240,10 @@ async fn module_task(
                 continue;
             }
         }
-        let (mut view, physics) = match view_from_message(&message) {
-            Ok(v) => v,
-            Err(e) => {
-                log::warn!("module {id}: {e}");
-                continue;
-            }
-        };
         let until = tokio::time::Instant::now() + shared.wait;
         let fresh = last.as_ref().is_none_or(|a| a.episode != episode || a.tick.checked_add(1) != Some(tick));
         if mind.as_ref().is_none_or(|(e, _)| *e != episode) {
-            mind = Some((episode, ModuleMind::new(id, physics, message.seed)));
+            mind = Some((episode, ModuleMind::new(id, frame.physics, frame.seed)));
         }
         let Some((_, mind)) = mind.as_mut() else { continue };
         if fresh {
@@ -236,7 +251,7 @@ async fn module_task(
             mind.forget_emissions();
         }
         let neighbours: Vec<u32> = mind.gradient_neighbours(&view).collect();
-        let awaited: Vec<u32> = neighbours.iter().copied().filter(|n| !message.silent.contains(n)).collect();
+        let awaited: Vec<u32> = neighbours.iter().copied().filter(|n| !frame.silent.contains(n)).collect();
         let previous_tick = tick.checked_sub(1).filter(|_| !fresh);
 
         // Phase 1: this tick's level from the neighbours' levels of the last tick.
@@ -267,7 +282,7 @@ async fn module_task(
         // Phase 2: the neighbours' levels of this tick, and last tick's mail.
         complete &= shared.wait_for_all(&awaited, until, |b, n| b.level((episode, tick, n)).is_some()).await;
         if let Some(t) = previous_tick {
-            let expected = message.expected_messages as usize;
+            let expected = expected as usize;
             complete &= shared
                 .wait_until(until, |b| b.mail((episode, t, id)).map_or(0, |m| m.len()) >= expected)
                 .await;
@@ -434,6 +449,10 @@ async fn run_node(shell: NodeShell) -> Result<()> {
         node.create_topic(&name, MessageTypeName::new("telecube_msgs", ty), &qos)
             .map_err(|e| anyhow::anyhow!("topic {name}: {e:?}"))
     };
+    let bodies_sub = node.create_subscription::<WorldBodies>(
+        &topic(&node, "world/bodies", "WorldBodies", data_qos(16))?,
+        None,
+    )?;
     let views_sub = node.create_subscription::<ModuleView>(
         &topic(&node, "world/views", "ModuleView", data_qos(depth))?,
         None,
@@ -455,7 +474,7 @@ async fn run_node(shell: NodeShell) -> Result<()> {
         node.create_subscription::<Winner>(&topic(&node, "gp/winner", "Winner", latched_qos())?, None)?;
 
     // One task per module.
-    let mut routes: HashMap<u32, mpsc::UnboundedSender<(ModuleView, Arc<Program>)>> = HashMap::new();
+    let mut routes: HashMap<u32, mpsc::UnboundedSender<(Assignment, Arc<Program>)>> = HashMap::new();
     for &id in &s.modules {
         let state_pub = if s.module_topics {
             let t = topic(&node, &format!("m{id:03}/state"), "ModuleState", data_qos(10))?;
@@ -472,6 +491,7 @@ async fn run_node(shell: NodeShell) -> Result<()> {
             }
         });
     }
+    let max_pending = routes.len().max(16);
     let (program_tx, program_rx) = watch::channel(Arc::new(s.program.clone()));
     println!(
         "{}: {} modules ({}..={}) running {}",
@@ -518,15 +538,58 @@ async fn run_node(shell: NodeShell) -> Result<()> {
     let dispatch = async move {
         let mut key = (u32::MAX, u64::MAX);
         let mut program = program_rx.borrow().clone();
-        loop {
-            let Ok((view, _)) = views_sub.async_take().await else { continue };
+        // The bodies of the last few ticks, and views that came before theirs.
+        let mut frames: VecDeque<Arc<Frame>> = VecDeque::new();
+        let mut pending: Vec<ModuleView> = Vec::new();
+        let mut deliver = |view: ModuleView, frame: &Arc<Frame>| {
+            let Some(route) = routes.get(&view.module_id) else { return };
             if (view.episode, view.tick) != key {
                 key = (view.episode, view.tick);
                 program = program_rx.borrow().clone();
                 board.board().next_tick();
             }
-            if let Some(route) = routes.get(&view.module_id) {
-                let _ = route.send((view, program.clone()));
+            match view_from_message(&view, &frame.bodies, &frame.physics) {
+                Ok(local) => {
+                    let _ = route.send((
+                        Assignment { frame: frame.clone(), view: local, expected: view.expected_messages },
+                        program.clone(),
+                    ));
+                }
+                Err(e) => log::warn!("{e}"),
+            }
+        };
+        loop {
+            tokio::select! {
+                b = bodies_sub.async_take() => {
+                    let Ok((b, _)) = b else { continue };
+                    let frame = match bodies_from_message(&b) {
+                        Ok((bodies, physics)) => Arc::new(Frame { episode: b.episode, seed: b.seed, bodies, physics, silent: b.silent }),
+                        Err(e) => { log::warn!("{e}"); continue }
+                    };
+                    frames.retain(|f| (f.episode, f.bodies.tick) != (frame.episode, frame.bodies.tick));
+                    frames.push_back(frame.clone());
+                    if frames.len() > 3 {
+                        frames.pop_front();
+                    }
+                    let (ready, waiting): (Vec<_>, Vec<_>) = pending.drain(..).partition(|v| (v.episode, v.tick) == (frame.episode, frame.bodies.tick));
+                    pending = waiting;
+                    for v in ready {
+                        deliver(v, &frame);
+                    }
+                }
+                v = views_sub.async_take() => {
+                    let Ok((v, _)) = v else { continue };
+                    match frames.iter().rev().find(|f| (f.episode, f.bodies.tick) == (v.episode, v.tick)) {
+                        Some(frame) => { let frame = frame.clone(); deliver(v, &frame) }
+                        None => {
+                            // Its bodies are on the way (another topic): hold it, within reason.
+                            if pending.len() > 4 * max_pending {
+                                pending.drain(..pending.len() / 2);
+                            }
+                            pending.push(v);
+                        }
+                    }
+                }
             }
         }
     };
