@@ -72,6 +72,9 @@ type Key = (u32, u64, u32);
 /// The messages to one module in one tick, by (sender, seq).
 type Mailbox = BTreeMap<(u32, u32), Envelope>;
 
+/// Module ids beyond any world's (2^26 cells at most, so far fewer modules).
+const MAX_MODULES: usize = 1 << 22;
+
 /// Ticks of this process an entry of the board is kept for.
 const BOARD_TICKS: u64 = 4;
 
@@ -80,7 +83,8 @@ const BOARD_TICKS: u64 = 4;
 /// samples, a world restarted with other episode numbers).
 #[derive(Default)]
 struct Board {
-    levels: HashMap<Key, ([f64; 2], u64)>,
+    /// Levels of one tick, indexed by module id: one hash per tick, not per module.
+    levels: HashMap<(u32, u64), (Vec<Option<[f64; 2]>>, u64)>,
     /// Messages to a module, by (sender, seq) so re-sends count once.
     mail: HashMap<Key, (Mailbox, u64)>,
     /// Views of new ticks seen by this process.
@@ -89,7 +93,16 @@ struct Board {
 
 impl Board {
     fn insert_level(&mut self, g: &Gradient) {
-        self.levels.insert((g.episode, g.tick, g.module_id), ([g.positive, g.negative], self.clock));
+        let id = g.module_id as usize;
+        if id >= MAX_MODULES {
+            return; // No world has that many modules: a stray sample.
+        }
+        let clock = self.clock;
+        let (tick, _) = self.levels.entry((g.episode, g.tick)).or_insert_with(|| (Vec::new(), clock));
+        if tick.len() <= id {
+            tick.resize(id + 1, None);
+        }
+        tick[id] = Some([g.positive, g.negative]);
     }
 
     fn insert_mail(&mut self, m: &NeighborMessage) {
@@ -100,8 +113,13 @@ impl Board {
         entry.0.insert((e.from, e.seq), e);
     }
 
-    fn level(&self, key: Key) -> Option<[f64; 2]> {
-        self.levels.get(&key).map(|l| l.0)
+    /// The levels of one tick (index: module id).
+    fn levels(&self, episode: u32, tick: u64) -> &[Option<[f64; 2]>] {
+        self.levels.get(&(episode, tick)).map_or(&[], |l| &l.0)
+    }
+
+    fn level(&self, episode: u32, tick: u64, module: u32) -> Option<[f64; 2]> {
+        self.levels(episode, tick).get(module as usize).copied().flatten()
     }
 
     fn mail(&self, key: Key) -> Option<&Mailbox> {
@@ -132,21 +150,23 @@ impl Shared {
         self.board.lock().unwrap_or_else(|e| e.into_inner())
     }
 
-    /// Waits until the board has what `has` asks for every `n` of `wanted`, or
-    /// `until`; true when nothing is missing. Each wake-up only looks at what
-    /// is still missing.
-    async fn wait_for_all(
+    /// Waits until the board has the level of every module of `wanted` for
+    /// (episode, tick), or `until`; true when nothing is missing. Each wake-up
+    /// only looks at what is still missing.
+    async fn wait_for_levels(
         &self,
         wanted: &[u32],
+        episode: u32,
+        tick: u64,
         until: tokio::time::Instant,
-        has: impl Fn(&Board, u32) -> bool,
     ) -> bool {
         let mut missing = wanted.to_vec();
         loop {
             let notified = self.arrived.notified();
             {
                 let b = self.board();
-                missing.retain(|&n| !has(&b, n));
+                let levels = b.levels(episode, tick);
+                missing.retain(|&n| levels.get(n as usize).is_none_or(|l| l.is_none()));
             }
             if missing.is_empty() {
                 return true;
@@ -257,16 +277,13 @@ async fn module_task(
         // Phase 1: this tick's level from the neighbours' levels of the last tick.
         let mut complete = true;
         if let Some(t) = previous_tick {
-            complete &= shared.wait_for_all(&awaited, until, |b, n| b.level((episode, t, n)).is_some()).await;
+            complete &= shared.wait_for_levels(&awaited, episode, t, until).await;
         }
-        let previous: HashMap<u32, [f64; 2]> = {
+        let level = {
             let b = shared.board();
-            neighbours
-                .iter()
-                .filter_map(|&n| previous_tick.and_then(|t| b.level((episode, t, n))).map(|l| (n, l)))
-                .collect()
+            let previous = previous_tick.map_or(&[][..], |t| b.levels(episode, t));
+            mind.advance_level(&view, |n| previous.get(n as usize).copied().flatten().unwrap_or([0.0; 2]))
         };
-        let level = mind.advance_level(&view, |n| previous.get(&n).copied().unwrap_or([0.0; 2]));
         let gradient = Gradient {
             episode,
             tick,
@@ -280,7 +297,7 @@ async fn module_task(
         let _ = shared.gradients.async_publish(gradient.clone()).await;
 
         // Phase 2: the neighbours' levels of this tick, and last tick's mail.
-        complete &= shared.wait_for_all(&awaited, until, |b, n| b.level((episode, tick, n)).is_some()).await;
+        complete &= shared.wait_for_levels(&awaited, episode, tick, until).await;
         if let Some(t) = previous_tick {
             let expected = expected as usize;
             complete &= shared
@@ -297,7 +314,7 @@ async fn module_task(
             let b = shared.board();
             view.gradients = std::iter::once(id)
                 .chain(neighbours.iter().copied())
-                .map(|n| (n, b.level((episode, tick, n)).unwrap_or([0.0; 2])))
+                .map(|n| (n, b.level(episode, tick, n).unwrap_or([0.0; 2])))
                 .collect();
             previous_tick
                 .and_then(|t| b.mail((episode, t, id)))
