@@ -69,6 +69,9 @@ fn module_list(spec: &str) -> Result<Vec<u32>> {
 /// (episode, tick, module): whose level, or whose mail, of which tick.
 type Key = (u32, u64, u32);
 
+/// The levels of one tick, by module id.
+type TickLevels = Vec<Option<[f64; 2]>>;
+
 /// The messages to one module in one tick, by (sender, seq).
 type Mailbox = BTreeMap<(u32, u32), Envelope>;
 
@@ -84,7 +87,7 @@ const BOARD_TICKS: u64 = 4;
 #[derive(Default)]
 struct Board {
     /// Levels of one tick, indexed by module id: one hash per tick, not per module.
-    levels: HashMap<(u32, u64), (Vec<Option<[f64; 2]>>, u64)>,
+    levels: HashMap<(u32, u64), (TickLevels, u64)>,
     /// Messages to a module, by (sender, seq) so re-sends count once.
     mail: HashMap<Key, (Mailbox, u64)>,
     /// Views of new ticks seen by this process.
