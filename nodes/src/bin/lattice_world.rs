@@ -1,12 +1,15 @@
 //! `lattice_world`: the Telecube world as a ROS 2 node.
 //!
-//! It owns the world (crates/world) and runs the tick loop: each tick it sends
-//! every module its [`ModuleView`] on `<ns>/world/views` (one shared topic,
-//! demultiplexed by module id), collects the modules' [`ModuleDecision`]s from
+//! It owns the world (crates/world) and runs the tick loop: each tick it
+//! publishes its bodies once on `<ns>/world/bodies` ([`WorldBodies`]: swarm
+//! processes cut their modules' views from them) and every module its own
+//! [`ModuleView`] on `<ns>/world/views` (one shared topic, demultiplexed by
+//! module id), collects the modules' [`ModuleDecision`]s from
 //! `<ns>/swarm/decisions` until all are in or the tick deadline passes (a module
 //! that misses it does nothing that tick and is reported), arbitrates through
 //! `World::step_decided`, and publishes `<ns>/world/state` (WorldState) and
-//! `<ns>/world/cost` (std_msgs/Float64). Neighbour messages and gradients never
+//! `<ns>/world/cost` (std_msgs/Float64) and `<ns>/world/markers` (RViz2).
+//! Neighbour messages and gradients never
 //! pass through it. Views are re-sent every `resend_after` seconds while
 //! decisions are missing: samples right after a DDS match can be lost, and a
 //! module answers a repeated view with its cached answer.

@@ -1,8 +1,10 @@
 //! `module_swarm`: Telecube modules as ROS 2 tasks.
 //!
 //! Runs the modules named by `modules` (`0-8`, `5-8,12`; empty: every module of
-//! `task`), each as its own tokio task owning its [`ModuleMind`]. A module's
-//! tick, on receiving its view from `<ns>/world/views`:
+//! `task`), each as its own tokio task owning its [`ModuleMind`]. The process
+//! cuts each module's view from the tick's bodies (`<ns>/world/bodies`, once
+//! for all modules) and its part on `<ns>/world/views`. A module's tick, on
+//! receiving its view:
 //!
 //! 1. wait for its gradient neighbours' levels of the last tick, compute its own
 //!    level for this tick and publish it on `<ns>/swarm/gradients`;
