@@ -44,6 +44,16 @@ pub fn rclpy() -> Option<String> {
     python
 }
 
+/// A child process killed when dropped (so a failing test leaves nothing behind).
+pub struct KillOnDrop(pub Child);
+
+impl Drop for KillOnDrop {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
 /// A node process, killed when dropped; its stdout lines arrive on a channel.
 pub struct Proc {
     pub child: Child,
@@ -59,7 +69,7 @@ impl Proc {
 
     /// Like [`Proc::node`], in working directory `dir`.
     pub fn node_in(exe: &str, domain: u16, dir: &std::path::Path, args: &[&str]) -> Proc {
-        let mut child = Command::new(exe)
+        let child = Command::new(exe)
             .current_dir(dir)
             .env("ROS_DOMAIN_ID", domain.to_string())
             .arg("--ros-args")
@@ -68,7 +78,12 @@ impl Proc {
             .stderr(Stdio::inherit())
             .spawn()
             .unwrap_or_else(|e| panic!("{exe} starts: {e}"));
-        let lines = forward(child.stdout.take().unwrap());
+        Proc::from_child(child)
+    }
+
+    /// Wraps a process started with a piped stdout.
+    pub fn from_child(mut child: Child) -> Proc {
+        let lines = forward(child.stdout.take().expect("stdout is piped"));
         Proc { child, lines }
     }
 

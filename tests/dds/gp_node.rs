@@ -3,7 +3,7 @@
 //! after the run still gets the winner (transient-local); SIGTERM ends the node
 //! cleanly.
 
-use crate::common::{rclpy, root, scratch};
+use crate::common::{rclpy, root, scratch, KillOnDrop};
 use std::io::{BufRead, BufReader};
 use std::path::PathBuf;
 use std::process::{Child, Command, Stdio};
@@ -62,16 +62,17 @@ fn rclpy_receives_statistics_and_winners_early_and_late() {
     let (early, late) = (dir.join("early.json"), dir.join("late.json"));
 
     // 1. A listener from the start; a run long enough for discovery to settle.
-    let mut l = listener(&python, &early, 60);
+    let mut l = KillOnDrop(listener(&python, &early, 60));
     std::thread::sleep(Duration::from_secs(2));
-    let mut node = gp_node(&["-p", "generations:=30", "-p", "seed:=4", "-p", "wait_for_subscribers:=20.0"]);
-    let mut lines = BufReader::new(node.stdout.take().unwrap()).lines();
+    let mut node =
+        KillOnDrop(gp_node(&["-p", "generations:=30", "-p", "seed:=4", "-p", "wait_for_subscribers:=20.0"]));
+    let mut lines = BufReader::new(node.0.stdout.take().unwrap()).lines();
     let finished = lines
         .by_ref()
         .map_while(Result::ok)
         .find(|l| l.starts_with("finished: winner "))
         .expect("the run ends");
-    assert!(l.wait().unwrap().success());
+    assert!(l.0.wait().unwrap().success());
     let got = read_json(&early);
     let winner = final_winner(&got);
     assert!(finished.contains(winner["program"].as_str().unwrap()), "{finished} vs {winner}");
@@ -84,14 +85,14 @@ fn rclpy_receives_statistics_and_winners_early_and_late() {
     assert!(got["nodes"].as_array().unwrap().iter().any(|n| n == "/lab/gp_node"), "{:?}", got["nodes"]);
 
     // 2. The node lingers; a listener that joins now still gets the winner.
-    let mut l = listener(&python, &late, 30);
-    assert!(l.wait().unwrap().success());
+    let mut l = KillOnDrop(listener(&python, &late, 30));
+    assert!(l.0.wait().unwrap().success());
     assert_eq!(final_winner(&read_json(&late))["program"], winner["program"]);
 
     // 3. SIGTERM ends it cleanly.
     let started = Instant::now();
-    Command::new("kill").arg("-TERM").arg(node.id().to_string()).status().unwrap();
-    let status = node.wait().unwrap();
+    Command::new("kill").arg("-TERM").arg(node.0.id().to_string()).status().unwrap();
+    let status = node.0.wait().unwrap();
     assert!(status.success(), "gp_node exited with {status}");
     assert!(started.elapsed() < Duration::from_secs(10));
 }

@@ -6,5 +6,6 @@
 
 mod common;
 mod gp_node;
+mod hosts;
 mod launch;
 mod swarm;

@@ -18,7 +18,7 @@ fn read(path: &str) -> String {
 }
 
 /// What `telecube run --trace` writes: every tick of trials 0..trials, in process.
-fn simulated_trace(task: &str, program: &str, set: &str, seed: u64, trials: u32) -> Vec<String> {
+pub fn simulated_trace(task: &str, program: &str, set: &str, seed: u64, trials: u32) -> Vec<String> {
     let spec = TaskSpec::from_yaml(&read(task)).unwrap();
     let set = PrimitiveSet::from_yaml(&read(set)).unwrap();
     let program = parse(&read(program), &set, Default::default()).unwrap();
@@ -280,7 +280,8 @@ fn rclpy_reads_cost_state_and_markers_and_drives_the_world_services() {
     assert_eq!(got["bad_reset"]["success"], false);
     assert!(got["bad_reset"]["message"].as_str().unwrap().contains("cannot read no/such.yaml"), "{got}");
     let ticks = got["ticks_after_reset"].as_array().unwrap();
-    assert!(!ticks.is_empty() && ticks[0].as_u64().unwrap() < 20, "{got}");
+    // (A state sent just before the reset may still arrive first.)
+    assert!(ticks.iter().any(|t| t.as_u64().unwrap() <= 5), "no tick after the reset: {got}");
     world.signal("INT");
     let (_, status) = world.finish(Duration::from_secs(10));
     assert!(status.success(), "lattice_world after SIGINT: {status}");

@@ -358,7 +358,7 @@ async fn run_node(shell: NodeShell) -> Result<()> {
         s.task.name,
         n,
         s.seed,
-        s.ticks
+        stage.ticks
     );
     println!(
         "{}: task {} ({} modules), seed {}, {} ticks per episode; views on {}, decisions on {}",
@@ -366,7 +366,7 @@ async fn run_node(shell: NodeShell) -> Result<()> {
         s.task.name,
         n,
         s.seed,
-        s.ticks,
+        stage.ticks,
         shell.topic("world/views")?,
         shell.topic("swarm/decisions")?
     );
