@@ -29,8 +29,9 @@ pids=()
 trap 'kill "${pids[@]}" 2>/dev/null || true; wait 2>/dev/null || true' EXIT
 
 echo "== starting the swarm: 9 module tasks, following gp/winner (log: $out/swarm.log)"
+# Generous waits: the demo checks lockstep, and two cores run the GP meanwhile.
 "$bin/module_swarm" --ros-args --params-file "$params" -p program_file:= -p program:=0.0 \
-  -p follow_winners:=true >"$out/swarm.log" 2>&1 &
+  -p follow_winners:=true -p wait_timeout:=20.0 >"$out/swarm.log" 2>&1 &
 pids+=($!)
 
 echo "== 1/2 evolving a tunnel controller: $generations generations x $population programs, seed $seed"
@@ -50,7 +51,7 @@ done
 echo "== the swarm runs: $(grep -F 'new program from' "$out/swarm.log" | tail -1 | sed 's/^swarm: //')"
 
 echo "== 2/2 the winner on the DDS swarm: $episodes episodes (trace: $out/trace.jsonl)"
-"$bin/lattice_world" --ros-args --params-file "$params" -p episodes:=$episodes -p tick_rate:=0.0 \
+"$bin/lattice_world" --ros-args --params-file "$params" -p episodes:=$episodes -p tick_rate:=0.0 -p tick_deadline:=30.0 \
   -p seed:="$seed" -p trace:="$out/trace.jsonl" | tee "$out/world.log"
 
 echo "== the same winner in the in-process simulation"

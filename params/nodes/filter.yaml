@@ -26,7 +26,7 @@ swarm:
     program_file: params/programs/paper-filter.sexp
     program: ""           # program text; overrides program_file when set at run time
     follow_winners: true  # deploy each new winner from gp/winner
-    wait_timeout: 1.0     # s to wait for neighbours' gradients and messages each tick
+    wait_timeout: 0.5     # s (below tick_deadline) to wait for neighbours' gradients and messages each tick
     module_topics: true   # publish mNNN/state per module
 gp_node:
   ros__parameters:

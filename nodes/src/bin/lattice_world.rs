@@ -471,15 +471,15 @@ async fn run_node(shell: NodeShell) -> Result<()> {
             let views = views.to_vec();
             let (publisher, bodies, bodies_pub) = (&views_pub, bodies.clone(), &bodies_pub);
             async move {
-                bodies_pub
-                    .async_publish(bodies)
-                    .await
-                    .map_err(|e| anyhow::anyhow!("publishing bodies: {e:?}"))?;
+                // A full writer (a reader that stopped acknowledging) must not
+                // stop the world: the sample is skipped, the re-send retries.
+                if let Err(e) = bodies_pub.async_publish(bodies).await {
+                    log::warn!("publishing bodies: {e:?}");
+                }
                 for v in views {
-                    publisher
-                        .async_publish(v)
-                        .await
-                        .map_err(|e| anyhow::anyhow!("publishing a view: {e:?}"))?;
+                    if let Err(e) = publisher.async_publish(v).await {
+                        log::warn!("publishing a view: {e:?}");
+                    }
                 }
                 Ok::<(), anyhow::Error>(())
             }
@@ -573,19 +573,16 @@ async fn run_node(shell: NodeShell) -> Result<()> {
         if s.publish_state {
             let markers =
                 telecube_nodes::markers::world_markers(&Snapshot::of(&stage.trial.world), &s.frame_id);
-            markers_pub
-                .async_publish(markers)
-                .await
-                .map_err(|e| anyhow::anyhow!("publishing markers: {e:?}"))?;
-            state_pub
-                .async_publish(stage.state_message())
-                .await
-                .map_err(|e| anyhow::anyhow!("publishing the state: {e:?}"))?;
+            if let Err(e) = markers_pub.async_publish(markers).await {
+                log::warn!("publishing markers: {e:?}");
+            }
+            if let Err(e) = state_pub.async_publish(stage.state_message()).await {
+                log::warn!("publishing the state: {e:?}");
+            }
         }
-        cost_pub
-            .async_publish(Float64 { data: stage.cost() })
-            .await
-            .map_err(|e| anyhow::anyhow!("publishing the cost: {e:?}"))?;
+        if let Err(e) = cost_pub.async_publish(Float64 { data: stage.cost() }).await {
+            log::warn!("publishing the cost: {e:?}");
+        }
         if let Some((left, tx)) = stepping.take() {
             if left > 1 {
                 stepping = Some((left - 1, tx));

@@ -77,8 +77,12 @@ type TickLevels = Vec<Option<[f64; 2]>>;
 /// The messages to one module in one tick, by (sender, seq).
 type Mailbox = BTreeMap<(u32, u32), Envelope>;
 
-/// Module ids beyond any world's (2^26 cells at most, so far fewer modules).
+/// Module ids beyond any world's (2^26 cells at most, so far fewer modules),
+/// for levels that arrive before the first bodies tell the real number.
 const MAX_MODULES: usize = 1 << 22;
+
+/// Messages kept for one module in one tick.
+const MAILBOX_MAX: usize = 4096;
 
 /// Ticks of this process an entry of the board is kept for.
 const BOARD_TICKS: u64 = 4;
@@ -86,21 +90,43 @@ const BOARD_TICKS: u64 = 4;
 /// What arrived from other modules, each entry stamped with the process's tick
 /// count when it arrived, so the board stays small whatever arrives (stray
 /// samples, a world restarted with other episode numbers).
-#[derive(Default)]
 struct Board {
     /// Levels of one tick, indexed by module id: one hash per tick, not per module.
     levels: HashMap<(u32, u64), (TickLevels, u64)>,
     /// Messages to a module, by (sender, seq) so re-sends count once.
     mail: HashMap<Key, (Mailbox, u64)>,
-    /// Views of new ticks seen by this process.
+    /// Bodies of new ticks seen by this process.
     clock: u64,
+    /// The newest bodies' (episode, tick), and one past their largest module id.
+    current: Option<(u32, u64)>,
+    module_limit: usize,
 }
 
 impl Board {
+    fn new() -> Board {
+        Board {
+            levels: HashMap::new(),
+            mail: HashMap::new(),
+            clock: 0,
+            current: None,
+            module_limit: MAX_MODULES,
+        }
+    }
+
+    /// Whether a sample of (episode, tick) can still matter: within two ticks
+    /// of the newest bodies, or the start of a new episode. Anything else is
+    /// stale or stray, and would only take memory.
+    fn accepts(&self, episode: u32, tick: u64) -> bool {
+        match self.current {
+            Some((e, t)) if e == episode => tick.saturating_add(2) >= t && tick <= t.saturating_add(2),
+            _ => tick <= 2,
+        }
+    }
+
     fn insert_level(&mut self, g: &Gradient) {
         let id = g.module_id as usize;
-        if id >= MAX_MODULES {
-            return; // No world has that many modules: a stray sample.
+        if id >= self.module_limit || !self.accepts(g.episode, g.tick) {
+            return;
         }
         let clock = self.clock;
         let (tick, _) = self.levels.entry((g.episode, g.tick)).or_insert_with(|| (Vec::new(), clock));
@@ -111,11 +137,16 @@ impl Board {
     }
 
     fn insert_mail(&mut self, m: &NeighborMessage) {
+        if m.to_module as usize >= self.module_limit || !self.accepts(m.episode, m.tick) {
+            return;
+        }
         let e = envelope_from_message(m);
         let clock = self.clock;
         let entry =
             self.mail.entry((m.episode, m.tick, m.to_module)).or_insert_with(|| (Mailbox::new(), clock));
-        entry.0.insert((e.from, e.seq), e);
+        if entry.0.len() < MAILBOX_MAX {
+            entry.0.insert((e.from, e.seq), e);
+        }
     }
 
     /// The levels of one tick (index: module id).
@@ -131,8 +162,10 @@ impl Board {
         self.mail.get(&key).map(|m| &m.0)
     }
 
-    /// A view of a new tick reached the process: forget what is old.
-    fn next_tick(&mut self) {
+    /// The bodies of a new tick reached the process: forget what is old.
+    fn next_tick(&mut self, episode: u32, tick: u64, module_limit: usize) {
+        self.current = Some((episode, tick));
+        self.module_limit = module_limit;
         self.clock += 1;
         let keep = self.clock.saturating_sub(BOARD_TICKS);
         self.levels.retain(|_, l| l.1 >= keep);
@@ -276,7 +309,8 @@ async fn module_task(
             mind.forget_emissions();
         }
         let neighbours: Vec<u32> = mind.gradient_neighbours(&view).collect();
-        let awaited: Vec<u32> = neighbours.iter().copied().filter(|n| !frame.silent.contains(n)).collect();
+        let awaited: Vec<u32> =
+            neighbours.iter().copied().filter(|n| frame.silent.binary_search(n).is_err()).collect();
         let previous_tick = tick.checked_sub(1).filter(|_| !fresh);
 
         // Phase 1: this tick's level from the neighbours' levels of the last tick.
@@ -306,7 +340,12 @@ async fn module_task(
         if let Some(t) = previous_tick {
             let expected = expected as usize;
             complete &= shared
-                .wait_until(until, |b| b.mail((episode, t, id)).map_or(0, |m| m.len()) >= expected)
+                .wait_until(until, |b| {
+                    // Only senders the world accepted are counted in `expected`.
+                    let on_time = |from: &u32| frame.silent.binary_search(from).is_err();
+                    b.mail((episode, t, id)).map_or(0, |m| m.keys().filter(|(from, _)| on_time(from)).count())
+                        >= expected
+                })
                 .await;
         }
         if complete == waits_timed_out {
@@ -319,7 +358,7 @@ async fn module_task(
             let b = shared.board();
             view.gradients = std::iter::once(id)
                 .chain(neighbours.iter().copied())
-                .map(|n| (n, b.level(episode, tick, n).unwrap_or([0.0; 2])))
+                .map(|n| (n, if n == id { level } else { b.level(episode, tick, n).unwrap_or([0.0; 2]) }))
                 .collect();
             previous_tick
                 .and_then(|t| b.mail((episode, t, id)))
@@ -412,7 +451,7 @@ fn settings(p: &Params) -> Result<Settings> {
         program_text,
         program_file,
         follow_winners: p.flag("follow_winners", false)?,
-        wait: Duration::from_secs_f64(p.number("wait_timeout", 2.0, 0.0..=3600.0)?),
+        wait: Duration::from_secs_f64(p.number("wait_timeout", 0.5, 0.0..=3600.0)?),
         module_topics: p.flag("module_topics", true)?,
         queue_depth: p.count("queue_depth", 4096usize)?,
     })
@@ -482,7 +521,7 @@ async fn run_node(shell: NodeShell) -> Result<()> {
     let gradients_topic = topic(&node, "swarm/gradients", "Gradient", data_qos(depth))?;
     let messages_topic = topic(&node, "swarm/messages", "NeighborMessage", data_qos(depth))?;
     let shared = Arc::new(Shared {
-        board: Mutex::new(Board::default()),
+        board: Mutex::new(Board::new()),
         arrived: Notify::new(),
         gradients: node.create_publisher(&gradients_topic, None)?,
         messages: node.create_publisher(&messages_topic, None)?,
@@ -563,12 +602,12 @@ async fn run_node(shell: NodeShell) -> Result<()> {
         // The bodies of the last few ticks, and views that came before theirs.
         let mut frames: VecDeque<Arc<Frame>> = VecDeque::new();
         let mut pending: Vec<ModuleView> = Vec::new();
+        let board = &board;
         let mut deliver = |view: ModuleView, frame: &Arc<Frame>| {
             let Some(route) = routes.get(&view.module_id) else { return };
             if (view.episode, view.tick) != key {
                 key = (view.episode, view.tick);
                 program = program_rx.borrow().clone();
-                board.board().next_tick();
             }
             match view_from_message(&view, &frame.bodies, &frame.physics) {
                 Ok(local) => {
@@ -585,10 +624,22 @@ async fn run_node(shell: NodeShell) -> Result<()> {
                 b = bodies_sub.async_take() => {
                     let Ok((b, _)) = b else { continue };
                     let frame = match bodies_from_message(&b) {
-                        Ok((bodies, physics)) => Arc::new(Frame { episode: b.episode, seed: b.seed, bodies, physics, silent: b.silent }),
+                        Ok((bodies, physics)) => {
+                            let mut silent = b.silent;
+                            silent.sort_unstable();
+                            Arc::new(Frame { episode: b.episode, seed: b.seed, bodies, physics, silent })
+                        }
                         Err(e) => { log::warn!("{e}"); continue }
                     };
-                    frames.retain(|f| (f.episode, f.bodies.tick) != (frame.episode, frame.bodies.tick));
+                    let frame_key = (frame.episode, frame.bodies.tick);
+                    if !frames.iter().any(|f| (f.episode, f.bodies.tick) == frame_key) {
+                        let modules = frame.bodies.cells.iter().filter_map(|(_, o)| match o {
+                            telecube_world::Occupant::Module(m) => Some(*m as usize + 1),
+                            _ => None,
+                        });
+                        board.board().next_tick(frame.episode, frame.bodies.tick, modules.max().unwrap_or(1));
+                    }
+                    frames.retain(|f| (f.episode, f.bodies.tick) != frame_key);
                     frames.push_back(frame.clone());
                     if frames.len() > 3 {
                         frames.pop_front();
@@ -603,13 +654,16 @@ async fn run_node(shell: NodeShell) -> Result<()> {
                     let Ok((v, _)) = v else { continue };
                     match frames.iter().rev().find(|f| (f.episode, f.bodies.tick) == (v.episode, v.tick)) {
                         Some(frame) => { let frame = frame.clone(); deliver(v, &frame) }
-                        None => {
-                            // Its bodies are on the way (another topic): hold it, within reason.
-                            if pending.len() > 4 * max_pending {
-                                pending.drain(..pending.len() / 2);
+                        None if routes.contains_key(&v.module_id) => {
+                            // Its bodies are on the way (another topic): hold it,
+                            // within reason (the newest tick's views come first).
+                            if pending.len() >= 4 * max_pending {
+                                let newest = (v.episode, v.tick);
+                                pending.retain(|p| (p.episode, p.tick) == newest);
                             }
                             pending.push(v);
                         }
+                        None => {}
                     }
                 }
             }
