@@ -8,21 +8,11 @@ params/nodes/sort.yaml.
     ros2 launch telecube_nodes sort.launch.py      # after nodes/install-ament.sh
 """
 import os
+import sys
 
-from ament_index_python.packages import get_package_share_directory
-from launch import LaunchDescription
-from launch_ros.actions import Node
-
-PACKAGE = "telecube_nodes"
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from telecube_demo import demo  # noqa: E402  (the launch files' shared part, beside them)
 
 
 def generate_launch_description():
-    params = os.path.join(get_package_share_directory(PACKAGE), "params", "nodes", "sort.yaml")
-    return LaunchDescription([
-        Node(package=PACKAGE, executable="lattice_world", name="lattice_world", namespace="telecube",
-             parameters=[params], output="screen"),
-        Node(package=PACKAGE, executable="module_swarm", name="swarm", namespace="telecube",
-             parameters=[params], output="screen"),
-        Node(package=PACKAGE, executable="gp_node", name="gp_node", namespace="telecube",
-             parameters=[params], output="screen"),
-    ])
+    return demo("sort")

@@ -37,7 +37,7 @@ for exe in lattice_world module_swarm gp_node; do
 done
 : >"$prefix/share/ament_index/resource_index/packages/$package"
 install -m 644 nodes/package.xml "$prefix/share/$package/package.xml"
-install -m 644 launch_py/*.launch.py "$prefix/share/$package/launch/"
+install -m 644 launch_py/*.launch.py launch_py/telecube_demo.py "$prefix/share/$package/launch/"
 rm -rf "$prefix/share/$package/params"
 cp -r params "$prefix/share/$package/params"
 cat >"$prefix/share/$package/local_setup.sh" <<EOT

@@ -154,6 +154,22 @@ fn lockstep_sort_membrane() {
     );
 }
 
+/// Runs a peer script of tests/interop/ on `domain` with `args` and the path of
+/// the JSON file it writes; returns what it wrote.
+fn rclpy_peer(python: &str, domain: u16, script: &str, args: &[&str]) -> serde_json::Value {
+    let out = scratch("rclpy_peers").join(script.replace(".py", ".json"));
+    let status = std::process::Command::new(python)
+        .current_dir(root())
+        .env("ROS_DOMAIN_ID", domain.to_string())
+        .arg(format!("tests/interop/{script}"))
+        .args(args)
+        .arg(&out)
+        .status()
+        .unwrap();
+    assert!(status.success(), "{script} failed");
+    serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap()
+}
+
 #[test]
 fn rclpy_watches_a_module_and_swaps_the_program_by_parameter() {
     let Some(python) = rclpy() else { return };
@@ -161,17 +177,7 @@ fn rclpy_watches_a_module_and_swaps_the_program_by_parameter() {
     let _world =
         Proc::node(WORLD, domain, &["-p", "episodes:=0", "-p", "tick_rate:=30.0", "-p", "ticks:=100000"]);
     let swarm = Proc::node(SWARM, domain, &["-p", "program:=0.0"]);
-    let out = scratch("hot_swap").join("operator.json");
-    let status = std::process::Command::new(&python)
-        .current_dir(root())
-        .env("ROS_DOMAIN_ID", domain.to_string())
-        .arg("tests/interop/rclpy_swarm_operator.py")
-        .args(["/telecube", "7"])
-        .arg(&out)
-        .status()
-        .unwrap();
-    assert!(status.success());
-    let got: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    let got = rclpy_peer(&python, domain, "rclpy_swarm_operator.py", &["/telecube", "7"]);
     // Watching one module's own topic.
     let before = got["before"].as_array().unwrap();
     assert!(before.len() >= 5, "module 7's state topic was silent: {got}");
@@ -244,17 +250,7 @@ fn rclpy_reads_cost_state_and_markers_and_drives_the_world_services() {
     let world =
         Proc::node(WORLD, domain, &["-p", "episodes:=0", "-p", "tick_rate:=20.0", "-p", "ticks:=100000"]);
     let _swarm = Proc::node(SWARM, domain, &["-p", "program_file:=params/programs/tunnel-nocomm.sexp"]);
-    let out = scratch("world_services").join("operator.json");
-    let status = std::process::Command::new(&python)
-        .current_dir(root())
-        .env("ROS_DOMAIN_ID", domain.to_string())
-        .arg("tests/interop/rclpy_world_operator.py")
-        .arg("/telecube")
-        .arg(&out)
-        .status()
-        .unwrap();
-    assert!(status.success());
-    let got: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    let got = rclpy_peer(&python, domain, "rclpy_world_operator.py", &["/telecube"]);
     assert!(!got["costs"].as_array().unwrap().is_empty(), "no cost arrived: {got}");
     // RViz2's view: modules (9 cubes, one colour each), arms, the object, walls, bounds.
     let markers = got["markers"].as_array().unwrap_or_else(|| panic!("no markers: {got}"));

@@ -126,3 +126,43 @@ fn reference_controllers_beat_doing_nothing() {
         assert!(ours < 0.8 * idle, "{program}: {ours} vs doing nothing {idle}");
     }
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(64))]
+
+    /// A module's view, cut from the world's bodies by rows, holds exactly the
+    /// bodies of the cube around it, whatever the world: walls, modules,
+    /// objects free and embedded, anywhere (edges and corners included).
+    #[test]
+    fn a_view_is_exactly_the_cube_around_its_module(
+        size in prop::array::uniform3(1i32..12),
+        fill in prop::collection::vec((0i32..12, 0i32..12, 0i32..12, 0u8..4), 1..80),
+        gradient_range in 1i32..6,
+    ) {
+        let physics = telecube_world::Physics { gradient_range, ..Default::default() };
+        let mut w = World::new(size, physics).unwrap();
+        for (x, y, z, kind) in fill {
+            let c = [x % size[0], y % size[1], z % size[2]];
+            // Refusals (an occupied cell) are fine: the world stays valid.
+            let _ = match kind {
+                0 => w.add_wall(c).map(|_| 0),
+                1 => w.add_object(c, 0.25, false),
+                2 => w.add_object([c[0], -1, c[2]], 0.75, true),
+                _ => w.add_module(c, 1),
+            };
+        }
+        let bodies = w.bodies();
+        let r = telecube_world::LocalView::radius(&w.physics);
+        for (id, m) in w.modules.iter().enumerate() {
+            let view = w.local_view(id as u32).unwrap();
+            let near = |c: [i32; 3]| (0..3).all(|i| (c[i] - m.cell[i]).abs() <= r);
+            let cube: Vec<_> = bodies.cells.iter().filter(|(c, _)| near(*c)).copied().collect();
+            prop_assert_eq!(&view.bodies, &cube);
+            let embedded: Vec<_> = bodies.embedded.iter().filter(|(c, _)| near(*c)).copied().collect();
+            prop_assert_eq!(&view.embedded, &embedded);
+            for (c, o) in &cube {
+                prop_assert_eq!(telecube_world::Surroundings::occupant(&view, *c), *o);
+            }
+        }
+    }
+}

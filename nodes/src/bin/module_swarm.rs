@@ -731,6 +731,53 @@ fn main() -> ExitCode {
 mod tests {
     use super::*;
 
+    fn level(episode: u32, tick: u64, module_id: u32) -> Gradient {
+        Gradient { episode, tick, module_id, positive: 0.5, ..Gradient::default() }
+    }
+
+    fn mail(tick: u64, from_module: u32, seq: u32) -> NeighborMessage {
+        NeighborMessage { episode: 1, tick, from_module, to_module: 0, seq, ..NeighborMessage::default() }
+    }
+
+    #[test]
+    fn the_board_keeps_what_is_near_the_current_tick_and_forgets_the_rest() {
+        let mut b = Board::new();
+        b.insert_level(&level(7, 0, 3));
+        b.insert_level(&level(7, 50, 3)); // before any bodies: only an episode's start counts
+        assert_eq!(b.level(7, 0, 3), Some([0.5, 0.0]));
+        assert_eq!(b.level(7, 50, 3), None);
+        b.next_tick(7, 10, 9);
+        for (tick, kept) in [(7, false), (8, true), (12, true), (13, false)] {
+            b.insert_level(&level(7, tick, 1));
+            assert_eq!(b.level(7, tick, 1).is_some(), kept, "tick {tick}");
+        }
+        b.insert_level(&level(7, 10, 9)); // no module 9 in a world of 9
+        assert_eq!(b.level(7, 10, 9), None);
+        b.insert_level(&level(8, 1, 2)); // a new episode starting elsewhere first
+        assert!(b.level(8, 1, 2).is_some());
+        // Kept for BOARD_TICKS more ticks, then gone.
+        for t in 11..11 + BOARD_TICKS {
+            b.next_tick(7, t, 9);
+        }
+        assert!(b.level(7, 12, 1).is_some());
+        b.next_tick(7, 11 + BOARD_TICKS, 9);
+        assert!(b.levels.is_empty() && b.level(8, 1, 2).is_none());
+    }
+
+    #[test]
+    fn mailboxes_count_resends_once_and_are_capped() {
+        let mut b = Board::new();
+        b.next_tick(1, 5, 10);
+        b.insert_mail(&mail(4, 2, 0));
+        b.insert_mail(&mail(4, 2, 0)); // the same message re-sent
+        b.insert_mail(&mail(4, 3, 0));
+        assert_eq!(b.mail((1, 4, 0)).unwrap().len(), 2);
+        for seq in 0..(MAILBOX_MAX as u32 + 10) {
+            b.insert_mail(&mail(5, 1, seq));
+        }
+        assert_eq!(b.mail((1, 5, 0)).unwrap().len(), MAILBOX_MAX);
+    }
+
     #[test]
     fn module_lists_read_ranges_and_refuse_nonsense() {
         assert_eq!(module_list("0-2, 5,4").unwrap(), vec![0, 1, 2, 4, 5]);
