@@ -528,6 +528,9 @@ async fn run_node(shell: NodeShell) -> Result<()> {
                 }
             }
         }
+        if stopping.load(Ordering::Relaxed) {
+            break; // Shutting down mid-tick: the tick is not applied.
+        }
         if stage.first && got > 0 {
             stage.first = false;
         }
