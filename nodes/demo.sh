@@ -59,6 +59,8 @@ echo "== the same winner in the in-process simulation"
   --program "$out/winner.sexp" --seed "$seed" --trials $episodes --trace "$out/simulated.jsonl"
 if cmp -s "$out/trace.jsonl" "$out/simulated.jsonl"; then
   echo "== lockstep: the DDS run and the simulation agree tick for tick ($(wc -l <"$out/trace.jsonl") states)"
+  "$bin/telecube" render "$out/trace.jsonl" --trial 1 --out "$out/dds-trial1.gif" >/dev/null
+  echo "== the DDS run's trial 1, animated: $out/dds-trial1.gif"
 else
   echo "demo: the DDS trace differs from the simulation (compare $out/trace.jsonl and $out/simulated.jsonl)" >&2
   exit 1
