@@ -9,29 +9,31 @@
 #   PREFIX/share/telecube_nodes/local_setup.sh   (adds PREFIX to AMENT_PREFIX_PATH)
 #
 # usage: nodes/install-ament.sh PREFIX [--no-build] [--bin-dir DIR]
-# Into a colcon workspace's install/ directory, next to telecube_msgs built there:
-#   colcon build --packages-select telecube_msgs && nodes/install-ament.sh install
+# Into a colcon workspace, next to telecube_msgs built there (from the workspace):
+#   colcon build --packages-select telecube_msgs && path/to/telecube/nodes/install-ament.sh install/telecube_nodes
 set -euo pipefail
-cd "$(dirname "$0")/.."
 [ $# -ge 1 ] || { echo "usage: nodes/install-ament.sh PREFIX [--no-build] [--bin-dir DIR]" >&2; exit 2; }
-prefix=$1; shift
+# Paths given are relative to where the script is called from.
+mkdir -p "$1"
+prefix=$(cd "$1" && pwd); shift
+repo=$(cd "$(dirname "$0")/.." && pwd)
 build=1
-bin_dir=target/release
+bin_dir=$repo/target/release
 while [ $# -gt 0 ]; do
   case $1 in
     --no-build) build=0 ;;
-    --bin-dir) bin_dir=$2; shift ;;
+    --bin-dir) bin_dir=$(cd "$2" && pwd); shift ;;
     *) echo "install-ament.sh: unknown option $1" >&2; exit 2 ;;
   esac
   shift
 done
+cd "$repo"
 if [ $build = 1 ]; then
   cargo build --release --locked -p telecube-nodes
 fi
 package=telecube_nodes
 mkdir -p "$prefix/lib/$package" "$prefix/share/ament_index/resource_index/packages" \
   "$prefix/share/$package/launch"
-prefix=$(cd "$prefix" && pwd)
 for exe in lattice_world module_swarm gp_node; do
   install -m 755 "$bin_dir/$exe" "$prefix/lib/$package/$exe"
 done

@@ -3,7 +3,8 @@
 //!
 //! - [`markers`]: the world as RViz2 markers.
 //! - [`ros_args`]: `--ros-args` (remaps, `-p`, `--params-file`, `--log-level`).
-//! - [`Params`]: typed reads of the parameters those gave, with clear errors.
+//! - [`Params`]: typed reads of the parameters those gave, with clear errors;
+//!   [`StartupParams`]: the ones read once, shown by `ros2 param`, changes refused.
 //! - [`NodeShell`]: namespace, node name, topic names after remapping, the DDS
 //!   domain from `ROS_DOMAIN_ID`.
 //! - QoS profiles matching rclpy's defaults ([`data_qos`]) and for late joiners
@@ -16,7 +17,7 @@ pub mod ros_args;
 use anyhow::{Context as _, Result};
 use ros2_client::{
     qos::{Durability, History, WhenFull},
-    Context, ContextOptions, Name, NodeName, QosProfile,
+    Context, ContextOptions, Name, NodeName, NodeOptions, ParameterValue, QosProfile,
 };
 use ros_args::{RosArgs, Value};
 use std::collections::BTreeMap;
@@ -105,6 +106,34 @@ impl Params<'_> {
         match self.0.get(name) {
             None => Ok(default),
             Some(v) => v.as_bool().with_context(|| format!("parameter {name} must be true or false")),
+        }
+    }
+}
+
+/// Parameters a node reads once, at start-up: declared, so `ros2 param list`
+/// and `get` show them, and any change refused with a reason, since it would
+/// not act (the validator runs before a value is stored).
+#[derive(Clone, Default)]
+pub struct StartupParams(Vec<(String, ParameterValue)>);
+
+impl StartupParams {
+    pub fn with(mut self, name: &str, value: ParameterValue) -> StartupParams {
+        self.0.push((name.to_string(), value));
+        self
+    }
+
+    pub fn declare(&self, mut options: NodeOptions) -> NodeOptions {
+        for (name, value) in &self.0 {
+            options = options.declare_parameter(name, value.clone());
+        }
+        options
+    }
+
+    /// Ok for parameters that are not start-up ones and for unchanged values.
+    pub fn check(&self, name: &str, value: &ParameterValue, hint: &str) -> Result<(), String> {
+        match self.0.iter().find(|(n, _)| n == name) {
+            Some((_, v)) if v != value => Err(format!("{name} is read at start-up only; {hint}")),
+            _ => Ok(()),
         }
     }
 }
@@ -219,6 +248,10 @@ where
         }
     };
     let mut args = args;
+    if let Err(e) = init_logging(args.log_level.as_deref()) {
+        eprintln!("{default_name}: {e}");
+        return ExitCode::from(2);
+    }
     if let Err(e) = shorthand_params(&rest[1.min(rest.len())..], &mut args.params) {
         eprintln!("{default_name}: {e}; settings are ROS parameters (--ros-args -p name:=value)");
         return ExitCode::from(2);
@@ -239,8 +272,30 @@ where
     }
 }
 
+/// Logs to stderr at `--log-level` (default info) for the node's own code,
+/// warnings and errors only from the DDS stack; `RUST_LOG` refines both.
+fn init_logging(level: Option<&str>) -> Result<(), String> {
+    let level = match level.unwrap_or("info").to_ascii_lowercase().as_str() {
+        "debug" => log::LevelFilter::Debug,
+        "info" => log::LevelFilter::Info,
+        "warn" => log::LevelFilter::Warn,
+        "error" | "fatal" => log::LevelFilter::Error,
+        "unset" | "trace" => log::LevelFilter::Trace,
+        other => return Err(format!("--log-level {other}: expected debug, info, warn, error or fatal")),
+    };
+    let mut builder = env_logger::Builder::new();
+    builder.filter_level(log::LevelFilter::Warn).format_timestamp_millis();
+    for own in ["lattice_world", "module_swarm", "gp_node", "telecube_nodes"] {
+        builder.filter_module(own, level);
+    }
+    builder.parse_default_env();
+    // A second initialisation (tests calling run_main twice) keeps the first.
+    let _ = builder.try_init();
+    Ok(())
+}
+
 /// `--name value` or `--name=value` outside `--ros-args`: the same as
-/// `-p name:=value` (`module_swarm --modules 0-4`); `-p` and params files win.
+/// `-p name:=value` (`module_swarm --modules 0-4`), so it wins over params files.
 fn shorthand_params(rest: &[String], params: &mut BTreeMap<String, Value>) -> Result<(), String> {
     let mut it = rest.iter();
     while let Some(a) = it.next() {
@@ -251,7 +306,7 @@ fn shorthand_params(rest: &[String], params: &mut BTreeMap<String, Value>) -> Re
             Some((n, v)) => (n.to_string(), v.to_string()),
             None => (flag.to_string(), it.next().ok_or_else(|| format!("--{flag} needs a value"))?.clone()),
         };
-        params.entry(name.replace('-', "_")).or_insert_with(|| Value::parse(&value));
+        params.insert(name.replace('-', "_"), Value::parse(&value));
     }
     Ok(())
 }
@@ -292,7 +347,7 @@ mod tests {
             ["--modules", "0-4", "--seed=9", "--wait-timeout=0.5"].map(String::from).into();
         shorthand_params(&rest, &mut params).unwrap();
         assert_eq!(params["modules"], Value::String("0-4".into()));
-        assert_eq!(params["seed"], Value::Integer(1), "-p wins");
+        assert_eq!(params["seed"], Value::Integer(9), "as -p does, over params files");
         assert_eq!(params["wait_timeout"], Value::Double(0.5));
         assert!(shorthand_params(&["stray".to_string()], &mut params).is_err());
         assert!(shorthand_params(&["--modules".to_string()], &mut params).is_err());

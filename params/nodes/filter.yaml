@@ -15,9 +15,10 @@ lattice_world:
     wait_for_swarm: 30.0  # s the first tick waits for every module
     resend_after: 0.25    # s before views are sent again while answers are missing
     start_paused: false   # true: wait for ~/resume or ~/step
-    publish_state: true   # WorldState on world/state every tick
+    publish_state: true   # world/state and world/markers every tick (world/cost always)
     trace: ""             # a path: write every tick as telecube run --trace does
     frame_id: map         # frame of the RViz markers on world/markers
+    queue_depth: 4096     # keep-last depth of the per-tick topics (a whole tick's samples)
 swarm:
   ros__parameters:
     task: params/tasks/filter.yaml   # only to count the modules when 'modules' is empty
@@ -28,6 +29,7 @@ swarm:
     follow_winners: true  # deploy each new winner from gp/winner
     wait_timeout: 0.5     # s (below tick_deadline) to wait for neighbours' gradients and messages each tick
     module_topics: true   # publish mNNN/state per module
+    queue_depth: 4096     # keep-last depth of the per-tick topics
 gp_node:
   ros__parameters:
     task: params/tasks/filter.yaml

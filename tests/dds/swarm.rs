@@ -190,6 +190,9 @@ fn rclpy_watches_a_module_and_swaps_the_program_by_parameter() {
     // A good one is accepted, reported by get_parameters, and runs.
     assert_eq!(got["accepted"]["successful"], true, "{got}");
     assert_eq!(got["program"], "(Move 0.8)");
+    // A parameter read at start-up only is refused, with the reason.
+    assert_eq!(got["startup_only"]["successful"], false, "{got}");
+    assert!(got["startup_only"]["reason"].as_str().unwrap().contains("read at start-up"), "{got}");
     let after = got["after"].as_array().unwrap();
     assert!(!after.is_empty(), "module 7's state topic went silent: {got}");
     let (first, last) = (&before[before.len() - 1]["cell"], &after[after.len() - 1]["cell"]);

@@ -27,7 +27,7 @@ def main():
     states = []
     node.create_subscription(ModuleState, f"{ns}/m{module:03d}/state",
                              lambda m: states.append({"tick": m.tick, "id": m.id, "cell": [int(c) for c in m.cell]}), 10)
-    got = {"before": [], "after": [], "refused": None, "accepted": None, "program": None}
+    got = {"before": [], "after": [], "refused": None, "accepted": None, "program": None, "startup_only": None}
 
     def spin_for(seconds):
         end = time.monotonic() + seconds
@@ -41,12 +41,14 @@ def main():
             rclpy.spin_once(node, timeout_sec=0.05)
         return future.result()
 
-    def set_program(text):
+    def set_parameter(name, value):
         req = SetParameters.Request()
-        req.parameters = [Parameter(name="program", value=ParameterValue(
-            type=ParameterType.PARAMETER_STRING, string_value=text))]
+        req.parameters = [Parameter(name=name, value=value)]
         res = call(setter, req)
         return None if res is None else {"successful": res.results[0].successful, "reason": res.results[0].reason}
+
+    def set_program(text):
+        return set_parameter("program", ParameterValue(type=ParameterType.PARAMETER_STRING, string_value=text))
 
     setter = node.create_client(SetParameters, f"{ns}/swarm/set_parameters")
     getter = node.create_client(GetParameters, f"{ns}/swarm/get_parameters")
@@ -56,6 +58,8 @@ def main():
     got["before"] = states[-5:]
     got["refused"] = set_program("(Move 0.8")
     got["accepted"] = set_program("(Move 0.8)")
+    got["startup_only"] = set_parameter(
+        "wait_timeout", ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=9.0))
     res = call(getter, GetParameters.Request(names=["program"]))
     got["program"] = None if res is None else res.values[0].string_value
     states.clear()

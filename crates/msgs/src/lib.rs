@@ -1,7 +1,7 @@
 //! Rust twins of the `telecube_msgs` ROS 2 interfaces (`msgs/telecube_msgs/`).
 //!
 //! CDR is positional, so each struct lists its fields in the `.msg` file's order
-//! with the same types. Every struct also describes itself ([`RosMessage::FIELDS`],
+//! with the same types. Every struct also describes itself ([`RosMessage::fields`],
 //! derived from the Rust field types through [`RosType`]); a test compares that
 //! description with the `.msg` text, and the interop tests check our CDR bytes
 //! against rosbags and against real ROS 2 Jazzy rclpy (`tests/interop/`).
@@ -88,7 +88,7 @@ macro_rules! message {
 }
 
 message!(
-    /// One module at the end of a tick.
+    /// One module (see the .msg: in WorldState after arbitration, on mNNN/state as decided).
     ModuleState {
         tick: u64,
         id: u32,

@@ -1,4 +1,6 @@
-# One module at the end of a tick (published per module, and inside WorldState).
+# One module. Inside WorldState: at the end of tick `tick - 1`, after the world's
+# arbitration. On mNNN/state: as the module decided tick `tick` (its cell at the
+# start of the tick; arms, latches and registers after its decision).
 uint64 tick
 uint32 id
 # Lattice cell (x, y, z); Z is up.

@@ -1,7 +1,7 @@
 # Every body of the world at the start of a tick, once for all modules (shared
 # topic /telecube/world/bodies): each swarm process cuts its modules' views from
 # it (a module sees the bodies within its view radius).
-# Increments on every reset of the world: a module starts afresh when it changes.
+# Changes with every episode (a reset, or the next trial): a module starts afresh.
 uint32 episode
 # The trial's seed: each module derives its random stream from it and its id.
 uint64 seed

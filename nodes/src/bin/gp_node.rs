@@ -25,7 +25,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use telecube_evolve::{GpConfig, Run};
 use telecube_msgs::{GpStats, Winner};
-use telecube_nodes::{data_qos, latched_qos, run_main, shutdown_signal, NodeShell, Params};
+use telecube_nodes::{data_qos, latched_qos, run_main, shutdown_signal, NodeShell, Params, StartupParams};
 use telecube_program::PrimitiveSet;
 use telecube_world::TaskSpec;
 use tokio::sync::mpsc;
@@ -40,6 +40,9 @@ enum Event {
 }
 
 struct Settings {
+    task_file: String,
+    set_file: String,
+    gp_file: String,
     task: TaskSpec,
     set: PrimitiveSet,
     gp: GpConfig,
@@ -73,7 +76,7 @@ fn settings(p: &Params) -> Result<Settings> {
     let seed = p.count("seed", 1u64)?;
     let linger = p.flag("linger", true)?;
     let wait_for_subscribers = p.number("wait_for_subscribers", 0.0, 0.0..=3600.0)?;
-    Ok(Settings { task, set, gp, seed, linger, wait_for_subscribers })
+    Ok(Settings { task_file, set_file, gp_file, task, set, gp, seed, linger, wait_for_subscribers })
 }
 
 fn stats_message(s: &telecube_evolve::GenerationStats) -> GpStats {
@@ -133,15 +136,19 @@ async fn run_node(shell: NodeShell) -> Result<()> {
     let s = Arc::new(settings(&shell.params())?);
     let name = shell.name.clone();
     let context = shell.context()?;
-    let options = NodeOptions::new()
-        .enable_rosout(true)
-        .declare_parameter("task", ParameterValue::String(s.task.name.clone()))
-        .declare_parameter("primitives", ParameterValue::String(s.set.name.clone()))
-        .declare_parameter("seed", ParameterValue::Integer(s.seed as i64))
-        .declare_parameter("generations", ParameterValue::Integer(s.gp.generations as i64))
-        .declare_parameter("population", ParameterValue::Integer(s.gp.population as i64))
-        .declare_parameter("linger", ParameterValue::Boolean(s.linger))
-        .declare_parameter("wait_for_subscribers", ParameterValue::Double(s.wait_for_subscribers));
+    let startup = StartupParams::default()
+        .with("task", ParameterValue::String(s.task_file.clone()))
+        .with("primitives", ParameterValue::String(s.set_file.clone()))
+        .with("gp", ParameterValue::String(s.gp_file.clone()))
+        .with("seed", ParameterValue::Integer(s.seed as i64))
+        .with("generations", ParameterValue::Integer(s.gp.generations as i64))
+        .with("population", ParameterValue::Integer(s.gp.population as i64))
+        .with("linger", ParameterValue::Boolean(s.linger))
+        .with("wait_for_subscribers", ParameterValue::Double(s.wait_for_subscribers));
+    let checker = startup.clone();
+    let options = startup
+        .declare(NodeOptions::new().enable_rosout(true))
+        .parameter_validator(Box::new(move |name, value| checker.check(name, value, "restart the node")));
     let mut node = context.new_node(shell.node_name()?, options)?;
     tokio::spawn(node.spinner()?.spin());
 

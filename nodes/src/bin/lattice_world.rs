@@ -36,7 +36,7 @@ use telecube_msgs::{
     Float64, MarkerArray, ModuleDecision, ModuleState, ModuleView, ObjectState, ResetRequest, ResetResponse,
     StepRequest, StepResponse, TriggerRequest, TriggerResponse, WorldBodies, WorldState,
 };
-use telecube_nodes::{data_qos, run_main, shutdown_signal, NodeShell, Params};
+use telecube_nodes::{data_qos, run_main, shutdown_signal, NodeShell, Params, StartupParams};
 use telecube_world::seeds::trial_seed;
 use telecube_world::{Decision, Snapshot, TaskSpec, Trial};
 use tokio::sync::{mpsc, oneshot};
@@ -251,14 +251,31 @@ fn trace_line(out: &mut Option<std::fs::File>, stage: &Stage) -> Result<()> {
 async fn run_node(shell: NodeShell) -> Result<()> {
     let s = settings(&shell.params())?;
     let context = shell.context()?;
-    let options = NodeOptions::new()
-        .enable_rosout(true)
-        .declare_parameter("task", ParameterValue::String(s.task_file.clone()))
-        .declare_parameter("seed", ParameterValue::Integer(s.seed as i64))
-        .declare_parameter("episodes", ParameterValue::Integer(s.episodes as i64))
-        .declare_parameter("ticks", ParameterValue::Integer(s.ticks as i64))
-        .declare_parameter("tick_rate", ParameterValue::Double(s.tick_rate))
-        .declare_parameter("tick_deadline", ParameterValue::Double(s.deadline.as_secs_f64()));
+    let d = |v: Duration| ParameterValue::Double(v.as_secs_f64());
+    let startup = StartupParams::default()
+        .with("task", ParameterValue::String(s.task_file.clone()))
+        .with("seed", ParameterValue::Integer(s.seed as i64))
+        .with("episodes", ParameterValue::Integer(s.episodes as i64))
+        .with("ticks", ParameterValue::Integer(s.ticks as i64))
+        .with("tick_rate", ParameterValue::Double(s.tick_rate))
+        .with("tick_deadline", d(s.deadline))
+        .with("wait_for_swarm", d(s.wait_for_swarm))
+        .with("resend_after", d(s.resend_after))
+        .with("start_paused", ParameterValue::Boolean(s.paused))
+        .with("publish_state", ParameterValue::Boolean(s.publish_state))
+        .with("trace", ParameterValue::String(s.trace.clone().unwrap_or_default()))
+        .with("frame_id", ParameterValue::String(s.frame_id.clone()))
+        .with("queue_depth", ParameterValue::Integer(s.queue_depth as i64));
+    let checker = startup.clone();
+    let options = startup.declare(NodeOptions::new().enable_rosout(true)).parameter_validator(Box::new(
+        move |name, value| {
+            checker.check(
+                name,
+                value,
+                "restart the node (~/reset lays out another task or seed, ~/pause and ~/resume stop and go)",
+            )
+        },
+    ));
     let mut node = context.new_node(shell.node_name()?, options)?;
     tokio::spawn(node.spinner()?.spin());
 

@@ -11,7 +11,8 @@
 //! 2. wait for its neighbours' levels of this tick and for the messages sent to
 //!    it last tick (`<ns>/swarm/messages`; the view says how many);
 //! 3. run the program, publish the messages it sends and its decision
-//!    (`<ns>/swarm/decisions`), and its state on `<ns>/mNNN/state`.
+//!    (`<ns>/swarm/decisions`), and (with `module_topics`) its state on
+//!    `<ns>/mNNN/state`.
 //!
 //! Waits are bounded by `wait_timeout`; neighbours the world reports silent are
 //! not waited for, and a module that has just (re)started does not wait for the
@@ -39,7 +40,7 @@ use telecube_msgs::protocol::{
 use telecube_msgs::{
     Gradient, ModuleDecision, ModuleState, ModuleView, NeighborMessage, Winner, WorldBodies,
 };
-use telecube_nodes::{data_qos, latched_qos, run_main, shutdown_signal, NodeShell, Params};
+use telecube_nodes::{data_qos, latched_qos, run_main, shutdown_signal, NodeShell, Params, StartupParams};
 use telecube_program::{Interpreter, ParseLimits, PrimitiveSet, Program, DEFAULT_BUDGET};
 use telecube_world::{Bodies, Envelope, LocalView, ModuleMind, Physics, TaskSpec};
 use tokio::sync::{mpsc, watch, Notify};
@@ -469,12 +470,18 @@ async fn run_node(shell: NodeShell) -> Result<()> {
     let set = Arc::new(s.set.clone());
     let (swap_tx, mut swap_rx) = mpsc::unbounded_channel::<Swap>();
     let validator_set = set.clone();
-    let set_file = s.set_file.clone();
-    let options = NodeOptions::new()
-        .enable_rosout(true)
+    let modules_text = s.modules.iter().map(|m| m.to_string()).collect::<Vec<_>>().join(",");
+    let startup = StartupParams::default()
+        .with("primitives", ParameterValue::String(s.set_file.clone()))
+        .with("modules", ParameterValue::String(modules_text))
+        .with("wait_timeout", ParameterValue::Double(s.wait.as_secs_f64()))
+        .with("module_topics", ParameterValue::Boolean(s.module_topics))
+        .with("queue_depth", ParameterValue::Integer(s.queue_depth as i64));
+    let checker = startup.clone();
+    let options = startup
+        .declare(NodeOptions::new().enable_rosout(true))
         .declare_parameter("program", ParameterValue::String(s.program_text.clone()))
         .declare_parameter("program_file", ParameterValue::String(s.program_file.clone()))
-        .declare_parameter("primitives", ParameterValue::String(s.set_file.clone()))
         .declare_parameter("follow_winners", ParameterValue::Boolean(s.follow_winners))
         .parameter_validator(Box::new(move |name, value| match (name, value) {
             ("program", ParameterValue::String(text)) => parse_program(text, &validator_set).map(|_| ()),
@@ -486,9 +493,7 @@ async fn run_node(shell: NodeShell) -> Result<()> {
             ("program" | "program_file", _) => Err(format!("{name} must be a string")),
             ("follow_winners", ParameterValue::Boolean(_)) => Ok(()),
             ("follow_winners", _) => Err("follow_winners must be true or false".into()),
-            ("primitives", ParameterValue::String(f)) if *f == set_file => Ok(()),
-            ("primitives", _) => Err("primitives is read-only (restart the swarm to change it)".into()),
-            _ => Ok(()),
+            _ => checker.check(name, value, "restart the swarm to change it"),
         }))
         .parameter_set_action(Box::new(move |name, value| {
             let swap = match (name, value) {
