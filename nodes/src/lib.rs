@@ -272,8 +272,10 @@ where
     }
 }
 
-/// Logs to stderr at `--log-level` (default info) for the node's own code,
-/// warnings and errors only from the DDS stack; `RUST_LOG` refines both.
+/// Logs to stderr at `--log-level` (default info) for the node's own code and
+/// errors only from its libraries; rustdds is silent unless asked for
+/// (`RUST_LOG=rustdds=warn`): it warns of every failed send to a locator and
+/// reports errors at every ordinary shutdown. `RUST_LOG` refines all of it.
 fn init_logging(level: Option<&str>) -> Result<(), String> {
     let level = match level.unwrap_or("info").to_ascii_lowercase().as_str() {
         "debug" => log::LevelFilter::Debug,
@@ -284,7 +286,8 @@ fn init_logging(level: Option<&str>) -> Result<(), String> {
         other => return Err(format!("--log-level {other}: expected debug, info, warn, error or fatal")),
     };
     let mut builder = env_logger::Builder::new();
-    builder.filter_level(log::LevelFilter::Warn).format_timestamp_millis();
+    builder.filter_level(log::LevelFilter::Error).filter_module("rustdds", log::LevelFilter::Off);
+    builder.format_timestamp_millis();
     for own in ["lattice_world", "module_swarm", "gp_node", "telecube_nodes"] {
         builder.filter_module(own, level);
     }
