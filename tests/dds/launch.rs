@@ -89,7 +89,7 @@ fn telecube_msgs_builds_with_colcon_and_both_packages_are_found() {
     assert!(lines[0].starts_with(install.join("telecube_msgs").to_str().unwrap()), "{text}");
     assert_eq!(lines[1], install.join("telecube_msgs").to_str().unwrap());
     assert_eq!(lines[2], install.join("telecube_nodes").to_str().unwrap());
-    assert_eq!(lines[3], "episode tick module_id cell arms latches expected_messages", "{text}");
+    assert_eq!(lines[3], "episode tick module_id cell arms latches message_from", "{text}");
 }
 
 fn install(prefix: &Path) {

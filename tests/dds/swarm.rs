@@ -98,9 +98,10 @@ fn dds_trace(
     (lines, summaries)
 }
 
-fn lockstep(domain: u16, task: &str, program: &str, set: &str, swarms: &[&str]) {
+/// Returns the neighbour messages the world counted, over all trials.
+fn lockstep(domain: u16, task: &str, program: &str, set: &str, swarms: &[&str]) -> u64 {
     if !in_netns() {
-        return;
+        return 0;
     }
     let (seed, episodes) = (5, 2);
     let expected = simulated_trace(task, program, set, seed, episodes);
@@ -119,6 +120,25 @@ fn lockstep(domain: u16, task: &str, program: &str, set: &str, swarms: &[&str]) 
         v["state"]["modules"].as_array().unwrap().iter().map(|m| m["cell"].clone()).collect::<Vec<_>>()
     };
     assert_ne!(cells(&got[0]), cells(&got[got.len() / 2 - 1]), "no module moved in the first trial");
+    summaries
+        .iter()
+        .map(|s| {
+            let count = s.split(" neighbour messages").next().and_then(|h| h.rsplit(' ').next());
+            count.and_then(|c| c.parse::<u64>().ok()).unwrap_or_else(|| panic!("{s}"))
+        })
+        .sum()
+}
+
+#[test]
+fn lockstep_tunnel_with_neighbour_messages_across_three_processes() {
+    let messages = lockstep(
+        19,
+        "params/tasks/tunnel.yaml",
+        "params/programs/tunnel-messaging.sexp",
+        "params/primitives/tunnel-messaging.yaml",
+        &["0-2", "3-5", "6-8"],
+    );
+    assert!(messages > 0 || !in_netns(), "no neighbour message was sent: the test proves little");
 }
 
 #[test]

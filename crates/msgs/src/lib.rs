@@ -160,7 +160,8 @@ message!(
         cell: [i32; 3],
         arms: u8,
         latches: u8,
-        expected_messages: u32,
+        /// The sender of each accepted message of last tick.
+        message_from: Vec<u32>,
     }
 );
 

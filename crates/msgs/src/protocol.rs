@@ -119,8 +119,9 @@ pub fn bodies_from_message(m: &WorldBodies) -> Result<(Bodies, Physics), Protoco
     Ok((bodies, physics))
 }
 
-/// The per-module part of a view.
-pub fn view_message(view: &LocalView, episode: u32, expected_messages: u32) -> ModuleView {
+/// The per-module part of a view; `message_from` names the sender of each
+/// message of last tick the world accepted.
+pub fn view_message(view: &LocalView, episode: u32, message_from: Vec<u32>) -> ModuleView {
     ModuleView {
         episode,
         tick: view.tick,
@@ -128,7 +129,7 @@ pub fn view_message(view: &LocalView, episode: u32, expected_messages: u32) -> M
         cell: view.cell,
         arms: view.arms,
         latches: view.latches,
-        expected_messages,
+        message_from,
     }
 }
 
@@ -233,7 +234,7 @@ mod tests {
             assert_eq!(bodies, world.bodies());
             for id in 0..world.modules.len() as u32 {
                 let view = world.local_view(id).unwrap();
-                let v = view_message(&view, 1, 0);
+                let v = view_message(&view, 1, vec![]);
                 assert_eq!(view_from_message(&v, &bodies, &physics).unwrap(), view);
             }
         }

@@ -173,7 +173,7 @@ fn samples() -> Vec<Sample> {
                 cell: [2, 3, 4],
                 arms: 1,
                 latches: 0b11,
-                expected_messages: 2,
+                message_from: vec![4, 4, 6],
             },
         ),
         sample(

@@ -471,6 +471,7 @@ mod tests {
         for (task, program, set) in [
             ("params/tasks/tunnel.yaml", "params/programs/tunnel-gradient.sexp", "tunnel-gradient"),
             ("params/tasks/tunnel.yaml", "params/programs/tunnel-nocomm.sexp", "tunnel-nocomm"),
+            ("params/tasks/tunnel.yaml", "params/programs/tunnel-messaging.sexp", "tunnel-messaging"),
             ("params/tasks/filter.yaml", "params/programs/paper-filter.sexp", "membrane-shouldpass"),
             ("params/tasks/sort.yaml", "params/programs/sort-push.sexp", "sort"),
             ("params/tasks/tunnel.yaml", "params/programs/counter.sexp", "all"),

@@ -8,5 +8,7 @@ int32[3] cell
 # Bit d set: arm (latch) on face d (0:+Y 1:-Y 2:+Z 3:-Z 4:+X 5:-X).
 uint8 arms
 uint8 latches
-# How many neighbour messages were sent to this module last tick (wait for them).
-uint32 expected_messages
+# Who sent this module the neighbour messages of last tick that the world
+# accepted (their senders answered in time): one entry per message. The module
+# waits for these and reads only these.
+uint32[] message_from

@@ -152,13 +152,15 @@ struct Stage {
     /// Ticks in this episode.
     ticks: u32,
     /// Messages each module was sent last tick (it waits for that many).
-    expected: Vec<u32>,
+    message_from: Vec<Vec<u32>>,
     /// Modules that missed last tick's deadline.
     missed: Vec<bool>,
     /// Whether the next tick may wait `wait_for_swarm` (first tick, and after a reset).
     first: bool,
     missed_total: u64,
     mismatches: u64,
+    /// Neighbour messages of accepted decisions (they travel module to module).
+    messages: u64,
 }
 
 impl Stage {
@@ -172,11 +174,12 @@ impl Stage {
             episode,
             trial_index,
             trial,
-            expected: vec![0; n],
+            message_from: vec![Vec::new(); n],
             missed: vec![false; n],
             first: true,
             missed_total: 0,
             mismatches: 0,
+            messages: 0,
         })
     }
 
@@ -201,7 +204,7 @@ impl Stage {
                 cell: m.cell,
                 arms: m.arms,
                 latches: m.latches,
-                expected_messages: self.expected[id],
+                message_from: self.message_from[id].clone(),
             })
             .collect();
         (bodies, views)
@@ -578,10 +581,14 @@ async fn run_node(shell: NodeShell) -> Result<()> {
                 }
             }
         }
-        stage.expected.fill(0);
-        for to in message_to.iter().flatten() {
-            if let Some(e) = stage.expected.get_mut(*to as usize) {
-                *e += 1;
+        // Receivers wait for (and read) only messages from accepted senders.
+        stage.message_from.iter_mut().for_each(Vec::clear);
+        stage.messages += message_to.iter().map(|t| t.len() as u64).sum::<u64>();
+        for (from, tos) in message_to.iter().enumerate() {
+            for to in tos {
+                if let Some(senders) = stage.message_from.get_mut(*to as usize) {
+                    senders.push(from as u32);
+                }
             }
         }
         stage.trial.world.step_decided(&decisions);
@@ -615,13 +622,14 @@ async fn run_node(shell: NodeShell) -> Result<()> {
         if stage.trial.world.tick >= stage.ticks as u64 {
             let elapsed = episode_started.elapsed().as_secs_f64();
             let summary = format!(
-                "trial {} (seed {}): cost {:.3} after {} ticks; {} missed decisions, {} gradient mismatches; {:.1} ticks/s after tick 0",
+                "trial {} (seed {}): cost {:.3} after {} ticks; {} missed decisions, {} gradient mismatches, {} neighbour messages; {:.1} ticks/s after tick 0",
                 stage.trial_index,
                 stage.seed,
                 stage.cost(),
                 stage.ticks,
                 stage.missed_total,
                 stage.mismatches,
+                stage.messages,
                 stage.ticks.saturating_sub(1) as f64 / elapsed.max(1e-9)
             );
             println!("{summary}");

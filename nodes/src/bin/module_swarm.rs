@@ -9,7 +9,8 @@
 //! 1. wait for its gradient neighbours' levels of the last tick, compute its own
 //!    level for this tick and publish it on `<ns>/swarm/gradients`;
 //! 2. wait for its neighbours' levels of this tick and for the messages sent to
-//!    it last tick (`<ns>/swarm/messages`; the view says how many);
+//!    it last tick (`<ns>/swarm/messages`; the view names the senders the world
+//!    accepted, and only their messages are read);
 //! 3. run the program, publish the messages it sends and its decision
 //!    (`<ns>/swarm/decisions`), and (with `module_topics`) its state on
 //!    `<ns>/mNNN/state`.
@@ -244,7 +245,8 @@ struct Frame {
 struct Assignment {
     frame: Arc<Frame>,
     view: LocalView,
-    expected: u32,
+    /// The sender of each message of last tick the world accepted.
+    message_from: Vec<u32>,
 }
 
 /// A module's answer for one tick, sent again when its view is repeated.
@@ -285,7 +287,12 @@ async fn module_task(
         while let Ok(newer) = views.try_recv() {
             (assignment, program) = newer;
         }
-        let Assignment { frame, mut view, expected } = assignment;
+        let Assignment { frame, mut view, message_from } = assignment;
+        // Messages expected from each accepted sender.
+        let mut expected: BTreeMap<u32, usize> = BTreeMap::new();
+        for s in &message_from {
+            *expected.entry(*s).or_default() += 1;
+        }
         let (episode, tick) = (frame.episode, view.tick);
         if let Some(a) = &last {
             if (a.episode, a.tick) == (episode, tick) {
@@ -339,13 +346,12 @@ async fn module_task(
         // Phase 2: the neighbours' levels of this tick, and last tick's mail.
         complete &= shared.wait_for_levels(&awaited, episode, tick, until).await;
         if let Some(t) = previous_tick {
-            let expected = expected as usize;
             complete &= shared
                 .wait_until(until, |b| {
-                    // Only senders the world accepted are counted in `expected`.
-                    let on_time = |from: &u32| frame.silent.binary_search(from).is_err();
-                    b.mail((episode, t, id)).map_or(0, |m| m.keys().filter(|(from, _)| on_time(from)).count())
-                        >= expected
+                    let mailbox = b.mail((episode, t, id));
+                    expected.iter().all(|(&from, &n)| {
+                        mailbox.is_some_and(|m| m.range((from, 0)..=(from, u32::MAX)).count() >= n)
+                    })
                 })
                 .await;
         }
@@ -361,9 +367,11 @@ async fn module_task(
                 .chain(neighbours.iter().copied())
                 .map(|n| (n, if n == id { level } else { b.level(episode, tick, n).unwrap_or([0.0; 2]) }))
                 .collect();
+            // Only what the world accepted: a late sender's messages are dropped
+            // with the rest of its action.
             previous_tick
                 .and_then(|t| b.mail((episode, t, id)))
-                .map(|m| m.values().copied().collect())
+                .map(|m| m.values().filter(|e| expected.contains_key(&e.from)).copied().collect())
                 .unwrap_or_default()
         };
         view.gradients.sort_by_key(|g| g.0);
@@ -617,7 +625,7 @@ async fn run_node(shell: NodeShell) -> Result<()> {
             match view_from_message(&view, &frame.bodies, &frame.physics) {
                 Ok(local) => {
                     let _ = route.send((
-                        Assignment { frame: frame.clone(), view: local, expected: view.expected_messages },
+                        Assignment { frame: frame.clone(), view: local, message_from: view.message_from },
                         program.clone(),
                     ));
                 }
