@@ -7,7 +7,7 @@ use crate::{
     BODY_WALL,
 };
 use telecube_program::Dir;
-use telecube_world::{Bodies, Decision, Envelope, LocalView, Message, Occupant, Physics};
+use telecube_world::{Bodies, Decision, Envelope, LocalView, Message, Occupant, Physics, World};
 
 /// Why a protocol message was refused.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -82,15 +82,10 @@ pub fn bodies_from_message(m: &WorldBodies) -> Result<(Bodies, Physics), Protoco
         gradient_decay: m.gradient_decay,
         gradient_range: m.gradient_range,
     };
-    if !(1..=256).contains(&physics.registers)
-        || !(1..=255).contains(&physics.message_types)
-        || !(1..=8).contains(&physics.sensor_range)
-        || !(1..=64).contains(&physics.gradient_range)
-        || !physics.gradient_decay.is_finite()
-    {
+    if !physics.is_valid() {
         return Err(ProtocolError::Physics);
     }
-    if m.size.iter().any(|&s| !(1..=65_536).contains(&s)) {
+    if m.size.iter().any(|&s| !(1..=telecube_world::world::MAX_SIDE).contains(&s)) {
         return Err(ProtocolError::Geometry);
     }
     let mut bodies = Bodies { tick: m.tick, size: m.size, ..Bodies::default() };
@@ -119,18 +114,19 @@ pub fn bodies_from_message(m: &WorldBodies) -> Result<(Bodies, Physics), Protoco
     Ok((bodies, physics))
 }
 
-/// The per-module part of a view; `message_from` names the sender of each
-/// message of last tick the world accepted.
-pub fn view_message(view: &LocalView, episode: u32, message_from: Vec<u32>) -> ModuleView {
-    ModuleView {
+/// Module `id`'s part of this tick's view in `world`; `message_from` names the
+/// sender of each message of last tick the world accepted.
+pub fn view_message(world: &World, id: u32, episode: u32, message_from: Vec<u32>) -> Option<ModuleView> {
+    let m = world.modules.get(id as usize)?;
+    Some(ModuleView {
         episode,
-        tick: view.tick,
-        module_id: view.id,
-        cell: view.cell,
-        arms: view.arms,
-        latches: view.latches,
+        tick: world.tick,
+        module_id: id,
+        cell: m.cell,
+        arms: m.arms,
+        latches: m.latches,
         message_from,
-    }
+    })
 }
 
 /// Module `m.module_id`'s view: its part, and its cut of the tick's bodies.
@@ -234,7 +230,7 @@ mod tests {
             assert_eq!(bodies, world.bodies());
             for id in 0..world.modules.len() as u32 {
                 let view = world.local_view(id).unwrap();
-                let v = view_message(&view, 1, vec![]);
+                let v = view_message(&world, id, 1, vec![]).unwrap();
                 assert_eq!(view_from_message(&v, &bodies, &physics).unwrap(), view);
             }
         }

@@ -48,6 +48,17 @@ pub struct Physics {
     pub gradient_range: i32,
 }
 
+impl Physics {
+    /// Within the limits every world accepts (see [`WorldError::BadPhysics`](crate::WorldError)).
+    pub fn is_valid(&self) -> bool {
+        (1..=256).contains(&self.registers)
+            && (1..=255).contains(&self.message_types)
+            && (1..=8).contains(&self.sensor_range)
+            && (1..=64).contains(&self.gradient_range)
+            && self.gradient_decay.is_finite()
+    }
+}
+
 impl Default for Physics {
     fn default() -> Self {
         Physics { registers: 4, message_types: 2, sensor_range: 2, gradient_decay: 0.1, gradient_range: 2 }

@@ -79,7 +79,7 @@ pub(crate) struct Start<'a> {
 }
 
 /// Largest world side, and largest world (2^26 cells: 512 MiB of lattice).
-const MAX_SIDE: i32 = 1 << 16;
+pub const MAX_SIDE: i32 = 1 << 16;
 const MAX_CELLS: i64 = 1 << 26;
 
 /// Swarms up to this size find neighbours by checking every module; larger ones
@@ -146,14 +146,7 @@ impl World {
         if cells.is_none_or(|c| c > MAX_CELLS) {
             return Err(WorldError::BadSize(size));
         }
-        if physics.registers == 0
-            || physics.registers > 256
-            || physics.message_types == 0
-            || physics.message_types > 255
-            || !(1..=8).contains(&physics.sensor_range)
-            || !(1..=64).contains(&physics.gradient_range)
-            || !physics.gradient_decay.is_finite()
-        {
+        if !physics.is_valid() {
             return Err(WorldError::BadPhysics);
         }
         Ok(World {

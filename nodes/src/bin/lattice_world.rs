@@ -31,7 +31,7 @@ use std::process::ExitCode;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
-use telecube_msgs::protocol::{bodies_message, decision_from_message};
+use telecube_msgs::protocol::{bodies_message, decision_from_message, view_message};
 use telecube_msgs::{
     Float64, MarkerArray, ModuleDecision, ModuleState, ModuleView, ObjectState, ResetRequest, ResetResponse,
     StepRequest, StepResponse, TriggerRequest, TriggerResponse, WorldBodies, WorldState,
@@ -193,25 +193,20 @@ impl Stage {
         let silent = (0..world.modules.len() as u32).filter(|&m| self.missed[m as usize]).collect();
         let seed = trial_seed(self.seed, self.trial_index);
         let bodies = bodies_message(&world.bodies(), self.episode, seed, &world.physics, silent);
-        let views = world
-            .modules
-            .iter()
-            .enumerate()
-            .map(|(id, m)| ModuleView {
-                episode: self.episode,
-                tick: world.tick,
-                module_id: id as u32,
-                cell: m.cell,
-                arms: m.arms,
-                latches: m.latches,
-                message_from: self.message_from[id].clone(),
-            })
+        let views = (0..world.modules.len() as u32)
+            .filter_map(|id| view_message(world, id, self.episode, self.message_from[id as usize].clone()))
             .collect();
         (bodies, views)
     }
 
-    fn state_message(&self) -> WorldState {
-        let snap = Snapshot::of(&self.trial.world);
+    /// The world now, with its cost: what the trace, the state and the markers show.
+    fn snapshot(&self) -> Snapshot {
+        let mut snap = Snapshot::of(&self.trial.world);
+        snap.cost = Some(self.cost());
+        snap
+    }
+
+    fn state_message(&self, snap: Snapshot) -> WorldState {
         WorldState {
             tick: snap.tick,
             task: self.spec.name.clone(),
@@ -240,12 +235,10 @@ impl Stage {
     }
 }
 
-/// Appends the `telecube run --trace` line for the world as it is now.
-fn trace_line(out: &mut Option<std::fs::File>, stage: &Stage) -> Result<()> {
+/// Appends the `telecube run --trace` line for `snap`, a state of trial `trial`.
+fn trace_line(out: &mut Option<std::fs::File>, trial: u32, snap: &Snapshot) -> Result<()> {
     if let Some(f) = out {
-        let mut snap = Snapshot::of(&stage.trial.world);
-        snap.cost = Some(stage.cost());
-        let line = serde_json::json!({ "trial": stage.trial_index, "state": snap });
+        let line = serde_json::json!({ "trial": trial, "state": snap });
         writeln!(f, "{line}").context("writing the trace")?;
     }
     Ok(())
@@ -390,7 +383,7 @@ async fn run_node(shell: NodeShell) -> Result<()> {
         shell.topic("world/views")?,
         shell.topic("swarm/decisions")?
     );
-    trace_line(&mut trace, &stage)?;
+    trace_line(&mut trace, stage.trial_index, &stage.snapshot())?;
 
     let mut paused = s.paused;
     let mut stepping: Option<(u32, oneshot::Sender<StepResponse>)> = None;
@@ -449,7 +442,7 @@ async fn run_node(shell: NodeShell) -> Result<()> {
                             stage = new;
                             alive = vec![true; stage.trial.world.modules.len()];
                             episode_started = Instant::now();
-                            trace_line(&mut trace, &stage)?;
+                            trace_line(&mut trace, stage.trial_index, &stage.snapshot())?;
                             rosout!(
                                 node,
                                 ros2::LogLevel::Info,
@@ -596,15 +589,18 @@ async fn run_node(shell: NodeShell) -> Result<()> {
             // The rate leaves out tick 0, which includes discovery and start-up.
             episode_started = Instant::now();
         }
-        trace_line(&mut trace, &stage)?;
-        if s.publish_state {
-            let markers =
-                telecube_nodes::markers::world_markers(&Snapshot::of(&stage.trial.world), &s.frame_id);
-            if let Err(e) = markers_pub.async_publish(markers).await {
-                log::warn!("publishing markers: {e:?}");
-            }
-            if let Err(e) = state_pub.async_publish(stage.state_message()).await {
-                log::warn!("publishing the state: {e:?}");
+        // One snapshot for the trace, the markers and the state (it scans the lattice).
+        if trace.is_some() || s.publish_state {
+            let snap = stage.snapshot();
+            trace_line(&mut trace, stage.trial_index, &snap)?;
+            if s.publish_state {
+                let markers = telecube_nodes::markers::world_markers(&snap, &s.frame_id);
+                if let Err(e) = markers_pub.async_publish(markers).await {
+                    log::warn!("publishing markers: {e:?}");
+                }
+                if let Err(e) = state_pub.async_publish(stage.state_message(snap)).await {
+                    log::warn!("publishing the state: {e:?}");
+                }
             }
         }
         if let Err(e) = cost_pub.async_publish(Float64 { data: stage.cost() }).await {
@@ -647,7 +643,7 @@ async fn run_node(shell: NodeShell) -> Result<()> {
             )?;
             stage = Stage { first: false, ..next };
             episode_started = Instant::now();
-            trace_line(&mut trace, &stage)?;
+            trace_line(&mut trace, stage.trial_index, &stage.snapshot())?;
         }
     }
     if let Some(f) = trace.as_mut() {

@@ -258,8 +258,13 @@ struct Answer {
     decision: ModuleDecision,
 }
 
-async fn publish_answer(shared: &Shared, a: &Answer, with_decision: bool) {
-    let _ = shared.gradients.async_publish(a.gradient.clone()).await;
+/// Publishes an answer again (or, without the gradient, for the first time:
+/// the level goes out earlier, in phase 1). Failures are not retried here: a
+/// repeated view asks again.
+async fn publish_answer(shared: &Shared, a: &Answer, with_gradient: bool, with_decision: bool) {
+    if with_gradient {
+        let _ = shared.gradients.async_publish(a.gradient.clone()).await;
+    }
     for m in &a.messages {
         let _ = shared.messages.async_publish(m.clone()).await;
     }
@@ -297,9 +302,9 @@ async fn module_task(
         if let Some(a) = &last {
             if (a.episode, a.tick) == (episode, tick) {
                 if let Some(b) = before_last.as_ref().filter(|b| b.episode == episode) {
-                    publish_answer(&shared, b, false).await;
+                    publish_answer(&shared, b, true, false).await;
                 }
-                publish_answer(&shared, a, true).await;
+                publish_answer(&shared, a, true, true).await;
                 continue;
             }
             if a.episode == episode && a.tick > tick {
@@ -394,10 +399,7 @@ async fn module_task(
             decision: decision_message(&decision, episode, sent.iter().map(|e| e.message.to).collect()),
             messages,
         };
-        for m in &answer.messages {
-            let _ = shared.messages.async_publish(m.clone()).await;
-        }
-        let _ = shared.decisions.async_publish(answer.decision.clone()).await;
+        publish_answer(&shared, &answer, false, true).await;
         if let Some(p) = &state_pub {
             let _ = p
                 .async_publish(ModuleState {
