@@ -3,6 +3,6 @@
 ; (-X, +X, +Y, -Y in turn), so the object falls a cell; the module below then
 ; sees it and does the same, until it leaves through the bottom. Rejected
 ; objects are left alone. (The built-in Drop does the same for any object.)
-(If (ReadSensorShouldPass 0.4)
-    (If (Move 1.0) 1.0 (If (Move 0.8) 1.0 (If (Move 0.0) 1.0 (Move 0.2))))
+(If (ReadSensorShouldPass 0.0)
+    (If (Move 1.0) 1.0 (If (Move 0.8) 1.0 (If (Move 0.4) 1.0 (Move 0.6))))
     0.0)

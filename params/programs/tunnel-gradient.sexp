@@ -4,7 +4,7 @@
 ; nearby moves toward it; otherwise modules spread out (NormalizeDensity) and
 ; sweep the tunnel along X, register 0 holding the heading (0: +X, 0.2: -X),
 ; turning and sidestepping at random when blocked.
-(If (LT 0.1 (Add (ReadSensorObjectDist 0.0) (ReadSensorObjectDist 0.2)))
+(If (LT 0.1 (Add (ReadSensorObjectDist 0.4) (ReadSensorObjectDist 0.6)))
     (SendPositiveGradient)
     (If (HandleGradient) 1.0
         (If (NormalizeDensity) 1.0

@@ -3,7 +3,7 @@
 ; on +X and -X (message type 0, value 1.0) and stays. A module that heard it
 ; last tick from +X (-X) passes it on the other way and steps toward it.
 ; Otherwise it spreads out and sweeps the tunnel as tunnel-nocomm.sexp does.
-(If (LT 0.1 (Add (ReadSensorObjectDist 0.0) (ReadSensorObjectDist 0.2)))
+(If (LT 0.1 (Add (ReadSensorObjectDist 0.4) (ReadSensorObjectDist 0.6)))
     (ProgN (SendMessage 0.8 0.0 1.0) (SendMessage 1.0 0.0 1.0))
     (If (LT 0.5 (GetMessage 0.8 0.0))
         (ProgN (SendMessage 1.0 0.0 1.0) (Move 0.8))

@@ -241,12 +241,12 @@ mod tests {
         // ProgN, (Add 0.1 0.3) folds; both branches of the If run (accept and
         // reject trials), so it stays.
         let p = parse_any(
-            "(Sub (ProgN (GetX) (If (ReadSensorShouldPass 0.4) (Move (Add 0.1 0.3)) (SetReg 0 1))) (Not 1.0))",
+            "(Sub (ProgN (GetX) (If (ReadSensorShouldPass 0.0) (Move (Add 0.1 0.3)) (SetReg 0 1))) (Not 1.0))",
         )
         .unwrap();
         let s = simplify(&p, &task, 1, telecube_program::DEFAULT_BUDGET).unwrap();
         assert_eq!(s.cost_before, s.cost_after);
-        assert_eq!(s.program.to_string(), "(If (ReadSensorShouldPass 0.4) (Move 0.4) (SetReg 0.0 1.0))");
+        assert_eq!(s.program.to_string(), "(If (ReadSensorShouldPass 0.0) (Move 0.4) (SetReg 0.0 1.0))");
     }
 
     #[test]

@@ -93,7 +93,7 @@ message!(
         tick: u64,
         id: u32,
         cell: [i32; 3],
-        /// Bit d: arm on face d extended (0:+Y 1:-Y 2:+Z 3:-Z 4:+X 5:-X).
+        /// Bit d: arm on face d extended (0:+Z 1:-Z 2:+Y 3:-Y 4:+X 5:-X).
         arms: u8,
         /// Bit d: latch on face d engaged.
         latches: u8,

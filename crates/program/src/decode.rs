@@ -1,15 +1,19 @@
 //! Decoding values into directions, register indices and message types, exactly
 //! as the contract states: a value v selects index `min(n-1, floor(clamp(v,0,1)*n))`.
 
-/// One of the six face directions: 0:+Y 1:-Y 2:+Z 3:-Z 4:+X 5:-X (Z is up).
+/// One of the six face directions: 0:+Z (up) 1:-Z (down) 2:+Y 3:-Y 4:+X 5:-X.
+/// Z is up and gravity pulls along -Z (REP 103). Index 0 is up because the
+/// paper's programs need it: its section 5.4 filter looks up with direction 0.0
+/// and moves sideways with 0.4, 0.8 and 1.0, and its section 5.2 disconnect
+/// subtree names 0.0..0.6 as the four directions perpendicular to X.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub struct Dir(u8);
 
 impl Dir {
-    pub const PY: Dir = Dir(0);
-    pub const NY: Dir = Dir(1);
-    pub const PZ: Dir = Dir(2);
-    pub const NZ: Dir = Dir(3);
+    pub const PZ: Dir = Dir(0);
+    pub const NZ: Dir = Dir(1);
+    pub const PY: Dir = Dir(2);
+    pub const NY: Dir = Dir(3);
     pub const PX: Dir = Dir(4);
     pub const NX: Dir = Dir(5);
     pub const ALL: [Dir; 6] = [Dir(0), Dir(1), Dir(2), Dir(3), Dir(4), Dir(5)];
@@ -37,10 +41,10 @@ impl Dir {
     /// Unit lattice offset (x, y, z).
     pub fn offset(self) -> [i32; 3] {
         match self.0 {
-            0 => [0, 1, 0],
-            1 => [0, -1, 0],
-            2 => [0, 0, 1],
-            3 => [0, 0, -1],
+            0 => [0, 0, 1],
+            1 => [0, 0, -1],
+            2 => [0, 1, 0],
+            3 => [0, -1, 0],
             4 => [1, 0, 0],
             _ => [-1, 0, 0],
         }
@@ -49,8 +53,8 @@ impl Dir {
     /// Axis of this direction: 0 = X, 1 = Y, 2 = Z.
     pub fn axis(self) -> usize {
         match self.0 {
-            0 | 1 => 1,
-            2 | 3 => 2,
+            0 | 1 => 2,
+            2 | 3 => 1,
             _ => 0,
         }
     }
@@ -61,9 +65,9 @@ impl Dir {
         Dir::ALL.into_iter().filter(move |d| d.axis() != axis)
     }
 
-    /// Short label such as `+Y`.
+    /// Short label such as `+Z`.
     pub fn label(self) -> &'static str {
-        ["+Y", "-Y", "+Z", "-Z", "+X", "-X"][self.index()]
+        ["+Z", "-Z", "+Y", "-Y", "+X", "-X"][self.index()]
     }
 }
 
@@ -106,9 +110,9 @@ mod tests {
         let got: Vec<usize> =
             [0.0, 0.2, 0.4, 0.6, 0.8, 1.0, 0.1].iter().map(|&v| direction(v).index()).collect();
         assert_eq!(got, vec![0, 1, 2, 3, 4, 5, 0]);
-        assert_eq!(direction(-3.0), Dir::PY);
+        assert_eq!(direction(-3.0), Dir::PZ);
         assert_eq!(direction(7.0), Dir::NX);
-        assert_eq!(direction(f64::NAN), Dir::PY);
+        assert_eq!(direction(f64::NAN), Dir::PZ);
     }
 
     #[test]
@@ -120,7 +124,13 @@ mod tests {
             let p = d.opposite().offset();
             assert_eq!([o[0] + p[0], o[1] + p[1], o[2] + p[2]], [0, 0, 0]);
         }
-        assert_eq!(Dir::PZ.offset(), [0, 0, 1]);
+        // The contract's table, index by index: 0:+Z (up) 1:-Z 2:+Y 3:-Y 4:+X 5:-X.
+        let table: Vec<[i32; 3]> = Dir::ALL.iter().map(|d| d.offset()).collect();
+        assert_eq!(table, vec![[0, 0, 1], [0, 0, -1], [0, 1, 0], [0, -1, 0], [1, 0, 0], [-1, 0, 0]]);
+        assert_eq!(direction(0.0).label(), "+Z");
+        // The paper's disconnect subtree: 0.0, 0.2, 0.4, 0.6 are perpendicular to X.
+        let perp: Vec<Dir> = [0.0, 0.2, 0.4, 0.6].iter().map(|&v| direction(v)).collect();
+        assert!(perp.iter().all(|d| d.axis() != Dir::PX.axis()));
     }
 
     #[test]

@@ -384,7 +384,7 @@ mod tests {
             1.0
         }
         fn object_value(&mut self, d: Dir) -> f64 {
-            if d == Dir::PY {
+            if d == Dir::PZ {
                 0.7
             } else {
                 0.3
@@ -454,14 +454,14 @@ mod tests {
     fn if_and_and_skip_untaken_branches() {
         let mut ctx = Recorder::default();
         run("(If (LT 0.0 1.0) (Move 0.0) (Move 0.2))", &mut ctx);
-        assert_eq!(ctx.log, vec!["move +Y"]);
+        assert_eq!(ctx.log, vec!["move +Z"]);
         ctx.log.clear();
         run("(And (Move 0.4) (Move 0.6))", &mut ctx);
-        assert_eq!(ctx.log, vec!["move +Z"], "b must not run when a is false");
+        assert_eq!(ctx.log, vec!["move +Y"], "b must not run when a is false");
         ctx.succeed = true;
         ctx.log.clear();
         assert_eq!(run("(And (Move 0.4) (Move 0.6))", &mut ctx), 1.0);
-        assert_eq!(ctx.log, vec!["move +Z", "move -Z"]);
+        assert_eq!(ctx.log, vec!["move +Y", "move -Y"]);
     }
 
     #[test]
@@ -473,7 +473,7 @@ mod tests {
         );
         assert_eq!(
             ctx.log,
-            vec!["extend +X", "connect +Y", "disconnect -Y", "retract -X", "send -X 1 0.5", "handle"]
+            vec!["extend +X", "connect +Z", "disconnect -Z", "retract -X", "send -X 1 0.5", "handle"]
         );
     }
 
@@ -492,7 +492,7 @@ mod tests {
         let out = Interpreter::new(4).run(&p, &mut ctx);
         assert!(out.exhausted);
         assert_eq!(out.evaluated, 4);
-        assert_eq!(ctx.log, vec!["move +Y"]);
+        assert_eq!(ctx.log, vec!["move +Z"]);
         let full = Interpreter::new(7).run(&p, &mut ctx);
         assert!(!full.exhausted);
         assert_eq!(full.evaluated, 7);

@@ -66,7 +66,7 @@ fn sliding_needs_support_on_the_same_side_of_both_cells() {
     step(&mut w, "(If (LT 0.5 (GetZ)) (Move 0.8) 0.0)");
     assert_eq!(cells(&w), vec![[1, 1, 0], [1, 1, 1]]);
     let mut w = world([3, 3, 3], &[[0, 1, 0], [0, 1, 1]]);
-    step(&mut w, "(If (LT 0.5 (GetZ)) (Move 0.4) 0.0)"); // +Z along the -X wall
+    step(&mut w, "(If (LT 0.5 (GetZ)) (Move 0.0) 0.0)"); // +Z along the -X wall
     assert_eq!(cells(&w), vec![[0, 1, 0], [0, 1, 2]]);
 }
 
@@ -90,7 +90,7 @@ fn an_object_resting_on_a_module_stays_and_falls_once_it_leaves() {
     step(&mut w, "0.0");
     assert_eq!(w.objects[0].cell, [1, 0, 1]);
     // Module 1 senses the object on top and slides out (+X along the floor).
-    step(&mut w, "(If (ReadSensorIsObject 0.4) (Move 0.8) 0.0)");
+    step(&mut w, "(If (ReadSensorIsObject 0.0) (Move 0.8) 0.0)");
     assert_eq!(cells(&w), vec![[0, 0, 0], [2, 0, 0]]);
     assert_eq!(w.objects[0].cell, [1, 0, 0], "fell into the vacated cell in the same tick");
 }
@@ -113,10 +113,10 @@ fn an_embedded_object_is_sensed_and_never_blocks() {
     let mut w = world([3, 2, 1], &[[0, 0, 0]]);
     w.add_object([1, -1, 0], 0.9, true).unwrap();
     // Sensed two cells away along +X? No: it is in the -Y wall, beside cell (1, 0, 0).
-    step(&mut w, "(SetReg 0.0 (ReadSensorObjectDist 0.2))");
+    step(&mut w, "(SetReg 0.0 (ReadSensorObjectDist 0.6))");
     assert_eq!(w.registers_of(0)[0], 0.0);
     step(&mut w, "(Move 0.8)");
-    step(&mut w, "(ProgN (SetReg 0.0 (ReadSensorObjectDist 0.2)) (SetReg 0.3 (ReadObjectVal 0.2)))");
+    step(&mut w, "(ProgN (SetReg 0.0 (ReadSensorObjectDist 0.6)) (SetReg 0.3 (ReadObjectVal 0.6)))");
     assert_eq!(w.registers_of(0)[..2], [1.0, 0.9]);
     step(&mut w, "(Move 0.8)");
     assert_eq!(cells(&w), vec![[2, 0, 0]], "moved past it");
@@ -212,10 +212,10 @@ fn the_swarm_counts_its_pieces() {
 fn should_pass_and_is_object_read_the_object_above() {
     let mut w = world([3, 1, 3], &[[1, 0, 0]]);
     w.add_object([1, 0, 1], 0.8, false).unwrap();
-    step(&mut w, "(ProgN (SetReg 0.0 (ReadSensorShouldPass 0.4)) (SetReg 0.3 (ReadSensorIsObject 0.4)))");
+    step(&mut w, "(ProgN (SetReg 0.0 (ReadSensorShouldPass 0.0)) (SetReg 0.3 (ReadSensorIsObject 0.0)))");
     assert_eq!(w.registers_of(0)[..2], [1.0, 1.0]);
     w.objects[0].value = 0.3;
-    step(&mut w, "(ProgN (SetReg 0.0 (ReadSensorShouldPass 0.4)) (SetReg 0.3 (ReadSensorIsObject 0.6)))");
+    step(&mut w, "(ProgN (SetReg 0.0 (ReadSensorShouldPass 0.0)) (SetReg 0.3 (ReadSensorIsObject 0.2)))");
     assert_eq!(w.registers_of(0)[..2], [0.0, 0.0], "low value; nothing below");
 }
 
@@ -247,7 +247,7 @@ fn two_pushes_of_one_object_are_both_refused() {
     w.add_object([2, 1, 0], 0.5, false).unwrap();
     // Module 0 pushes the object +X (to (3,1)), module 1 pushes it +Y (to (2,2)):
     // both claim the object's cell as their own target, so both are refused.
-    let r = step(&mut w, "(If (LT (GetX) 1.5) (Move 0.8) (Move 0.0))");
+    let r = step(&mut w, "(If (LT (GetX) 1.5) (Move 0.8) (Move 0.4))");
     assert_eq!(r.conflicts, 2);
     assert_eq!(cells(&w), vec![[1, 1, 0], [2, 0, 0]]);
     assert_eq!(w.objects[0].cell, [2, 1, 0]);

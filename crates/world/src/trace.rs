@@ -25,7 +25,7 @@ fn nullable_pair<'de, D: Deserializer<'de>>(d: D) -> Result<[f64; 2], D::Error> 
 pub struct ModuleSnapshot {
     pub id: u32,
     pub cell: Cell,
-    /// Bit d: arm on face d extended (0:+Y 1:-Y 2:+Z 3:-Z 4:+X 5:-X).
+    /// Bit d: arm on face d extended (0:+Z 1:-Z 2:+Y 3:-Y 4:+X 5:-X).
     pub arms: u8,
     /// Bit d: latch on face d engaged.
     pub latches: u8,

@@ -70,7 +70,7 @@ proptest! {
         let before = Snapshot::of(&trial.world);
         // Every module tries to move toward the block's centre cell (1, 1, 0).
         let p = telecube_program::parse_any(
-            "(If (LT (GetX) 0.5) (Move 0.8) (If (LT 1.5 (GetX)) (Move 1.0) (If (LT (GetY) 0.5) (Move 0.0) (If (LT 1.5 (GetY)) (Move 0.2) 0.0))))",
+            "(If (LT (GetX) 0.5) (Move 0.8) (If (LT 1.5 (GetX)) (Move 1.0) (If (LT (GetY) 0.5) (Move 0.4) (If (LT 1.5 (GetY)) (Move 0.6) 0.0))))",
         ).unwrap();
         trial.world.step(&p, &mut Interpreter::default());
         let mut after = Snapshot::of(&trial.world);

@@ -5,7 +5,7 @@ uint64 tick
 uint32 id
 # Lattice cell (x, y, z); Z is up.
 int32[3] cell
-# Bit d set: arm on face d extended (0:+Y 1:-Y 2:+Z 3:-Z 4:+X 5:-X).
+# Bit d set: arm on face d extended (0:+Z 1:-Z 2:+Y 3:-Y 4:+X 5:-X).
 uint8 arms
 # Bit d set: latch on face d engaged.
 uint8 latches

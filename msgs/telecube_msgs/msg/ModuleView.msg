@@ -5,7 +5,7 @@ uint32 episode
 uint64 tick
 uint32 module_id
 int32[3] cell
-# Bit d set: arm (latch) on face d (0:+Y 1:-Y 2:+Z 3:-Z 4:+X 5:-X).
+# Bit d set: arm (latch) on face d (0:+Z 1:-Z 2:+Y 3:-Y 4:+X 5:-X).
 uint8 arms
 uint8 latches
 # Who sent this module the neighbour messages of last tick that the world
