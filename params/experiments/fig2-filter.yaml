@@ -4,7 +4,7 @@ name: fig2-filter
 description: Filtering membrane with and without ReadSensorShouldPass (Kubica and Rieffel, Figure 2).
 task: ../tasks/filter.yaml
 gp: ../gp/fig2.yaml
-runs: 10
+runs: 20
 seed: 2002
 conditions:
   - name: with ReadSensorShouldPass

@@ -1,6 +1,6 @@
 # GP settings of our Figure 2 reproduction (filtering membrane, with and without
 # ReadSensorShouldPass). A membrane trial is 128 modules x 60 ticks, six times a
-# tunnel trial; 2 x 10 runs of these settings take about 4.5 minutes on 2 cores.
+# tunnel trial; 2 x 20 runs of these settings take about 9 minutes on 2 cores.
 # Eight trials per evaluation: with four, selection mostly rewarded luck.
 population: 150
 generations: 80

@@ -5,7 +5,8 @@
 //! - `run.json`: what the run is (task, primitive set, GP settings, seed);
 //! - `checkpoint.json`: the state after the last finished generation (atomic);
 //! - `stats.jsonl`, `stats.csv`: one record per generation;
-//! - `best.sexp`: the winner (best of the last generation) with its costs;
+//! - `best.sexp`: the winner (the last generation's finalist that did best on
+//!   fresh selection trials) with its costs;
 //! - `fitness.png`, `fitness.svg`: best, median and mean cost per generation.
 
 use anyhow::{bail, Context, Result};
@@ -27,14 +28,29 @@ pub struct RunInfo {
     pub primitives: telecube_program::primset::PrimitiveSetFile,
 }
 
-/// The winner of a finished run.
+/// The winner of a finished run, beside the last generation's best. Fields
+/// after `validation` default, so runs written before re-evaluation still load.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Outcome {
     pub program: String,
     /// Cost on the last generation's trials.
     pub cost: f64,
+    /// Cost on the selection trials that picked it among the finalists.
+    #[serde(default)]
+    pub selection: f64,
+    /// Its place among the finalists (0: it was also the generation's best).
+    #[serde(default)]
+    pub rank: usize,
     /// Cost on fresh validation trials.
     pub validation: f64,
+    /// The last generation's best, its cost there and on the validation trials:
+    /// what the winner would have been without re-evaluation.
+    #[serde(default)]
+    pub generation_best: String,
+    #[serde(default)]
+    pub generation_best_cost: f64,
+    #[serde(default)]
+    pub generation_best_validation: f64,
     pub generations: u32,
 }
 
@@ -112,20 +128,43 @@ impl RunSetup {
     /// Validates the winner, writes best.sexp, outcome.json and the fitness plot.
     pub fn finish(&self, state: &State, validation_seed: u64) -> Result<Outcome> {
         let run = self.run();
-        let Some((best, cost)) = &state.best else { bail!("the run has no evaluated generation") };
-        let validation = run.validate(best, self.gp.validation_trials, validation_seed)?;
-        let outcome =
-            Outcome { program: best.to_string(), cost: *cost, validation, generations: state.generation };
+        let Some((generation_best, generation_best_cost)) = &state.best else {
+            bail!("the run has no evaluated generation")
+        };
+        let winner = run.select_winner(state)?;
+        let validation = run.validate(&winner.program, self.gp.validation_trials, validation_seed)?;
+        let generation_best_validation = if *generation_best == winner.program {
+            validation
+        } else {
+            run.validate(generation_best, self.gp.validation_trials, validation_seed)?
+        };
+        let outcome = Outcome {
+            program: winner.program.to_string(),
+            cost: winner.generation_cost,
+            selection: winner.selection_cost,
+            rank: winner.rank,
+            validation,
+            generation_best: generation_best.to_string(),
+            generation_best_cost: *generation_best_cost,
+            generation_best_validation,
+            generations: state.generation,
+        };
         let text = format!(
-            "; winner of {} generations, task \"{}\", primitives \"{}\", seed {}\n; cost {:.3} on the last generation's trials, {:.3} on {} validation trials\n{}\n",
+            "; winner of {} generations, task \"{}\", primitives \"{}\", seed {}\n; finalist {} of {}: cost {:.3} on the last generation's trials, {:.3} on {} selection trials, {:.3} on {} validation trials\n; (the generation's best: {:.3} there, {:.3} on the validation trials)\n{}\n",
             state.generation,
             self.task.name,
             self.set.name,
             self.seed,
-            cost,
+            winner.rank + 1,
+            state.finalists.len(),
+            winner.generation_cost,
+            winner.selection_cost,
+            self.gp.selection_trials,
             validation,
             self.gp.validation_trials,
-            telecube_program::pretty(best, 80)
+            generation_best_cost,
+            generation_best_validation,
+            telecube_program::pretty(&winner.program, 80)
         );
         write_atomic(&self.dir.join("best.sexp"), &text)?;
         write_atomic(&self.dir.join("outcome.json"), &serde_json::to_string_pretty(&outcome)?)?;

@@ -42,6 +42,11 @@ pub struct GpConfig {
     pub trials: Option<u32>,
     /// Trials of the final validation of the winner on fresh seeds.
     pub validation_trials: u32,
+    /// The last generation's best few (distinct programs) re-evaluated to pick
+    /// the winner, so a lucky draw of trials does not decide it.
+    pub finalists: usize,
+    /// Trials each finalist is re-evaluated on (fresh seeds, not the validation's).
+    pub selection_trials: u32,
     /// Node evaluations allowed per module per tick.
     pub budget: u32,
 }
@@ -65,6 +70,8 @@ impl Default for GpConfig {
             parsimony: Parsimony::Lexicographic,
             trials: None,
             validation_trials: 20,
+            finalists: 10,
+            selection_trials: 20,
             budget: telecube_program::DEFAULT_BUDGET,
         }
     }
@@ -120,6 +127,12 @@ impl GpConfig {
         }
         if self.trials == Some(0) || self.budget == 0 {
             return bad("trials and budget must be at least 1".into());
+        }
+        if self.validation_trials == 0 || self.selection_trials == 0 {
+            return bad("validation_trials and selection_trials must be at least 1".into());
+        }
+        if self.finalists < 1 || self.finalists > self.population {
+            return bad(format!("finalists must be between 1 and the population ({})", self.population));
         }
         Ok(())
     }

@@ -5,6 +5,12 @@
 //! with a random stream derived from the run seed and g. Because both streams
 //! derive from (seed, g), a run resumed from the checkpoint of any generation
 //! continues exactly as the uninterrupted run would, on any number of threads.
+//!
+//! The winner is not simply the last generation's best: that one was chosen on
+//! a handful of trials and is often a lucky draw. [`Run::select_winner`]
+//! re-evaluates the last generation's best few (`finalists`) on fresh trials
+//! (`selection_trials`, a seed no generation and no validation sees) and picks
+//! the best of those.
 
 use crate::config::GpConfig;
 use crate::operators::{better, Operators};
@@ -35,6 +41,21 @@ pub struct State {
     pub history: Vec<GenerationStats>,
     /// The best individual of the last evaluated generation and its cost.
     pub best: Option<(Program, f64)>,
+    /// The last evaluated generation's best distinct programs, best first, with
+    /// their costs on that generation's trials: the candidates for the winner.
+    pub finalists: Vec<(Program, f64)>,
+}
+
+/// The run's winner, picked among the finalists on fresh trials.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Winner {
+    pub program: Program,
+    /// Its cost on the last generation's trials.
+    pub generation_cost: f64,
+    /// Its cost on the selection trials, which picked it.
+    pub selection_cost: f64,
+    /// Its place among the finalists by generation cost (0: the generation's best).
+    pub rank: usize,
 }
 
 /// A state as written to disk: programs as text, which round-trips exactly.
@@ -51,6 +72,7 @@ pub struct Checkpoint {
     pub population: Vec<String>,
     pub history: Vec<GenerationStats>,
     pub best: Option<(String, f64)>,
+    pub finalists: Vec<(String, f64)>,
 }
 
 /// Why a run could not go on.
@@ -62,9 +84,11 @@ pub enum RunError {
     Mismatch(String),
     #[error("checkpoint program {index} does not parse: {message}")]
     BadProgram { index: usize, message: String },
+    #[error("the run has no evaluated generation, so no winner")]
+    NoWinner,
 }
 
-const CHECKPOINT_FORMAT: u32 = 2;
+const CHECKPOINT_FORMAT: u32 = 3;
 
 impl Run<'_> {
     fn trials(&self) -> TaskSpec {
@@ -79,7 +103,13 @@ impl Run<'_> {
     pub fn initial(&self) -> State {
         let ops = Operators::new(self.set, self.config);
         let mut rng = Pcg64Mcg::seed_from_u64(mix(self.seed, 0x696e_6974));
-        State { generation: 0, population: ops.initial_population(&mut rng), history: Vec::new(), best: None }
+        State {
+            generation: 0,
+            population: ops.initial_population(&mut rng),
+            history: Vec::new(),
+            best: None,
+            finalists: Vec::new(),
+        }
     }
 
     /// The evaluation seed every individual of generation `g` shares.
@@ -140,20 +170,38 @@ impl Run<'_> {
         };
         state.best = Some((state.population[best].clone(), costs[best]));
         state.history.push(stats.clone());
+        let order = ranking(&costs, &sizes);
+        state.finalists = self.finalists(&state.population, &costs, &order);
         // Breeding even after the last generation keeps a finished run extendable:
         // resuming it with more generations continues exactly as a longer run would.
-        state.population = self.breed(&state.population, &costs, &sizes, g);
+        state.population = self.breed(&state.population, &costs, &sizes, &order, g);
         state.generation = g + 1;
         Ok(stats)
     }
 
+    /// The best `finalists` distinct programs of a generation, in `order`.
+    fn finalists(&self, population: &[Program], costs: &[f64], order: &[usize]) -> Vec<(Program, f64)> {
+        let mut seen = std::collections::HashSet::new();
+        order
+            .iter()
+            .filter(|&&i| seen.insert(population[i].to_string()))
+            .take(self.config.finalists)
+            .map(|&i| (population[i].clone(), costs[i]))
+            .collect()
+    }
+
     /// Generation g+1 from generation g: elites, then offspring by the configured rates.
-    fn breed(&self, population: &[Program], costs: &[f64], sizes: &[usize], g: u32) -> Vec<Program> {
+    fn breed(
+        &self,
+        population: &[Program],
+        costs: &[f64],
+        sizes: &[usize],
+        order: &[usize],
+        g: u32,
+    ) -> Vec<Program> {
         let ops = Operators::new(self.set, self.config);
         let c = self.config;
         let mut rng = Pcg64Mcg::seed_from_u64(mix(self.seed, 0x6272_6565_6400_0000 | g as u64));
-        let mut order: Vec<usize> = (0..population.len()).collect();
-        order.sort_by(|&a, &b| costs[a].total_cmp(&costs[b]).then(sizes[a].cmp(&sizes[b])).then(a.cmp(&b)));
         let mut next: Vec<Program> = order.iter().take(c.elitism).map(|&i| population[i].clone()).collect();
         while next.len() < c.population {
             let r: f64 = rng.random();
@@ -184,6 +232,30 @@ impl Run<'_> {
             each(state, &stats);
         }
         Ok(())
+    }
+
+    /// The seed of the trials the finalists are re-evaluated on.
+    pub fn selection_seed(&self) -> u64 {
+        mix(self.seed, 0x7365_6c65_6374)
+    }
+
+    /// The winner: the finalist with the lowest cost on `selection_trials` fresh
+    /// trials (ties: the better one in the last generation), evaluated in parallel.
+    pub fn select_winner(&self, state: &State) -> Result<Winner, RunError> {
+        let mut task = self.task.clone();
+        task.trials = self.config.selection_trials.max(1);
+        let seed = self.selection_seed();
+        let budget = self.config.budget;
+        let costs: Vec<f64> = state
+            .finalists
+            .par_iter()
+            .map_init(|| Interpreter::new(budget), |interp, (p, _)| Ok(task.evaluate(p, seed, interp)?.mean))
+            .collect::<Result<_, RunError>>()?;
+        let rank = (0..costs.len())
+            .reduce(|a, b| if costs[b] < costs[a] { b } else { a })
+            .ok_or(RunError::NoWinner)?;
+        let (program, generation_cost) = state.finalists[rank].clone();
+        Ok(Winner { program, generation_cost, selection_cost: costs[rank], rank })
     }
 
     /// The seed of this run's validation trials, which no generation sees.
@@ -217,6 +289,7 @@ impl Run<'_> {
             population: state.population.iter().map(|p| p.to_string()).collect(),
             history: state.history.clone(),
             best: state.best.as_ref().map(|(p, c)| (p.to_string(), *c)),
+            finalists: state.finalists.iter().map(|(p, c)| (p.to_string(), *c)).collect(),
         }
     }
 
@@ -254,6 +327,19 @@ impl Run<'_> {
             Some((t, c)) => Some((parse_one(usize::MAX, t)?, *c)),
             None => None,
         };
-        Ok(State { generation: cp.generation, population, history: cp.history.clone(), best })
+        let finalists = cp
+            .finalists
+            .iter()
+            .enumerate()
+            .map(|(i, (t, c))| Ok((parse_one(i, t)?, *c)))
+            .collect::<Result<_, RunError>>()?;
+        Ok(State { generation: cp.generation, population, history: cp.history.clone(), best, finalists })
     }
+}
+
+/// Indices of a generation from best to worst: cost, then size, then index.
+fn ranking(costs: &[f64], sizes: &[usize]) -> Vec<usize> {
+    let mut order: Vec<usize> = (0..costs.len()).collect();
+    order.sort_by(|&a, &b| costs[a].total_cmp(&costs[b]).then(sizes[a].cmp(&sizes[b])).then(a.cmp(&b)));
+    order
 }

@@ -20,5 +20,5 @@ pub mod operators;
 pub mod stats;
 
 pub use config::{ConfigError, GpConfig, Parsimony};
-pub use engine::{Checkpoint, Run, RunError, State};
+pub use engine::{Checkpoint, Run, RunError, State, Winner};
 pub use stats::GenerationStats;

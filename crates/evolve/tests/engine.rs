@@ -111,3 +111,26 @@ fn a_checkpoint_from_another_run_is_refused() {
     let cp = other.checkpoint(&other.initial());
     assert!(run.restore(&cp).unwrap_err().to_string().contains("seed 43"));
 }
+
+#[test]
+fn the_winner_is_the_finalist_best_on_fresh_trials() {
+    let (task, set, config) = fixture();
+    let run = Run { task: &task, set: &set, config: &config, seed: 42 };
+    let state = run_with_threads(2);
+    // Finalists: distinct programs, best first by the generation's costs.
+    assert!(!state.finalists.is_empty() && state.finalists.len() <= config.finalists);
+    let texts: std::collections::HashSet<String> = state.finalists.iter().map(|f| f.0.to_string()).collect();
+    assert_eq!(texts.len(), state.finalists.len(), "finalists are distinct");
+    assert!(state.finalists.windows(2).all(|w| w[0].1 <= w[1].1));
+    let winner = run.select_winner(&state).unwrap();
+    assert_eq!(state.finalists[winner.rank].0, winner.program);
+    // Its selection cost is its cost on the selection trials, and no finalist does better there.
+    let on_selection = |p| run.validate(p, config.selection_trials, run.selection_seed()).unwrap();
+    assert_eq!(on_selection(&winner.program), winner.selection_cost);
+    assert!(state.finalists.iter().all(|(p, _)| on_selection(p) >= winner.selection_cost));
+    assert_ne!(run.selection_seed(), run.validation_seed());
+    // The same on one thread.
+    let again =
+        rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap().install(|| run.select_winner(&state));
+    assert_eq!(again.unwrap(), winner);
+}

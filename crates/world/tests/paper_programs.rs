@@ -33,7 +33,9 @@ fn run(task: &TaskSpec, program: &Program, trials: u32, seed: u64) -> Vec<(f64, 
             let mut below = false;
             let cost = task
                 .run_trial(program, k, seed, &mut interp, |trial, _| {
-                    if let (Goal::Filter { bottom_z, .. }, Some(o)) = (&trial.goal, trial.world.objects.first()) {
+                    if let (Goal::Filter { bottom_z, .. }, Some(o)) =
+                        (&trial.goal, trial.world.objects.first())
+                    {
                         below = o.cell[2] < *bottom_z;
                     }
                 })
@@ -56,7 +58,10 @@ fn the_paper_filter_filters() {
     // Even trials are the accept trials (task.rs).
     let accepts: Vec<bool> = results.iter().step_by(2).map(|r| r.1).collect();
     let passed = accepts.iter().filter(|&&b| b).count() as f64 / accepts.len() as f64;
-    eprintln!("paper filter: {cost:.3} vs doing nothing {nothing:.3}; passed {:.0}% of accepts", passed * 100.0);
+    eprintln!(
+        "paper filter: {cost:.3} vs doing nothing {nothing:.3}; passed {:.0}% of accepts",
+        passed * 100.0
+    );
     assert!(cost <= 0.8 * nothing, "paper filter costs {cost:.3}, doing nothing {nothing:.3}");
     assert!(passed >= 0.8, "the paper filter passed only {:.0}% of accepted objects", passed * 100.0);
 }
@@ -70,7 +75,10 @@ fn reference_controllers_halve_the_cost_of_doing_nothing() {
         let nothing = mean(&run(&t, &program("nothing"), 40, 1));
         let cost = mean(&run(&t, &program(reference), 40, 1));
         eprintln!("{task_name}: {reference} {cost:.3} vs doing nothing {nothing:.3}");
-        assert!(cost <= 0.5 * nothing, "{reference} costs {cost:.3} on {task_name}, doing nothing {nothing:.3}");
+        assert!(
+            cost <= 0.5 * nothing,
+            "{reference} costs {cost:.3} on {task_name}, doing nothing {nothing:.3}"
+        );
     }
 }
 

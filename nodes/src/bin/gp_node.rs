@@ -124,11 +124,15 @@ fn breed(s: &Settings, events: mpsc::UnboundedSender<Event>, stop: &AtomicBool) 
     if stop.load(Ordering::Relaxed) {
         return Ok(()); // Shutting down: no validation run.
     }
-    if let Some((program, cost)) = state.best.clone() {
-        let validation = run.validate(&program, s.gp.validation_trials, run.validation_seed())?;
-        let _ =
-            events.send(Event::Finished(winner(program.to_string(), cost, validation, state.generation - 1)));
-    }
+    // The final winner: the finalist that does best on fresh selection trials.
+    let pick = run.select_winner(&state)?;
+    let validation = run.validate(&pick.program, s.gp.validation_trials, run.validation_seed())?;
+    let _ = events.send(Event::Finished(winner(
+        pick.program.to_string(),
+        pick.generation_cost,
+        validation,
+        state.generation - 1,
+    )));
     Ok(())
 }
 

@@ -81,8 +81,12 @@ pub fn run(a: Args) -> Result<ExitCode> {
     }
     println!("winner: {}", outcome.program);
     println!(
-        "cost {:.3} on the last generation's trials, {:.3} on {} validation trials",
-        outcome.cost, outcome.validation, setup.gp.validation_trials
+        "cost {:.3} on the last generation's trials, {:.3} on {} selection trials, {:.3} on {} validation trials",
+        outcome.cost, outcome.selection, setup.gp.selection_trials, outcome.validation, setup.gp.validation_trials
+    );
+    println!(
+        "(the generation's best: {:.3} on its trials, {:.3} on the validation trials)",
+        outcome.generation_best_cost, outcome.generation_best_validation
     );
     let gif = if a.no_gif { "" } else { ", winner.gif" };
     println!(

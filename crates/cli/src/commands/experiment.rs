@@ -144,6 +144,18 @@ pub fn run(a: Args) -> Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
+/// Per condition: how the re-evaluated winners compare with the generations' bests.
+#[derive(serde::Serialize)]
+struct SelectionRow {
+    condition: String,
+    best_cost: f64,
+    best_validation: f64,
+    winner_selection: f64,
+    winner_validation: f64,
+    changed: usize,
+    runs: usize,
+}
+
 fn report(
     spec: &ExperimentSpec,
     out: &Path,
@@ -157,6 +169,7 @@ fn report(
     let mut series = Vec::new();
     let mut csv = String::from("condition,generation,mean_best,ci95,runs\n");
     let mut rows = Vec::new();
+    let mut selection = Vec::new();
     for (c, cond) in spec.conditions.iter().enumerate() {
         let mine: Vec<&Finished> = runs.iter().filter(|r| r.condition == c).collect();
         let mut points = Vec::new();
@@ -174,6 +187,17 @@ fn report(
         let finals: Vec<f64> = mine.iter().filter_map(|r| r.history.last().map(|s| s.best)).collect();
         let validations: Vec<f64> = mine.iter().map(|r| r.outcome.validation).collect();
         rows.push((cond.name.clone(), finals, validations));
+        let o: Vec<&Outcome> = mine.iter().map(|r| &r.outcome).collect();
+        let avg = |f: fn(&Outcome) -> f64| o.iter().map(|x| f(x)).sum::<f64>() / o.len().max(1) as f64;
+        selection.push(SelectionRow {
+            condition: cond.name.clone(),
+            best_cost: avg(|x| x.generation_best_cost),
+            best_validation: avg(|x| x.generation_best_validation),
+            winner_selection: avg(|x| x.selection),
+            winner_validation: avg(|x| x.validation),
+            changed: o.iter().filter(|x| x.rank > 0).count(),
+            runs: o.len(),
+        });
     }
     write_atomic(&out.join("curves.csv"), &csv)?;
     let title =
@@ -211,10 +235,30 @@ fn report(
             tests.push(serde_json::json!({"a": rows[i].0, "b": rows[j].0, "u": t.u, "z": t.z, "p": t.p}));
         }
     }
+    md.push_str(
+        "\nWinners re-evaluated (the last generation's best few on fresh selection trials) against \
+         the generation's best, means over runs: the cost each reported, its validation cost, the gap:\n\n\
+         | condition | generation's best: reported | validation | gap | winner: selection | validation | gap | runs where they differ |\n\
+         |---|---|---|---|---|---|---|---|\n",
+    );
+    for r in &selection {
+        md.push_str(&format!(
+            "| {} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} | {}/{} |\n",
+            r.condition,
+            r.best_cost,
+            r.best_validation,
+            r.best_validation - r.best_cost,
+            r.winner_selection,
+            r.winner_validation,
+            r.winner_validation - r.winner_selection,
+            r.changed,
+            r.runs
+        ));
+    }
     md.push_str(&format!("\nPlot: {}.png (and .svg); per-generation means: curves.csv.\n", spec.name));
     write_atomic(&out.join("summary.md"), &md)?;
-    let summary =
-        serde_json::json!({"name": spec.name, "seconds": seconds, "conditions": json_rows, "tests": tests});
+    let summary = serde_json::json!({"name": spec.name, "seconds": seconds, "conditions": json_rows,
+        "tests": tests, "selection": selection});
     write_atomic(&out.join("summary.json"), &serde_json::to_string_pretty(&summary)?)?;
     println!("{md}");
     println!("wrote {}", out.display());
