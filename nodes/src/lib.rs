@@ -1,371 +1,94 @@
-//! What every Telecube ROS 2 node shares, so each executable stays a thin shell
-//! around the pure crates:
+//! The Telecube ROS 2 nodes: each role is a library module here, and each
+//! executable in `src/bin/` is a few lines that run one of them in the node
+//! shell, as `crates/cli/src/commands/` does for the `telecube` command.
 //!
-//! - [`markers`]: the world as RViz2 markers.
-//! - [`ros_args`]: `--ros-args` (remaps, `-p`, `--params-file`, `--log-level`).
-//! - [`Params`]: typed reads of the parameters those gave, with clear errors;
-//!   [`StartupParams`]: the ones read once, shown by `ros2 param`, changes refused.
-//! - [`NodeShell`]: namespace, node name, topic names after remapping, the DDS
-//!   domain from `ROS_DOMAIN_ID`.
-//! - QoS profiles matching rclpy's defaults ([`data_qos`]) and for late joiners
-//!   ([`latched_qos`]); [`shutdown_signal`] for SIGINT/SIGTERM; [`run_main`] for
-//!   the runtime and the exit code.
+//! - [`shell`]: what every node runs in (`--ros-args`, names, domain, logging,
+//!   signals, QoS, typed topics, [`shell::say`]).
+//! - [`params`]: each node's parameters as one table that drives reading,
+//!   declaring (with ROS descriptors) and refusing changes.
+//! - [`world`]: `lattice_world`, the tick loop around the pure world.
+//! - [`swarm`]: `module_swarm`, one task per module.
+//! - [`gp`]: `gp_node`, the GP engine publishing statistics and winners.
+//! - [`markers`]: the world as RViz2 markers; [`ros_args`]: `--ros-args`.
+//!
+//! The pure crates (program, world, evolve) know nothing of DDS; conversions
+//! between their types and messages live in `telecube_msgs::protocol`.
 
+pub mod gp;
 pub mod markers;
+pub mod params;
 pub mod ros_args;
+pub mod shell;
+pub mod stamp;
+pub mod swarm;
+pub mod world;
 
-use anyhow::{Context as _, Result};
-use ros2_client::{
-    qos::{Durability, History, WhenFull},
-    Context, ContextOptions, Name, NodeName, NodeOptions, ParameterValue, QosProfile,
-};
-use ros_args::{RosArgs, Value};
-use std::collections::BTreeMap;
-use std::future::Future;
-use std::process::ExitCode;
+pub use shell::{data_qos, latched_qos, run_main, shutdown_signal, NodeShell};
 
-/// Where a file parameter points: the path as given when it exists (relative to
-/// the working directory), else the same path under the installed share
-/// directory (`<prefix>/share/telecube_nodes/`, next to `lib/telecube_nodes/`
-/// where the executables live), so installed nodes find the shipped params.
-pub fn resolve(path: &str) -> std::path::PathBuf {
-    let given = std::path::PathBuf::from(path);
-    if given.is_absolute() || given.exists() {
-        return given;
+#[cfg(test)]
+mod tables_tests {
+    //! Each node's parameter table against the params files that set them and
+    //! the docs that list them: neither can drift from the table.
+
+    use crate::params::ParamTable;
+    use ros2_client::ParameterValue;
+
+    const TABLES: [(&str, ParamTable); 3] = [
+        ("lattice_world", crate::world::PARAMS),
+        ("swarm", crate::swarm::PARAMS),
+        ("gp_node", crate::gp::PARAMS),
+    ];
+
+    fn read(rel: &str) -> String {
+        std::fs::read_to_string(format!("{}/../{rel}", env!("CARGO_MANIFEST_DIR"))).unwrap()
     }
-    let installed = std::env::current_exe()
-        .ok()
-        .and_then(|exe| Some(exe.parent()?.parent()?.parent()?.join("share/telecube_nodes").join(path)));
-    installed.filter(|p| p.exists()).unwrap_or(given)
-}
 
-/// Reads a file parameter (see [`resolve`]).
-pub fn read_file(path: &str) -> Result<String> {
-    std::fs::read_to_string(resolve(path)).with_context(|| format!("cannot read {path}"))
-}
-
-/// Typed access to a node's parameters.
-pub struct Params<'a>(pub &'a BTreeMap<String, Value>);
-
-impl Params<'_> {
-    pub fn text(&self, name: &str, default: &str) -> Result<String> {
-        match self.0.get(name) {
-            None => Ok(default.to_string()),
-            Some(v) => {
-                v.as_str().map(String::from).with_context(|| format!("parameter {name} must be a string"))
+    #[test]
+    fn every_params_file_sets_every_parameter_with_a_value_of_its_type() {
+        for task in ["tunnel", "filter", "sort"] {
+            let file = format!("params/nodes/{task}.yaml");
+            let yaml: serde_yaml_ng::Value = serde_yaml_ng::from_str(&read(&file)).unwrap();
+            for (node, table) in TABLES {
+                let params =
+                    yaml[node]["ros__parameters"].as_mapping().unwrap_or_else(|| panic!("{file}: no {node}"));
+                let mut names: Vec<&str> = params.keys().filter_map(|k| k.as_str()).collect();
+                names.sort_unstable();
+                let mut expected: Vec<&str> = table.params.iter().map(|p| p.name).collect();
+                expected.sort_unstable();
+                assert_eq!(names, expected, "{file}: {node}'s parameters");
+                for (k, v) in params {
+                    let spec = table.spec(k.as_str().unwrap()).unwrap();
+                    let value = match v {
+                        serde_yaml_ng::Value::Bool(b) => ParameterValue::Boolean(*b),
+                        serde_yaml_ng::Value::Number(n) if n.is_i64() => {
+                            ParameterValue::Integer(n.as_i64().unwrap())
+                        }
+                        serde_yaml_ng::Value::Number(n) => ParameterValue::Double(n.as_f64().unwrap()),
+                        serde_yaml_ng::Value::String(s) => ParameterValue::String(s.clone()),
+                        other => panic!("{file}: {node}.{}: {other:?}", spec.name),
+                    };
+                    spec.accept(&value).unwrap_or_else(|e| panic!("{file}: {node}: {e}"));
+                }
             }
         }
     }
 
-    /// A string, also when the command line's YAML read it as a number or a
-    /// boolean (`-p program:=0.0` is the program `0.0`).
-    pub fn scalar_text(&self, name: &str, default: &str) -> String {
-        match self.0.get(name) {
-            None => default.to_string(),
-            Some(Value::String(s)) => s.clone(),
-            Some(Value::Integer(i)) => i.to_string(),
-            Some(Value::Double(d)) => format!("{d:?}"),
-            Some(Value::Bool(b)) => b.to_string(),
-        }
-    }
-
-    pub fn integer(&self, name: &str, default: i64) -> Result<i64> {
-        match self.0.get(name) {
-            None => Ok(default),
-            Some(v) => v.as_i64().with_context(|| format!("parameter {name} must be an integer")),
-        }
-    }
-
-    /// A non-negative integer that fits `T`.
-    pub fn count<T: TryFrom<i64>>(&self, name: &str, default: T) -> Result<T> {
-        match self.0.get(name) {
-            None => Ok(default),
-            Some(v) => v
-                .as_i64()
-                .and_then(|i| T::try_from(i).ok())
-                .with_context(|| format!("parameter {name} must be a non-negative integer in range")),
-        }
-    }
-
-    /// A number within `range`.
-    pub fn number(&self, name: &str, default: f64, range: std::ops::RangeInclusive<f64>) -> Result<f64> {
-        let v = match self.0.get(name) {
-            None => default,
-            Some(v) => v.as_f64().with_context(|| format!("parameter {name} must be a number"))?,
-        };
-        anyhow::ensure!(
-            range.contains(&v),
-            "parameter {name} must be {} to {}, got {v}",
-            range.start(),
-            range.end()
-        );
-        Ok(v)
-    }
-
-    pub fn flag(&self, name: &str, default: bool) -> Result<bool> {
-        match self.0.get(name) {
-            None => Ok(default),
-            Some(v) => v.as_bool().with_context(|| format!("parameter {name} must be true or false")),
-        }
-    }
-}
-
-/// Parameters a node reads once, at start-up: declared, so `ros2 param list`
-/// and `get` show them, and any change refused with a reason, since it would
-/// not act (the validator runs before a value is stored).
-#[derive(Clone, Default)]
-pub struct StartupParams(Vec<(String, ParameterValue)>);
-
-impl StartupParams {
-    pub fn with(mut self, name: &str, value: ParameterValue) -> StartupParams {
-        self.0.push((name.to_string(), value));
-        self
-    }
-
-    pub fn declare(&self, mut options: NodeOptions) -> NodeOptions {
-        for (name, value) in &self.0 {
-            options = options.declare_parameter(name, value.clone());
-        }
-        options
-    }
-
-    /// Ok for parameters that are not start-up ones and for unchanged values.
-    pub fn check(&self, name: &str, value: &ParameterValue, hint: &str) -> Result<(), String> {
-        match self.0.iter().find(|(n, _)| n == name) {
-            Some((_, v)) if v != value => Err(format!("{name} is read at start-up only; {hint}")),
-            _ => Ok(()),
-        }
-    }
-}
-
-/// A node's identity after `--ros-args`.
-pub struct NodeShell {
-    pub args: RosArgs,
-    pub namespace: String,
-    pub name: String,
-}
-
-impl NodeShell {
-    pub fn new(args: RosArgs, default_name: &str) -> NodeShell {
-        let namespace = args.namespace.clone().unwrap_or_else(|| "/telecube".to_string());
-        let name = args.node_name.clone().unwrap_or_else(|| default_name.to_string());
-        NodeShell { args, namespace, name }
-    }
-
-    pub fn params(&self) -> Params<'_> {
-        Params(&self.args.params)
-    }
-
-    pub fn node_name(&self) -> Result<NodeName> {
-        NodeName::new(&self.namespace, &self.name)
-            .map_err(|e| anyhow::anyhow!("node name {}/{}: {e:?}", self.namespace, self.name))
-    }
-
-    /// The full name of a topic given relative to the node's namespace
-    /// (`world/views` -> `/telecube/world/views`), after `-r from:=to` remaps
-    /// (matched against the relative or the full name).
-    pub fn topic(&self, relative: &str) -> Result<Name> {
-        let ns = self.namespace.trim_end_matches('/');
-        let full = format!("{ns}/{relative}");
-        let mapped = self
-            .args
-            .remaps
-            .iter()
-            .find(|(from, _)| from == relative || *from == full)
-            .map(|(_, to)| if to.starts_with('/') { to.clone() } else { format!("{ns}/{to}") })
-            .unwrap_or(full);
-        let (parent, base) = mapped.rsplit_once('/').context("topic names have a /")?;
-        let parent = if parent.is_empty() { "/" } else { parent };
-        Name::new(parent, base).map_err(|e| anyhow::anyhow!("topic name {mapped}: {e:?}"))
-    }
-
-    /// A service of this node (`~/reset` -> `/telecube/lattice_world/reset`).
-    pub fn private(&self, service: &str) -> Result<Name> {
-        let ns = self.namespace.trim_end_matches('/');
-        Name::new(&format!("{ns}/{}", self.name), service)
-            .map_err(|e| anyhow::anyhow!("service name {ns}/{}/{service}: {e:?}", self.name))
-    }
-
-    /// A DDS context on the domain `ROS_DOMAIN_ID` names (default 0).
-    pub fn context(&self) -> Result<Context> {
-        Ok(Context::with_options(ContextOptions::new().domain_id(domain_id()?))?)
-    }
-}
-
-/// The DDS domain from `ROS_DOMAIN_ID` (0 when unset), checked as ROS does.
-pub fn domain_id() -> Result<u16> {
-    match std::env::var("ROS_DOMAIN_ID") {
-        Ok(v) if !v.trim().is_empty() => {
-            let id: u16 = v.trim().parse().with_context(|| format!("ROS_DOMAIN_ID={v} is not a number"))?;
-            anyhow::ensure!(id <= 232, "ROS_DOMAIN_ID={id} is out of range (0..=232)");
-            Ok(id)
-        }
-        _ => Ok(0),
-    }
-}
-
-/// rclpy's default for data topics: reliable, volatile, keep-last `depth`.
-pub fn data_qos(depth: usize) -> QosProfile {
-    QosProfile::publisher_default()
-        .reliability_reliable(WhenFull::DEFAULT)
-        .durability(Durability::Volatile)
-        .history(History::KeepLast { depth })
-}
-
-/// For what a late subscriber must still get (winners): reliable,
-/// transient-local, keep-last 1.
-pub fn latched_qos() -> QosProfile {
-    QosProfile::publisher_default()
-        .reliability_reliable(WhenFull::DEFAULT)
-        .durability(Durability::TransientLocal)
-        .history(History::KeepLast { depth: 1 })
-}
-
-/// Resolves on SIGINT or SIGTERM.
-pub async fn shutdown_signal() {
-    let mut term = match tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate()) {
-        Ok(t) => t,
-        Err(_) => return std::future::pending().await,
-    };
-    tokio::select! {
-        _ = tokio::signal::ctrl_c() => {}
-        _ = term.recv() => {}
-    }
-}
-
-/// Parses `--ros-args` (and `--name value` shorthands), runs `node` on a tokio runtime
-/// and turns its error into a message and exit code 1 (2 for bad arguments).
-pub fn run_main<F, Fut>(default_name: &str, node: F) -> ExitCode
-where
-    F: FnOnce(NodeShell) -> Fut,
-    Fut: Future<Output = Result<()>>,
-{
-    let (args, rest) = match RosArgs::parse(std::env::args(), default_name) {
-        Ok(a) => a,
-        Err(e) => {
-            eprintln!("{default_name}: {e:#}");
-            return ExitCode::from(2);
-        }
-    };
-    let mut args = args;
-    if let Err(e) = init_logging(args.log_level.as_deref()) {
-        eprintln!("{default_name}: {e}");
-        return ExitCode::from(2);
-    }
-    if let Err(e) = shorthand_params(&rest[1.min(rest.len())..], &mut args.params) {
-        eprintln!("{default_name}: {e}; settings are ROS parameters (--ros-args -p name:=value)");
-        return ExitCode::from(2);
-    }
-    let runtime = match tokio::runtime::Builder::new_multi_thread().worker_threads(2).enable_all().build() {
-        Ok(r) => r,
-        Err(e) => {
-            eprintln!("{default_name}: cannot start the runtime: {e}");
-            return ExitCode::FAILURE;
-        }
-    };
-    match runtime.block_on(node(NodeShell::new(args, default_name))) {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
-            eprintln!("{default_name}: error: {e:#}");
-            ExitCode::FAILURE
-        }
-    }
-}
-
-/// Logs to stderr at `--log-level` (default info) for the node's own code and
-/// errors only from its libraries; rustdds is silent unless asked for
-/// (`RUST_LOG=rustdds=warn`): it warns of every failed send to a locator and
-/// reports errors at every ordinary shutdown. `RUST_LOG` refines all of it.
-fn init_logging(level: Option<&str>) -> Result<(), String> {
-    let level = match level.unwrap_or("info").to_ascii_lowercase().as_str() {
-        "debug" => log::LevelFilter::Debug,
-        "info" => log::LevelFilter::Info,
-        "warn" => log::LevelFilter::Warn,
-        "error" | "fatal" => log::LevelFilter::Error,
-        "unset" | "trace" => log::LevelFilter::Trace,
-        other => return Err(format!("--log-level {other}: expected debug, info, warn, error or fatal")),
-    };
-    let mut builder = env_logger::Builder::new();
-    builder.filter_level(log::LevelFilter::Error).filter_module("rustdds", log::LevelFilter::Off);
-    builder.format_timestamp_millis();
-    for own in ["lattice_world", "module_swarm", "gp_node", "telecube_nodes"] {
-        builder.filter_module(own, level);
-    }
-    builder.parse_default_env();
-    // A second initialisation (tests calling run_main twice) keeps the first.
-    let _ = builder.try_init();
-    Ok(())
-}
-
-/// `--name value` or `--name=value` outside `--ros-args`: the same as
-/// `-p name:=value` (`module_swarm --modules 0-4`), so it wins over params files.
-fn shorthand_params(rest: &[String], params: &mut BTreeMap<String, Value>) -> Result<(), String> {
-    let mut it = rest.iter();
-    while let Some(a) = it.next() {
-        let Some(flag) = a.strip_prefix("--").filter(|f| !f.is_empty()) else {
-            return Err(format!("unexpected argument {a:?}"));
-        };
-        let (name, value) = match flag.split_once('=') {
-            Some((n, v)) => (n.to_string(), v.to_string()),
-            None => (flag.to_string(), it.next().ok_or_else(|| format!("--{flag} needs a value"))?.clone()),
-        };
-        params.insert(name.replace('-', "_"), Value::parse(&value));
-    }
-    Ok(())
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
+    /// Regenerates the tables for docs/NODES.md:
+    /// `cargo test -p telecube-nodes print_parameter_tables -- --ignored --nocapture`.
     #[test]
-    fn topics_are_namespaced_and_remapped() {
-        let (args, _) = RosArgs::parse(
-            [
-                "n",
-                "--ros-args",
-                "-r",
-                "__ns:=/lab",
-                "-r",
-                "world/state:=/other/state",
-                "-r",
-                "gp/winner:=best",
-            ]
-            .map(String::from),
-            "n",
-        )
-        .unwrap();
-        let shell = NodeShell::new(args, "n");
-        assert_eq!(format!("{}", shell.topic("world/views").unwrap()), "/lab/world/views");
-        assert_eq!(format!("{}", shell.topic("world/state").unwrap()), "/other/state");
-        assert_eq!(format!("{}", shell.topic("gp/winner").unwrap()), "/lab/best");
-        assert_eq!(format!("{}", shell.private("reset").unwrap()), "/lab/n/reset");
+    #[ignore]
+    fn print_parameter_tables() {
+        for (node, table) in TABLES {
+            println!("<!-- table {node} -->\n{}", table.markdown());
+        }
     }
 
     #[test]
-    fn long_options_are_parameter_shorthands() {
-        let mut params = BTreeMap::new();
-        params.insert("seed".to_string(), Value::Integer(1));
-        let rest: Vec<String> =
-            ["--modules", "0-4", "--seed=9", "--wait-timeout=0.5"].map(String::from).into();
-        shorthand_params(&rest, &mut params).unwrap();
-        assert_eq!(params["modules"], Value::String("0-4".into()));
-        assert_eq!(params["seed"], Value::Integer(9), "as -p does, over params files");
-        assert_eq!(params["wait_timeout"], Value::Double(0.5));
-        assert!(shorthand_params(&["stray".to_string()], &mut params).is_err());
-        assert!(shorthand_params(&["--modules".to_string()], &mut params).is_err());
-    }
-
-    #[test]
-    fn parameters_are_typed_and_checked() {
-        let (args, _) =
-            RosArgs::parse(["n", "--ros-args", "-p", "rate:=5", "-p", "name:=x"].map(String::from), "n")
-                .unwrap();
-        let p = Params(&args.params);
-        assert_eq!(p.number("rate", 0.0, 0.0..=10.0).unwrap(), 5.0);
-        assert!(p.number("rate", 0.0, 0.0..=1.0).is_err());
-        assert!(p.integer("name", 0).is_err());
-        assert_eq!(p.count::<u32>("missing", 3).unwrap(), 3);
-        assert!(p.flag("name", false).is_err());
+    fn the_docs_show_every_table_as_it_is() {
+        let docs = read("docs/NODES.md");
+        for (node, table) in TABLES {
+            let md = table.markdown();
+            assert!(docs.contains(&md), "docs/NODES.md lacks {node}'s table as it is now:\n\n{md}");
+        }
     }
 }

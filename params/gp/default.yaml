@@ -16,4 +16,6 @@ mutation_depth: 4
 parsimony: lexicographic   # none | lexicographic (ties go to the smaller tree)
 trials: null               # null: the task's trials per evaluation
 validation_trials: 20      # fresh trials the winner is scored on at the end
+finalists: 10              # the last generation's best 10 re-evaluated to pick the winner
+selection_trials: 20       # fresh trials they are re-evaluated on (not the validation's)
 budget: 10000              # node evaluations per module per tick

@@ -17,4 +17,6 @@ mutation_depth: 4
 parsimony: lexicographic
 trials: 3                  # trials per evaluation, shared by the whole generation
 validation_trials: 40
+finalists: 10              # the last generation's best 10 re-evaluated to pick the winner
+selection_trials: 20       # fresh trials they are re-evaluated on (not the validation's)
 budget: 10000

@@ -3,9 +3,10 @@
 
 use std::io::{BufRead, BufReader};
 use std::path::PathBuf;
-use std::process::{Child, ChildStdout, Command, Stdio};
+use std::process::{Child, Command, Stdio};
 use std::sync::mpsc;
 use std::time::Duration;
+pub use telecube_nodes::world::EpisodeSummary;
 
 pub fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..").canonicalize().unwrap()
@@ -54,7 +55,9 @@ impl Drop for KillOnDrop {
     }
 }
 
-/// A node process, killed when dropped; its stdout lines arrive on a channel.
+/// A node process, killed when dropped; its stdout and stderr lines arrive on
+/// one channel (nodes say warnings on stderr), stderr's also echoed to the
+/// test's own stderr so a failing test shows the node's log.
 pub struct Proc {
     pub child: Child,
     pub lines: mpsc::Receiver<String>,
@@ -75,15 +78,19 @@ impl Proc {
             .arg("--ros-args")
             .args(args)
             .stdout(Stdio::piped())
-            .stderr(Stdio::inherit())
+            .stderr(Stdio::piped())
             .spawn()
             .unwrap_or_else(|e| panic!("{exe} starts: {e}"));
         Proc::from_child(child)
     }
 
-    /// Wraps a process started with a piped stdout.
+    /// Wraps a process started with a piped stdout (and, optionally, stderr).
     pub fn from_child(mut child: Child) -> Proc {
-        let lines = forward(child.stdout.take().expect("stdout is piped"));
+        let (tx, lines) = mpsc::channel();
+        forward(child.stdout.take().expect("stdout is piped"), tx.clone(), false);
+        if let Some(err) = child.stderr.take() {
+            forward(err, tx, true);
+        }
         Proc { child, lines }
     }
 
@@ -131,14 +138,36 @@ impl Drop for Proc {
     }
 }
 
-fn forward(out: ChildStdout) -> mpsc::Receiver<String> {
-    let (tx, rx) = mpsc::channel();
+fn forward(out: impl std::io::Read + Send + 'static, tx: mpsc::Sender<String>, echo: bool) {
     std::thread::spawn(move || {
         for line in BufReader::new(out).lines().map_while(Result::ok) {
-            if tx.send(line).is_err() {
+            if echo {
+                eprintln!("{line}");
+            }
+            if tx.send(line).is_err() && !echo {
                 break;
             }
         }
     });
-    rx
+}
+
+/// Runs a peer script of tests/interop/ on `domain` with `args` and the path of
+/// the JSON file it writes; returns what it wrote.
+pub fn rclpy_peer(python: &str, domain: u16, script: &str, args: &[&str]) -> serde_json::Value {
+    let out = scratch("rclpy_peers").join(script.replace(".py", ".json"));
+    let status = std::process::Command::new(python)
+        .current_dir(root())
+        .env("ROS_DOMAIN_ID", domain.to_string())
+        .arg(format!("tests/interop/{script}"))
+        .args(args)
+        .arg(&out)
+        .status()
+        .unwrap();
+    assert!(status.success(), "{script} failed");
+    serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap()
+}
+
+/// The episode summaries among a world node's output lines.
+pub fn summaries(out: &[String]) -> Vec<EpisodeSummary> {
+    out.iter().filter_map(|l| l.parse().ok()).collect()
 }

@@ -5,7 +5,7 @@
 //! links (root, or a user namespace): without them the test says so and skips,
 //! unless TELECUBE_REQUIRE_INTEROP=1.
 
-use crate::common::{in_netns, root, scratch, KillOnDrop, Proc};
+use crate::common::{in_netns, root, scratch, summaries, KillOnDrop, Proc};
 use crate::swarm::simulated_trace;
 use std::process::{Command, Stdio};
 use std::time::Duration;
@@ -153,7 +153,7 @@ fn lockstep_with_the_swarm_on_two_hosts() {
     let world = spawn(&host_a, env!("CARGO_BIN_EXE_lattice_world"), &args);
     let (out, status) = world.finish(Duration::from_secs(120));
     assert!(status.success(), "lattice_world: {status}: {out:?}");
-    assert!(out.iter().any(|l| l.contains(" 0 missed decisions, 0 gradient mismatches")), "{out:?}");
+    assert!(summaries(&out).iter().any(|s| (s.missed, s.mismatches) == (0, 0)), "{out:?}");
     let got: Vec<String> = std::fs::read_to_string(&trace).unwrap().lines().map(String::from).collect();
     assert_eq!(got, simulated_trace(task, program, set, 5, 1));
 }

@@ -9,7 +9,7 @@
 //! must come from the install. Only what makes a demo end is added: one
 //! episode, a short GP run.
 
-use crate::common::{rclpy, root, scratch, Proc};
+use crate::common::{rclpy, root, scratch, summaries, Proc};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -165,7 +165,7 @@ fn every_launch_file_runs_its_nodes_from_the_workspace() {
         }
         let (out, status) = world.unwrap().finish(Duration::from_secs(240));
         assert!(status.success(), "{task}: lattice_world {status}: {out:?}");
-        let summary = out.iter().find(|l| l.starts_with("trial 0")).unwrap_or_else(|| panic!("{out:?}"));
-        assert!(summary.contains("0 missed decisions, 0 gradient mismatches"), "{task}: {summary}");
+        let summary = summaries(&out).into_iter().find(|s| s.trial == 0).unwrap_or_else(|| panic!("{out:?}"));
+        assert_eq!((summary.missed, summary.mismatches), (0, 0), "{task}: {summary}");
     }
 }

@@ -8,4 +8,5 @@ mod common;
 mod gp_node;
 mod hosts;
 mod launch;
+mod params;
 mod swarm;

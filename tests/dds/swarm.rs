@@ -4,11 +4,11 @@
 //! parameter services, a bad program refused, a module process killed while the
 //! world goes on, and a restarted swarm rejoining.
 
-use crate::common::{in_netns, rclpy, root, scratch, Proc};
+use crate::common::{in_netns, rclpy, rclpy_peer, root, scratch, summaries, EpisodeSummary, Proc};
 use std::time::Duration;
 use telecube_program::{parse, PrimitiveSet};
 use telecube_world::seeds::trial_seed;
-use telecube_world::{Snapshot, TaskSpec};
+use telecube_world::{Snapshot, TaskSpec, TraceLine};
 
 const WORLD: &str = env!("CARGO_BIN_EXE_lattice_world");
 const SWARM: &str = env!("CARGO_BIN_EXE_module_swarm");
@@ -30,9 +30,8 @@ pub fn simulated_trace(task: &str, program: &str, set: &str, seed: u64, trials: 
             if t > 0 {
                 trial.world.step(&program, &mut interp);
             }
-            let mut snap = Snapshot::of(&trial.world);
-            snap.cost = Some(trial.goal.cost(&trial.world));
-            lines.push(serde_json::json!({ "trial": k, "state": snap }).to_string());
+            let state = Snapshot::with_cost(&trial.world, trial.goal.cost(&trial.world));
+            lines.push(TraceLine { trial: k, state }.to_line());
         }
     }
     lines
@@ -48,7 +47,7 @@ fn dds_trace(
     seed: u64,
     episodes: u32,
     swarms: &[&str],
-) -> (Vec<String>, Vec<String>) {
+) -> (Vec<String>, Vec<EpisodeSummary>) {
     let trace = scratch("lockstep").join(format!("domain{domain}.jsonl"));
     let _swarms: Vec<Proc> = swarms
         .iter()
@@ -93,7 +92,7 @@ fn dds_trace(
     );
     let (out, status) = world.finish(Duration::from_secs(240));
     assert!(status.success(), "lattice_world: {status}; {out:?}");
-    let summaries: Vec<String> = out.into_iter().filter(|l| l.starts_with("trial ")).collect();
+    let summaries = summaries(&out);
     let lines = std::fs::read_to_string(&trace).unwrap().lines().map(String::from).collect();
     (lines, summaries)
 }
@@ -108,7 +107,7 @@ fn lockstep(domain: u16, task: &str, program: &str, set: &str, swarms: &[&str]) 
     let (got, summaries) = dds_trace(domain, task, program, set, seed, episodes, swarms);
     assert_eq!(summaries.len(), episodes as usize, "{summaries:?}");
     for s in &summaries {
-        assert!(s.contains(" 0 missed decisions, 0 gradient mismatches"), "{s}");
+        assert_eq!((s.missed, s.mismatches), (0, 0), "{s}");
     }
     assert_eq!(got.len(), expected.len(), "trace lengths differ");
     for (i, (g, e)) in got.iter().zip(&expected).enumerate() {
@@ -120,13 +119,7 @@ fn lockstep(domain: u16, task: &str, program: &str, set: &str, swarms: &[&str]) 
         v["state"]["modules"].as_array().unwrap().iter().map(|m| m["cell"].clone()).collect::<Vec<_>>()
     };
     assert_ne!(cells(&got[0]), cells(&got[got.len() / 2 - 1]), "no module moved in the first trial");
-    summaries
-        .iter()
-        .map(|s| {
-            let count = s.split(" neighbour messages").next().and_then(|h| h.rsplit(' ').next());
-            count.and_then(|c| c.parse::<u64>().ok()).unwrap_or_else(|| panic!("{s}"))
-        })
-        .sum()
+    summaries.iter().map(|s| s.messages).sum()
 }
 
 #[test]
@@ -172,22 +165,6 @@ fn lockstep_sort_membrane() {
         "params/primitives/sort.yaml",
         &[""],
     );
-}
-
-/// Runs a peer script of tests/interop/ on `domain` with `args` and the path of
-/// the JSON file it writes; returns what it wrote.
-fn rclpy_peer(python: &str, domain: u16, script: &str, args: &[&str]) -> serde_json::Value {
-    let out = scratch("rclpy_peers").join(script.replace(".py", ".json"));
-    let status = std::process::Command::new(python)
-        .current_dir(root())
-        .env("ROS_DOMAIN_ID", domain.to_string())
-        .arg(format!("tests/interop/{script}"))
-        .args(args)
-        .arg(&out)
-        .status()
-        .unwrap();
-    assert!(status.success(), "{script} failed");
-    serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap()
 }
 
 #[test]
@@ -318,7 +295,7 @@ fn a_swarm_outlives_its_world_and_serves_the_next_one() {
         let world = Proc::node(WORLD, domain, &["-p", "ticks:=30", "-p", "tick_deadline:=10.0"]);
         let (out, status) = world.finish(Duration::from_secs(60));
         assert!(status.success(), "world run {run}: {status}");
-        let summary = out.iter().find(|l| l.starts_with("trial ")).unwrap_or_else(|| panic!("{out:?}"));
-        assert!(summary.contains(" 0 missed decisions"), "world run {run}: {summary}");
+        let summary = summaries(&out).into_iter().next().unwrap_or_else(|| panic!("{out:?}"));
+        assert_eq!(summary.missed, 0, "world run {run}: {summary}");
     }
 }

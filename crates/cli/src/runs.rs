@@ -25,7 +25,7 @@ pub struct RunInfo {
     pub seed: u64,
     pub task: TaskSpec,
     pub gp: GpConfig,
-    pub primitives: telecube_program::primset::PrimitiveSetFile,
+    pub primitives: telecube_program::PrimitiveSetFile,
 }
 
 /// The winner of a finished run, beside the last generation's best. Fields

@@ -42,8 +42,9 @@ pub struct GpConfig {
     pub trials: Option<u32>,
     /// Trials of the final validation of the winner on fresh seeds.
     pub validation_trials: u32,
-    /// The last generation's best few (distinct programs) re-evaluated to pick
-    /// the winner, so a lucky draw of trials does not decide it.
+    /// The last generation's best few (distinct programs; at most the
+    /// population) re-evaluated to pick the winner, so a lucky draw of trials
+    /// does not decide it.
     pub finalists: usize,
     /// Trials each finalist is re-evaluated on (fresh seeds, not the validation's).
     pub selection_trials: u32,
@@ -131,8 +132,8 @@ impl GpConfig {
         if self.validation_trials == 0 || self.selection_trials == 0 {
             return bad("validation_trials and selection_trials must be at least 1".into());
         }
-        if self.finalists < 1 || self.finalists > self.population {
-            return bad(format!("finalists must be between 1 and the population ({})", self.population));
+        if self.finalists < 1 {
+            return bad("finalists must be at least 1 (more than the population takes them all)".into());
         }
         Ok(())
     }

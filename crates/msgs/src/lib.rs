@@ -52,6 +52,14 @@ impl<T: RosType, const N: usize> RosType for [T; N] {
     }
 }
 
+/// The ROS 2 interface a Rust type is on the wire: package and type name
+/// (`telecube_msgs`, `ModuleState`). The nodes create topics from it, so a
+/// topic's type is written once, by the message type itself.
+pub trait Interface {
+    const PACKAGE: &'static str;
+    const TYPE: &'static str;
+}
+
 /// A message or service part of the `telecube_msgs` package.
 pub trait RosMessage: Serialize + DeserializeOwned {
     /// The interface name, e.g. `ModuleState` (`telecube_msgs/msg/ModuleState`).
@@ -77,6 +85,11 @@ macro_rules! message {
 
         #[cfg(feature = "ros2")]
         impl ros2_client::Message for $name {}
+
+        impl Interface for $name {
+            const PACKAGE: &'static str = "telecube_msgs";
+            const TYPE: &'static str = stringify!($name);
+        }
 
         impl RosMessage for $name {
             const NAME: &'static str = stringify!($name);

@@ -1,13 +1,18 @@
 //! The world–module protocol: [`LocalView`] and [`Decision`] of the pure world
 //! crate to and from their messages, checking everything that arrives (a
-//! message from outside never panics the receiver).
+//! message from outside never panics the receiver); and the observers' side:
+//! world and module states ([`Snapshot`]) and GP statistics
+//! ([`GenerationStats`]) to and from the messages tools echo. Every conversion
+//! lives here, tested both ways, so the nodes hold none.
 
 use crate::{
-    ModuleDecision, ModuleView, NeighborMessage, WorldBodies, BODY_EMBEDDED_OBJECT, BODY_MODULE, BODY_OBJECT,
-    BODY_WALL,
+    GpStats, ModuleDecision, ModuleState, ModuleView, NeighborMessage, ObjectState, WorldBodies, WorldState,
+    BODY_EMBEDDED_OBJECT, BODY_MODULE, BODY_OBJECT, BODY_WALL,
 };
+use telecube_evolve::GenerationStats;
 use telecube_program::Dir;
-use telecube_world::{Bodies, Decision, Envelope, LocalView, Message, Occupant, Physics, World};
+use telecube_world::trace::{ModuleSnapshot, ObjectSnapshot};
+use telecube_world::{Bodies, Decision, Envelope, LocalView, Message, Occupant, Physics, Snapshot, World};
 
 /// Why a protocol message was refused.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -209,9 +214,139 @@ pub fn envelope_from_message(m: &NeighborMessage) -> Envelope {
     }
 }
 
+/// One module's state at the end of `tick`, as `mNNN/state` and the world's state show it.
+pub fn module_state_message(m: &ModuleSnapshot, tick: u64) -> ModuleState {
+    ModuleState {
+        tick,
+        id: m.id,
+        cell: m.cell,
+        arms: m.arms,
+        latches: m.latches,
+        registers: m.registers.clone(),
+        gradient_positive: m.gradient[0],
+        gradient_negative: m.gradient[1],
+    }
+}
+
+pub fn module_snapshot_from_message(m: &ModuleState) -> ModuleSnapshot {
+    ModuleSnapshot {
+        id: m.id,
+        cell: m.cell,
+        arms: m.arms,
+        latches: m.latches,
+        registers: m.registers.clone(),
+        gradient: [m.gradient_positive, m.gradient_negative],
+    }
+}
+
+/// The world's state message for a snapshot (its cost, or NaN when unknown).
+/// Walls inside the bounds are not part of it (they never move; the markers draw them).
+pub fn world_state_message(snap: &Snapshot, task: &str) -> WorldState {
+    WorldState {
+        tick: snap.tick,
+        task: task.to_string(),
+        size: snap.size,
+        modules: snap.modules.iter().map(|m| module_state_message(m, snap.tick)).collect(),
+        objects: snap
+            .objects
+            .iter()
+            .map(|o| ObjectState { cell: o.cell, value: o.value, embedded: o.embedded })
+            .collect(),
+        cost: snap.cost.unwrap_or(f64::NAN),
+    }
+}
+
+/// A snapshot from a world state message (no interior walls: the message has none).
+pub fn snapshot_from_world_state(m: &WorldState) -> Snapshot {
+    Snapshot {
+        tick: m.tick,
+        size: m.size,
+        modules: m.modules.iter().map(module_snapshot_from_message).collect(),
+        objects: m
+            .objects
+            .iter()
+            .map(|o| ObjectSnapshot { cell: o.cell, value: o.value, embedded: o.embedded })
+            .collect(),
+        walls: Vec::new(),
+        cost: (!m.cost.is_nan()).then_some(m.cost),
+    }
+}
+
+/// A generation's statistics as published on `gp/stats` (without the wall-clock seconds).
+pub fn gp_stats_message(s: &GenerationStats) -> GpStats {
+    GpStats {
+        generation: s.generation,
+        best: s.best,
+        mean: s.mean,
+        median: s.median,
+        worst: s.worst,
+        best_size: s.best_size as u32,
+        best_depth: s.best_depth as u32,
+        mean_size: s.mean_size,
+        diversity: s.diversity,
+        evaluations_per_second: s.evaluations_per_second,
+        module_ticks_per_second: s.module_ticks_per_second,
+    }
+}
+
+/// Statistics from a `gp/stats` message; `seconds` is derived from the rate
+/// and is 0 when the rate is not positive.
+pub fn gp_stats_from_message(m: &GpStats, population: usize) -> GenerationStats {
+    let seconds =
+        if m.evaluations_per_second > 0.0 { population as f64 / m.evaluations_per_second } else { 0.0 };
+    GenerationStats {
+        generation: m.generation,
+        best: m.best,
+        mean: m.mean,
+        median: m.median,
+        worst: m.worst,
+        best_size: m.best_size as usize,
+        best_depth: m.best_depth as usize,
+        mean_size: m.mean_size,
+        diversity: m.diversity,
+        evaluations_per_second: m.evaluations_per_second,
+        module_ticks_per_second: m.module_ticks_per_second,
+        seconds,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn states_and_statistics_survive_the_trip() {
+        for task in ["tunnel", "sort"] {
+            let w = world(task);
+            let snap = Snapshot::with_cost(&w, 2.5);
+            let m = crate::decode::<WorldState>(&crate::encode(&world_state_message(&snap, task)).unwrap())
+                .unwrap();
+            assert_eq!(m.task, task);
+            assert_eq!(snapshot_from_world_state(&m), Snapshot { walls: Vec::new(), ..snap.clone() });
+            for module in &snap.modules {
+                let back = module_snapshot_from_message(&module_state_message(module, snap.tick));
+                assert_eq!(&back, module);
+            }
+        }
+        let unknown = Snapshot { cost: None, ..Snapshot::of(&world("filter")) };
+        assert_eq!(snapshot_from_world_state(&world_state_message(&unknown, "filter")).cost, None);
+        let stats = GenerationStats {
+            generation: 4,
+            best: 1.5,
+            mean: 2.0,
+            median: 1.75,
+            worst: 9.0,
+            best_size: 7,
+            best_depth: 3,
+            mean_size: 11.5,
+            diversity: 0.9,
+            evaluations_per_second: 50.0,
+            module_ticks_per_second: 1e6,
+            seconds: 2.0,
+        };
+        let m = crate::decode::<GpStats>(&crate::encode(&gp_stats_message(&stats)).unwrap()).unwrap();
+        assert_eq!(gp_stats_from_message(&m, 100), stats);
+    }
 
     fn world(task: &str) -> telecube_world::World {
         let path = format!("{}/../../params/tasks/{task}.yaml", env!("CARGO_MANIFEST_DIR"));

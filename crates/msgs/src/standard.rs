@@ -3,7 +3,17 @@
 //! (with the builtin, std and geometry types inside it), field for field as in
 //! ROS 2 Jazzy. The DDS tests read them with real rclpy.
 
+use crate::Interface;
 use serde::{Deserialize, Serialize};
+
+macro_rules! interface {
+    ($($name:ident => $package:literal / $ty:literal),* $(,)?) => {
+        $(impl Interface for $name {
+            const PACKAGE: &'static str = $package;
+            const TYPE: &'static str = $ty;
+        })*
+    };
+}
 
 macro_rules! standard {
     ($(#[$doc:meta])* $name:ident { $($field:ident : $ty:ty),* $(,)? }) => {
@@ -115,3 +125,11 @@ pub mod marker {
     pub const SPHERE_LIST: i32 = 7;
     pub const ADD: i32 = 0;
 }
+
+interface!(
+    Float64 => "std_msgs" / "Float64",
+    MarkerArray => "visualization_msgs" / "MarkerArray",
+    TriggerRequest => "std_srvs" / "Trigger",
+    TriggerResponse => "std_srvs" / "Trigger",
+    Time => "builtin_interfaces" / "Time",
+);

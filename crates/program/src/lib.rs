@@ -6,7 +6,8 @@
 //! against a module ([`Interpreter`] over a [`ModuleContext`]).
 //!
 //! - [`primitive`]: the static registry of every primitive (name, arity, meaning).
-//! - [`primset`]: primitive sets as data (YAML): allowed primitives, constants, macros.
+//! - [`primset`]: primitive sets as data: allowed primitives, constants, macros.
+//! - [`setfile`]: primitive sets as YAML, checked, macro bodies parsed.
 //! - [`tree`]: flat prefix trees; a subtree is a slice, crossover is a splice.
 //! - [`parse`] / [`print`]: text in and out, with line:column errors.
 //! - [`interp`]: the allocation-free interpreter with a per-tick budget.
@@ -23,6 +24,7 @@ pub mod parse;
 pub mod primitive;
 pub mod primset;
 pub mod print;
+pub mod setfile;
 pub mod tree;
 
 pub use decode::Dir;
@@ -31,8 +33,9 @@ pub use interp::{Interpreter, ModuleContext, Outcome, DEFAULT_BUDGET};
 pub use lone::LoneModule;
 pub use parse::{parse, ParseError, ParseErrorKind, ParseErrors, ParseLimits, Pos};
 pub use primitive::{ArgKind, Family, Op, PrimitiveInfo, PRIMITIVES};
-pub use primset::{MacroDef, PrimitiveSet, PrimitiveSetError, PAPER_CONSTANTS};
+pub use primset::{MacroDef, PrimitiveSet, PAPER_CONSTANTS};
 pub use print::{pretty, subtree_text, to_dot};
+pub use setfile::{PrimitiveSetError, PrimitiveSetFile};
 pub use tree::{Node, Program, TreeError};
 
 /// Parses with every primitive allowed and the default limits.

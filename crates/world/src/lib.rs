@@ -26,7 +26,7 @@ pub use controller::{Controller, Intent, Message, ModuleState, Physics, Surround
 pub use lattice::{Cell, Lattice, Object, Occupant};
 pub use remote::{Bodies, Decision, Envelope, LocalView, ModuleMind};
 pub use task::{Evaluation, Goal, Membrane, TaskError, TaskKind, TaskSpec, Trial};
-pub use trace::Snapshot;
+pub use trace::{Snapshot, TraceError, TraceLine};
 pub use world::{TickReport, World, WorldError};
 
 #[cfg(test)]

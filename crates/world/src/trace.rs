@@ -1,5 +1,11 @@
 //! Snapshots of the world, one per tick: what `--trace` writes as JSON lines and
 //! what `telecube render` draws.
+//!
+//! A trace is one [`TraceLine`] per line: `{"trial":K,"state":{...}}`, tick 0
+//! (as laid out) and then the end of every tick of trial K. `telecube run
+//! --trace`, the world node's `trace` parameter and the tests all write it with
+//! [`TraceLine::to_line`] and read it with [`TraceLine::parse`], so a trace of
+//! a DDS run and one of the simulation compare byte for byte.
 
 use crate::lattice::{Cell, Occupant};
 use crate::world::World;
@@ -60,7 +66,35 @@ pub struct Snapshot {
     pub cost: Option<f64>,
 }
 
+/// One line of a trace: the state of trial `trial` at the end of a tick.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TraceLine {
+    pub trial: u32,
+    pub state: Snapshot,
+}
+
+/// A trace line that is not one.
+#[derive(Debug, thiserror::Error)]
+#[error("not a trace line: {0}")]
+pub struct TraceError(#[from] serde_json::Error);
+
+impl TraceLine {
+    /// The line as JSON, without the newline. Non-finite numbers become null.
+    pub fn to_line(&self) -> String {
+        serde_json::to_string(self).expect("a snapshot always serialises")
+    }
+
+    pub fn parse(line: &str) -> Result<TraceLine, TraceError> {
+        Ok(serde_json::from_str(line)?)
+    }
+}
+
 impl Snapshot {
+    /// The world now with its cost against `goal`: what a trace line holds.
+    pub fn with_cost(world: &World, cost: f64) -> Snapshot {
+        Snapshot { cost: Some(cost), ..Snapshot::of(world) }
+    }
+
     pub fn of(world: &World) -> Snapshot {
         Snapshot {
             tick: world.tick,
@@ -86,5 +120,24 @@ impl Snapshot {
             walls: world.lattice.cells().filter(|(_, o)| *o == Occupant::Wall).map(|(c, _)| c).collect(),
             cost: None,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::Physics;
+
+    #[test]
+    fn trace_lines_round_trip_and_refuse_other_text() {
+        let mut world = World::new([3, 2, 1], Physics::default()).unwrap();
+        world.add_module([0, 0, 0], 1).unwrap();
+        world.add_object([2, 1, 0], 0.25, false).unwrap();
+        let line = TraceLine { trial: 3, state: Snapshot::with_cost(&world, 1.5) };
+        let text = line.to_line();
+        assert!(text.starts_with(r#"{"trial":3,"state":{"tick":0,"#), "{text}");
+        assert_eq!(TraceLine::parse(&text).unwrap(), line);
+        assert!(TraceLine::parse(r#"{"trial":-1,"state":{}}"#).is_err());
+        assert!(TraceLine::parse("").is_err());
     }
 }

@@ -5,7 +5,7 @@
 use anyhow::{bail, Context, Result};
 use std::path::PathBuf;
 use std::process::ExitCode;
-use telecube_world::Snapshot;
+use telecube_world::{Snapshot, TraceLine};
 
 #[derive(clap::Args)]
 pub struct Args {
@@ -35,12 +35,6 @@ pub struct Args {
     delay: u32,
 }
 
-#[derive(serde::Deserialize)]
-struct TraceLine {
-    trial: u32,
-    state: Snapshot,
-}
-
 fn read_states(a: &Args) -> Result<Vec<Snapshot>> {
     let text =
         std::fs::read_to_string(&a.input).with_context(|| format!("cannot read {}", a.input.display()))?;
@@ -49,7 +43,7 @@ fn read_states(a: &Args) -> Result<Vec<Snapshot>> {
     }
     let mut states = Vec::new();
     for (n, line) in text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty()) {
-        let t: TraceLine = serde_json::from_str(line)
+        let t = TraceLine::parse(line)
             .with_context(|| format!("{}:{}: not a trace line or state", a.input.display(), n + 1))?;
         if t.trial == a.trial {
             states.push(t.state);

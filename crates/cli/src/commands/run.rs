@@ -8,7 +8,7 @@ use std::io::{BufWriter, Write};
 use std::path::PathBuf;
 use std::process::ExitCode;
 use telecube_program::Interpreter;
-use telecube_world::{Snapshot, TaskSpec};
+use telecube_world::{Snapshot, TaskSpec, TraceLine};
 
 #[derive(clap::Args)]
 pub struct Args {
@@ -69,10 +69,8 @@ pub fn run(a: Args) -> Result<ExitCode> {
     for k in 0..spec.trials {
         let cost = spec.run_trial(&program, k, a.seed, &mut interp, |trial, _| {
             if let Some(out) = trace.as_mut() {
-                let mut snap = Snapshot::of(&trial.world);
-                snap.cost = Some(trial.goal.cost(&trial.world));
-                let line = serde_json::json!({ "trial": k, "state": snap });
-                if let Err(e) = writeln!(out, "{line}") {
+                let state = Snapshot::with_cost(&trial.world, trial.goal.cost(&trial.world));
+                if let Err(e) = writeln!(out, "{}", TraceLine { trial: k, state }.to_line()) {
                     trace_error.get_or_insert(e);
                 }
             }

@@ -1,0 +1,261 @@
+//! `gp_node`: the GP engine as a ROS 2 node.
+//!
+//! It breeds programs against the in-process simulated swarm (crates/evolve),
+//! publishes each generation's statistics on `<ns>/gp/stats`
+//! (telecube_msgs/GpStats; reliable, volatile, keep-last 10, as rclpy's default)
+//! and each new best program on `<ns>/gp/winner` (telecube_msgs/Winner;
+//! reliable, transient-local, keep-last 1: a subscriber that joins late still
+//! gets the latest). At the end it publishes the winner with its validation
+//! cost and, unless `linger` is false, keeps serving it until SIGINT/SIGTERM.
+//!
+//! ```text
+//! gp_node --ros-args -r __ns:=/telecube -p task:=params/tasks/tunnel.yaml \
+//!     -p primitives:=params/primitives/tunnel-gradient.yaml -p generations:=20
+//! ```
+//!
+//! The final winner is the last generation's finalist that does best on fresh
+//! selection trials (`Run::select_winner`), with its validation cost.
+//! Parameters: [`PARAMS`]. Honours ROS_DOMAIN_ID, `--ros-args` and logs to /rosout.
+
+use crate::params::{Acts::*, Kind::*, ParamSpec, ParamTable, Values};
+use crate::shell::{data_qos, latched_qos, publisher, say, shutdown_signal, NodeShell};
+use anyhow::{Context as _, Result};
+use ros2_client::{ros2, NodeOptions};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use telecube_evolve::{GpConfig, Run};
+use telecube_msgs::protocol::gp_stats_message;
+use telecube_msgs::{GpStats, Winner};
+use telecube_program::PrimitiveSet;
+use telecube_world::TaskSpec;
+use tokio::sync::mpsc;
+
+pub const NODE: &str = "gp_node";
+
+pub const PARAMS: ParamTable = ParamTable {
+    node: "gp_node",
+    params: &[
+        ParamSpec {
+            name: "task",
+            kind: Text("params/tasks/tunnel.yaml"),
+            acts: AtStartup,
+            description: "task file (params/tasks/*.yaml)",
+        },
+        ParamSpec {
+            name: "primitives",
+            kind: Text("params/primitives/tunnel-gradient.yaml"),
+            acts: AtStartup,
+            description: "primitive set the GP breeds from",
+        },
+        ParamSpec {
+            name: "gp",
+            kind: Text(""),
+            acts: AtStartup,
+            description: "GP settings file (params/gp/*.yaml); empty: the built-in defaults",
+        },
+        ParamSpec { name: "seed", kind: Integer(1, 0..=i64::MAX), acts: AtStartup, description: "run seed" },
+        ParamSpec {
+            name: "generations",
+            kind: Integer(0, 0..=u32::MAX as i64),
+            acts: AtStartup,
+            description: "generations; 0: the GP settings file's",
+        },
+        ParamSpec {
+            name: "population",
+            kind: Integer(0, 0..=1_000_000),
+            acts: AtStartup,
+            description: "programs per generation; 0: the GP settings file's",
+        },
+        ParamSpec {
+            name: "linger",
+            kind: Flag(true),
+            acts: AtStartup,
+            description: "keep serving the winner (transient-local) after the run",
+        },
+        ParamSpec {
+            name: "wait_for_subscribers",
+            kind: Number(0.0, 0.0..=3600.0),
+            acts: AtStartup,
+            description: "seconds to wait for a gp/stats subscriber before breeding",
+        },
+    ],
+    restart_hint: "restart the node",
+};
+
+/// What the GP thread reports to the publishing side.
+enum Event {
+    Generation(GpStats, Option<Winner>),
+    Finished(Winner),
+    Failed(String),
+}
+
+pub struct Settings {
+    pub task: TaskSpec,
+    pub set: PrimitiveSet,
+    pub gp: GpConfig,
+    pub seed: u64,
+    pub linger: bool,
+    /// Seconds to wait for a statistics subscriber before breeding (0: none).
+    pub wait_for_subscribers: f64,
+}
+
+impl Settings {
+    pub fn from(v: &Values) -> Result<Settings> {
+        let (task_file, set_file, gp_file) = (v.text("task")?, v.text("primitives")?, v.text("gp")?);
+        let read = crate::shell::read_file;
+        let task = TaskSpec::from_yaml(&read(&task_file)?).with_context(|| task_file.clone())?;
+        let set = PrimitiveSet::from_yaml(&read(&set_file)?).with_context(|| set_file.clone())?;
+        let mut gp = if gp_file.is_empty() {
+            GpConfig::default()
+        } else {
+            GpConfig::from_yaml(&read(&gp_file)?).with_context(|| gp_file.clone())?
+        };
+        let generations: u32 = v.count("generations")?;
+        let population: usize = v.count("population")?;
+        if generations > 0 {
+            gp.generations = generations;
+        }
+        if population > 0 {
+            gp.population = population;
+        }
+        gp.validate()?;
+        Ok(Settings {
+            task,
+            set,
+            gp,
+            seed: v.count("seed")?,
+            linger: v.flag("linger")?,
+            wait_for_subscribers: v.number("wait_for_subscribers")?,
+        })
+    }
+
+    fn winner(&self, program: String, cost: f64, validation_cost: f64, generation: u32) -> Winner {
+        Winner {
+            program,
+            cost,
+            validation_cost,
+            generation,
+            primitive_set: self.set.name.clone(),
+            task: self.task.name.clone(),
+            seed: self.seed,
+        }
+    }
+}
+
+/// Runs the GP to the end on this (blocking) thread, reporting every generation.
+fn breed(s: &Settings, events: mpsc::UnboundedSender<Event>, stop: &AtomicBool) -> Result<()> {
+    let run = Run { task: &s.task, set: &s.set, config: &s.gp, seed: s.seed };
+    let mut state = run.initial();
+    let mut best_so_far = f64::INFINITY;
+    while !run.finished(&state) && !stop.load(Ordering::Relaxed) {
+        let stats = run.step(&mut state)?;
+        let Some((program, cost)) = state.best.clone() else { continue };
+        // A new best: lower than any generation's best so far (NaN never counts).
+        let new_best = (cost < best_so_far).then(|| {
+            best_so_far = cost;
+            s.winner(program.to_string(), cost, f64::NAN, stats.generation)
+        });
+        if events.send(Event::Generation(gp_stats_message(&stats), new_best)).is_err() {
+            return Ok(());
+        }
+    }
+    if stop.load(Ordering::Relaxed) {
+        return Ok(()); // Shutting down: no validation run.
+    }
+    // The final winner: the finalist that does best on fresh selection trials.
+    let pick = run.select_winner(&state)?;
+    let validation = run.validate(&pick.program, s.gp.validation_trials, run.validation_seed())?;
+    let _ = events.send(Event::Finished(s.winner(
+        pick.program.to_string(),
+        pick.generation_cost,
+        validation,
+        state.generation - 1,
+    )));
+    Ok(())
+}
+
+pub async fn run(shell: NodeShell) -> Result<()> {
+    let values = PARAMS.read(&shell.args.params)?;
+    let s = Arc::new(Settings::from(&values)?);
+    let name = shell.name.clone();
+    let context = shell.context()?;
+    let started = values.clone();
+    let options = PARAMS
+        .declare(&values, NodeOptions::new().enable_rosout(true))
+        .parameter_validator(Box::new(move |name, value| PARAMS.check(&started, name, value)));
+    let mut node = context.new_node(shell.node_name()?, options)?;
+    tokio::spawn(node.spinner()?.spin());
+
+    let stats_pub = publisher::<GpStats>(&mut node, &shell, "gp/stats", data_qos(10))?;
+    let winner_pub = publisher::<Winner>(&mut node, &shell, "gp/winner", latched_qos())?;
+    let (stats_name, winner_name) = (shell.topic("gp/stats")?, shell.topic("gp/winner")?);
+
+    say(
+        &node,
+        ros2::LogLevel::Info,
+        &format!(
+            "{name}: breeding for task {} with primitives {}: {} generations x {} programs, seed {}; publishing on {stats_name} and {winner_name}",
+            s.task.name, s.set.name, s.gp.generations, s.gp.population, s.seed
+        ),
+    );
+    // Optionally let a statistics subscriber match first: volatile samples sent
+    // before matching are never delivered.
+    let waited = std::time::Instant::now();
+    while s.wait_for_subscribers > 0.0
+        && stats_pub.get_subscription_count(&node) == 0
+        && waited.elapsed().as_secs_f64() < s.wait_for_subscribers
+    {
+        tokio::time::sleep(std::time::Duration::from_millis(50)).await;
+    }
+
+    let (tx, mut rx) = mpsc::unbounded_channel();
+    let stop = Arc::new(AtomicBool::new(false));
+    let gp = {
+        let (s, stop) = (s.clone(), stop.clone());
+        tokio::task::spawn_blocking(move || {
+            if let Err(e) = breed(&s, tx.clone(), &stop) {
+                let _ = tx.send(Event::Failed(format!("{e:#}")));
+            }
+        })
+    };
+    let mut shutdown = Box::pin(shutdown_signal());
+    let mut finished = false;
+    // Whatever ends the loop (a signal, the end, an error), the GP thread is
+    // told to stop before the runtime waits for it.
+    let outcome: Result<()> = async {
+    loop {
+        tokio::select! {
+            _ = &mut shutdown => {
+                say(&node, ros2::LogLevel::Info, &format!("{name}: shutting down"));
+                break;
+            }
+            event = rx.recv(), if !finished => match event {
+                Some(Event::Generation(stats, new_best)) => {
+                    say(&node, ros2::LogLevel::Info, &format!("generation {} best {:.3} mean {:.3}", stats.generation, stats.best, stats.mean));
+                    stats_pub.async_publish(stats).await.map_err(|e| anyhow::anyhow!("publishing stats: {e:?}"))?;
+                    if let Some(w) = new_best {
+                        winner_pub.async_publish(w).await.map_err(|e| anyhow::anyhow!("publishing a winner: {e:?}"))?;
+                    }
+                }
+                Some(Event::Finished(w)) => {
+                    say(&node, ros2::LogLevel::Info, &format!("finished: winner {} cost {:.3} validation {:.3}", w.program, w.cost, w.validation_cost));
+                    winner_pub.async_publish(w).await.map_err(|e| anyhow::anyhow!("publishing the winner: {e:?}"))?;
+                    finished = true;
+                    if !s.linger {
+                        // Give reliable delivery a moment before the writer goes away.
+                        tokio::time::sleep(std::time::Duration::from_millis(500)).await;
+                        break;
+                    }
+                }
+                Some(Event::Failed(e)) => anyhow::bail!("the GP run failed: {e}"),
+                None => finished = true,
+            },
+        }
+    }
+    Ok(())
+    }
+    .await;
+    stop.store(true, Ordering::Relaxed);
+    let _ = gp.await;
+    outcome
+}

@@ -1,0 +1,308 @@
+//! The node shell every Telecube node runs in: `--ros-args` and `--name value`
+//! shorthands, the node's name, namespace and topic names after remapping, the
+//! DDS domain, logging, signals, the runtime and the exit code; QoS profiles;
+//! file parameters; and [`say`], which tells a thing once on the console and on
+//! /rosout at the same level.
+//!
+//! Invariant: a node's console lines come from [`say`] (and its episode
+//! summaries), never from a `println!` beside a `rosout!` with another text.
+
+use crate::ros_args::{RosArgs, Value};
+use anyhow::{Context as _, Result};
+use ros2_client::{
+    qos::{Durability, History, WhenFull},
+    ros2, rosout, Context, ContextOptions, MessageTypeName, Name, Node, NodeName, Publisher, QosProfile,
+    Subscription,
+};
+use std::collections::BTreeMap;
+use std::future::Future;
+use std::process::ExitCode;
+use telecube_msgs::Interface;
+
+/// Where a file parameter points: the path as given when it exists (relative to
+/// the working directory), else the same path under the installed share
+/// directory (`<prefix>/share/telecube_nodes/`, next to `lib/telecube_nodes/`
+/// where the executables live), so installed nodes find the shipped params.
+pub fn resolve(path: &str) -> std::path::PathBuf {
+    let given = std::path::PathBuf::from(path);
+    if given.is_absolute() || given.exists() {
+        return given;
+    }
+    let installed = std::env::current_exe()
+        .ok()
+        .and_then(|exe| Some(exe.parent()?.parent()?.parent()?.join("share/telecube_nodes").join(path)));
+    installed.filter(|p| p.exists()).unwrap_or(given)
+}
+
+/// Reads a file parameter (see [`resolve`]).
+pub fn read_file(path: &str) -> Result<String> {
+    std::fs::read_to_string(resolve(path)).with_context(|| format!("cannot read {path}"))
+}
+
+/// A node's identity after `--ros-args`.
+pub struct NodeShell {
+    pub args: RosArgs,
+    pub namespace: String,
+    pub name: String,
+}
+
+impl NodeShell {
+    pub fn new(args: RosArgs, default_name: &str) -> NodeShell {
+        let namespace = args.namespace.clone().unwrap_or_else(|| "/telecube".to_string());
+        let name = args.node_name.clone().unwrap_or_else(|| default_name.to_string());
+        NodeShell { args, namespace, name }
+    }
+
+    pub fn node_name(&self) -> Result<NodeName> {
+        NodeName::new(&self.namespace, &self.name)
+            .map_err(|e| anyhow::anyhow!("node name {}/{}: {e:?}", self.namespace, self.name))
+    }
+
+    /// The full name of a topic given relative to the node's namespace
+    /// (`world/views` -> `/telecube/world/views`), after `-r from:=to` remaps
+    /// (matched against the relative or the full name).
+    pub fn topic(&self, relative: &str) -> Result<Name> {
+        let ns = self.namespace.trim_end_matches('/');
+        let full = format!("{ns}/{relative}");
+        let mapped = self
+            .args
+            .remaps
+            .iter()
+            .find(|(from, _)| from == relative || *from == full)
+            .map(|(_, to)| if to.starts_with('/') { to.clone() } else { format!("{ns}/{to}") })
+            .unwrap_or(full);
+        let (parent, base) = mapped.rsplit_once('/').context("topic names have a /")?;
+        let parent = if parent.is_empty() { "/" } else { parent };
+        Name::new(parent, base).map_err(|e| anyhow::anyhow!("topic name {mapped}: {e:?}"))
+    }
+
+    /// A service of this node (`~/reset` -> `/telecube/lattice_world/reset`).
+    pub fn private(&self, service: &str) -> Result<Name> {
+        let ns = self.namespace.trim_end_matches('/');
+        Name::new(&format!("{ns}/{}", self.name), service)
+            .map_err(|e| anyhow::anyhow!("service name {ns}/{}/{service}: {e:?}", self.name))
+    }
+
+    /// A DDS context on the domain `ROS_DOMAIN_ID` names (default 0).
+    pub fn context(&self) -> Result<Context> {
+        Ok(Context::with_options(ContextOptions::new().domain_id(domain_id()?))?)
+    }
+}
+
+/// The DDS domain from `ROS_DOMAIN_ID` (0 when unset), checked as ROS does.
+pub fn domain_id() -> Result<u16> {
+    match std::env::var("ROS_DOMAIN_ID") {
+        Ok(v) if !v.trim().is_empty() => {
+            let id: u16 = v.trim().parse().with_context(|| format!("ROS_DOMAIN_ID={v} is not a number"))?;
+            anyhow::ensure!(id <= 232, "ROS_DOMAIN_ID={id} is out of range (0..=232)");
+            Ok(id)
+        }
+        _ => Ok(0),
+    }
+}
+
+/// rclpy's default for data topics: reliable, volatile, keep-last `depth`.
+pub fn data_qos(depth: usize) -> QosProfile {
+    QosProfile::publisher_default()
+        .reliability_reliable(WhenFull::DEFAULT)
+        .durability(Durability::Volatile)
+        .history(History::KeepLast { depth })
+}
+
+/// For what a late subscriber must still get (winners): reliable,
+/// transient-local, keep-last 1.
+pub fn latched_qos() -> QosProfile {
+    QosProfile::publisher_default()
+        .reliability_reliable(WhenFull::DEFAULT)
+        .durability(Durability::TransientLocal)
+        .history(History::KeepLast { depth: 1 })
+}
+
+/// Says `text` on the console and on /rosout at `level`: info on stdout (the
+/// lines scripts and tests read), warnings and errors on stderr, debug in the
+/// log only.
+pub fn say(node: &Node, level: ros2::LogLevel, text: &str) {
+    match level {
+        ros2::LogLevel::Debug => log::debug!("{text}"),
+        ros2::LogLevel::Info => println!("{text}"),
+        _ => eprintln!("{text}"),
+    }
+    rosout!(*node, level, "{text}");
+}
+
+/// A topic of message type `M`, named relative to the node's namespace (after
+/// remaps): its ROS type comes from `M` itself.
+pub fn topic<M: Interface>(
+    node: &Node,
+    shell: &NodeShell,
+    relative: &str,
+    qos: &QosProfile,
+) -> Result<ros2_client::dds::rustdds::Topic> {
+    let name = shell.topic(relative)?;
+    node.create_topic(&name, MessageTypeName::new(M::PACKAGE, M::TYPE), qos)
+        .map_err(|e| anyhow::anyhow!("topic {name}: {e:?}"))
+}
+
+/// A writer of `M` on a topic relative to the node's namespace.
+pub fn publisher<M>(
+    node: &mut Node,
+    shell: &NodeShell,
+    relative: &str,
+    qos: QosProfile,
+) -> Result<Publisher<M>>
+where
+    M: Interface + ros2_client::Message,
+{
+    let t = topic::<M>(node, shell, relative, &qos)?;
+    node.create_publisher(&t, None).map_err(|e| anyhow::anyhow!("writer on {relative}: {e:?}"))
+}
+
+/// A reader of `M` on a topic relative to the node's namespace.
+pub fn subscription<M>(
+    node: &mut Node,
+    shell: &NodeShell,
+    relative: &str,
+    qos: QosProfile,
+) -> Result<Subscription<M>>
+where
+    M: Interface + ros2_client::Message + 'static,
+{
+    let t = topic::<M>(node, shell, relative, &qos)?;
+    node.create_subscription(&t, None).map_err(|e| anyhow::anyhow!("reader on {relative}: {e:?}"))
+}
+
+/// Resolves on SIGINT or SIGTERM.
+pub async fn shutdown_signal() {
+    let mut term = match tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate()) {
+        Ok(t) => t,
+        Err(_) => return std::future::pending().await,
+    };
+    tokio::select! {
+        _ = tokio::signal::ctrl_c() => {}
+        _ = term.recv() => {}
+    }
+}
+
+/// Parses `--ros-args` (and `--name value` shorthands), runs `node` on a tokio runtime
+/// and turns its error into a message and exit code 1 (2 for bad arguments).
+pub fn run_main<F, Fut>(default_name: &str, node: F) -> ExitCode
+where
+    F: FnOnce(NodeShell) -> Fut,
+    Fut: Future<Output = Result<()>>,
+{
+    let (args, rest) = match RosArgs::parse(std::env::args(), default_name) {
+        Ok(a) => a,
+        Err(e) => {
+            eprintln!("{default_name}: {e:#}");
+            return ExitCode::from(2);
+        }
+    };
+    let mut args = args;
+    if let Err(e) = init_logging(args.log_level.as_deref()) {
+        eprintln!("{default_name}: {e}");
+        return ExitCode::from(2);
+    }
+    if let Err(e) = shorthand_params(&rest[1.min(rest.len())..], &mut args.params) {
+        eprintln!("{default_name}: {e}; settings are ROS parameters (--ros-args -p name:=value)");
+        return ExitCode::from(2);
+    }
+    let runtime = match tokio::runtime::Builder::new_multi_thread().worker_threads(2).enable_all().build() {
+        Ok(r) => r,
+        Err(e) => {
+            eprintln!("{default_name}: cannot start the runtime: {e}");
+            return ExitCode::FAILURE;
+        }
+    };
+    match runtime.block_on(node(NodeShell::new(args, default_name))) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("{default_name}: error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+/// Logs to stderr at `--log-level` (default info) for the node's own code and
+/// errors only from its libraries; rustdds is silent unless asked for
+/// (`RUST_LOG=rustdds=warn`): it warns of every failed send to a locator and
+/// reports errors at every ordinary shutdown. `RUST_LOG` refines all of it.
+fn init_logging(level: Option<&str>) -> Result<(), String> {
+    let level = match level.unwrap_or("info").to_ascii_lowercase().as_str() {
+        "debug" => log::LevelFilter::Debug,
+        "info" => log::LevelFilter::Info,
+        "warn" => log::LevelFilter::Warn,
+        "error" | "fatal" => log::LevelFilter::Error,
+        "unset" | "trace" => log::LevelFilter::Trace,
+        other => return Err(format!("--log-level {other}: expected debug, info, warn, error or fatal")),
+    };
+    let mut builder = env_logger::Builder::new();
+    builder.filter_level(log::LevelFilter::Error).filter_module("rustdds", log::LevelFilter::Off);
+    builder.format_timestamp_millis();
+    for own in ["lattice_world", "module_swarm", "gp_node", "telecube_nodes"] {
+        builder.filter_module(own, level);
+    }
+    builder.parse_default_env();
+    // A second initialisation (tests calling run_main twice) keeps the first.
+    let _ = builder.try_init();
+    Ok(())
+}
+
+/// `--name value` or `--name=value` outside `--ros-args`: the same as
+/// `-p name:=value` (`module_swarm --modules 0-4`), so it wins over params files.
+fn shorthand_params(rest: &[String], params: &mut BTreeMap<String, Value>) -> Result<(), String> {
+    let mut it = rest.iter();
+    while let Some(a) = it.next() {
+        let Some(flag) = a.strip_prefix("--").filter(|f| !f.is_empty()) else {
+            return Err(format!("unexpected argument {a:?}"));
+        };
+        let (name, value) = match flag.split_once('=') {
+            Some((n, v)) => (n.to_string(), v.to_string()),
+            None => (flag.to_string(), it.next().ok_or_else(|| format!("--{flag} needs a value"))?.clone()),
+        };
+        params.insert(name.replace('-', "_"), Value::parse(&value));
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn topics_are_namespaced_and_remapped() {
+        let (args, _) = RosArgs::parse(
+            [
+                "n",
+                "--ros-args",
+                "-r",
+                "__ns:=/lab",
+                "-r",
+                "world/state:=/other/state",
+                "-r",
+                "gp/winner:=best",
+            ]
+            .map(String::from),
+            "n",
+        )
+        .unwrap();
+        let shell = NodeShell::new(args, "n");
+        assert_eq!(format!("{}", shell.topic("world/views").unwrap()), "/lab/world/views");
+        assert_eq!(format!("{}", shell.topic("world/state").unwrap()), "/other/state");
+        assert_eq!(format!("{}", shell.topic("gp/winner").unwrap()), "/lab/best");
+        assert_eq!(format!("{}", shell.private("reset").unwrap()), "/lab/n/reset");
+    }
+
+    #[test]
+    fn long_options_are_parameter_shorthands() {
+        let mut params = BTreeMap::new();
+        params.insert("seed".to_string(), Value::Integer(1));
+        let rest: Vec<String> =
+            ["--modules", "0-4", "--seed=9", "--wait-timeout=0.5"].map(String::from).into();
+        shorthand_params(&rest, &mut params).unwrap();
+        assert_eq!(params["modules"], Value::String("0-4".into()));
+        assert_eq!(params["seed"], Value::Integer(9), "as -p does, over params files");
+        assert_eq!(params["wait_timeout"], Value::Double(0.5));
+        assert!(shorthand_params(&["stray".to_string()], &mut params).is_err());
+        assert!(shorthand_params(&["--modules".to_string()], &mut params).is_err());
+    }
+}

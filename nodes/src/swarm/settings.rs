@@ -1,0 +1,159 @@
+//! `module_swarm`'s parameters (its table) and the settings read from them.
+
+use crate::params::{Acts::*, Kind::*, ParamSpec, ParamTable, Values};
+use anyhow::{Context as _, Result};
+use ros2_client::ParameterValue;
+use std::time::Duration;
+use telecube_program::{ParseLimits, PrimitiveSet, Program};
+use telecube_world::TaskSpec;
+
+pub const PARAMS: ParamTable = ParamTable {
+    node: "swarm",
+    params: &[
+        ParamSpec {
+            name: "task",
+            kind: Text("params/tasks/tunnel.yaml"),
+            acts: AtStartup,
+            description: "task file; only to count the modules when modules is empty",
+        },
+        ParamSpec {
+            name: "modules",
+            kind: Text(""),
+            acts: AtStartup,
+            description: "module ids this process runs (0-4,7); empty: every module of task",
+        },
+        ParamSpec {
+            name: "primitives",
+            kind: Text("params/primitives/all.yaml"),
+            acts: AtStartup,
+            description: "primitive set programs are parsed against",
+        },
+        ParamSpec {
+            name: "program",
+            kind: Text(""),
+            acts: Live,
+            description: "program text; setting it swaps every module's program at the next tick",
+        },
+        ParamSpec {
+            name: "program_file",
+            kind: Text(""),
+            acts: Live,
+            description: "program file; read at start-up (over program) and when set",
+        },
+        ParamSpec {
+            name: "follow_winners",
+            kind: Flag(false),
+            acts: Live,
+            description: "deploy each new winner from gp/winner (turned on: the latest one at once)",
+        },
+        ParamSpec {
+            name: "wait_timeout",
+            kind: Number(0.5, 0.0..=3600.0),
+            acts: AtStartup,
+            description:
+                "seconds (below tick_deadline) to wait for neighbours' gradients and messages each tick",
+        },
+        ParamSpec {
+            name: "module_topics",
+            kind: Flag(true),
+            acts: AtStartup,
+            description: "publish mNNN/state for every module",
+        },
+        ParamSpec {
+            name: "queue_depth",
+            kind: Integer(4096, 1..=1_000_000),
+            acts: AtStartup,
+            description: "keep-last depth of the per-tick topics",
+        },
+    ],
+    restart_hint: "restart the swarm to change it",
+};
+
+pub struct Settings {
+    pub modules: Vec<u32>,
+    pub set: PrimitiveSet,
+    pub program: Program,
+    /// The program's text as read (from `program_file` when given).
+    pub program_text: String,
+    pub follow_winners: bool,
+    pub wait: Duration,
+    pub module_topics: bool,
+    pub queue_depth: usize,
+}
+
+/// Reads program text against the swarm's primitive set; the error is the parse report.
+pub fn parse_program(text: &str, set: &PrimitiveSet) -> Result<Program, String> {
+    telecube_program::parse(text, set, ParseLimits::default()).map_err(|e| e.to_string())
+}
+
+/// `0-8,12` -> [0..=8, 12].
+pub fn module_list(spec: &str) -> Result<Vec<u32>> {
+    let mut out = Vec::new();
+    for part in spec.split(',').map(str::trim).filter(|p| !p.is_empty()) {
+        let (a, b) = part.split_once('-').unwrap_or((part, part));
+        let (a, b): (u32, u32) = (
+            a.trim().parse().with_context(|| format!("modules: {part:?} is not a number or range"))?,
+            b.trim().parse().with_context(|| format!("modules: {part:?} is not a number or range"))?,
+        );
+        anyhow::ensure!(a <= b && b - a < 1_000_000, "modules: bad range {part:?}");
+        out.extend(a..=b);
+    }
+    out.sort_unstable();
+    out.dedup();
+    Ok(out)
+}
+
+impl Settings {
+    pub fn from(v: &Values) -> Result<Settings> {
+        let set_file = v.text("primitives")?;
+        let set = PrimitiveSet::from_yaml(&crate::shell::read_file(&set_file)?)
+            .with_context(|| set_file.clone())?;
+        let program_file = v.text("program_file")?;
+        let mut program_text = v.text("program")?;
+        if !program_file.is_empty() {
+            program_text = crate::shell::read_file(&program_file)?;
+        }
+        if program_text.trim().is_empty() {
+            program_text = "0.0".to_string();
+        }
+        let program = parse_program(&program_text, &set).map_err(|e| anyhow::anyhow!("program: {e}"))?;
+        let modules_spec = v.text("modules")?;
+        let modules = if modules_spec.trim().is_empty() {
+            let task_file = v.text("task")?;
+            let text = crate::shell::read_file(&task_file)?;
+            let n = TaskSpec::from_yaml(&text).with_context(|| task_file.clone())?.modules() as u32;
+            (0..n).collect()
+        } else {
+            module_list(&modules_spec)?
+        };
+        anyhow::ensure!(!modules.is_empty(), "no modules to run");
+        Ok(Settings {
+            modules,
+            set,
+            program,
+            program_text,
+            follow_winners: v.flag("follow_winners")?,
+            wait: v.seconds("wait_timeout")?,
+            module_topics: v.flag("module_topics")?,
+            queue_depth: v.count("queue_depth")?,
+        })
+    }
+
+    /// The module list as `ros2 param get` shows it: what this process runs.
+    pub fn modules_text(&self) -> ParameterValue {
+        ParameterValue::String(self.modules.iter().map(|m| m.to_string()).collect::<Vec<_>>().join(","))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn module_lists_read_ranges_and_refuse_nonsense() {
+        assert_eq!(module_list("0-2, 5,4").unwrap(), vec![0, 1, 2, 4, 5]);
+        assert!(module_list("3-1").is_err());
+        assert!(module_list("a").is_err());
+        assert!(module_list("").unwrap().is_empty());
+    }
+}

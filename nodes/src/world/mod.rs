@@ -1,0 +1,346 @@
+//! `lattice_world`: the Telecube world as a ROS 2 node.
+//!
+//! It owns the world (crates/world) and runs the tick loop: each tick it
+//! publishes its bodies once on `<ns>/world/bodies` (WorldBodies: swarm
+//! processes cut their modules' views from them) and every module its own
+//! ModuleView on `<ns>/world/views` (one shared topic, demultiplexed by module
+//! id), collects the modules' decisions from `<ns>/swarm/decisions` until all
+//! are in or the tick deadline passes ([`Lockstep`]: a module that misses it
+//! does nothing that tick and is reported), applies them ([`Episode::apply`],
+//! `World::step_decided` re-checks every move), and publishes
+//! `<ns>/world/state`, `<ns>/world/cost` (std_msgs/Float64) and
+//! `<ns>/world/markers` (RViz2). Neighbour messages and gradients never pass
+//! through it. Views are re-sent, with doubling back-off, while decisions are
+//! missing: samples right after a DDS match can be lost, and a module answers
+//! a repeated view with its cached answer.
+//!
+//! Episode `e` lays out trial `e` of the evaluation seeded `seed`, so a run's
+//! trace (`trace` parameter, [`TraceLine`]s) is line for line what `telecube
+//! run --seed S --trials N --trace` writes for the same task and program. Each
+//! episode ends with an [`EpisodeSummary`] line.
+//!
+//! Services ([`services::SERVICES`]): `~/reset`, `~/pause`, `~/resume`, `~/step`.
+//! Parameters: [`PARAMS`].
+
+mod episode;
+mod lockstep;
+mod services;
+mod settings;
+mod summary;
+
+pub use episode::{Episode, Liveness};
+pub use lockstep::{Collected, Lockstep, Offer};
+pub use services::SERVICES;
+pub use settings::{Settings, PARAMS};
+pub use summary::{EpisodeSummary, NotASummary};
+
+use crate::shell::{data_qos, publisher, say, shutdown_signal, subscription, NodeShell};
+use anyhow::{Context as _, Result};
+use ros2_client::{ros2, Node, NodeOptions, Publisher, Subscription};
+use services::Command;
+use std::io::Write;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+use telecube_msgs::{
+    Float64, MarkerArray, ModuleDecision, ModuleView, ResetResponse, StepResponse, TriggerResponse,
+    WorldBodies, WorldState,
+};
+use telecube_world::TraceLine;
+use tokio::sync::oneshot;
+
+pub const NODE: &str = "lattice_world";
+
+/// The world node's endpoints.
+struct Endpoints {
+    bodies: Publisher<WorldBodies>,
+    views: Publisher<ModuleView>,
+    decisions: Subscription<ModuleDecision>,
+    state: Publisher<WorldState>,
+    markers: Publisher<MarkerArray>,
+    cost: Publisher<Float64>,
+}
+
+impl Endpoints {
+    fn new(node: &mut Node, shell: &NodeShell, depth: usize) -> Result<Endpoints> {
+        Ok(Endpoints {
+            bodies: publisher(node, shell, "world/bodies", data_qos(16))?,
+            views: publisher(node, shell, "world/views", data_qos(depth))?,
+            decisions: subscription(node, shell, "swarm/decisions", data_qos(depth))?,
+            state: publisher(node, shell, "world/state", data_qos(10))?,
+            markers: publisher(node, shell, "world/markers", data_qos(10))?,
+            cost: publisher(node, shell, "world/cost", data_qos(10))?,
+        })
+    }
+
+    /// The tick's bodies and views. A full writer (a reader that stopped
+    /// acknowledging) must not stop the world: the sample is skipped and the
+    /// re-send retries.
+    async fn send_views(&self, bodies: &WorldBodies, views: &[ModuleView]) {
+        if let Err(e) = self.bodies.async_publish(bodies.clone()).await {
+            log::warn!("publishing bodies: {e:?}");
+        }
+        for v in views {
+            if let Err(e) = self.views.async_publish(v.clone()).await {
+                log::warn!("publishing a view: {e:?}");
+            }
+        }
+    }
+}
+
+/// Appends a trace line for the episode's state now.
+fn trace(out: &mut Option<std::fs::File>, episode: &Episode, state: &telecube_world::Snapshot) -> Result<()> {
+    if let Some(f) = out {
+        let line = TraceLine { trial: episode.trial_index, state: state.clone() };
+        writeln!(f, "{}", line.to_line()).context("writing the trace")?;
+    }
+    Ok(())
+}
+
+/// Episode numbers start somewhere new for every run of the node, so a swarm
+/// that outlives a world takes the new world's first view for a new episode
+/// (not for a tick it has already answered).
+fn first_episode_number() -> u32 {
+    std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.as_nanos() as u32)
+        ^ std::process::id().rotate_left(16)
+}
+
+/// The tick loop's state between ticks: pause, stepping, the episode.
+struct Loop {
+    s: Settings,
+    episode: Episode,
+    paused: bool,
+    stepping: Option<(u32, oneshot::Sender<StepResponse>)>,
+    episode_started: Instant,
+    trace: Option<std::fs::File>,
+}
+
+impl Loop {
+    /// Acts on a service request between ticks.
+    fn command(&mut self, node: &Node, command: Command) -> Result<()> {
+        let tick = self.episode.trial.world.tick;
+        match command {
+            Command::Pause(tx) => {
+                self.paused = true;
+                let _ = tx.send(TriggerResponse { success: true, message: format!("paused at tick {tick}") });
+            }
+            Command::Resume(tx) => {
+                self.paused = false;
+                let _ =
+                    tx.send(TriggerResponse { success: true, message: format!("resumed at tick {tick}") });
+            }
+            Command::Step(k, tx) if self.paused => self.stepping = Some((k, tx)),
+            Command::Step(_, tx) => {
+                let _ = tx.send(StepResponse { success: false, tick, cost: self.episode.cost() });
+            }
+            Command::Reset(req, tx) => {
+                let spec = if req.task_file.is_empty() {
+                    Ok(self.episode.spec.clone())
+                } else {
+                    settings::load_task(&req.task_file)
+                };
+                let number = self.episode.number.wrapping_add(1);
+                match spec.and_then(|spec| Episode::new(spec, req.seed, number, 0, self.s.ticks)) {
+                    Ok(new) => {
+                        self.episode = new;
+                        self.episode_started = Instant::now();
+                        trace(&mut self.trace, &self.episode, &self.episode.snapshot())?;
+                        let what = format!("task {} seed {}", self.episode.spec.name, self.episode.seed);
+                        say(node, ros2::LogLevel::Info, &format!("reset: {what}"));
+                        let _ = tx.send(ResetResponse { success: true, message: what });
+                    }
+                    Err(e) => {
+                        let _ = tx.send(ResetResponse { success: false, message: format!("{e:#}") });
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// A step request counts down one tick; the last one is answered.
+    fn stepped(&mut self) {
+        if let Some((left, tx)) = self.stepping.take() {
+            if left > 1 {
+                self.stepping = Some((left - 1, tx));
+            } else {
+                let e = &self.episode;
+                let _ = tx.send(StepResponse { success: true, tick: e.trial.world.tick, cost: e.cost() });
+            }
+        }
+    }
+}
+
+pub async fn run(shell: NodeShell) -> Result<()> {
+    let values = PARAMS.read(&shell.args.params)?;
+    let s = Settings::from(&values)?;
+    let started = values.clone();
+    let options = PARAMS
+        .declare(&values, NodeOptions::new().enable_rosout(true))
+        .parameter_validator(Box::new(move |name, value| PARAMS.check(&started, name, value)));
+    let context = shell.context()?;
+    let mut node = context.new_node(shell.node_name()?, options)?;
+    tokio::spawn(node.spinner()?.spin());
+    let io = Endpoints::new(&mut node, &shell, s.queue_depth)?;
+    let mut commands = services::serve_all(&mut node, &shell)?;
+
+    let stopping = Arc::new(AtomicBool::new(false));
+    {
+        let stopping = stopping.clone();
+        tokio::spawn(async move {
+            shutdown_signal().await;
+            stopping.store(true, Ordering::Relaxed);
+        });
+    }
+    let trace_file = match &s.trace {
+        Some(path) => {
+            Some(std::fs::File::create(path).with_context(|| format!("cannot create trace {path}"))?)
+        }
+        None => None,
+    };
+    let episode = Episode::new(s.task.clone(), s.seed, first_episode_number(), 0, s.ticks)?;
+    say(
+        &node,
+        ros2::LogLevel::Info,
+        &format!(
+            "{}: task {} ({} modules), seed {}, {} ticks per episode; views on {}, decisions on {}",
+            shell.name,
+            s.task.name,
+            episode.modules(),
+            s.seed,
+            episode.ticks,
+            shell.topic("world/views")?,
+            shell.topic("swarm/decisions")?
+        ),
+    );
+    let mut w = Loop {
+        paused: s.paused,
+        s,
+        episode,
+        stepping: None,
+        episode_started: Instant::now(),
+        trace: trace_file,
+    };
+    trace(&mut w.trace, &w.episode, &w.episode.snapshot())?;
+
+    let mut next_tick_at = Instant::now();
+    let mut episodes_done = 0u32;
+    let mut told_conflict = std::collections::HashSet::new();
+    while !stopping.load(Ordering::Relaxed) {
+        // Commands between ticks; while paused, wait for one.
+        loop {
+            let command = if w.paused && w.stepping.is_none() {
+                match tokio::time::timeout(Duration::from_millis(100), commands.recv()).await {
+                    Ok(c) => c,
+                    Err(_) if stopping.load(Ordering::Relaxed) => break,
+                    Err(_) => continue,
+                }
+            } else {
+                commands.try_recv().ok()
+            };
+            let Some(command) = command else { break };
+            w.command(&node, command)?;
+        }
+        if stopping.load(Ordering::Relaxed) {
+            break;
+        }
+        if w.s.tick_rate > 0.0 {
+            while Instant::now() < next_tick_at && !stopping.load(Ordering::Relaxed) {
+                tokio::time::sleep_until(
+                    next_tick_at.min(Instant::now() + Duration::from_millis(100)).into(),
+                )
+                .await;
+            }
+            next_tick_at = next_tick_at.max(Instant::now() - Duration::from_secs(1))
+                + Duration::from_secs_f64(1.0 / w.s.tick_rate);
+        }
+
+        // One tick: views out, decisions in, arbitration.
+        let stamp = w.episode.stamp();
+        let (bodies, views) = w.episode.views();
+        io.send_views(&bodies, &views).await;
+        let wait = if w.episode.first { w.s.wait_for_swarm.max(w.s.deadline) } else { w.s.deadline };
+        let deadline = Instant::now() + wait;
+        let mut resend_every = w.s.resend_after;
+        let mut resend_at = Instant::now() + resend_every;
+        let mut lockstep = Lockstep::new(stamp, views.len());
+        while !lockstep.complete() && !stopping.load(Ordering::Relaxed) {
+            match tokio::time::timeout_at(deadline.min(resend_at).into(), io.decisions.async_take()).await {
+                Ok(Ok((m, _))) => match lockstep.offer(&m) {
+                    Offer::Conflict(id) if told_conflict.insert(id) => say(
+                        &node,
+                        ros2::LogLevel::Warn,
+                        &format!(
+                            "module {id} answered twice, differently: is it running in two swarm processes?"
+                        ),
+                    ),
+                    Offer::Refused(e) => log::warn!("refused: {e}"),
+                    _ => {}
+                },
+                Ok(Err(e)) => log::warn!("reading decisions: {e:?}"),
+                Err(_) if Instant::now() >= deadline => break,
+                Err(_) => {
+                    // Doubling: re-sends recover lost samples, but must not
+                    // become the load of a slow tick.
+                    resend_every = (resend_every * 2).min(Duration::from_secs(2));
+                    resend_at = Instant::now() + resend_every;
+                    io.send_views(&bodies, &views).await;
+                }
+            }
+        }
+        if stopping.load(Ordering::Relaxed) {
+            break; // Shutting down mid-tick: the tick is not applied.
+        }
+        if w.episode.first && lockstep.answered() > 0 {
+            w.episode.first = false;
+        }
+        for change in w.episode.apply(lockstep.finish()) {
+            let level = match change {
+                Liveness::Missed { .. } => ros2::LogLevel::Warn,
+                Liveness::Back { .. } => ros2::LogLevel::Info,
+            };
+            say(&node, level, &change.to_string());
+        }
+        if w.episode.trial.world.tick == 1 {
+            // The rate leaves out tick 0, which includes discovery and start-up.
+            w.episode_started = Instant::now();
+        }
+        // One snapshot for the trace, the markers and the state (it scans the lattice).
+        if w.trace.is_some() || w.s.publish_state {
+            let snap = w.episode.snapshot();
+            trace(&mut w.trace, &w.episode, &snap)?;
+            if w.s.publish_state {
+                let markers = crate::markers::world_markers(&snap, &w.s.frame_id);
+                if let Err(e) = io.markers.async_publish(markers).await {
+                    log::warn!("publishing markers: {e:?}");
+                }
+                if let Err(e) = io.state.async_publish(w.episode.state_message(&snap)).await {
+                    log::warn!("publishing the state: {e:?}");
+                }
+            }
+        }
+        if let Err(e) = io.cost.async_publish(Float64 { data: w.episode.cost() }).await {
+            log::warn!("publishing the cost: {e:?}");
+        }
+        w.stepped();
+
+        if w.episode.finished() {
+            let elapsed = w.episode_started.elapsed().as_secs_f64();
+            let rate = w.episode.ticks.saturating_sub(1) as f64 / elapsed.max(1e-9);
+            say(&node, ros2::LogLevel::Info, &w.episode.summary(rate).to_string());
+            episodes_done += 1;
+            if w.s.episodes > 0 && episodes_done >= w.s.episodes {
+                break;
+            }
+            w.episode = w.episode.next(w.s.ticks)?;
+            w.episode_started = Instant::now();
+            trace(&mut w.trace, &w.episode, &w.episode.snapshot())?;
+        }
+    }
+    if let Some(f) = w.trace.as_mut() {
+        f.flush()?;
+    }
+    // Let reliable delivery of the last samples finish before the writers go.
+    tokio::time::sleep(Duration::from_millis(200)).await;
+    Ok(())
+}

@@ -1,0 +1,145 @@
+//! `lattice_world`'s parameters (its table) and the settings read from them.
+
+use crate::params::{Acts::*, Kind::*, ParamSpec, ParamTable, Values};
+use anyhow::{Context as _, Result};
+use std::time::Duration;
+use telecube_world::TaskSpec;
+
+pub const PARAMS: ParamTable = ParamTable {
+    node: "lattice_world",
+    params: &[
+        ParamSpec {
+            name: "task",
+            kind: Text("params/tasks/tunnel.yaml"),
+            acts: AtStartup,
+            description: "task file (params/tasks/*.yaml)",
+        },
+        ParamSpec {
+            name: "seed",
+            kind: Integer(1, 0..=i64::MAX),
+            acts: AtStartup,
+            description: "evaluation seed; episode e lays out trial e of it",
+        },
+        ParamSpec {
+            name: "episodes",
+            kind: Integer(1, 0..=u32::MAX as i64),
+            acts: AtStartup,
+            description: "episodes to run; 0: until shut down",
+        },
+        ParamSpec {
+            name: "ticks",
+            kind: Integer(0, 0..=u32::MAX as i64),
+            acts: AtStartup,
+            description: "ticks per episode; 0: the task's",
+        },
+        ParamSpec {
+            name: "tick_rate",
+            kind: Number(0.0, 0.0..=10_000.0),
+            acts: AtStartup,
+            description: "ticks per second; 0: as fast as the swarm answers (else at least 0.001)",
+        },
+        ParamSpec {
+            name: "tick_deadline",
+            kind: Number(1.0, 0.001..=3600.0),
+            acts: AtStartup,
+            description: "seconds a module has to answer; a late module does nothing that tick",
+        },
+        ParamSpec {
+            name: "wait_for_swarm",
+            kind: Number(30.0, 0.0..=3600.0),
+            acts: AtStartup,
+            description:
+                "seconds the first tick (and the first after a reset) waits until a first module answers",
+        },
+        ParamSpec {
+            name: "resend_after",
+            kind: Number(0.25, 0.01..=60.0),
+            acts: AtStartup,
+            description:
+                "seconds before views are sent again while answers are missing (doubling, at most 2 s)",
+        },
+        ParamSpec {
+            name: "start_paused",
+            kind: Flag(false),
+            acts: AtStartup,
+            description: "wait for ~/resume or ~/step before the first tick",
+        },
+        ParamSpec {
+            name: "publish_state",
+            kind: Flag(true),
+            acts: AtStartup,
+            description: "publish world/state and world/markers every tick (world/cost always)",
+        },
+        ParamSpec {
+            name: "trace",
+            kind: Text(""),
+            acts: AtStartup,
+            description: "a file to write every tick to, as telecube run --trace does; empty: none",
+        },
+        ParamSpec {
+            name: "frame_id",
+            kind: Text("map"),
+            acts: AtStartup,
+            description: "frame of the RViz markers on world/markers",
+        },
+        ParamSpec {
+            name: "queue_depth",
+            kind: Integer(4096, 1..=1_000_000),
+            acts: AtStartup,
+            description: "keep-last depth of the per-tick topics (a whole tick's samples)",
+        },
+    ],
+    restart_hint:
+        "restart the node (~/reset lays out another task or seed, ~/pause and ~/resume stop and go)",
+};
+
+pub struct Settings {
+    pub task: TaskSpec,
+    pub seed: u64,
+    /// Episodes to run (0: until shut down).
+    pub episodes: u32,
+    /// Ticks per episode (0: the task's).
+    pub ticks: u32,
+    /// Ticks per second (0: as fast as the swarm answers).
+    pub tick_rate: f64,
+    pub deadline: Duration,
+    pub wait_for_swarm: Duration,
+    pub resend_after: Duration,
+    pub trace: Option<String>,
+    pub paused: bool,
+    pub publish_state: bool,
+    pub queue_depth: usize,
+    pub frame_id: String,
+}
+
+/// Reads a task file parameter (or the reset service's `task_file`).
+pub fn load_task(file: &str) -> Result<TaskSpec> {
+    let text = crate::shell::read_file(file)?;
+    TaskSpec::from_yaml(&text).with_context(|| format!("task file {file}"))
+}
+
+impl Settings {
+    pub fn from(v: &Values) -> Result<Settings> {
+        let tick_rate = v.number("tick_rate")?;
+        anyhow::ensure!(
+            tick_rate == 0.0 || tick_rate >= 0.001,
+            "tick_rate must be 0 (as fast as the swarm answers) or at least 0.001 Hz"
+        );
+        let trace = v.text("trace")?;
+        Ok(Settings {
+            task: load_task(&v.text("task")?)?,
+            seed: v.count("seed")?,
+            episodes: v.count("episodes")?,
+            ticks: v.count("ticks")?,
+            tick_rate,
+            deadline: v.seconds("tick_deadline")?,
+            wait_for_swarm: v.seconds("wait_for_swarm")?,
+            resend_after: v.seconds("resend_after")?,
+            trace: (!trace.is_empty()).then_some(trace),
+            paused: v.flag("start_paused")?,
+            publish_state: v.flag("publish_state")?,
+            queue_depth: v.count("queue_depth")?,
+            frame_id: v.text("frame_id")?,
+        })
+    }
+}
