@@ -7,13 +7,18 @@
 #
 #   benches/dds_lockstep.sh            # all sizes
 #   SIZES="9 100" benches/dds_lockstep.sh
+#   BIN=/old/target/release PARAMS_DIR=/old/params benches/dds_lockstep.sh
+#                                      # another build (and its programs), to compare side by side
+# The world's episode summary line (telecube_nodes::world::EpisodeSummary) is
+# where the rate comes from.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 if [ "${TELECUBE_IN_NETNS:-}" != 1 ]; then
-  cargo build --release --locked -p telecube-nodes >&2
+  [ -n "${BIN:-}" ] || cargo build --release --locked -p telecube-nodes >&2
   exec nodes/netns-run "$0" "$@"
 fi
-bin=target/release
+bin=${BIN:-target/release}
+params=${PARAMS_DIR:-params}
 dir=target/bench-dds
 mkdir -p "$dir"
 sizes=${SIZES:-9 100 1000}
@@ -49,7 +54,7 @@ run() {
     local lo=$((p * per)) hi=$(( (p + 1) * per - 1 ))
     [ $hi -lt $n ] || hi=$((n - 1))
     "$bin/module_swarm" --ros-args -r __node:=swarm$p -p task:="$task" -p modules:="$lo-$hi" \
-      -p program_file:=params/programs/tunnel-gradient.sexp -p primitives:=params/primitives/tunnel-gradient.yaml \
+      -p program_file:="$params/programs/tunnel-gradient.sexp" -p primitives:="$params/primitives/tunnel-gradient.yaml" \
       -p module_topics:=false -p wait_timeout:=30.0 >"$dir/swarm-$n-$procs-$p.log" 2>&1 &
     pids+=($!)
   done

@@ -17,7 +17,7 @@
 //! selection trials (`Run::select_winner`), with its validation cost.
 //! Parameters: [`PARAMS`]. Honours ROS_DOMAIN_ID, `--ros-args` and logs to /rosout.
 
-use crate::params::{Acts::*, Kind::*, ParamSpec, ParamTable, Values};
+use crate::params::{param, Acts::*, Kind::*, ParamTable, Values};
 use crate::shell::{data_qos, latched_qos, publisher, say, shutdown_signal, NodeShell};
 use anyhow::{Context as _, Result};
 use ros2_client::{ros2, NodeOptions};
@@ -32,52 +32,18 @@ use tokio::sync::mpsc;
 
 pub const NODE: &str = "gp_node";
 
+#[rustfmt::skip]
 pub const PARAMS: ParamTable = ParamTable {
     node: "gp_node",
     params: &[
-        ParamSpec {
-            name: "task",
-            kind: Text("params/tasks/tunnel.yaml"),
-            acts: AtStartup,
-            description: "task file (params/tasks/*.yaml)",
-        },
-        ParamSpec {
-            name: "primitives",
-            kind: Text("params/primitives/tunnel-gradient.yaml"),
-            acts: AtStartup,
-            description: "primitive set the GP breeds from",
-        },
-        ParamSpec {
-            name: "gp",
-            kind: Text(""),
-            acts: AtStartup,
-            description: "GP settings file (params/gp/*.yaml); empty: the built-in defaults",
-        },
-        ParamSpec { name: "seed", kind: Integer(1, 0..=i64::MAX), acts: AtStartup, description: "run seed" },
-        ParamSpec {
-            name: "generations",
-            kind: Integer(0, 0..=u32::MAX as i64),
-            acts: AtStartup,
-            description: "generations; 0: the GP settings file's",
-        },
-        ParamSpec {
-            name: "population",
-            kind: Integer(0, 0..=1_000_000),
-            acts: AtStartup,
-            description: "programs per generation; 0: the GP settings file's",
-        },
-        ParamSpec {
-            name: "linger",
-            kind: Flag(true),
-            acts: AtStartup,
-            description: "keep serving the winner (transient-local) after the run",
-        },
-        ParamSpec {
-            name: "wait_for_subscribers",
-            kind: Number(0.0, 0.0..=3600.0),
-            acts: AtStartup,
-            description: "seconds to wait for a gp/stats subscriber before breeding",
-        },
+        param("task", Text("params/tasks/tunnel.yaml"), AtStartup, "task file (params/tasks/*.yaml)"),
+        param("primitives", Text("params/primitives/tunnel-gradient.yaml"), AtStartup, "primitive set the GP breeds from"),
+        param("gp", Text(""), AtStartup, "GP settings file (params/gp/*.yaml); empty: the built-in defaults"),
+        param("seed", Integer(1, 0..=i64::MAX), AtStartup, "run seed"),
+        param("generations", Integer(0, 0..=u32::MAX as i64), AtStartup, "generations; 0: the GP settings file's"),
+        param("population", Integer(0, 0..=1_000_000), AtStartup, "programs per generation; 0: the GP settings file's"),
+        param("linger", Flag(true), AtStartup, "keep serving the winner (transient-local) after the run"),
+        param("wait_for_subscribers", Number(0.0, 0.0..=3600.0), AtStartup, "seconds to wait for a gp/stats subscriber before breeding"),
     ],
     restart_hint: "restart the node",
 };

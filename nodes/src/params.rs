@@ -63,6 +63,11 @@ pub struct ParamTable {
 #[derive(Clone, Debug, PartialEq)]
 pub struct Values(BTreeMap<&'static str, ParameterValue>);
 
+/// One row of a table: `param("seed", Integer(1, 0..=100), AtStartup, "run seed")`.
+pub const fn param(name: &'static str, kind: Kind, acts: Acts, description: &'static str) -> ParamSpec {
+    ParamSpec { name, kind, acts, description }
+}
+
 impl ParamSpec {
     pub fn default_value(&self) -> ParameterValue {
         match &self.kind {

@@ -1,7 +1,9 @@
 # GP settings of our Figure 4 reproduction (tunnel, three communication conditions).
 # The paper does not give its population or trial count; these are chosen so the
-# whole experiment (3 x 24 runs x 150 generations) fits in 15 minutes on 2 cores.
-population: 160
+# whole experiment (3 x 24 runs x 150 generations) fits in 15 minutes on 2 cores
+# (population 160 did once; on the same machine later it took about 20 minutes,
+# with the code of that time as with today's, so 120).
+population: 120
 generations: 150
 tournament: 4
 elitism: 2

@@ -8,9 +8,12 @@
 //!   scored worse than doing nothing.
 //! - Every reference controller costs at most 0.5 of doing nothing over 40 trials.
 //! - The baselines of the tunnel's other two conditions beat doing nothing.
+//! - The paper's section 5.2 disconnect subtree, "the movement subtree involved
+//!   in disconnecting from the perpendicular neighbours" of a slide along X,
+//!   does exactly that: the latches and arms on the X faces stay.
 
 use telecube_program::{parse_any, Interpreter, Program, DEFAULT_BUDGET};
-use telecube_world::{Goal, TaskSpec};
+use telecube_world::{Goal, Physics, TaskSpec, World};
 
 fn read(rel: &str) -> String {
     let path = format!("{}/../../params/{rel}", env!("CARGO_MANIFEST_DIR"));
@@ -91,4 +94,29 @@ fn tunnel_baselines_beat_doing_nothing() {
         eprintln!("tunnel: {reference} {cost:.3} vs doing nothing {nothing:.3}");
         assert!(cost <= 0.75 * nothing, "{reference} costs {cost:.3}, doing nothing {nothing:.3}");
     }
+}
+
+#[test]
+fn the_paper_disconnect_subtree_lets_go_of_everything_but_the_x_axis() {
+    // A 3 x 3 x 3 block: the centre module (id 13) has a neighbour on every face.
+    let mut world = World::new([3, 3, 3], Physics::default()).unwrap();
+    for z in 0..3 {
+        for y in 0..3 {
+            for x in 0..3 {
+                world.add_module([x, y, z], 1).unwrap();
+            }
+        }
+    }
+    let mut interp = Interpreter::new(DEFAULT_BUDGET);
+    let latch_all = parse_any(
+        "(ProgN (ExtendArm 0.0) (ExtendArm 0.2) (ExtendArm 0.4) (ExtendArm 0.6) (ExtendArm 0.8) (ExtendArm 1.0) \
+         (Connect 0.0) (Connect 0.2) (Connect 0.4) (Connect 0.6) (Connect 0.8) (Connect 1.0))",
+    )
+    .unwrap();
+    world.step(&latch_all, &mut interp);
+    let centre = |w: &World| (w.modules[13].arms, w.modules[13].latches);
+    assert_eq!(centre(&world), (0b11_1111, 0b11_1111), "latched on all six faces, nothing moved");
+    world.step(&program("paper-disconnect"), &mut interp);
+    // Faces 4 and 5 are +X and -X.
+    assert_eq!(centre(&world), (0b11_0000, 0b11_0000), "only the X faces stay extended and latched");
 }

@@ -1,70 +1,25 @@
 //! `module_swarm`'s parameters (its table) and the settings read from them.
 
-use crate::params::{Acts::*, Kind::*, ParamSpec, ParamTable, Values};
+use crate::params::{param, Acts::*, Kind::*, ParamTable, Values};
 use anyhow::{Context as _, Result};
 use ros2_client::ParameterValue;
 use std::time::Duration;
 use telecube_program::{ParseLimits, PrimitiveSet, Program};
 use telecube_world::TaskSpec;
 
+#[rustfmt::skip]
 pub const PARAMS: ParamTable = ParamTable {
     node: "swarm",
     params: &[
-        ParamSpec {
-            name: "task",
-            kind: Text("params/tasks/tunnel.yaml"),
-            acts: AtStartup,
-            description: "task file; only to count the modules when modules is empty",
-        },
-        ParamSpec {
-            name: "modules",
-            kind: Text(""),
-            acts: AtStartup,
-            description: "module ids this process runs (0-4,7); empty: every module of task",
-        },
-        ParamSpec {
-            name: "primitives",
-            kind: Text("params/primitives/all.yaml"),
-            acts: AtStartup,
-            description: "primitive set programs are parsed against",
-        },
-        ParamSpec {
-            name: "program",
-            kind: Text(""),
-            acts: Live,
-            description: "program text; setting it swaps every module's program at the next tick",
-        },
-        ParamSpec {
-            name: "program_file",
-            kind: Text(""),
-            acts: Live,
-            description: "program file; read at start-up (over program) and when set",
-        },
-        ParamSpec {
-            name: "follow_winners",
-            kind: Flag(false),
-            acts: Live,
-            description: "deploy each new winner from gp/winner (turned on: the latest one at once)",
-        },
-        ParamSpec {
-            name: "wait_timeout",
-            kind: Number(0.5, 0.0..=3600.0),
-            acts: AtStartup,
-            description:
-                "seconds (below tick_deadline) to wait for neighbours' gradients and messages each tick",
-        },
-        ParamSpec {
-            name: "module_topics",
-            kind: Flag(true),
-            acts: AtStartup,
-            description: "publish mNNN/state for every module",
-        },
-        ParamSpec {
-            name: "queue_depth",
-            kind: Integer(4096, 1..=1_000_000),
-            acts: AtStartup,
-            description: "keep-last depth of the per-tick topics",
-        },
+        param("task", Text("params/tasks/tunnel.yaml"), AtStartup, "task file; only to count the modules when modules is empty"),
+        param("modules", Text(""), AtStartup, "module ids this process runs (0-4,7); empty: every module of task"),
+        param("primitives", Text("params/primitives/all.yaml"), AtStartup, "primitive set programs are parsed against"),
+        param("program", Text(""), Live, "program text; setting it swaps every module's program at the next tick"),
+        param("program_file", Text(""), Live, "program file; read at start-up (over program) and when set"),
+        param("follow_winners", Flag(false), Live, "deploy each new winner from gp/winner (turned on: the latest one at once)"),
+        param("wait_timeout", Number(0.5, 0.0..=3600.0), AtStartup, "seconds (below tick_deadline) to wait for neighbours' gradients and messages each tick"),
+        param("module_topics", Flag(true), AtStartup, "publish mNNN/state for every module"),
+        param("queue_depth", Integer(4096, 1..=1_000_000), AtStartup, "keep-last depth of the per-tick topics"),
     ],
     restart_hint: "restart the swarm to change it",
 };

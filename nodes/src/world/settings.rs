@@ -1,93 +1,27 @@
 //! `lattice_world`'s parameters (its table) and the settings read from them.
 
-use crate::params::{Acts::*, Kind::*, ParamSpec, ParamTable, Values};
+use crate::params::{param, Acts::*, Kind::*, ParamTable, Values};
 use anyhow::{Context as _, Result};
 use std::time::Duration;
 use telecube_world::TaskSpec;
 
+#[rustfmt::skip]
 pub const PARAMS: ParamTable = ParamTable {
     node: "lattice_world",
     params: &[
-        ParamSpec {
-            name: "task",
-            kind: Text("params/tasks/tunnel.yaml"),
-            acts: AtStartup,
-            description: "task file (params/tasks/*.yaml)",
-        },
-        ParamSpec {
-            name: "seed",
-            kind: Integer(1, 0..=i64::MAX),
-            acts: AtStartup,
-            description: "evaluation seed; episode e lays out trial e of it",
-        },
-        ParamSpec {
-            name: "episodes",
-            kind: Integer(1, 0..=u32::MAX as i64),
-            acts: AtStartup,
-            description: "episodes to run; 0: until shut down",
-        },
-        ParamSpec {
-            name: "ticks",
-            kind: Integer(0, 0..=u32::MAX as i64),
-            acts: AtStartup,
-            description: "ticks per episode; 0: the task's",
-        },
-        ParamSpec {
-            name: "tick_rate",
-            kind: Number(0.0, 0.0..=10_000.0),
-            acts: AtStartup,
-            description: "ticks per second; 0: as fast as the swarm answers (else at least 0.001)",
-        },
-        ParamSpec {
-            name: "tick_deadline",
-            kind: Number(1.0, 0.001..=3600.0),
-            acts: AtStartup,
-            description: "seconds a module has to answer; a late module does nothing that tick",
-        },
-        ParamSpec {
-            name: "wait_for_swarm",
-            kind: Number(30.0, 0.0..=3600.0),
-            acts: AtStartup,
-            description:
-                "seconds the first tick (and the first after a reset) waits until a first module answers",
-        },
-        ParamSpec {
-            name: "resend_after",
-            kind: Number(0.25, 0.01..=60.0),
-            acts: AtStartup,
-            description:
-                "seconds before views are sent again while answers are missing (doubling, at most 2 s)",
-        },
-        ParamSpec {
-            name: "start_paused",
-            kind: Flag(false),
-            acts: AtStartup,
-            description: "wait for ~/resume or ~/step before the first tick",
-        },
-        ParamSpec {
-            name: "publish_state",
-            kind: Flag(true),
-            acts: AtStartup,
-            description: "publish world/state and world/markers every tick (world/cost always)",
-        },
-        ParamSpec {
-            name: "trace",
-            kind: Text(""),
-            acts: AtStartup,
-            description: "a file to write every tick to, as telecube run --trace does; empty: none",
-        },
-        ParamSpec {
-            name: "frame_id",
-            kind: Text("map"),
-            acts: AtStartup,
-            description: "frame of the RViz markers on world/markers",
-        },
-        ParamSpec {
-            name: "queue_depth",
-            kind: Integer(4096, 1..=1_000_000),
-            acts: AtStartup,
-            description: "keep-last depth of the per-tick topics (a whole tick's samples)",
-        },
+        param("task", Text("params/tasks/tunnel.yaml"), AtStartup, "task file (params/tasks/*.yaml)"),
+        param("seed", Integer(1, 0..=i64::MAX), AtStartup, "evaluation seed; episode e lays out trial e of it"),
+        param("episodes", Integer(1, 0..=u32::MAX as i64), AtStartup, "episodes to run; 0: until shut down"),
+        param("ticks", Integer(0, 0..=u32::MAX as i64), AtStartup, "ticks per episode; 0: the task's"),
+        param("tick_rate", Number(0.0, 0.0..=10_000.0), AtStartup, "ticks per second; 0: as fast as the swarm answers (else at least 0.001)"),
+        param("tick_deadline", Number(1.0, 0.001..=3600.0), AtStartup, "seconds a module has to answer; a late module does nothing that tick"),
+        param("wait_for_swarm", Number(30.0, 0.0..=3600.0), AtStartup, "seconds the first tick (and the first after a reset) waits until a first module answers"),
+        param("resend_after", Number(0.25, 0.01..=60.0), AtStartup, "seconds before views are sent again while answers are missing (doubling, at most 2 s)"),
+        param("start_paused", Flag(false), AtStartup, "wait for ~/resume or ~/step before the first tick"),
+        param("publish_state", Flag(true), AtStartup, "publish world/state and world/markers every tick (world/cost always)"),
+        param("trace", Text(""), AtStartup, "a file to write every tick to, as telecube run --trace does; empty: none"),
+        param("frame_id", Text("map"), AtStartup, "frame of the RViz markers on world/markers"),
+        param("queue_depth", Integer(4096, 1..=1_000_000), AtStartup, "keep-last depth of the per-tick topics (a whole tick's samples)"),
     ],
     restart_hint:
         "restart the node (~/reset lays out another task or seed, ~/pause and ~/resume stop and go)",
