@@ -5,7 +5,7 @@
 //! gets its view cut from them, and a program swap applies to every module at
 //! the first view of a new tick.
 
-use super::board::Board;
+use super::exchange::Exchange;
 use super::module::{Assignment, TickBodies};
 use crate::stamp::Stamp;
 use std::collections::{HashMap, VecDeque};
@@ -40,8 +40,9 @@ impl Dispatch {
     }
 
     /// A tick's bodies arrived: the board moves on (if the tick is new) and
-    /// views that waited for them go out.
-    pub fn on_bodies(&mut self, b: WorldBodies, board: &mut Board) {
+    /// views that waited for them go out. The board is locked only to move it
+    /// on: decoding bodies and handing out views must not stall the modules.
+    pub fn on_bodies(&mut self, b: WorldBodies, exchange: &Exchange) {
         let bodies = match bodies_from_message(&b) {
             Ok((bodies, physics)) => {
                 let mut silent = b.silent;
@@ -59,7 +60,8 @@ impl Dispatch {
                 Occupant::Module(m) => Some(*m as usize + 1),
                 _ => None,
             });
-            board.next_tick(stamp, modules.max().unwrap_or(1));
+            let limit = modules.max().unwrap_or(1);
+            exchange.board().next_tick(stamp, limit);
         }
         self.recent.retain(|f| f.stamp() != stamp);
         self.recent.push_back(bodies.clone());

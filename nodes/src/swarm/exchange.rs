@@ -28,7 +28,8 @@ pub struct Answer {
     pub gradient: Gradient,
     pub messages: Vec<NeighborMessage>,
     pub decision: ModuleDecision,
-    pub state: ModuleState,
+    /// For `mNNN/state`, when the module publishes one.
+    pub state: Option<ModuleState>,
 }
 
 impl Exchange {

@@ -162,7 +162,7 @@ pub async fn run(shell: NodeShell) -> Result<()> {
         loop {
             tokio::select! {
                 b = bodies_sub.async_take() => if let Ok((b, _)) = b {
-                    dispatch.on_bodies(b, &mut boards.board());
+                    dispatch.on_bodies(b, &boards);
                 },
                 v = views_sub.async_take() => if let Ok((v, _)) = v {
                     dispatch.on_view(v);

@@ -151,8 +151,8 @@ impl ModuleTask {
         let mut arrived = self.gather(&mut t, &gradient).await;
         let answer = self.decide(&t, gradient, &mut arrived, &a.program);
         self.exchange.publish(&answer, false, true).await;
-        if let Some(p) = &self.state_topic {
-            let _ = p.async_publish(answer.state.clone()).await;
+        if let (Some(p), Some(state)) = (&self.state_topic, &answer.state) {
+            let _ = p.async_publish(state.clone()).await;
         }
         self.before_last = self.last.replace(answer);
     }
@@ -210,17 +210,22 @@ impl ModuleTask {
                 );
             }
         }
-        let b = self.exchange.board();
         let own_level = [own.positive, own.negative];
-        t.view.gradients = std::iter::once(id)
-            .chain(t.neighbours.iter().copied())
-            .map(|n| (n, if n == id { own_level } else { b.level(t.stamp, n).unwrap_or([0.0; 2]) }))
-            .collect();
+        // The board is shared by every module of the process: take what is
+        // needed and let go of it before sorting.
+        let arrived = {
+            let b = self.exchange.board();
+            t.view.gradients = std::iter::once(id)
+                .chain(t.neighbours.iter().copied())
+                .map(|n| (n, if n == id { own_level } else { b.level(t.stamp, n).unwrap_or([0.0; 2]) }))
+                .collect();
+            t.previous
+                .and_then(|p| b.mail((p, id)))
+                .map(|m| m.values().filter(|e| t.expected.contains_key(&e.from)).copied().collect())
+                .unwrap_or_default()
+        };
         t.view.gradients.sort_by_key(|g| g.0);
-        t.previous
-            .and_then(|p| b.mail((p, id)))
-            .map(|m| m.values().filter(|e| t.expected.contains_key(&e.from)).copied().collect())
-            .unwrap_or_default()
+        arrived
     }
 
     /// Phase 3: run the program; the answer for the world, the neighbours and observers.
@@ -242,17 +247,20 @@ impl ModuleTask {
             }
         }
         self.exchange.wake();
-        let state = module_state_message(
-            &ModuleSnapshot {
-                id: self.id,
-                cell: t.view.cell,
-                arms: decision.arms,
-                latches: decision.latches,
-                registers: decision.registers.clone(),
-                gradient: [gradient.positive, gradient.negative],
-            },
-            t.stamp.tick,
-        );
+        // Only for the module's own state topic (`module_topics`).
+        let state = self.state_topic.as_ref().map(|_| {
+            module_state_message(
+                &ModuleSnapshot {
+                    id: self.id,
+                    cell: t.view.cell,
+                    arms: decision.arms,
+                    latches: decision.latches,
+                    registers: decision.registers.clone(),
+                    gradient: [gradient.positive, gradient.negative],
+                },
+                t.stamp.tick,
+            )
+        });
         Answer {
             stamp: t.stamp,
             decision: decision_message(
