@@ -6,12 +6,12 @@
 # the costs against the in-process simulation. Runs inside a private network
 # namespace (nodes/netns-run) so no DDS traffic leaves the machine.
 #
-#   nodes/demo.sh                 # 10 generations x 60 programs, seed 1
+#   nodes/demo.sh                 # 15 generations x 100 programs, seed 1
 #   GENERATIONS=30 POPULATION=100 SEED=7 nodes/demo.sh
 set -euo pipefail
 cd "$(dirname "$0")/.."
-generations=${GENERATIONS:-10}
-population=${POPULATION:-60}
+generations=${GENERATIONS:-15}
+population=${POPULATION:-100}
 seed=${SEED:-1}
 episodes=3
 params=params/nodes/tunnel.yaml

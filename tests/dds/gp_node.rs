@@ -109,3 +109,21 @@ fn bad_parameters_are_refused_with_a_reason() {
     let out = Command::new(env!("CARGO_BIN_EXE_gp_node")).args(["--ros-args", "-p"]).output().unwrap();
     assert_eq!(out.status.code(), Some(2));
 }
+
+#[test]
+fn waiting_for_a_subscriber_logs_no_library_error() {
+    if !crate::common::in_netns() {
+        return;
+    }
+    // Nobody subscribes: gp_node polls the subscription count for 1.5 s, then breeds.
+    let node = crate::common::Proc::node(
+        env!("CARGO_BIN_EXE_gp_node"),
+        31,
+        &["-p", "generations:=1", "-p", "population:=4", "-p", "linger:=false", "-p", "wait_for_subscribers:=1.5"],
+    );
+    let (out, status) = node.finish(Duration::from_secs(60));
+    assert!(status.success(), "{status}: {out:?}");
+    assert!(out.iter().any(|l| l.starts_with("finished: winner")), "{out:?}");
+    let errors: Vec<&String> = out.iter().filter(|l| l.contains("[ERROR")).collect();
+    assert!(errors.is_empty(), "{} library error lines, the first: {:?}", errors.len(), errors.first());
+}

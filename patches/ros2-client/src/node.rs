@@ -941,10 +941,9 @@ impl Node {
       .unwrap()
       .get(&subscription_guid)
       .map(BTreeSet::len)
-      .unwrap_or_else(|| {
-        error!("get_publisher_count: Subscriber {subscription_guid:?} not known to node.");
-        0
-      })
+      // Telecube patch: the map only holds readers that have matched a remote
+      // writer; one that has not (yet) has no publishers. Not an error.
+      .unwrap_or(0)
   }
 
   pub(crate) fn get_subscription_count(&self, publisher_guid: GUID) -> usize {
@@ -954,10 +953,11 @@ impl Node {
       .unwrap()
       .get(&publisher_guid)
       .map(BTreeSet::len)
-      .unwrap_or_else(|| {
-        error!("get_subscription_count: Publisher {publisher_guid:?} not known to node.");
-        0
-      })
+      // Telecube patch: the map only holds writers that have matched a remote
+      // reader; one that has not (yet) has no subscriptions. Upstream logs an
+      // error every time it is asked (hundreds of lines while a node waits
+      // for its first subscriber).
+      .unwrap_or(0)
   }
 
   /// Number of publishers currently discovered on `topic` (a fully-qualified
