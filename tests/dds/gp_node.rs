@@ -116,11 +116,9 @@ fn waiting_for_a_subscriber_logs_no_library_error() {
         return;
     }
     // Nobody subscribes: gp_node polls the subscription count for 1.5 s, then breeds.
-    let node = crate::common::Proc::node(
-        env!("CARGO_BIN_EXE_gp_node"),
-        31,
-        &["-p", "generations:=1", "-p", "population:=4", "-p", "linger:=false", "-p", "wait_for_subscribers:=1.5"],
-    );
+    let args = "-p generations:=1 -p population:=4 -p linger:=false -p wait_for_subscribers:=1.5";
+    let args: Vec<&str> = args.split(' ').collect();
+    let node = crate::common::Proc::node(env!("CARGO_BIN_EXE_gp_node"), 31, &args);
     let (out, status) = node.finish(Duration::from_secs(60));
     assert!(status.success(), "{status}: {out:?}");
     assert!(out.iter().any(|l| l.starts_with("finished: winner")), "{out:?}");
