@@ -18,9 +18,9 @@
 //! Parameters: [`PARAMS`]. Honours ROS_DOMAIN_ID, `--ros-args` and logs to /rosout.
 
 use crate::params::{param, Acts::*, Kind::*, ParamTable, Values};
-use crate::shell::{data_qos, latched_qos, publisher, say, shutdown_signal, NodeShell};
+use crate::shell::{data_qos, latched_qos, publisher, say, shutdown_signal, start_node, NodeShell};
 use anyhow::{Context as _, Result};
-use ros2_client::{ros2, NodeOptions};
+use ros2_client::ros2;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use telecube_evolve::{GpConfig, Run};
@@ -144,13 +144,7 @@ pub async fn run(shell: NodeShell) -> Result<()> {
     let values = PARAMS.read(&shell.args.params)?;
     let s = Arc::new(Settings::from(&values)?);
     let name = shell.name.clone();
-    let context = shell.context()?;
-    let started = values.clone();
-    let options = PARAMS
-        .declare(&values, NodeOptions::new().enable_rosout(true))
-        .parameter_validator(Box::new(move |name, value| PARAMS.check(&started, name, value)));
-    let mut node = context.new_node(shell.node_name()?, options)?;
-    tokio::spawn(node.spinner()?.spin());
+    let mut node = start_node(&shell, PARAMS, &values, None, None)?;
 
     let stats_pub = publisher::<GpStats>(&mut node, &shell, "gp/stats", data_qos(10))?;
     let winner_pub = publisher::<Winner>(&mut node, &shell, "gp/winner", latched_qos())?;

@@ -43,34 +43,41 @@ mod tables_tests {
         std::fs::read_to_string(format!("{}/../{rel}", env!("CARGO_MANIFEST_DIR"))).unwrap()
     }
 
+    /// A params file's section for `node`: exactly the table's parameters, each a value of its type.
+    fn check_section(file: &str, yaml: &serde_yaml_ng::Value, node: &str, table: ParamTable) {
+        let params =
+            yaml[node]["ros__parameters"].as_mapping().unwrap_or_else(|| panic!("{file}: no {node}"));
+        let mut names: Vec<&str> = params.keys().filter_map(|k| k.as_str()).collect();
+        names.sort_unstable();
+        let mut expected: Vec<&str> = table.params.iter().map(|p| p.name).collect();
+        expected.sort_unstable();
+        assert_eq!(names, expected, "{file}: {node}'s parameters");
+        for (k, v) in params {
+            let spec = table.spec(k.as_str().unwrap()).unwrap();
+            let value = match v {
+                serde_yaml_ng::Value::Bool(b) => ParameterValue::Boolean(*b),
+                serde_yaml_ng::Value::Number(n) if n.is_i64() => ParameterValue::Integer(n.as_i64().unwrap()),
+                serde_yaml_ng::Value::Number(n) => ParameterValue::Double(n.as_f64().unwrap()),
+                serde_yaml_ng::Value::String(s) => ParameterValue::String(s.clone()),
+                other => panic!("{file}: {node}.{}: {other:?}", spec.name),
+            };
+            spec.accept(&value).unwrap_or_else(|e| panic!("{file}: {node}: {e}"));
+        }
+    }
+
     #[test]
     fn every_params_file_sets_every_parameter_with_a_value_of_its_type() {
         for task in ["tunnel", "filter", "sort"] {
             let file = format!("params/nodes/{task}.yaml");
             let yaml: serde_yaml_ng::Value = serde_yaml_ng::from_str(&read(&file)).unwrap();
             for (node, table) in TABLES {
-                let params =
-                    yaml[node]["ros__parameters"].as_mapping().unwrap_or_else(|| panic!("{file}: no {node}"));
-                let mut names: Vec<&str> = params.keys().filter_map(|k| k.as_str()).collect();
-                names.sort_unstable();
-                let mut expected: Vec<&str> = table.params.iter().map(|p| p.name).collect();
-                expected.sort_unstable();
-                assert_eq!(names, expected, "{file}: {node}'s parameters");
-                for (k, v) in params {
-                    let spec = table.spec(k.as_str().unwrap()).unwrap();
-                    let value = match v {
-                        serde_yaml_ng::Value::Bool(b) => ParameterValue::Boolean(*b),
-                        serde_yaml_ng::Value::Number(n) if n.is_i64() => {
-                            ParameterValue::Integer(n.as_i64().unwrap())
-                        }
-                        serde_yaml_ng::Value::Number(n) => ParameterValue::Double(n.as_f64().unwrap()),
-                        serde_yaml_ng::Value::String(s) => ParameterValue::String(s.clone()),
-                        other => panic!("{file}: {node}.{}: {other:?}", spec.name),
-                    };
-                    spec.accept(&value).unwrap_or_else(|e| panic!("{file}: {node}: {e}"));
-                }
+                check_section(&file, &yaml, node, table);
             }
         }
+        // The GP node's own file (its tests use it) holds only its section.
+        let file = "params/nodes/gp_node.yaml";
+        let yaml: serde_yaml_ng::Value = serde_yaml_ng::from_str(&read(file)).unwrap();
+        check_section(file, &yaml, "gp_node", crate::gp::PARAMS);
     }
 
     /// Regenerates the tables for docs/NODES.md:

@@ -7,12 +7,13 @@
 //! Invariant: a node's console lines come from [`say`] (and its episode
 //! summaries), never from a `println!` beside a `rosout!` with another text.
 
+use crate::params::{ParamTable, Values};
 use crate::ros_args::{RosArgs, Value};
 use anyhow::{Context as _, Result};
 use ros2_client::{
     qos::{Durability, History, WhenFull},
-    ros2, rosout, Context, ContextOptions, MessageTypeName, Name, Node, NodeName, Publisher, QosProfile,
-    Subscription,
+    ros2, rosout, Context, ContextOptions, MessageTypeName, Name, Node, NodeName, NodeOptions,
+    ParameterValue, Publisher, QosProfile, Subscription,
 };
 use std::collections::BTreeMap;
 use std::future::Future;
@@ -169,6 +170,35 @@ where
 {
     let t = topic::<M>(node, shell, relative, &qos)?;
     node.create_subscription(&t, None).map_err(|e| anyhow::anyhow!("reader on {relative}: {e:?}"))
+}
+
+/// A check or action on one parameter set: `Err` refuses it with the reason.
+pub type ParamHook = Box<dyn Fn(&str, &ParameterValue) -> Result<(), String> + Send + Sync>;
+
+/// Starts the node: every parameter of `table` declared with `values` and its
+/// descriptor, rosout on, the spinner running. A set is checked by the table
+/// (type, range, start-up only), then by `validate`; `on_set` then acts on it.
+pub fn start_node(
+    shell: &NodeShell,
+    table: ParamTable,
+    values: &Values,
+    validate: Option<ParamHook>,
+    on_set: Option<ParamHook>,
+) -> Result<Node> {
+    let started = values.clone();
+    let mut options = table.declare(values, NodeOptions::new().enable_rosout(true)).parameter_validator(
+        Box::new(move |name, value| {
+            table.check(&started, name, value)?;
+            validate.as_ref().map_or(Ok(()), |v| v(name, value))
+        }),
+    );
+    if let Some(on_set) = on_set {
+        options = options.parameter_set_action(on_set);
+    }
+    // The node keeps its context alive.
+    let mut node = shell.context()?.new_node(shell.node_name()?, options)?;
+    tokio::spawn(node.spinner()?.spin());
+    Ok(node)
 }
 
 /// Resolves on SIGINT or SIGTERM.

@@ -12,7 +12,7 @@ lattice_world:
     ticks: 0              # ticks per episode; 0: the task's
     tick_rate: 20.0        # Hz; 0: as fast as the swarm answers
     tick_deadline: 1.0    # s a module has to answer; a late module does nothing that tick
-    wait_for_swarm: 30.0  # s the first tick waits for every module
+    wait_for_swarm: 30.0  # s the first tick (and the first after a reset) waits, until a module has answered
     resend_after: 0.25    # s before views are sent again while answers are missing
     start_paused: false   # true: wait for ~/resume or ~/step
     publish_state: true   # world/state and world/markers every tick (world/cost always)

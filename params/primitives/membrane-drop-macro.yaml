@@ -1,7 +1,7 @@
 # The paper's section 5.4 move, as data: the evolved filter program (mended and
 # with ReadSensorShouldPass replaced by ReadSensorIsObject) promoted to a named
 # macro, PassThrough, for later membrane problems. The built-in Drop primitive
-# is the hand-coded equivalent; this set shows how a user encapsulates a subtree.
+# is a hand-coded primitive in its spirit (not a transcription); this set shows how a user encapsulates a subtree.
 name: membrane-drop-macro
 description: sorting membrane primitives with the evolved filter promoted to a macro
 primitives: [If, ProgN, Add, Sub, LT, And, Not,

@@ -58,7 +58,7 @@ fn eval_follows_the_value_rules() {
     let lines: Vec<serde_json::Value> =
         stdout(&o).lines().map(|l| serde_json::from_str(l).unwrap()).collect();
     assert_eq!(lines.len(), 2);
-    // OppDir 0.4 (index 2, +Z) is index 3 (-Z), the value 0.6; reg 0.6*3 -> index 1.
+    // OppDir 0.4 (index 2, +Y) is index 3 (-Y), the value 0.6; reg 0.6*3 -> index 1.
     assert_eq!(lines[0]["registers"], serde_json::json!([0.1, 1.1, 0.0]));
     // GetZ = 3 is not < 3, so And is false without reading the register.
     assert_eq!(lines[0]["value"], 0.0);

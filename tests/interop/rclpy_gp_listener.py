@@ -1,4 +1,4 @@
-"""A real rclpy (Jazzy) node that listens to gp_node, for tests/cli/gp_node.rs.
+"""A real rclpy (Jazzy) node that listens to gp_node, for tests/dds/gp_node.rs.
 
 usage: rclpy_gp_listener.py NAMESPACE TIMEOUT_S OUT_JSON
 

@@ -1,6 +1,6 @@
 //! The interpreter allocates nothing per evaluation: after the first run has
 //! sized its stack, running programs (every primitive family, deep and wide
-//! trees, macros) makes no heap allocation at all. A counting global
+//! trees) makes no heap allocation at all. A counting global
 //! allocator watches this test binary's allocations.
 
 use std::alloc::{GlobalAlloc, Layout, System};

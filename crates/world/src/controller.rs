@@ -399,8 +399,9 @@ impl<S: Surroundings> ModuleContext for Controller<'_, S> {
     }
 
     /// With an object resting on top, moves out from under it (-X, +X, -Y, +Y in
-    /// turn); otherwise NormalizeDensity. This is the paper's Drop: its evolved
-    /// filter program with ReadSensorShouldPass replaced by ReadSensorIsObject.
+    /// turn); otherwise NormalizeDensity. The paper's Drop is its evolved filter
+    /// program with ReadSensorShouldPass replaced by ReadSensorIsObject; this is
+    /// a hand-coded primitive in that spirit, not a transcription of it.
     fn drop_object(&mut self) -> bool {
         if self.is_object(Dir::PZ) {
             [Dir::NX, Dir::PX, Dir::NY, Dir::PY].into_iter().any(|d| self.try_move(d))

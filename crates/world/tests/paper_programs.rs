@@ -6,8 +6,11 @@
 //!   passes accepted objects in at least 80% of accept trials. It only does so
 //!   when direction 0 is up (the contract's table); with the old table (0:+Y) it
 //!   scored worse than doing nothing.
-//! - Every reference controller costs at most 0.5 of doing nothing over 40 trials.
-//! - The baselines of the tunnel's other two conditions beat doing nothing.
+//! - Each task's reference controller costs at most 0.5 of doing nothing over
+//!   40 trials.
+//! - The baselines of the tunnel's other two Figure 4 conditions (no
+//!   communication, messages) beat doing nothing by a quarter; they cannot
+//!   halve it (docs/MODEL.md says why).
 //! - The paper's section 5.2 disconnect subtree, "the movement subtree involved
 //!   in disconnecting from the perpendicular neighbours" of a slide along X,
 //!   does exactly that: the latches and arms on the X faces stay.

@@ -31,9 +31,12 @@ pub use module::{Assignment, ModuleTask, TickBodies};
 pub use programs::{Programs, Swap};
 pub use settings::{module_list, parse_program, Settings, PARAMS};
 
-use crate::shell::{data_qos, latched_qos, publisher, say, shutdown_signal, subscription, topic, NodeShell};
+use crate::shell::{
+    data_qos, latched_qos, publisher, say, shutdown_signal, start_node, subscription, topic, NodeShell,
+    ParamHook,
+};
 use anyhow::Result;
-use ros2_client::{ros2, NodeOptions, ParameterValue};
+use ros2_client::{ros2, ParameterValue};
 use std::collections::HashMap;
 use std::sync::Arc;
 use telecube_msgs::{
@@ -53,34 +56,26 @@ pub async fn run(shell: NodeShell) -> Result<()> {
         .with("program", ParameterValue::String(s.program_text.clone()));
     let set = Arc::new(s.set.clone());
     let (swap_tx, swap_rx) = mpsc::unbounded_channel::<Swap>();
-    let started = values.clone();
     let validator_set = set.clone();
-    let options = PARAMS
-        .declare(&values, NodeOptions::new().enable_rosout(true))
-        .parameter_validator(Box::new(move |name, value| {
-            PARAMS.check(&started, name, value)?;
-            match (name, value) {
-                ("program", ParameterValue::String(text)) => parse_program(text, &validator_set).map(|_| ()),
-                ("program_file", ParameterValue::String(f)) if !f.is_empty() => {
-                    let text = crate::shell::read_file(f).map_err(|e| format!("{e:#}"))?;
-                    parse_program(&text, &validator_set).map(|_| ())
-                }
-                _ => Ok(()),
-            }
-        }))
-        .parameter_set_action(Box::new(move |name, value| {
-            let swap = match (name, value) {
-                ("program", ParameterValue::String(t)) => Swap::Text(t.clone()),
-                ("program_file", ParameterValue::String(f)) if !f.is_empty() => Swap::File(f.clone()),
-                ("follow_winners", ParameterValue::Boolean(b)) => Swap::Follow(*b),
-                _ => return Ok(()),
-            };
-            let _ = swap_tx.send(swap);
-            Ok(())
-        }));
-    let context = shell.context()?;
-    let mut node = context.new_node(shell.node_name()?, options)?;
-    tokio::spawn(node.spinner()?.spin());
+    let validate: ParamHook = Box::new(move |name, value| match (name, value) {
+        ("program", ParameterValue::String(text)) => parse_program(text, &validator_set).map(|_| ()),
+        ("program_file", ParameterValue::String(f)) if !f.is_empty() => {
+            let text = crate::shell::read_file(f).map_err(|e| format!("{e:#}"))?;
+            parse_program(&text, &validator_set).map(|_| ())
+        }
+        _ => Ok(()),
+    });
+    let on_set: ParamHook = Box::new(move |name, value| {
+        let swap = match (name, value) {
+            ("program", ParameterValue::String(t)) => Swap::Text(t.clone()),
+            ("program_file", ParameterValue::String(f)) if !f.is_empty() => Swap::File(f.clone()),
+            ("follow_winners", ParameterValue::Boolean(b)) => Swap::Follow(*b),
+            _ => return Ok(()),
+        };
+        let _ = swap_tx.send(swap);
+        Ok(())
+    });
+    let mut node = start_node(&shell, PARAMS, &values, Some(validate), Some(on_set))?;
 
     let depth = s.queue_depth;
     let bodies_sub = subscription::<WorldBodies>(&mut node, &shell, "world/bodies", data_qos(16))?;

@@ -34,9 +34,9 @@ pub use services::SERVICES;
 pub use settings::{Settings, PARAMS};
 pub use summary::{EpisodeSummary, NotASummary};
 
-use crate::shell::{data_qos, publisher, say, shutdown_signal, subscription, NodeShell};
+use crate::shell::{data_qos, publisher, say, shutdown_signal, start_node, subscription, NodeShell};
 use anyhow::{Context as _, Result};
-use ros2_client::{ros2, Node, NodeOptions, Publisher, Subscription};
+use ros2_client::{ros2, Node, Publisher, Subscription};
 use services::Command;
 use std::io::Write;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -174,13 +174,7 @@ impl Loop {
 pub async fn run(shell: NodeShell) -> Result<()> {
     let values = PARAMS.read(&shell.args.params)?;
     let s = Settings::from(&values)?;
-    let started = values.clone();
-    let options = PARAMS
-        .declare(&values, NodeOptions::new().enable_rosout(true))
-        .parameter_validator(Box::new(move |name, value| PARAMS.check(&started, name, value)));
-    let context = shell.context()?;
-    let mut node = context.new_node(shell.node_name()?, options)?;
-    tokio::spawn(node.spinner()?.spin());
+    let mut node = start_node(&shell, PARAMS, &values, None, None)?;
     let io = Endpoints::new(&mut node, &shell, s.queue_depth)?;
     let mut commands = services::serve_all(&mut node, &shell)?;
 

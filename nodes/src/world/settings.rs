@@ -15,7 +15,7 @@ pub const PARAMS: ParamTable = ParamTable {
         param("ticks", Integer(0, 0..=u32::MAX as i64), AtStartup, "ticks per episode; 0: the task's"),
         param("tick_rate", Number(0.0, 0.0..=10_000.0), AtStartup, "ticks per second; 0: as fast as the swarm answers (else at least 0.001)"),
         param("tick_deadline", Number(1.0, 0.001..=3600.0), AtStartup, "seconds a module has to answer; a late module does nothing that tick"),
-        param("wait_for_swarm", Number(30.0, 0.0..=3600.0), AtStartup, "seconds the first tick (and the first after a reset) waits until a first module answers"),
+        param("wait_for_swarm", Number(30.0, 0.0..=3600.0), AtStartup, "seconds the first tick (and the first after a reset) waits for answers; ticks wait this long until some module has answered"),
         param("resend_after", Number(0.25, 0.01..=60.0), AtStartup, "seconds before views are sent again while answers are missing (doubling, at most 2 s)"),
         param("start_paused", Flag(false), AtStartup, "wait for ~/resume or ~/step before the first tick"),
         param("publish_state", Flag(true), AtStartup, "publish world/state and world/markers every tick (world/cost always)"),

@@ -1,9 +1,10 @@
 //! [`EpisodeSummary`]: the line the world node prints at the end of every
-//! episode, and reads back: tests and scripts (nodes/demo.sh,
-//! benches/dds_lockstep.sh) parse it with [`str::parse`], never by hand.
+//! episode, defined once. The tests read it back with [`str::parse`]
+//! (tests/dds/common.rs `summaries`); shell scripts cannot, so
+//! benches/dds_lockstep.sh matches this format with grep and sed.
 //!
 //! ```text
-//! trial 1 (seed 1): cost 63.361 after 150 ticks; 0 missed decisions, 0 gradient mismatches, 0 neighbour messages; 2629.4 ticks/s after tick 0
+//! trial 1 (seed 1): cost 107.719 after 150 ticks; 0 missed decisions, 0 gradient mismatches, 0 neighbour messages; 2508.9 ticks/s after tick 0
 //! ```
 
 use std::fmt;
