@@ -20,7 +20,7 @@
 use crate::params::{param, Acts::*, Kind::*, ParamTable, Values};
 use crate::shell::{data_qos, latched_qos, publisher, say, shutdown_signal, start_node, NodeShell};
 use anyhow::{Context as _, Result};
-use ros2_client::ros2;
+use ros2_client::{ros2, Node, Publisher};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use telecube_evolve::{GpConfig, Run};
@@ -47,6 +47,28 @@ pub const PARAMS: ParamTable = ParamTable {
     ],
     restart_hint: "restart the node",
 };
+
+/// The winner topic, so that a subscriber that joins late gets the latest
+/// winner and nothing older. The topic is reliable, transient-local, keep-last
+/// 1, but a rustdds writer that no reader has acknowledged keeps every sample
+/// and hands them all to a late reader (tests/dds/gp_node.rs
+/// `rustdds_hands_a_late_reader_a_keep_last_1_writers_whole_history`). So each
+/// winner goes out on a writer of its own, and the previous one is dropped:
+/// a late reader matches only the newest, which holds one sample. A reader
+/// that follows along sees one writer leave and the next arrive.
+struct LatestWinner {
+    writer: Option<Publisher<Winner>>,
+}
+
+impl LatestWinner {
+    async fn publish(&mut self, node: &mut Node, shell: &NodeShell, w: Winner) -> Result<()> {
+        self.writer = None;
+        let writer = publisher::<Winner>(node, shell, "gp/winner", latched_qos())?;
+        writer.async_publish(w).await.map_err(|e| anyhow::anyhow!("publishing a winner: {e:?}"))?;
+        self.writer = Some(writer);
+        Ok(())
+    }
+}
 
 /// What the GP thread reports to the publishing side.
 enum Event {
@@ -147,7 +169,7 @@ pub async fn run(shell: NodeShell) -> Result<()> {
     let mut node = start_node(&shell, PARAMS, &values, None, None)?;
 
     let stats_pub = publisher::<GpStats>(&mut node, &shell, "gp/stats", data_qos(10))?;
-    let winner_pub = publisher::<Winner>(&mut node, &shell, "gp/winner", latched_qos())?;
+    let mut winners = LatestWinner { writer: None };
     let (stats_name, winner_name) = (shell.topic("gp/stats")?, shell.topic("gp/winner")?);
 
     say(
@@ -194,12 +216,12 @@ pub async fn run(shell: NodeShell) -> Result<()> {
                     say(&node, ros2::LogLevel::Info, &format!("generation {} best {:.3} mean {:.3}", stats.generation, stats.best, stats.mean));
                     stats_pub.async_publish(stats).await.map_err(|e| anyhow::anyhow!("publishing stats: {e:?}"))?;
                     if let Some(w) = new_best {
-                        winner_pub.async_publish(w).await.map_err(|e| anyhow::anyhow!("publishing a winner: {e:?}"))?;
+                        winners.publish(&mut node, &shell, w).await?;
                     }
                 }
                 Some(Event::Finished(w)) => {
                     say(&node, ros2::LogLevel::Info, &format!("finished: winner {} cost {:.3} validation {:.3}", w.program, w.cost, w.validation_cost));
-                    winner_pub.async_publish(w).await.map_err(|e| anyhow::anyhow!("publishing the winner: {e:?}"))?;
+                    winners.publish(&mut node, &shell, w).await?;
                     finished = true;
                     if !s.linger {
                         // Give reliable delivery a moment before the writer goes away.

@@ -125,3 +125,101 @@ fn waiting_for_a_subscriber_logs_no_library_error() {
     let errors: Vec<&String> = out.iter().filter(|l| l.contains("[ERROR")).collect();
     assert!(errors.is_empty(), "{} library error lines, the first: {:?}", errors.len(), errors.first());
 }
+
+/// A late rclpy listener on `domain` with keep-last `depth`, spinning `settle` s after the winner.
+fn late_listener(python: &str, domain: u16, out: &PathBuf, depth: u32, settle: f64) -> serde_json::Value {
+    let status = Command::new(python)
+        .current_dir(root())
+        .env("ROS_DOMAIN_ID", domain.to_string())
+        .arg("tests/interop/rclpy_gp_listener.py")
+        .args(["/lab", "30", &depth.to_string(), &settle.to_string()])
+        .arg(out)
+        .stdout(Stdio::null())
+        .status()
+        .expect("the rclpy listener runs");
+    assert!(status.success());
+    read_json(out)
+}
+
+#[test]
+fn a_late_subscriber_gets_the_latest_winner_and_nothing_older() {
+    let Some(python) = rclpy() else { return };
+    let domain = 32;
+    let dir = scratch("gp_node_late");
+    // A run nobody listens to, publishing a new winner whenever a generation beats all before it.
+    let mut node = KillOnDrop(
+        Command::new(env!("CARGO_BIN_EXE_gp_node"))
+            .current_dir(root())
+            .env("ROS_DOMAIN_ID", domain.to_string())
+            .args(["--ros-args", "--params-file", "params/nodes/gp_node.yaml", "-r", "__ns:=/lab"])
+            .args(["-p", "population:=30", "-p", "generations:=12", "-p", "seed:=2"])
+            .stdout(Stdio::piped())
+            .stderr(Stdio::inherit())
+            .spawn()
+            .expect("gp_node starts"),
+    );
+    let lines: Vec<String> = BufReader::new(node.0.stdout.take().unwrap())
+        .lines()
+        .map_while(Result::ok)
+        .take_while(|l| !l.starts_with("finished: winner "))
+        .collect();
+    // How many winners went out: every generation whose best beats every earlier one.
+    let bests: Vec<f64> = lines
+        .iter()
+        .filter_map(|l| {
+            l.strip_prefix("generation ")?.split(" best ").nth(1)?.split(' ').next()?.parse().ok()
+        })
+        .collect();
+    let records = bests.iter().enumerate().filter(|(i, b)| bests[..*i].iter().all(|e| *b < e)).count();
+    assert!(records >= 2, "the run published {records} winners before the final one: the test proves little");
+    for depth in [1, 10] {
+        let got = late_listener(&python, domain, &dir.join(format!("late-{depth}.json")), depth, 3.0);
+        let winners = got["winners"].as_array().unwrap();
+        assert_eq!(winners.len(), 1, "keep-last {depth}: {winners:?}");
+        assert!(winners[0]["validation_cost"].is_number(), "not the final winner: {winners:?}");
+        assert_eq!(winners[0]["generation"], 11);
+    }
+}
+
+/// The rustdds fault gp_node works around: a reliable, transient-local,
+/// keep-last 1 writer that no reader has acknowledged keeps all its samples,
+/// and a reader that joins late gets every one of them (Fast DDS, behind rclpy,
+/// hands over only the last). When this test fails, rustdds keeps its history
+/// depth, and gp_node's writer per winner (nodes/src/gp.rs `LatestWinner`) can go.
+#[test]
+fn rustdds_hands_a_late_reader_a_keep_last_1_writers_whole_history() {
+    if !crate::common::in_netns() {
+        return;
+    }
+    use ros2_client::{Context, ContextOptions, MessageTypeName, Name, NodeName, NodeOptions};
+    let rt = tokio::runtime::Builder::new_multi_thread().worker_threads(2).enable_all().build().unwrap();
+    rt.block_on(async {
+        let context = |_| Context::with_options(ContextOptions::new().domain_id(33)).unwrap();
+        let (ca, cb) = (context(0), context(1));
+        let mut a = ca.new_node(NodeName::new("/repro", "writer").unwrap(), NodeOptions::new()).unwrap();
+        let mut b = cb.new_node(NodeName::new("/repro", "reader").unwrap(), NodeOptions::new()).unwrap();
+        let ty = MessageTypeName::new("telecube_msgs", "Winner");
+        let qos = telecube_nodes::latched_qos();
+        let ta = a.create_topic(&Name::new("/repro", "winner").unwrap(), ty.clone(), &qos).unwrap();
+        let writer = a.create_publisher::<telecube_msgs::Winner>(&ta, None).unwrap();
+        for generation in 0..3 {
+            let w = telecube_msgs::Winner { generation, ..Default::default() };
+            writer.async_publish(w).await.unwrap();
+        }
+        tokio::time::sleep(Duration::from_millis(500)).await;
+        // A late reader with a deep history, to see everything it is handed.
+        let deep = qos.history(ros2_client::qos::History::KeepLast { depth: 10 });
+        let tb = b.create_topic(&Name::new("/repro", "winner").unwrap(), ty, &deep).unwrap();
+        let reader = b.create_subscription::<telecube_msgs::Winner>(&tb, Some(deep)).unwrap();
+        let mut got = Vec::new();
+        let end = Instant::now() + Duration::from_secs(8);
+        while Instant::now() < end && got.len() < 3 {
+            if let Ok(Ok((w, _))) =
+                tokio::time::timeout(Duration::from_millis(200), reader.async_take()).await
+            {
+                got.push(w.generation);
+            }
+        }
+        assert_eq!(got, vec![0, 1, 2], "a keep-last 1 writer handed a late reader {got:?}");
+    });
+}

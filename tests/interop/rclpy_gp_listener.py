@@ -1,11 +1,14 @@
 """A real rclpy (Jazzy) node that listens to gp_node, for tests/dds/gp_node.rs.
 
-usage: rclpy_gp_listener.py NAMESPACE TIMEOUT_S OUT_JSON
+usage: rclpy_gp_listener.py NAMESPACE TIMEOUT_S [DEPTH SETTLE_S] OUT_JSON
 
-Subscribes to NAMESPACE/gp/winner with transient-local QoS (so it must receive
-the last winner even though it joins after gp_node published it) and to
-NAMESPACE/gp/stats with rclpy's default QoS; writes what it got as JSON and
-exits once a winner with a validation cost has arrived (or at the timeout).
+Subscribes to NAMESPACE/gp/winner with transient-local QoS, keep-last DEPTH
+(default 1; so it must receive the last winner even though it joins after
+gp_node published it) and to NAMESPACE/gp/stats with rclpy's default QoS;
+writes what it got as JSON and exits once a winner with a validation cost has
+arrived and SETTLE_S more seconds have passed (default 0: at once), or at the
+timeout. A late listener with a deep history and a settle time shows whether
+any older winner is handed over too.
 """
 import json
 import math
@@ -19,11 +22,12 @@ from telecube_msgs.msg import GpStats, Winner
 
 
 def main():
-    ns, timeout, out = sys.argv[1], float(sys.argv[2]), Path(sys.argv[3])
+    ns, timeout, out = sys.argv[1], float(sys.argv[2]), Path(sys.argv[-1])
+    depth, settle = (int(sys.argv[3]), float(sys.argv[4])) if len(sys.argv) == 6 else (1, 0.0)
     rclpy.init()
     node = rclpy.create_node("gp_listener")
     got = {"winners": [], "stats": [], "nodes": []}
-    latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+    latched = QoSProfile(depth=depth, reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.TRANSIENT_LOCAL, history=HistoryPolicy.KEEP_LAST)
     node.create_subscription(Winner, f"{ns}/gp/winner", lambda m: got["winners"].append(
         {"program": m.program, "cost": m.cost, "validation_cost": None if math.isnan(m.validation_cost) else m.validation_cost,
@@ -33,7 +37,9 @@ def main():
     while time.monotonic() < deadline:
         rclpy.spin_once(node, timeout_sec=0.1)
         if any(w["validation_cost"] is not None for w in got["winners"]):
-            break
+            deadline = min(deadline, time.monotonic() + settle)
+            if settle == 0.0:
+                break
     got["nodes"] = sorted(f"{n_ns.rstrip('/')}/{n}" for n, n_ns in node.get_node_names_and_namespaces())
     out.write_text(json.dumps(got))
     node.destroy_node()
