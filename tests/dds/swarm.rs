@@ -229,7 +229,11 @@ fn a_killed_module_process_leaves_the_world_running_and_a_restart_rejoins() {
         &["-p", "episodes:=0", "-p", "ticks:=100000", "-p", "tick_deadline:=0.5", "-p", "tick_rate:=50.0"],
     );
     std::thread::sleep(Duration::from_secs(3));
-    let of_b = |l: &str, what: &str| (5..=8).any(|m| l.starts_with(&format!("module {m} {what}")));
+    // Liveness lines name the modules of a tick together: `modules 5-8 missed ...`.
+    let of_b = |l: &str, what: &str| {
+        l.contains(what)
+            && (l.starts_with("modules 5-8 ") || (5..=8).any(|m| l.starts_with(&format!("module {m} "))))
+    };
     drop(b); // SIGKILL: no goodbye.
     world.expect_matching(|l| of_b(l, "missed the deadline"), "modules 5-8 missing", Duration::from_secs(20));
     // The world keeps ticking without them...
@@ -298,4 +302,21 @@ fn a_swarm_outlives_its_world_and_serves_the_next_one() {
         let summary = summaries(&out).into_iter().next().unwrap_or_else(|| panic!("{out:?}"));
         assert_eq!(summary.missed, 0, "world run {run}: {summary}");
     }
+}
+
+#[test]
+fn a_world_waiting_for_modules_nobody_runs_says_which_within_a_second() {
+    if !in_netns() {
+        return;
+    }
+    let domain = 34;
+    // The swarm runs the tunnel's nine modules; the world lays out the filter's 128.
+    let _swarm = Proc::node(SWARM, domain, &["-p", "modules:=0-8", "-p", "program:=0.0"]);
+    let world =
+        Proc::node(WORLD, domain, &["-p", "task:=params/tasks/filter.yaml", "-p", "wait_for_swarm:=30.0"]);
+    let started = std::time::Instant::now();
+    let line = world.expect_line("waiting up to 30 s for modules", Duration::from_secs(10));
+    // Discovery and the first answers take a moment; the line itself comes a second after the tick starts.
+    assert!(started.elapsed() < Duration::from_secs(8), "it took {:?}", started.elapsed());
+    assert!(line.contains("modules 9-127 (119 of 128)"), "{line}");
 }

@@ -34,20 +34,51 @@ pub struct Episode {
     messages: u64,
 }
 
-/// A module stopped or started answering.
+/// Modules that stopped or started answering at a tick (one line each way,
+/// however many modules: a swarm process that dies is one line, not 100).
 #[derive(Debug, Clone, PartialEq)]
 pub enum Liveness {
-    Missed { module: u32, tick: u64 },
-    Back { module: u32, tick: u64 },
+    Missed { modules: Vec<u32>, tick: u64 },
+    Back { modules: Vec<u32>, tick: u64 },
+}
+
+/// Module ids as ranges: `[0, 1, 2, 5, 7, 8]` -> `0-2, 5, 7-8`.
+pub fn module_ranges(ids: &[u32]) -> String {
+    let mut out: Vec<String> = Vec::new();
+    let mut i = 0;
+    while i < ids.len() {
+        let mut j = i;
+        while j + 1 < ids.len() && ids[j + 1] == ids[j] + 1 {
+            j += 1;
+        }
+        out.push(if i == j { ids[i].to_string() } else { format!("{}-{}", ids[i], ids[j]) });
+        i = j + 1;
+    }
+    out.join(", ")
+}
+
+/// `module 5` or `modules 5-8` (`n of m` when many).
+fn name_modules(ids: &[u32]) -> String {
+    match ids {
+        [one] => format!("module {one}"),
+        _ => format!("modules {}", module_ranges(ids)),
+    }
 }
 
 impl std::fmt::Display for Liveness {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
-            Liveness::Missed { module, tick } => {
-                write!(f, "module {module} missed the deadline at tick {tick}: no action until it answers")
+            Liveness::Missed { modules, tick } => {
+                let they = if modules.len() == 1 { "it answers" } else { "they answer" };
+                write!(
+                    f,
+                    "{} missed the deadline at tick {tick}: no action until {they}",
+                    name_modules(modules)
+                )
             }
-            Liveness::Back { module, tick } => write!(f, "module {module} answers again at tick {tick}"),
+            Liveness::Back { modules, tick } => {
+                write!(f, "{} answers again at tick {tick}", name_modules(modules))
+            }
         }
     }
 }
@@ -134,20 +165,22 @@ impl Episode {
                 self.mismatches += 1;
             }
         }
-        let mut changes = Vec::new();
+        let (mut missed, mut back) = (Vec::new(), Vec::new());
         for (id, d) in collected.decisions.iter().enumerate() {
             let answered = d.is_some();
             self.missed[id] = !answered;
             self.missed_total += u64::from(!answered);
             if answered != self.answering[id] {
                 self.answering[id] = answered;
-                let module = id as u32;
-                changes.push(if answered {
-                    Liveness::Back { module, tick }
-                } else {
-                    Liveness::Missed { module, tick }
-                });
+                if answered { &mut back } else { &mut missed }.push(id as u32);
             }
+        }
+        let mut changes = Vec::new();
+        if !missed.is_empty() {
+            changes.push(Liveness::Missed { modules: missed, tick });
+        }
+        if !back.is_empty() {
+            changes.push(Liveness::Back { modules: back, tick });
         }
         // Receivers wait for (and read) only messages from accepted senders.
         self.message_from = collected.senders_to(self.modules());
@@ -205,17 +238,29 @@ mod tests {
     fn missed_modules_are_reported_once_silenced_and_counted() {
         let mut e = episode();
         assert!(tick(&mut e, &[], vec![]).is_empty());
-        assert_eq!(tick(&mut e, &[3], vec![]), vec![Liveness::Missed { module: 3, tick: 1 }]);
+        assert_eq!(tick(&mut e, &[3], vec![]), vec![Liveness::Missed { modules: vec![3], tick: 1 }]);
         assert!(tick(&mut e, &[3], vec![]).is_empty(), "said once");
         let (bodies, _) = e.views();
         assert_eq!(bodies.silent, vec![3], "the others do not wait for it");
-        assert_eq!(tick(&mut e, &[], vec![]), vec![Liveness::Back { module: 3, tick: 3 }]);
+        assert_eq!(tick(&mut e, &[], vec![]), vec![Liveness::Back { modules: vec![3], tick: 3 }]);
+        assert_eq!(module_ranges(&[0, 1, 2, 5, 7, 8]), "0-2, 5, 7-8");
+        assert_eq!(module_ranges(&[]), "");
         let s = e.summary(10.0);
         assert_eq!((s.missed, s.mismatches, s.ticks), (2, 0, 5));
         assert_eq!(e.trial.world.tick, 4);
         assert!(!e.finished());
         tick(&mut e, &[], vec![]);
         assert!(e.finished());
+        let many = tick(&mut e, &[1, 2, 3, 5], vec![]);
+        assert_eq!(
+            many,
+            vec![Liveness::Missed { modules: vec![1, 2, 3, 5], tick: 5 }],
+            "one line for them all"
+        );
+        assert_eq!(
+            many[0].to_string(),
+            "modules 1-3, 5 missed the deadline at tick 5: no action until they answer"
+        );
     }
 
     #[test]

@@ -72,6 +72,11 @@ impl Lockstep {
         self.answered
     }
 
+    /// The modules that have not answered yet.
+    pub fn missing(&self) -> Vec<u32> {
+        (0..self.decisions.len() as u32).filter(|&m| self.decisions[m as usize].is_none()).collect()
+    }
+
     pub fn complete(&self) -> bool {
         self.answered == self.decisions.len()
     }
@@ -127,6 +132,7 @@ mod tests {
         let malformed = ModuleDecision { moved_dir: 9, ..decision(1, 2, 0, vec![]) };
         assert!(matches!(l.offer(&malformed), Offer::Refused(_)));
         assert!(!l.complete());
+        assert_eq!(l.missing(), vec![1, 2]);
         assert_eq!(l.offer(&decision(2, 2, 0, vec![0, 1])), Offer::Taken);
         assert_eq!(l.offer(&decision(1, 2, 0, vec![0])), Offer::Taken);
         assert!(l.complete());

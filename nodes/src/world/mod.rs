@@ -258,8 +258,28 @@ pub async fn run(shell: NodeShell) -> Result<()> {
         let mut resend_every = w.s.resend_after;
         let mut resend_at = Instant::now() + resend_every;
         let mut lockstep = Lockstep::new(stamp, views.len());
+        // A long first wait says within a second whom it waits for (a reset to
+        // a bigger task than the swarm serves, a swarm not started yet).
+        let mut tell_at = (wait > Duration::from_secs(1)).then(|| Instant::now() + Duration::from_secs(1));
         while !lockstep.complete() && !stopping.load(Ordering::Relaxed) {
-            match tokio::time::timeout_at(deadline.min(resend_at).into(), io.decisions.async_take()).await {
+            if tell_at.is_some_and(|t| Instant::now() >= t) {
+                tell_at = None;
+                let missing = lockstep.missing();
+                say(
+                    &node,
+                    ros2::LogLevel::Warn,
+                    &format!(
+                        "tick {}: waiting up to {:.0} s for modules {} ({} of {}): is a swarm running them?",
+                        stamp.tick,
+                        wait.as_secs_f64(),
+                        episode::module_ranges(&missing),
+                        missing.len(),
+                        views.len()
+                    ),
+                );
+            }
+            let wake = tell_at.map_or(deadline.min(resend_at), |t| deadline.min(resend_at).min(t));
+            match tokio::time::timeout_at(wake.into(), io.decisions.async_take()).await {
                 Ok(Ok((m, _))) => match lockstep.offer(&m) {
                     Offer::Conflict(id) if told_conflict.insert(id) => say(
                         &node,
@@ -273,6 +293,7 @@ pub async fn run(shell: NodeShell) -> Result<()> {
                 },
                 Ok(Err(e)) => log::warn!("reading decisions: {e:?}"),
                 Err(_) if Instant::now() >= deadline => break,
+                Err(_) if Instant::now() < resend_at => {} // time to tell whom it waits for
                 Err(_) => {
                     // Doubling: re-sends recover lost samples, but must not
                     // become the load of a slow tick.
