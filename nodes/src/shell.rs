@@ -13,7 +13,7 @@ use anyhow::{Context as _, Result};
 use ros2_client::{
     qos::{Durability, History, WhenFull},
     ros2, rosout, Context, ContextOptions, MessageTypeName, Name, Node, NodeName, NodeOptions,
-    ParameterValue, Publisher, QosProfile, Subscription,
+    ParameterValue, Publisher, QosProfile, RosoutRaw, Subscription,
 };
 use std::collections::BTreeMap;
 use std::future::Future;
@@ -122,7 +122,7 @@ pub fn latched_qos() -> QosProfile {
 /// Says `text` on the console and on /rosout at `level`: info on stdout (the
 /// lines scripts and tests read), warnings and errors on stderr, debug in the
 /// log only.
-pub fn say(node: &Node, level: ros2::LogLevel, text: &str) {
+pub fn say(node: &impl RosoutRaw, level: ros2::LogLevel, text: &str) {
     match level {
         ros2::LogLevel::Debug => log::debug!("{text}"),
         ros2::LogLevel::Info => println!("{text}"),
@@ -178,6 +178,8 @@ pub type ParamHook = Box<dyn Fn(&str, &ParameterValue) -> Result<(), String> + S
 /// Starts the node: every parameter of `table` declared with `values` and its
 /// descriptor, rosout on, the spinner running. A set is checked by the table
 /// (type, range, start-up only), then by `validate`; `on_set` then acts on it.
+/// A refused set is said (stderr and /rosout at WARN) with its reason, as well
+/// as answered to the caller.
 pub fn start_node(
     shell: &NodeShell,
     table: ParamTable,
@@ -186,18 +188,30 @@ pub fn start_node(
     on_set: Option<ParamHook>,
 ) -> Result<Node> {
     let started = values.clone();
-    let mut options = table.declare(values, NodeOptions::new().enable_rosout(true)).parameter_validator(
-        Box::new(move |name, value| {
-            table.check(&started, name, value)?;
-            validate.as_ref().map_or(Ok(()), |v| v(name, value))
-        }),
-    );
+    let (refused_tx, mut refused) = tokio::sync::mpsc::unbounded_channel::<String>();
+    let validator = move |name: &str, value: &ParameterValue| {
+        let verdict = table.check(&started, name, value);
+        let verdict = verdict.and_then(|()| validate.as_ref().map_or(Ok(()), |v| v(name, value)));
+        if let Err(reason) = &verdict {
+            let _ = refused_tx.send(format!("parameter {name} refused: {reason}"));
+        }
+        verdict
+    };
+    let mut options = table
+        .declare(values, NodeOptions::new().enable_rosout(true))
+        .parameter_validator(Box::new(validator));
     if let Some(on_set) = on_set {
         options = options.parameter_set_action(on_set);
     }
     // The node keeps its context alive.
     let mut node = shell.context()?.new_node(shell.node_name()?, options)?;
     tokio::spawn(node.spinner()?.spin());
+    let log = node.logging_handle();
+    tokio::spawn(async move {
+        while let Some(text) = refused.recv().await {
+            say(&log, ros2::LogLevel::Warn, &text);
+        }
+    });
     Ok(node)
 }
 

@@ -194,7 +194,24 @@ fn rclpy_watches_a_module_and_swaps_the_program_by_parameter() {
     assert!(!after.is_empty(), "module 7's state topic went silent: {got}");
     let (first, last) = (&before[before.len() - 1]["cell"], &after[after.len() - 1]["cell"]);
     assert_ne!(first, last, "module 7 did not move after the swap: {got}");
-    swarm.expect_line("new program from parameter program: (Move 0.8)", Duration::from_secs(5));
+    // The swap is said, and so is each refusal, with its reason (stderr and /rosout),
+    // in whatever order the swarm's tasks get to them.
+    let wanted = [
+        "new program from parameter program: (Move 0.8)",
+        "parameter program refused: 1:1: unbalanced parentheses",
+        "parameter wait_timeout refused: wait_timeout is read at start-up only",
+    ];
+    let mut seen = [false; 3];
+    let end = std::time::Instant::now() + Duration::from_secs(10);
+    while !seen.iter().all(|&s| s) {
+        let left = end.saturating_duration_since(std::time::Instant::now());
+        let Ok(line) = swarm.lines.recv_timeout(left) else {
+            panic!("the swarm said only {seen:?} of {wanted:?}")
+        };
+        for (i, w) in wanted.iter().enumerate() {
+            seen[i] |= line.contains(w);
+        }
+    }
 }
 
 #[test]
@@ -283,8 +300,12 @@ fn rclpy_reads_cost_state_and_markers_and_drives_the_world_services() {
     // (A state sent just before the reset may still arrive first.)
     assert!(ticks.iter().any(|t| t.as_u64().unwrap() <= 5), "no tick after the reset: {got}");
     world.signal("INT");
-    let (_, status) = world.finish(Duration::from_secs(10));
+    let (out, status) = world.finish(Duration::from_secs(10));
     assert!(status.success(), "lattice_world after SIGINT: {status}");
+    // The refusal is also said, once, with its reason (stderr and /rosout).
+    let said: Vec<&String> = out.iter().filter(|l| l.starts_with("reset refused: ")).collect();
+    assert_eq!(said.len(), 1, "{out:?}");
+    assert!(said[0].contains("cannot read no/such.yaml"), "{}", said[0]);
 }
 
 #[test]

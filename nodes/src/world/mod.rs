@@ -97,6 +97,28 @@ fn trace(out: &mut Option<std::fs::File>, episode: &Episode, state: &telecube_wo
     Ok(())
 }
 
+/// Refused decisions, said at most once a second (with how many more), so a
+/// flood of malformed samples cannot flood the log.
+#[derive(Default)]
+struct Refusals {
+    said_at: Option<Instant>,
+    unsaid: u64,
+}
+
+impl Refusals {
+    fn refused(&mut self, node: &Node, reason: &str) {
+        if self.said_at.is_some_and(|t| t.elapsed() < Duration::from_secs(1)) {
+            self.unsaid += 1;
+            return;
+        }
+        let more = std::mem::take(&mut self.unsaid);
+        let also =
+            if more > 0 { format!(" ({more} more refused since the last report)") } else { String::new() };
+        say(node, ros2::LogLevel::Warn, &format!("decision refused: {reason}{also}"));
+        self.said_at = Some(Instant::now());
+    }
+}
+
 /// Episode numbers start somewhere new for every run of the node, so a swarm
 /// that outlives a world takes the new world's first view for a new episode
 /// (not for a tick it has already answered).
@@ -150,7 +172,9 @@ impl Loop {
                         let _ = tx.send(ResetResponse { success: true, message: what });
                     }
                     Err(e) => {
-                        let _ = tx.send(ResetResponse { success: false, message: format!("{e:#}") });
+                        let reason = format!("{e:#}");
+                        say(node, ros2::LogLevel::Warn, &format!("reset refused: {reason}"));
+                        let _ = tx.send(ResetResponse { success: false, message: reason });
                     }
                 }
             }
@@ -220,6 +244,7 @@ pub async fn run(shell: NodeShell) -> Result<()> {
     let mut next_tick_at = Instant::now();
     let mut episodes_done = 0u32;
     let mut told_conflict = std::collections::HashSet::new();
+    let mut refusals = Refusals::default();
     while !stopping.load(Ordering::Relaxed) {
         // Commands between ticks; while paused, wait for one.
         loop {
@@ -288,7 +313,7 @@ pub async fn run(shell: NodeShell) -> Result<()> {
                             "module {id} answered twice, differently: is it running in two swarm processes?"
                         ),
                     ),
-                    Offer::Refused(e) => log::warn!("refused: {e}"),
+                    Offer::Refused(e) => refusals.refused(&node, &e.to_string()),
                     _ => {}
                 },
                 Ok(Err(e)) => log::warn!("reading decisions: {e:?}"),
