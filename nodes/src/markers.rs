@@ -4,7 +4,9 @@
 //! and the bounds as a wire box. One cell is one metre; cell (x, y, z) is
 //! centred at (x, y, z).
 
-use telecube_msgs::standard::{marker, ColorRgba, Header, Marker, MarkerArray, Point, Pose, Quaternion};
+use telecube_msgs::standard::{
+    marker, ColorRgba, Header, Marker, MarkerArray, Point, Pose, Quaternion, Time,
+};
 use telecube_program::Dir;
 use telecube_world::Snapshot;
 
@@ -34,8 +36,9 @@ fn base(frame: &str, ns: &str, id: i32, kind: i32, size: f64, color: ColorRgba) 
     }
 }
 
-/// Markers for one snapshot of the world, in frame `frame`.
-pub fn world_markers(snap: &Snapshot, frame: &str) -> MarkerArray {
+/// Markers for one snapshot of the world, in frame `frame`, stamped `stamp`
+/// (the node's time: simulated time when `use_sim_time` is true).
+pub fn world_markers(snap: &Snapshot, frame: &str, stamp: Time) -> MarkerArray {
     let mut modules = base(frame, "modules", 0, marker::CUBE_LIST, 0.8, rgba(0.2, 0.4, 0.9, 1.0));
     let mut arms = base(frame, "arms", 1, marker::LINE_LIST, 0.12, rgba(0.9, 0.9, 0.9, 1.0));
     for m in &snap.modules {
@@ -81,7 +84,11 @@ pub fn world_markers(snap: &Snapshot, frame: &str) -> MarkerArray {
             }
         }
     }
-    MarkerArray { markers: vec![modules, arms, objects, walls, bounds] }
+    let mut markers = vec![modules, arms, objects, walls, bounds];
+    for m in &mut markers {
+        m.header.stamp = stamp.clone();
+    }
+    MarkerArray { markers }
 }
 
 #[cfg(test)]
@@ -97,7 +104,8 @@ mod tests {
         .unwrap();
         let mut snap = Snapshot::of(&spec.trial(0, 1).unwrap().world);
         snap.modules[0].arms = 0b11;
-        let m = world_markers(&snap, "map");
+        let m = world_markers(&snap, "map", Time { sec: 7, nanosec: 5 });
+        assert!(m.markers.iter().all(|k| k.header.stamp == Time { sec: 7, nanosec: 5 }));
         assert_eq!(m.markers.len(), 5);
         assert_eq!(m.markers[0].points.len(), snap.modules.len());
         assert_eq!(m.markers[0].colors.len(), snap.modules.len());

@@ -19,6 +19,9 @@ use ros2_client::{NodeOptions, NumericRange, ParameterDescriptor, ParameterType,
 use std::collections::BTreeMap;
 use std::ops::RangeInclusive;
 
+/// The parameter every ROS 2 node has, for simulated time (`/clock`).
+pub const USE_SIM_TIME: &str = "use_sim_time";
+
 /// A parameter's type, default and range.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Kind {
@@ -143,11 +146,19 @@ impl ParamTable {
     /// sets `use_sim_time`).
     pub fn read(&self, given: &BTreeMap<String, Value>) -> Result<Values> {
         for name in given.keys() {
-            if self.spec(name).is_none() && name != "use_sim_time" {
+            if self.spec(name).is_none() && name != USE_SIM_TIME {
                 log::warn!("{}: ignoring unknown parameter {name}", self.node);
             }
         }
         let mut values = BTreeMap::new();
+        // ROS's own: every node has it (ros2-client keeps it); given, it is declared so.
+        match given.get(USE_SIM_TIME) {
+            Some(Value::Bool(b)) => {
+                values.insert(USE_SIM_TIME, ParameterValue::Boolean(*b));
+            }
+            Some(_) => bail!("parameter {USE_SIM_TIME} must be true or false"),
+            None => {}
+        }
         for p in self.params {
             let value = match given.get(p.name) {
                 None => p.default_value(),
@@ -160,6 +171,9 @@ impl ParamTable {
 
     /// Node options declaring every parameter with `values` and its descriptor.
     pub fn declare(&self, values: &Values, mut options: NodeOptions) -> NodeOptions {
+        if let Some(sim) = values.0.get(USE_SIM_TIME) {
+            options = options.declare_parameter(USE_SIM_TIME, sim.clone());
+        }
         for p in self.params {
             let value = values.0.get(p.name).cloned().unwrap_or_else(|| p.default_value());
             options = options.declare_parameter(p.name, value).describe_parameter(p.descriptor());

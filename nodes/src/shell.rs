@@ -64,7 +64,8 @@ impl NodeShell {
     /// (matched against the relative or the full name).
     pub fn topic(&self, relative: &str) -> Result<Name> {
         let ns = self.namespace.trim_end_matches('/');
-        let full = format!("{ns}/{relative}");
+        // An absolute name (`/clock`) is not in the namespace.
+        let full = if relative.starts_with('/') { relative.to_string() } else { format!("{ns}/{relative}") };
         let mapped = self
             .args
             .remaps

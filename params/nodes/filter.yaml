@@ -19,6 +19,8 @@ lattice_world:
     trace: ""             # a path: write every tick as telecube run --trace does
     frame_id: map         # frame of the RViz markers on world/markers
     queue_depth: 4096     # keep-last depth of the per-tick topics (a whole tick's samples)
+    publish_clock: true   # simulated time on /clock after every tick (for use_sim_time nodes, rosbag)
+    tick_period: 0.1      # simulated seconds per tick
 swarm:
   ros__parameters:
     task: params/tasks/filter.yaml   # only to count the modules when 'modules' is empty

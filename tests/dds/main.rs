@@ -4,6 +4,7 @@
 //! loopback only (`./.ci/test` makes one; DDS discovery must never leave the
 //! machine), and skip elsewhere unless TELECUBE_REQUIRE_INTEROP=1.
 
+mod clock;
 mod common;
 mod gp_node;
 mod hosts;

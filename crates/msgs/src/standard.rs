@@ -49,6 +49,20 @@ standard!(
 );
 
 standard!(
+    /// `rosgraph_msgs/msg/Clock`: simulated time on `/clock`.
+    Clock { clock: Time }
+);
+
+impl Time {
+    /// `seconds` as sec and nanosec (non-negative, saturating at i32::MAX s).
+    pub fn from_seconds(seconds: f64) -> Time {
+        let s = seconds.max(0.0);
+        let sec = s.floor().min(i32::MAX as f64);
+        Time { sec: sec as i32, nanosec: (((s - sec) * 1e9).round() as u32).min(999_999_999) }
+    }
+}
+
+standard!(
     /// `std_msgs/msg/Header`.
     Header { stamp: Time, frame_id: String }
 );
@@ -132,4 +146,5 @@ interface!(
     TriggerRequest => "std_srvs" / "Trigger",
     TriggerResponse => "std_srvs" / "Trigger",
     Time => "builtin_interfaces" / "Time",
+    Clock => "rosgraph_msgs" / "Clock",
 );

@@ -42,6 +42,7 @@ use std::io::Write;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
+use telecube_msgs::standard::{Clock, Time};
 use telecube_msgs::{
     Float64, MarkerArray, ModuleDecision, ModuleView, ResetResponse, StepResponse, TriggerResponse,
     WorldBodies, WorldState,
@@ -59,11 +60,14 @@ struct Endpoints {
     state: Publisher<WorldState>,
     markers: Publisher<MarkerArray>,
     cost: Publisher<Float64>,
+    /// `/clock`, when the world publishes simulated time.
+    clock: Option<Publisher<Clock>>,
 }
 
 impl Endpoints {
-    fn new(node: &mut Node, shell: &NodeShell, depth: usize) -> Result<Endpoints> {
+    fn new(node: &mut Node, shell: &NodeShell, depth: usize, clock: bool) -> Result<Endpoints> {
         Ok(Endpoints {
+            clock: if clock { Some(publisher(node, shell, "/clock", data_qos(1))?) } else { None },
             bodies: publisher(node, shell, "world/bodies", data_qos(16))?,
             views: publisher(node, shell, "world/views", data_qos(depth))?,
             decisions: subscription(node, shell, "swarm/decisions", data_qos(depth))?,
@@ -86,6 +90,24 @@ impl Endpoints {
             }
         }
     }
+}
+
+impl Endpoints {
+    /// Simulated time `ticks x period` on `/clock`, if the world publishes it.
+    async fn publish_clock(&self, ticks: u64, period: f64) {
+        if let Some(clock) = &self.clock {
+            let now = Clock { clock: Time::from_seconds(ticks as f64 * period) };
+            if let Err(e) = clock.async_publish(now).await {
+                log::warn!("publishing the clock: {e:?}");
+            }
+        }
+    }
+}
+
+/// The node's time now (simulated when `use_sim_time` is true), as a message stamp.
+fn node_time(node: &Node) -> Time {
+    let nanos = node.time_now().to_nanos().max(0);
+    Time { sec: (nanos / 1_000_000_000).min(i32::MAX as i64) as i32, nanosec: (nanos % 1_000_000_000) as u32 }
 }
 
 /// Appends a trace line for the episode's state now.
@@ -199,7 +221,7 @@ pub async fn run(shell: NodeShell) -> Result<()> {
     let values = PARAMS.read(&shell.args.params)?;
     let s = Settings::from(&values)?;
     let mut node = start_node(&shell, PARAMS, &values, None, None)?;
-    let io = Endpoints::new(&mut node, &shell, s.queue_depth)?;
+    let io = Endpoints::new(&mut node, &shell, s.queue_depth, s.publish_clock)?;
     let mut commands = services::serve_all(&mut node, &shell)?;
 
     let stopping = Arc::new(AtomicBool::new(false));
@@ -241,6 +263,10 @@ pub async fn run(shell: NodeShell) -> Result<()> {
     };
     trace(&mut w.trace, &w.episode, &w.episode.snapshot())?;
 
+    // Simulated time: every tick applied since the node started, across
+    // episodes and resets, so it never runs backwards.
+    let mut clock_ticks = 0u64;
+    io.publish_clock(0, w.s.tick_period).await;
     let mut next_tick_at = Instant::now();
     let mut episodes_done = 0u32;
     let mut told_conflict = std::collections::HashSet::new();
@@ -350,7 +376,7 @@ pub async fn run(shell: NodeShell) -> Result<()> {
             let snap = w.episode.snapshot();
             trace(&mut w.trace, &w.episode, &snap)?;
             if w.s.publish_state {
-                let markers = crate::markers::world_markers(&snap, &w.s.frame_id);
+                let markers = crate::markers::world_markers(&snap, &w.s.frame_id, node_time(&node));
                 if let Err(e) = io.markers.async_publish(markers).await {
                     log::warn!("publishing markers: {e:?}");
                 }
@@ -362,6 +388,8 @@ pub async fn run(shell: NodeShell) -> Result<()> {
         if let Err(e) = io.cost.async_publish(Float64 { data: w.episode.cost() }).await {
             log::warn!("publishing the cost: {e:?}");
         }
+        clock_ticks += 1;
+        io.publish_clock(clock_ticks, w.s.tick_period).await;
         w.stepped();
 
         if w.episode.finished() {

@@ -22,6 +22,8 @@ pub const PARAMS: ParamTable = ParamTable {
         param("trace", Text(""), AtStartup, "a file to write every tick to, as telecube run --trace does; empty: none"),
         param("frame_id", Text("map"), AtStartup, "frame of the RViz markers on world/markers"),
         param("queue_depth", Integer(4096, 1..=1_000_000), AtStartup, "keep-last depth of the per-tick topics (a whole tick's samples)"),
+        param("publish_clock", Flag(true), AtStartup, "publish simulated time on /clock (rosgraph_msgs/Clock) after every tick, for nodes with use_sim_time"),
+        param("tick_period", Number(0.1, 0.000_001..=3600.0), AtStartup, "simulated seconds per tick on /clock"),
     ],
     restart_hint:
         "restart the node (~/reset lays out another task or seed, ~/pause and ~/resume stop and go)",
@@ -44,6 +46,9 @@ pub struct Settings {
     pub publish_state: bool,
     pub queue_depth: usize,
     pub frame_id: String,
+    pub publish_clock: bool,
+    /// Simulated seconds per tick.
+    pub tick_period: f64,
 }
 
 /// Reads a task file parameter (or the reset service's `task_file`).
@@ -74,6 +79,8 @@ impl Settings {
             publish_state: v.flag("publish_state")?,
             queue_depth: v.count("queue_depth")?,
             frame_id: v.text("frame_id")?,
+            publish_clock: v.flag("publish_clock")?,
+            tick_period: v.number("tick_period")?,
         })
     }
 }

@@ -712,9 +712,13 @@ impl Node {
       None // No parameter services
     };
 
+    // Telecube patch: `/clock` carries rosgraph_msgs/msg/Clock, as every ROS 2
+    // simulator and `ros2 bag play --clock` publish it (upstream named it
+    // builtin_interfaces/Time, so no ROS clock source ever matched). Clock is
+    // one Time field, so the bytes read as a Time unchanged.
     let clock_topic = self.create_topic(
       &Name::new("/", "clock").unwrap(),
-      MessageTypeName::new("builtin_interfaces", "Time"),
+      MessageTypeName::new("rosgraph_msgs", "Clock"),
       &DEFAULT_SUBSCRIPTION_QOS,
     )?;
 
