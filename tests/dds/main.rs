@@ -11,3 +11,4 @@ mod hosts;
 mod launch;
 mod params;
 mod swarm;
+mod vendors;
