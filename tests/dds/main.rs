@@ -10,5 +10,6 @@ mod gp_node;
 mod hosts;
 mod launch;
 mod params;
+mod refusals;
 mod swarm;
 mod vendors;
