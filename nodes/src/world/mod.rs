@@ -311,7 +311,8 @@ pub async fn run(shell: NodeShell) -> Result<()> {
         let mut lockstep = Lockstep::new(stamp, views.len());
         // A long first wait says within a second whom it waits for (a reset to
         // a bigger task than the swarm serves, a swarm not started yet).
-        let mut tell_at = (wait > Duration::from_secs(1)).then(|| Instant::now() + Duration::from_secs(1));
+        let mut tell_at = (w.episode.first && wait > Duration::from_secs(1))
+            .then(|| Instant::now() + Duration::from_secs(1));
         while !lockstep.complete() && !stopping.load(Ordering::Relaxed) {
             if tell_at.is_some_and(|t| Instant::now() >= t) {
                 tell_at = None;
