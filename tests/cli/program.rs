@@ -94,3 +94,25 @@ fn show_and_primitives() {
     assert_eq!(o.status.code(), Some(1));
     assert!(stderr(&o).contains("Cargo.toml"), "{}", stderr(&o));
 }
+
+#[test]
+fn output_into_a_closed_pipe_ends_quietly() {
+    // `telecube primitives | head -1`, with the reader gone before the first line.
+    for args in [
+        &["primitives"][..],
+        &["run", "--task", "params/tasks/tunnel.yaml", "--program", "params/programs/nothing.sexp"],
+    ] {
+        let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_telecube"))
+            .args(args)
+            .current_dir(crate::root())
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        drop(child.stdout.take());
+        let out = child.wait_with_output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!err.contains("panicked"), "telecube {args:?}: {err}");
+        assert_ne!(out.status.code(), Some(101), "telecube {args:?} panicked: {err}");
+    }
+}

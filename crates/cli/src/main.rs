@@ -41,7 +41,19 @@ enum Command {
     Simplify(commands::simplify::Args),
 }
 
+/// Output piped into `head` and closed early ends the command quietly, as
+/// Unix tools end, instead of a panic in `println!` (Rust ignores SIGPIPE).
+fn default_sigpipe() {
+    #[cfg(unix)]
+    // SAFETY: first thing in main, before any other thread exists; SIG_DFL is
+    // a valid disposition for SIGPIPE.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
+}
+
 fn main() -> ExitCode {
+    default_sigpipe();
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Check(a) => commands::check::run(a),
