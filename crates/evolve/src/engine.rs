@@ -72,6 +72,8 @@ pub struct Checkpoint {
     pub population: Vec<String>,
     pub history: Vec<GenerationStats>,
     pub best: Option<(String, f64)>,
+    /// Absent before format 3: such a checkpoint then fails the format check, with its reason.
+    #[serde(default)]
     pub finalists: Vec<(String, f64)>,
 }
 

@@ -134,3 +134,17 @@ fn the_winner_is_the_finalist_best_on_fresh_trials() {
         rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap().install(|| run.select_winner(&state));
     assert_eq!(again.unwrap(), winner);
 }
+
+#[test]
+fn a_checkpoint_from_before_finalists_is_refused_with_the_reason() {
+    let (task, set, config) = fixture();
+    let run = Run { task: &task, set: &set, config: &config, seed: 42 };
+    let mut state = run.initial();
+    run.step(&mut state).unwrap();
+    let mut old = serde_json::to_value(run.checkpoint(&state)).unwrap();
+    old["format"] = 2.into();
+    old.as_object_mut().unwrap().remove("finalists");
+    let cp: telecube_evolve::Checkpoint = serde_json::from_value(old).expect("an old checkpoint still reads");
+    let e = run.restore(&cp).unwrap_err().to_string();
+    assert!(e.contains("format 2 (expected 3)"), "{e}");
+}
