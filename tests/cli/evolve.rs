@@ -207,3 +207,23 @@ fn promote_writes_a_macro_into_a_primitive_set() {
     let o = telecube(&["primitives", "--set", set.to_str().unwrap()], "");
     assert!(stdout(&o).contains("Wander") && stdout(&o).contains("(Move (RandDir))"), "{}", stdout(&o));
 }
+
+#[test]
+fn resuming_a_run_whose_checkpoint_is_gone_is_refused() {
+    let dir = tempdir("resume-gone").join("run");
+    let args = evolve_args(&dir);
+    let o = telecube(&args.iter().map(|s| s.as_str()).collect::<Vec<_>>(), "");
+    assert!(o.status.success(), "{}", stderr(&o));
+    std::fs::remove_file(dir.join("checkpoint.json")).unwrap();
+    let before = std::fs::read_to_string(dir.join("stats.csv")).unwrap();
+    let mut resume = args.clone();
+    resume.push("--resume".into());
+    let o = telecube(&resume.iter().map(|s| s.as_str()).collect::<Vec<_>>(), "");
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(stderr(&o).contains("no checkpoint.json to resume it from"), "{}", stderr(&o));
+    assert_eq!(
+        std::fs::read_to_string(dir.join("stats.csv")).unwrap(),
+        before,
+        "the old results were overwritten"
+    );
+}

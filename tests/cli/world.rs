@@ -99,6 +99,20 @@ fn bad_task_files_are_refused_with_their_name() {
         telecube(&["run", "--task", bad.to_str().unwrap(), "--program", "params/programs/nothing.sexp"], "");
     assert_eq!(o.status.code(), Some(1));
     assert!(stderr(&o).contains("bad.yaml") && stderr(&o).contains("block must fit"), "{}", stderr(&o));
+    // A gradient that grows as it spreads is not physics.
+    std::fs::write(
+        &bad,
+        "name: x\nticks: 5\ntrials: 1\nphysics: {registers: 4, message_types: 2, sensor_range: 2, gradient_decay: -1}\ntask: {kind: tunnel, size: [4, 4, 1], block: [1, 1, 1]}\n",
+    )
+    .unwrap();
+    let o =
+        telecube(&["run", "--task", bad.to_str().unwrap(), "--program", "params/programs/nothing.sexp"], "");
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        stderr(&o).contains("bad.yaml") && stderr(&o).contains("gradient_decay of at least 0"),
+        "{}",
+        stderr(&o)
+    );
 }
 
 /// A fresh directory under the target dir for one test.

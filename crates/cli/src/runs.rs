@@ -93,6 +93,12 @@ impl RunSetup {
             .with_context(|| format!("cannot create {}", self.dir.display()))?;
         let cp_path = self.checkpoint_path();
         let run = self.run();
+        if resume && !cp_path.exists() && self.dir.join("run.json").exists() {
+            bail!(
+                "{} holds a run but no checkpoint.json to resume it from: remove the directory to start afresh, or choose another --out",
+                self.dir.display()
+            );
+        }
         if cp_path.exists() {
             if !resume {
                 bail!(

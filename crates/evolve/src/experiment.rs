@@ -53,6 +53,15 @@ impl ExperimentSpec {
         if e.runs == 0 || e.conditions.is_empty() {
             return Err(format!("experiment \"{}\" needs at least one run and one condition", e.name));
         }
+        if Self::slug(&e.name).is_empty() {
+            return Err(format!("experiment name {:?} needs a letter or digit (it names files)", e.name));
+        }
+        if let Some(c) = e.conditions.iter().find(|c| Self::slug(&c.name).is_empty()) {
+            return Err(format!(
+                "experiment \"{}\": condition name {:?} needs a letter or digit (it names a directory)",
+                e.name, c.name
+            ));
+        }
         // Conditions write to directories named after them: the names must differ there too.
         let mut slugs: Vec<String> = e.conditions.iter().map(|c| Self::slug(&c.name)).collect();
         slugs.sort();
@@ -96,6 +105,11 @@ mod tests {
         assert_eq!(ExperimentSpec::slug("No communication!"), "no-communication");
         let clash = "name: e\ntask: t\nruns: 1\nseed: 1\nconditions: [{name: a b, primitives: p}, {name: a-b, primitives: p}]\n";
         assert!(ExperimentSpec::from_yaml(clash).unwrap_err().contains("must differ"));
+        let empty = "name: e\ntask: t\nruns: 1\nseed: 1\nconditions: [{name: \"\", primitives: p}]\n";
+        assert!(ExperimentSpec::from_yaml(empty).unwrap_err().contains("needs a letter or digit"));
+        let unnamed = "name: \"/\"\ntask: t\nruns: 1\nseed: 1\nconditions: [{name: a, primitives: p}]\n";
+        assert!(ExperimentSpec::from_yaml(unnamed).unwrap_err().contains("needs a letter or digit"));
+        assert_eq!(ExperimentSpec::slug("/elsewhere/x"), "elsewhere-x", "a name never leaves out/");
     }
     use std::collections::HashSet;
 }

@@ -56,6 +56,7 @@ impl Physics {
             && (1..=8).contains(&self.sensor_range)
             && (1..=64).contains(&self.gradient_range)
             && self.gradient_decay.is_finite()
+            && self.gradient_decay >= 0.0
     }
 }
 

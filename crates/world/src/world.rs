@@ -60,7 +60,7 @@ pub struct TickReport {
 pub enum WorldError {
     #[error("cell {0:?} is outside the world or already occupied")]
     Occupied(Cell),
-    #[error("physics needs 1 to 256 registers, 1 to 255 message types, a sensor range of 1 to 8, a gradient range of 1 to 64 and a finite decay")]
+    #[error("physics needs 1 to 256 registers, 1 to 255 message types, a sensor range of 1 to 8, a gradient range of 1 to 64 and a finite gradient_decay of at least 0")]
     BadPhysics,
     #[error(
         "world size must be 1 to 65536 cells in every dimension and at most 2^26 cells in all, got {0:?}"

@@ -75,7 +75,9 @@ impl Board {
     pub fn insert_level(&mut self, g: &Gradient) {
         let id = g.module_id as usize;
         let stamp = Stamp::new(g.episode, g.tick);
-        if id >= self.module_limit || !self.accepts(stamp) {
+        // A level is in [0, 1] by construction: anything else (NaN from the wire) is not one.
+        let sane = |l: f64| (0.0..=1.0).contains(&l);
+        if id >= self.module_limit || !self.accepts(stamp) || !sane(g.positive) || !sane(g.negative) {
             return;
         }
         let clock = self.clock;
@@ -149,6 +151,10 @@ mod tests {
         }
         b.insert_level(&level(7, 10, 9)); // no module 9 in a world of 9
         assert_eq!(b.level(Stamp::new(7, 10), 9), None);
+        for nonsense in [f64::NAN, -0.5, 7.0] {
+            b.insert_level(&Gradient { positive: nonsense, ..level(7, 10, 2) });
+            assert_eq!(b.level(Stamp::new(7, 10), 2), None, "level {nonsense} taken");
+        }
         b.insert_level(&level(8, 1, 2)); // a new episode starting elsewhere first
         assert!(b.level(Stamp::new(8, 1), 2).is_some());
         // Kept for BOARD_TICKS more ticks, then gone.

@@ -62,7 +62,8 @@ pub fn run(a: Args) -> Result<ExitCode> {
     if let Some(r) = a.runs {
         spec.runs = r.max(1);
     }
-    let out = a.out.clone().unwrap_or_else(|| PathBuf::from("out").join(&spec.name));
+    // Names become file names only through their slugs: `name: /elsewhere/x` stays under out/.
+    let out = a.out.clone().unwrap_or_else(|| PathBuf::from("out").join(ExperimentSpec::slug(&spec.name)));
     let mut gp = gp_config(spec.gp.as_ref().map(|g| relative(&a.file, g)).as_deref())?;
     if let Some(g) = a.generations.or(spec.generations) {
         gp.generations = g;
@@ -203,7 +204,8 @@ fn report(
     let title =
         format!("{}: mean best cost per generation ({} runs per condition, 95% CI)", spec.name, spec.runs);
     for ext in ["png", "svg"] {
-        line_plot(&out.join(format!("{}.{ext}", spec.name)), &title, "generation", "best cost", &series)?;
+        let file = format!("{}.{ext}", ExperimentSpec::slug(&spec.name));
+        line_plot(&out.join(file), &title, "generation", "best cost", &series)?;
     }
     let mut md = format!(
         "# {}\n\n{}\n\n{} conditions x {} runs x {generations} generations in {:.0} s.\n\n",
@@ -255,7 +257,10 @@ fn report(
             r.runs
         ));
     }
-    md.push_str(&format!("\nPlot: {}.png (and .svg); per-generation means: curves.csv.\n", spec.name));
+    md.push_str(&format!(
+        "\nPlot: {}.png (and .svg); per-generation means: curves.csv.\n",
+        ExperimentSpec::slug(&spec.name)
+    ));
     write_atomic(&out.join("summary.md"), &md)?;
     let summary = serde_json::json!({"name": spec.name, "seconds": seconds, "conditions": json_rows,
         "tests": tests, "selection": selection});
