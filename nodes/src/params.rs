@@ -240,10 +240,6 @@ impl Values {
         }
     }
 
-    pub fn value(&self, name: &str) -> Result<ParameterValue> {
-        self.get(name).cloned()
-    }
-
     pub fn text(&self, name: &str) -> Result<String> {
         match self.get(name)? {
             ParameterValue::String(s) => Ok(s.clone()),

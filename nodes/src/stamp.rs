@@ -24,12 +24,6 @@ impl Stamp {
     }
 }
 
-impl std::fmt::Display for Stamp {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "episode {} tick {}", self.episode, self.tick)
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;

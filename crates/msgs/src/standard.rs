@@ -54,11 +54,16 @@ standard!(
 );
 
 impl Time {
-    /// `seconds` as sec and nanosec (non-negative, saturating at i32::MAX s).
+    /// `nanos` as sec and nanosec (non-negative, saturating at i32::MAX s).
+    pub fn from_nanos(nanos: i64) -> Time {
+        let nanos = nanos.max(0);
+        let sec = (nanos / 1_000_000_000).min(i32::MAX as i64);
+        Time { sec: sec as i32, nanosec: (nanos % 1_000_000_000) as u32 }
+    }
+
+    /// `seconds` as sec and nanosec, to the nearest nanosecond.
     pub fn from_seconds(seconds: f64) -> Time {
-        let s = seconds.max(0.0);
-        let sec = s.floor().min(i32::MAX as f64);
-        Time { sec: sec as i32, nanosec: (((s - sec) * 1e9).round() as u32).min(999_999_999) }
+        Time::from_nanos((seconds * 1e9).round() as i64)
     }
 }
 

@@ -106,8 +106,7 @@ impl Endpoints {
 
 /// The node's time now (simulated when `use_sim_time` is true), as a message stamp.
 fn node_time(node: &Node) -> Time {
-    let nanos = node.time_now().to_nanos().max(0);
-    Time { sec: (nanos / 1_000_000_000).min(i32::MAX as i64) as i32, nanosec: (nanos % 1_000_000_000) as u32 }
+    Time::from_nanos(node.time_now().to_nanos())
 }
 
 /// Appends a trace line for the episode's state now.

@@ -196,7 +196,7 @@ fn report(
             best_validation: avg(|x| x.generation_best_validation),
             winner_selection: avg(|x| x.selection),
             winner_validation: avg(|x| x.validation),
-            changed: o.iter().filter(|x| x.rank > 0).count(),
+            changed: o.iter().filter(|x| x.program != x.generation_best).count(),
             runs: o.len(),
         });
     }
