@@ -15,7 +15,6 @@
 //! between their types and messages live in `telecube_msgs::protocol`.
 
 pub mod gp;
-pub mod markers;
 pub mod params;
 pub mod ros_args;
 pub mod shell;

@@ -21,6 +21,7 @@ lattice_world:
     queue_depth: 4096     # keep-last depth of the per-tick topics (a whole tick's samples)
     publish_clock: true   # simulated time on /clock after every tick (for use_sim_time nodes, rosbag)
     tick_period: 0.1      # simulated seconds per tick
+    record: ""            # a path: record the run as a rosbag2 MCAP (Foxglove, ros2 bag play, telecube render)
 swarm:
   ros__parameters:
     task: params/tasks/filter.yaml   # only to count the modules when 'modules' is empty

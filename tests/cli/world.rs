@@ -87,6 +87,68 @@ fn a_trace_renders_to_png_gif_and_frames() {
 }
 
 #[test]
+fn a_recording_holds_the_trace_and_renders_as_it() {
+    let dir = tempdir("mcap");
+    let (trace, mcap) = (dir.join("t.jsonl"), dir.join("t.mcap"));
+    let o = telecube(
+        &[
+            "run",
+            "--task",
+            "params/tasks/tunnel.yaml",
+            "--program",
+            "params/programs/tunnel-gradient.sexp",
+            "--trials",
+            "2",
+            "--ticks",
+            "10",
+            "--trace",
+            trace.to_str().unwrap(),
+            "--mcap",
+            mcap.to_str().unwrap(),
+        ],
+        "",
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    // Per trial: its start and 10 ticks of markers, state and cost; /clock at 0 and after each tick.
+    assert!(stderr(&o).contains(&format!("recorded {} messages", 2 * 11 * 3 + 1 + 20)), "{}", stderr(&o));
+    let bytes = std::fs::read(&mcap).unwrap();
+    let states = telecube_msgs::recording::world_states(&bytes).unwrap();
+    let traced: Vec<telecube_world::TraceLine> = std::fs::read_to_string(&trace)
+        .unwrap()
+        .lines()
+        .map(|l| telecube_world::TraceLine::parse(l).unwrap())
+        .collect();
+    assert_eq!(states.len(), traced.len());
+    for ((topic, state), line) in states.iter().zip(&traced) {
+        assert_eq!(topic, "/telecube/world/state");
+        assert_eq!(&telecube_msgs::protocol::snapshot_from_world_state(state), &line.state);
+    }
+    // Episode 1 of the recording is trial 1 of the trace: the same picture.
+    let mut pictures = Vec::new();
+    for input in [&trace, &mcap] {
+        let png = dir.join(format!("{}.png", input.extension().unwrap().to_str().unwrap()));
+        let o = telecube(
+            &[
+                "render",
+                input.to_str().unwrap(),
+                "--trial",
+                "1",
+                "--tick",
+                "7",
+                "--out",
+                png.to_str().unwrap(),
+            ],
+            "",
+        );
+        assert!(o.status.success(), "{}", stderr(&o));
+        pictures.push(std::fs::read(&png).unwrap());
+    }
+    assert_eq!(pictures[0], pictures[1], "trace and recording draw the same");
+    let o = telecube(&["render", mcap.to_str().unwrap(), "--trial", "2", "--out", "x.png"], "");
+    assert!(stderr(&o).contains("no world state of episode 2 (2 episodes)"), "{}", stderr(&o));
+}
+
+#[test]
 fn bad_task_files_are_refused_with_their_name() {
     let dir = tempdir("badtask");
     let bad = dir.join("bad.yaml");

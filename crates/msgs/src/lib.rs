@@ -16,7 +16,10 @@
 
 use serde::{de::DeserializeOwned, Deserialize, Serialize};
 
+pub mod markers;
 pub mod protocol;
+pub mod recording;
+pub mod schema;
 pub mod standard;
 
 pub use standard::{Float64, MarkerArray, TriggerRequest, TriggerResponse};
@@ -134,6 +137,8 @@ message!(
         modules: Vec<ModuleState>,
         objects: Vec<ObjectState>,
         cost: f64,
+        /// Wall cells inside the bounds, x, y, z of each in turn.
+        walls: Vec<i32>,
     }
 );
 
@@ -354,6 +359,7 @@ mod tests {
             modules: vec![ModuleState { id: 3, registers: vec![0.5, 1.0], ..Default::default() }],
             objects: vec![ObjectState { cell: [4, -1, 0], value: 1.0, embedded: true }],
             cost: 12.5,
+            walls: vec![1, 2, 3],
         };
         let bytes = encode(&w).unwrap();
         assert_eq!(decode::<WorldState>(&bytes).unwrap(), w);

@@ -253,10 +253,11 @@ pub fn world_state_message(snap: &Snapshot, task: &str) -> WorldState {
             .map(|o| ObjectState { cell: o.cell, value: o.value, embedded: o.embedded })
             .collect(),
         cost: snap.cost.unwrap_or(f64::NAN),
+        walls: snap.walls.iter().flat_map(|c| c.iter().copied()).collect(),
     }
 }
 
-/// A snapshot from a world state message (no interior walls: the message has none).
+/// A snapshot from a world state message (the inverse of [`world_state_message`]).
 pub fn snapshot_from_world_state(m: &WorldState) -> Snapshot {
     Snapshot {
         tick: m.tick,
@@ -267,7 +268,7 @@ pub fn snapshot_from_world_state(m: &WorldState) -> Snapshot {
             .iter()
             .map(|o| ObjectSnapshot { cell: o.cell, value: o.value, embedded: o.embedded })
             .collect(),
-        walls: Vec::new(),
+        walls: m.walls.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect(),
         cost: (!m.cost.is_nan()).then_some(m.cost),
     }
 }
@@ -316,13 +317,14 @@ mod tests {
 
     #[test]
     fn states_and_statistics_survive_the_trip() {
-        for task in ["tunnel", "sort"] {
+        for task in ["tunnel", "sort", "filter"] {
             let w = world(task);
-            let snap = Snapshot::with_cost(&w, 2.5);
+            let mut snap = Snapshot::with_cost(&w, 2.5);
+            snap.walls = vec![[1, 0, 0], [2, 0, 1]]; // no task has walls inside its bounds yet
             let m = crate::decode::<WorldState>(&crate::encode(&world_state_message(&snap, task)).unwrap())
                 .unwrap();
             assert_eq!(m.task, task);
-            assert_eq!(snapshot_from_world_state(&m), Snapshot { walls: Vec::new(), ..snap.clone() });
+            assert_eq!(snapshot_from_world_state(&m), snap);
             for module in &snap.modules {
                 let back = module_snapshot_from_message(&module_state_message(module, snap.tick));
                 assert_eq!(&back, module);

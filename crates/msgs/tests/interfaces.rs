@@ -142,6 +142,7 @@ fn samples() -> Vec<Sample> {
         modules: vec![module.clone(), ModuleState { id: 8, ..Default::default() }],
         objects: vec![object.clone()],
         cost: 98.75,
+        walls: vec![5, -1, 0, 6, -1, 0],
     };
     vec![
         sample("msg/ModuleState", &module),

@@ -24,6 +24,7 @@
 
 mod episode;
 mod lockstep;
+mod record;
 mod services;
 mod settings;
 mod summary;
@@ -36,6 +37,7 @@ pub use summary::{EpisodeSummary, NotASummary};
 
 use crate::shell::{data_qos, publisher, say, shutdown_signal, start_node, subscription, NodeShell};
 use anyhow::{Context as _, Result};
+use record::LiveRecording;
 use ros2_client::{ros2, Node, Publisher, Subscription};
 use services::Command;
 use std::io::Write;
@@ -52,7 +54,7 @@ use tokio::sync::oneshot;
 
 pub const NODE: &str = "lattice_world";
 
-/// The world node's endpoints.
+/// The world node's endpoints, and the recording of what it publishes.
 struct Endpoints {
     bodies: Publisher<WorldBodies>,
     views: Publisher<ModuleView>,
@@ -62,7 +64,14 @@ struct Endpoints {
     cost: Publisher<Float64>,
     /// `/clock`, when the world publishes simulated time.
     clock: Option<Publisher<Clock>>,
+    /// Full names of the published topics the recording writes.
+    names: [String; 3],
+    recording: Option<LiveRecording>,
 }
+
+const STATE: usize = 0;
+const MARKERS: usize = 1;
+const COST: usize = 2;
 
 impl Endpoints {
     fn new(node: &mut Node, shell: &NodeShell, depth: usize, clock: bool) -> Result<Endpoints> {
@@ -74,7 +83,34 @@ impl Endpoints {
             state: publisher(node, shell, "world/state", data_qos(10))?,
             markers: publisher(node, shell, "world/markers", data_qos(10))?,
             cost: publisher(node, shell, "world/cost", data_qos(10))?,
+            names: [shell.topic("world/state")?, shell.topic("world/markers")?, shell.topic("world/cost")?]
+                .map(|n| n.to_string()),
+            recording: None,
         })
+    }
+
+    /// The world's state (and its markers) as the tick left it.
+    async fn publish_state(&self, state: WorldState, markers: MarkerArray) {
+        if let Some(r) = &self.recording {
+            r.write(&self.names[MARKERS], &markers);
+            r.write(&self.names[STATE], &state);
+        }
+        if let Err(e) = self.markers.async_publish(markers).await {
+            log::warn!("publishing markers: {e:?}");
+        }
+        if let Err(e) = self.state.async_publish(state).await {
+            log::warn!("publishing the state: {e:?}");
+        }
+    }
+
+    async fn publish_cost(&self, cost: f64) {
+        let cost = Float64 { data: cost };
+        if let Some(r) = &self.recording {
+            r.write(&self.names[COST], &cost);
+        }
+        if let Err(e) = self.cost.async_publish(cost).await {
+            log::warn!("publishing the cost: {e:?}");
+        }
     }
 
     /// The tick's bodies and views. A full writer (a reader that stopped
@@ -97,6 +133,9 @@ impl Endpoints {
     async fn publish_clock(&self, ticks: u64, period: f64) {
         if let Some(clock) = &self.clock {
             let now = Clock { clock: Time::from_seconds(ticks as f64 * period) };
+            if let Some(r) = &self.recording {
+                r.write("/clock", &now);
+            }
             if let Err(e) = clock.async_publish(now).await {
                 log::warn!("publishing the clock: {e:?}");
             }
@@ -156,6 +195,9 @@ struct Loop {
     stepping: Option<(u32, oneshot::Sender<StepResponse>)>,
     episode_started: Instant,
     trace: Option<std::fs::File>,
+    /// An episode laid out and not yet shown: its start state is published
+    /// before its first tick.
+    fresh: bool,
 }
 
 impl Loop {
@@ -187,6 +229,7 @@ impl Loop {
                     Ok(new) => {
                         self.episode = new;
                         self.episode_started = Instant::now();
+                        self.fresh = true;
                         trace(&mut self.trace, &self.episode, &self.episode.snapshot())?;
                         let what = format!("task {} seed {}", self.episode.spec.name, self.episode.seed);
                         say(node, ros2::LogLevel::Info, &format!("reset: {what}"));
@@ -201,6 +244,21 @@ impl Loop {
             }
         }
         Ok(())
+    }
+
+    /// The state and markers of `snap`, published (and recorded).
+    async fn publish_state(&self, node: &Node, io: &Endpoints, snap: &telecube_world::Snapshot) {
+        let markers = telecube_msgs::markers::world_markers(snap, &self.s.frame_id, node_time(node));
+        io.publish_state(self.episode.state_message(snap), markers).await;
+    }
+
+    /// A new episode's start, before its first tick: viewers (and a paused
+    /// world) show the layout.
+    async fn show_start(&self, node: &Node, io: &Endpoints) {
+        if self.s.publish_state {
+            self.publish_state(node, io, &self.episode.snapshot()).await;
+        }
+        io.publish_cost(self.episode.cost()).await;
     }
 
     /// A step request counts down one tick; the last one is answered.
@@ -220,7 +278,7 @@ pub async fn run(shell: NodeShell) -> Result<()> {
     let values = PARAMS.read(&shell.args.params)?;
     let s = Settings::from(&values)?;
     let mut node = start_node(&shell, PARAMS, &values, None, None)?;
-    let io = Endpoints::new(&mut node, &shell, s.queue_depth, s.publish_clock)?;
+    let mut io = Endpoints::new(&mut node, &shell, s.queue_depth, s.publish_clock)?;
     let mut commands = services::serve_all(&mut node, &shell)?;
 
     let stopping = Arc::new(AtomicBool::new(false));
@@ -252,7 +310,12 @@ pub async fn run(shell: NodeShell) -> Result<()> {
             shell.topic("swarm/decisions")?
         ),
     );
+    if let Some(path) = &s.record {
+        io.recording =
+            Some(LiveRecording::start(&mut node, &shell, path, episode.modules() as u32, s.queue_depth)?);
+    }
     let mut w = Loop {
+        fresh: true,
         paused: s.paused,
         s,
         episode,
@@ -271,8 +334,17 @@ pub async fn run(shell: NodeShell) -> Result<()> {
     let mut told_conflict = std::collections::HashSet::new();
     let mut refusals = Refusals::default();
     while !stopping.load(Ordering::Relaxed) {
+        if std::mem::take(&mut w.fresh) {
+            w.show_start(&node, &io).await;
+            if let Some(r) = io.recording.as_mut() {
+                r.follow_modules(&mut node, &shell, w.episode.modules() as u32)?;
+            }
+        }
         // Commands between ticks; while paused, wait for one.
         loop {
+            if w.fresh {
+                break; // a reset: show its start before waiting on
+            }
             let command = if w.paused && w.stepping.is_none() {
                 match tokio::time::timeout(Duration::from_millis(100), commands.recv()).await {
                     Ok(c) => c,
@@ -287,6 +359,9 @@ pub async fn run(shell: NodeShell) -> Result<()> {
         }
         if stopping.load(Ordering::Relaxed) {
             break;
+        }
+        if w.fresh {
+            continue;
         }
         if w.s.tick_rate > 0.0 {
             while Instant::now() < next_tick_at && !stopping.load(Ordering::Relaxed) {
@@ -376,18 +451,10 @@ pub async fn run(shell: NodeShell) -> Result<()> {
             let snap = w.episode.snapshot();
             trace(&mut w.trace, &w.episode, &snap)?;
             if w.s.publish_state {
-                let markers = crate::markers::world_markers(&snap, &w.s.frame_id, node_time(&node));
-                if let Err(e) = io.markers.async_publish(markers).await {
-                    log::warn!("publishing markers: {e:?}");
-                }
-                if let Err(e) = io.state.async_publish(w.episode.state_message(&snap)).await {
-                    log::warn!("publishing the state: {e:?}");
-                }
+                w.publish_state(&node, &io, &snap).await;
             }
         }
-        if let Err(e) = io.cost.async_publish(Float64 { data: w.episode.cost() }).await {
-            log::warn!("publishing the cost: {e:?}");
-        }
+        io.publish_cost(w.episode.cost()).await;
         clock_ticks += 1;
         io.publish_clock(clock_ticks, w.s.tick_period).await;
         w.stepped();
@@ -402,13 +469,18 @@ pub async fn run(shell: NodeShell) -> Result<()> {
             }
             w.episode = w.episode.next(w.s.ticks)?;
             w.episode_started = Instant::now();
+            w.fresh = true;
             trace(&mut w.trace, &w.episode, &w.episode.snapshot())?;
         }
     }
     if let Some(f) = w.trace.as_mut() {
         f.flush()?;
     }
-    // Let reliable delivery of the last samples finish before the writers go.
+    // Let reliable delivery of the last samples finish before the writers go
+    // (and the recording take the swarm's last samples).
     tokio::time::sleep(Duration::from_millis(200)).await;
+    if let Some(r) = io.recording.take() {
+        say(&node, ros2::LogLevel::Info, &r.finish()?);
+    }
     Ok(())
 }

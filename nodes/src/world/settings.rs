@@ -24,6 +24,7 @@ pub const PARAMS: ParamTable = ParamTable {
         param("queue_depth", Integer(4096, 1..=1_000_000), AtStartup, "keep-last depth of the per-tick topics (a whole tick's samples)"),
         param("publish_clock", Flag(true), AtStartup, "publish simulated time on /clock (rosgraph_msgs/Clock) after every tick, for nodes with use_sim_time"),
         param("tick_period", Number(0.1, 0.000_001..=3600.0), AtStartup, "simulated seconds per tick on /clock"),
+        param("record", Text(""), AtStartup, "a file to record the run to, a rosbag2 MCAP (world, swarm and GP topics; Foxglove, ros2 bag play); empty: none"),
     ],
     restart_hint:
         "restart the node (~/reset lays out another task or seed, ~/pause and ~/resume stop and go)",
@@ -49,6 +50,8 @@ pub struct Settings {
     pub publish_clock: bool,
     /// Simulated seconds per tick.
     pub tick_period: f64,
+    /// The MCAP file to record to.
+    pub record: Option<String>,
 }
 
 /// Reads a task file parameter (or the reset service's `task_file`).
@@ -65,6 +68,7 @@ impl Settings {
             "tick_rate must be 0 (as fast as the swarm answers) or at least 0.001 Hz"
         );
         let trace = v.text("trace")?;
+        let record = v.text("record")?;
         Ok(Settings {
             task: load_task(&v.text("task")?)?,
             seed: v.count("seed")?,
@@ -81,6 +85,7 @@ impl Settings {
             frame_id: v.text("frame_id")?,
             publish_clock: v.flag("publish_clock")?,
             tick_period: v.number("tick_period")?,
+            record: (!record.is_empty()).then_some(record),
         })
     }
 }

@@ -1,6 +1,7 @@
-//! `telecube render`: turn a trace (JSON lines from `telecube run --trace`) or a
-//! single state (one Snapshot as JSON) into pictures: a PNG of one tick, an
-//! animated GIF, or a numbered PNG sequence.
+//! `telecube render`: turn a trace (JSON lines from `telecube run --trace`), a
+//! recording (an MCAP file from `lattice_world`'s `record` or `telecube run
+//! --mcap`: its world states) or a single state (one Snapshot as JSON) into
+//! pictures: a PNG of one tick, an animated GIF, or a numbered PNG sequence.
 
 use anyhow::{bail, Context, Result};
 use std::path::PathBuf;
@@ -9,7 +10,7 @@ use telecube_world::{Snapshot, TraceLine};
 
 #[derive(clap::Args)]
 pub struct Args {
-    /// Trace (JSON lines of {"trial", "state"}) or state (one Snapshot) file.
+    /// Trace (JSON lines of {"trial", "state"}), recording (.mcap) or state (one Snapshot) file.
     #[arg(value_name = "FILE")]
     input: PathBuf,
     /// Output: FILE.png (one tick) or FILE.gif (animation).
@@ -18,7 +19,7 @@ pub struct Args {
     /// Also write every drawn frame as DIR/frame-NNNN.png.
     #[arg(long, value_name = "DIR")]
     frames: Option<PathBuf>,
-    /// Which trial of the trace to draw.
+    /// Which trial of the trace to draw (of a recording: its episodes in order).
     #[arg(long, default_value_t = 0)]
     trial: u32,
     /// The tick a PNG shows (default: the last).
@@ -35,9 +36,36 @@ pub struct Args {
     delay: u32,
 }
 
+/// The world states of episode `a.trial` of a recording: an episode starts
+/// where the tick does not go up.
+fn recorded_states(a: &Args, bytes: &[u8]) -> Result<Vec<Snapshot>> {
+    let recorded = telecube_msgs::recording::world_states(bytes)
+        .with_context(|| format!("{}: not a readable recording", a.input.display()))?;
+    let mut episode = 0u32;
+    let mut last_tick = None;
+    let mut states = Vec::new();
+    for (_, state) in recorded {
+        if last_tick.is_some_and(|t| state.tick <= t) {
+            episode += 1;
+        }
+        last_tick = Some(state.tick);
+        if episode == a.trial {
+            states.push(telecube_msgs::protocol::snapshot_from_world_state(&state));
+        }
+    }
+    if states.is_empty() {
+        bail!("{} holds no world state of episode {} ({} episodes)", a.input.display(), a.trial, episode + 1);
+    }
+    Ok(states)
+}
+
 fn read_states(a: &Args) -> Result<Vec<Snapshot>> {
-    let text =
-        std::fs::read_to_string(&a.input).with_context(|| format!("cannot read {}", a.input.display()))?;
+    let bytes = std::fs::read(&a.input).with_context(|| format!("cannot read {}", a.input.display()))?;
+    if bytes.starts_with(b"\x89MCAP") {
+        return recorded_states(a, &bytes);
+    }
+    let text = String::from_utf8(bytes)
+        .with_context(|| format!("{}: not text, nor a recording", a.input.display()))?;
     if let Ok(one) = serde_json::from_str::<Snapshot>(&text) {
         return Ok(vec![one]);
     }

@@ -1,5 +1,7 @@
 //! `telecube run`: run a program on a task's trials and print each trial's cost
-//! and the mean; `--trace` writes the world at every tick as JSON lines.
+//! and the mean; `--trace` writes the world at every tick as JSON lines, and
+//! `--mcap` records the topics `lattice_world` would publish for the same run
+//! (world state, cost, markers, `/clock`) in a rosbag2 MCAP file.
 
 use super::ProgramOptions;
 use crate::input;
@@ -7,6 +9,11 @@ use anyhow::{Context, Result};
 use std::io::{BufWriter, Write};
 use std::path::PathBuf;
 use std::process::ExitCode;
+use telecube_msgs::markers::world_markers;
+use telecube_msgs::protocol::world_state_message;
+use telecube_msgs::recording::Recorder;
+use telecube_msgs::standard::{Clock, Time};
+use telecube_msgs::Float64;
 use telecube_program::Interpreter;
 use telecube_world::{Snapshot, TaskSpec, TraceLine};
 
@@ -36,6 +43,16 @@ pub struct Args {
     /// Write every tick of every trial as JSON lines (one Snapshot per line).
     #[arg(long, value_name = "FILE")]
     trace: Option<PathBuf>,
+    /// Record the run as lattice_world publishes it, in a rosbag2 MCAP file
+    /// (Foxglove, ros2 bag play, telecube render).
+    #[arg(long, value_name = "FILE")]
+    mcap: Option<PathBuf>,
+    /// The namespace of the recorded topics, as the nodes' (`<ns>/world/state`).
+    #[arg(long, default_value = "/telecube", requires = "mcap")]
+    namespace: String,
+    /// Simulated seconds per tick, the recording's time (lattice_world's `tick_period`).
+    #[arg(long, default_value_t = 0.1, requires = "mcap")]
+    tick_period: f64,
     #[command(flatten)]
     opts: ProgramOptions,
 }
@@ -63,13 +80,26 @@ pub fn run(a: Args) -> Result<ExitCode> {
         )),
         None => None,
     };
+    let mut recording = match &a.mcap {
+        Some(p) => Some(Recording::create(p, &a.namespace, a.tick_period, &spec.name)?),
+        None => None,
+    };
     let mut interp = Interpreter::new(a.budget);
     let mut costs = Vec::new();
     let mut trace_error = None;
+    let mut record_error = None;
     for k in 0..spec.trials {
         let cost = spec.run_trial(&program, k, a.seed, &mut interp, |trial, _| {
+            if trace.is_none() && recording.is_none() {
+                return;
+            }
+            let state = Snapshot::with_cost(&trial.world, trial.goal.cost(&trial.world));
+            if let Some(r) = recording.as_mut() {
+                if let Err(e) = r.tick(&state) {
+                    record_error.get_or_insert(e);
+                }
+            }
             if let Some(out) = trace.as_mut() {
-                let state = Snapshot::with_cost(&trial.world, trial.goal.cost(&trial.world));
                 if let Err(e) = writeln!(out, "{}", TraceLine { trial: k, state }.to_line()) {
                     trace_error.get_or_insert(e);
                 }
@@ -86,6 +116,12 @@ pub fn run(a: Args) -> Result<ExitCode> {
     if let Some(mut out) = trace {
         out.flush().context("writing the trace")?;
     }
+    if let Some(e) = record_error {
+        return Err(e).context("recording");
+    }
+    if let Some(r) = recording {
+        r.finish()?;
+    }
     let mean = costs.iter().sum::<f64>() / costs.len() as f64;
     if a.json {
         println!(
@@ -96,4 +132,65 @@ pub fn run(a: Args) -> Result<ExitCode> {
         println!("mean cost {mean:.3} over {} trials ({} ticks each)", costs.len(), spec.ticks);
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// `--mcap`: what lattice_world publishes for the same run, in its order
+/// (each tick: markers and state, cost, `/clock`; a trial's start: markers,
+/// state and cost), stamped with simulated time.
+struct Recording {
+    out: Recorder<BufWriter<std::fs::File>>,
+    path: PathBuf,
+    topics: [String; 3],
+    period: f64,
+    task: String,
+    /// Ticks applied since the start, across trials (the node's clock).
+    ticks: u64,
+}
+
+impl Recording {
+    fn create(path: &std::path::Path, namespace: &str, period: f64, task: &str) -> Result<Recording> {
+        anyhow::ensure!(
+            period > 0.0 && period.is_finite(),
+            "--tick-period must be a positive number of seconds"
+        );
+        let ns = namespace.trim_end_matches('/');
+        anyhow::ensure!(
+            ns.is_empty() || ns.starts_with('/'),
+            "--namespace must start with / (e.g. /telecube)"
+        );
+        let mut out = Recorder::create(path)?;
+        out.write("/clock", 0, &Clock::default())?;
+        Ok(Recording {
+            out,
+            path: path.to_path_buf(),
+            topics: ["world/markers", "world/state", "world/cost"].map(|t| format!("{ns}/{t}")),
+            period,
+            task: task.to_string(),
+            ticks: 0,
+        })
+    }
+
+    fn tick(&mut self, snap: &Snapshot) -> Result<()> {
+        if snap.tick > 0 {
+            self.ticks += 1;
+        }
+        let time = Time::from_seconds(self.ticks as f64 * self.period);
+        let ns = self.ticks as f64 * self.period * 1e9;
+        let ns = ns.round() as u64;
+        let [markers, state, cost] = &self.topics;
+        self.out.write(markers, ns, &world_markers(snap, "map", time.clone()))?;
+        self.out.write(state, ns, &world_state_message(snap, &self.task))?;
+        self.out.write(cost, ns, &Float64 { data: snap.cost.unwrap_or(f64::NAN) })?;
+        if snap.tick > 0 {
+            self.out.write("/clock", ns, &Clock { clock: time })?;
+        }
+        Ok(())
+    }
+
+    fn finish(self) -> Result<()> {
+        let messages = self.out.messages();
+        self.out.finish()?;
+        eprintln!("recorded {messages} messages in {}", self.path.display());
+        Ok(())
+    }
 }

@@ -4,9 +4,7 @@
 //! and the bounds as a wire box. One cell is one metre; cell (x, y, z) is
 //! centred at (x, y, z).
 
-use telecube_msgs::standard::{
-    marker, ColorRgba, Header, Marker, MarkerArray, Point, Pose, Quaternion, Time,
-};
+use crate::standard::{marker, ColorRgba, Header, Marker, MarkerArray, Point, Pose, Quaternion, Time};
 use telecube_program::Dir;
 use telecube_world::Snapshot;
 
@@ -98,7 +96,7 @@ mod tests {
     #[test]
     fn every_module_object_and_arm_is_drawn() {
         let spec = telecube_world::TaskSpec::from_yaml(
-            &std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../params/tasks/filter.yaml"))
+            &std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../../params/tasks/filter.yaml"))
                 .unwrap(),
         )
         .unwrap();
@@ -113,7 +111,7 @@ mod tests {
         assert_eq!(m.markers[2].points.len(), snap.objects.len());
         assert_eq!(m.markers[4].points.len(), 24, "a box has 12 edges");
         assert!(m.markers.iter().all(|k| k.header.frame_id == "map" && k.pose.orientation.w == 1.0));
-        let bytes = telecube_msgs::encode(&m).unwrap();
-        assert_eq!(telecube_msgs::decode::<MarkerArray>(&bytes).unwrap(), m);
+        let bytes = crate::encode(&m).unwrap();
+        assert_eq!(crate::decode::<MarkerArray>(&bytes).unwrap(), m);
     }
 }

@@ -1,0 +1,169 @@
+//! Recordings: rosbag2-compatible MCAP files (profile `ros2`, `ros2msg`
+//! schemas, CDR messages), what `ros2 bag record -s mcap` writes and what
+//! `ros2 bag play`, Foxglove and rosbags read.
+//!
+//! [`Recorder`] writes messages under the topic names a live run publishes
+//! (a channel per topic, made on first use); [`world_states`] reads back the
+//! world states of a recording, for `telecube render`.
+
+use crate::schema::Schema;
+use crate::{CodecError, WorldState};
+use std::collections::{BTreeMap, HashMap};
+use std::io::{BufWriter, Seek, Write};
+use std::path::Path;
+
+/// Why a recording could not be written or read.
+#[derive(Debug, thiserror::Error)]
+pub enum RecordingError {
+    #[error("cannot create {path}: {source}")]
+    Create { path: String, source: std::io::Error },
+    #[error("MCAP: {0}")]
+    Mcap(#[from] mcap::McapError),
+    #[error("encoding a {type_name}: {source}")]
+    Encode { type_name: String, source: CodecError },
+    #[error("topic {topic} was recorded as {recorded}, not {offered}")]
+    TypeChanged { topic: String, recorded: String, offered: String },
+    #[error("{topic}, message {index}: {source}")]
+    Decode { topic: String, index: usize, source: CodecError },
+}
+
+/// QoS rosbag2 announces for a recorded topic (reliable, volatile, keep last
+/// 10), so `ros2 bag play` offers it the way the live run did.
+const OFFERED_QOS: &str = "- history: 1\n  depth: 10\n  reliability: 1\n  durability: 2\n  deadline:\n    sec: 2147483647\n    nsec: 4294967295\n  lifespan:\n    sec: 2147483647\n    nsec: 4294967295\n  liveliness: 1\n  liveliness_lease_duration:\n    sec: 2147483647\n    nsec: 4294967295\n  avoid_ros_namespace_conventions: false\n";
+
+/// Writes one MCAP file. Messages go to disk through a buffer; [`finish`]
+/// writes the summary and index that readers use to seek (a recording cut
+/// short by a crash is still readable by a linear reader up to its last chunk).
+///
+/// [`finish`]: Recorder::finish
+pub struct Recorder<W: Write + Seek> {
+    out: mcap::Writer<W>,
+    /// topic -> (channel id, type name, messages written).
+    channels: HashMap<String, (u16, String, u32)>,
+    schemas: HashMap<String, u16>,
+}
+
+impl Recorder<BufWriter<std::fs::File>> {
+    /// A recording in a new file at `path` (an existing file is replaced).
+    pub fn create(path: &Path) -> Result<Self, RecordingError> {
+        let file = std::fs::File::create(path)
+            .map_err(|source| RecordingError::Create { path: path.display().to_string(), source })?;
+        Recorder::new(BufWriter::new(file))
+    }
+}
+
+impl<W: Write + Seek> Recorder<W> {
+    pub fn new(w: W) -> Result<Self, RecordingError> {
+        let out = mcap::WriteOptions::new()
+            .profile("ros2")
+            .library(concat!("telecube ", env!("CARGO_PKG_VERSION")))
+            .compression(None)
+            .create(w)?;
+        Ok(Recorder { out, channels: HashMap::new(), schemas: HashMap::new() })
+    }
+
+    /// Writes `msg` on `topic` at `time_ns` (nanoseconds since the Unix epoch,
+    /// or simulated time: the recording's log and publish time).
+    pub fn write<M: Schema>(&mut self, topic: &str, time_ns: u64, msg: &M) -> Result<(), RecordingError> {
+        let type_name = M::type_name();
+        let bytes = crate::encode(msg)
+            .map_err(|source| RecordingError::Encode { type_name: type_name.clone(), source })?;
+        let channel = match self.channels.get(topic) {
+            Some((id, recorded, _)) if *recorded == type_name => *id,
+            Some((_, recorded, _)) => {
+                return Err(RecordingError::TypeChanged {
+                    topic: topic.to_string(),
+                    recorded: recorded.clone(),
+                    offered: type_name,
+                })
+            }
+            None => self.add_channel::<M>(topic)?,
+        };
+        let entry = self.channels.get_mut(topic).expect("channel just made");
+        let sequence = entry.2;
+        entry.2 = entry.2.wrapping_add(1);
+        let header = mcap::records::MessageHeader {
+            channel_id: channel,
+            sequence,
+            log_time: time_ns,
+            publish_time: time_ns,
+        };
+        self.out.write_to_known_channel(&header, &bytes)?;
+        Ok(())
+    }
+
+    fn add_channel<M: Schema>(&mut self, topic: &str) -> Result<u16, RecordingError> {
+        let type_name = M::type_name();
+        let schema = match self.schemas.get(&type_name) {
+            Some(id) => *id,
+            None => {
+                let id = self.out.add_schema(&type_name, "ros2msg", M::definition().as_bytes())?;
+                self.schemas.insert(type_name.clone(), id);
+                id
+            }
+        };
+        let metadata = BTreeMap::from([("offered_qos_profiles".to_string(), OFFERED_QOS.to_string())]);
+        let id = self.out.add_channel(schema, topic, "cdr", &metadata)?;
+        self.channels.insert(topic.to_string(), (id, type_name, 0));
+        Ok(id)
+    }
+
+    /// Messages written so far.
+    pub fn messages(&self) -> u64 {
+        self.channels.values().map(|(_, _, n)| u64::from(*n)).sum()
+    }
+
+    /// Writes the summary and flushes; the recording is complete.
+    pub fn finish(mut self) -> Result<W, RecordingError> {
+        self.out.finish()?;
+        Ok(self.out.into_inner())
+    }
+}
+
+/// The world states recorded on topics ending in `world/state`, in the order
+/// they were written, with their topic.
+pub fn world_states(mcap_bytes: &[u8]) -> Result<Vec<(String, WorldState)>, RecordingError> {
+    let mut states = Vec::new();
+    for message in mcap::MessageStream::new(mcap_bytes)? {
+        let message = message?;
+        let topic = &message.channel.topic;
+        let is_state = message.channel.schema.as_ref().is_some_and(|s| s.name == WorldState::type_name());
+        if is_state && topic.ends_with("world/state") {
+            let state = crate::decode::<WorldState>(&message.data).map_err(|source| {
+                RecordingError::Decode { topic: topic.clone(), index: states.len(), source }
+            })?;
+            states.push((topic.clone(), state));
+        }
+    }
+    Ok(states)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{Float64, ModuleState};
+
+    #[test]
+    fn a_recording_reads_back_and_keeps_topic_types() {
+        let mut r = Recorder::new(std::io::Cursor::new(Vec::new())).unwrap();
+        let state = WorldState {
+            tick: 3,
+            task: "tunnel".into(),
+            size: [4, 2, 1],
+            walls: vec![1, 0, 0],
+            ..Default::default()
+        };
+        r.write("/telecube/world/cost", 10, &Float64 { data: 1.5 }).unwrap();
+        r.write("/telecube/world/state", 11, &state).unwrap();
+        r.write("/telecube/world/state", 12, &WorldState { tick: 4, ..state.clone() }).unwrap();
+        let refused = r.write("/telecube/world/state", 13, &ModuleState::default());
+        assert!(matches!(refused, Err(RecordingError::TypeChanged { .. })), "{refused:?}");
+        assert_eq!(r.messages(), 3);
+        let bytes = r.finish().unwrap().into_inner();
+        let states = world_states(&bytes).unwrap();
+        assert_eq!(states.len(), 2);
+        assert_eq!(states[0], ("/telecube/world/state".to_string(), state));
+        assert_eq!(states[1].1.tick, 4);
+        assert!(world_states(b"not an mcap").is_err());
+    }
+}
