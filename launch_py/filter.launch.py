@@ -6,12 +6,16 @@ deploys each new winner (follow_winners). Every parameter is in
 params/nodes/filter.yaml.
 
     ros2 launch telecube_nodes filter.launch.py      # after nodes/install-ament.sh
+    ros2 launch telecube_nodes filter.launch.py --show-args   # namespace, seed, generations, record ...
 """
 import os
 import sys
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from telecube_demo import demo  # noqa: E402  (the launch files' shared part, beside them)
+# The launch files' shared part: beside them in the repository, in
+# share/telecube_nodes/launch_lib/ when installed (only launch files in launch/).
+here = os.path.dirname(os.path.abspath(__file__))
+sys.path[:0] = [here, os.path.join(here, "..", "launch_lib")]
+from telecube_demo import demo  # noqa: E402
 
 
 def generate_launch_description():

@@ -1,22 +1,72 @@
 """What the tunnel, filter and sort launch files share: the world, the swarm and
 the GP node of one task, each reading params/nodes/<task>.yaml from the
-installed share directory of telecube_nodes."""
+installed share directory of telecube_nodes (or the file `params_file` names),
+with the launch arguments a user reaches for.
+
+Not a launch file itself: installed beside the package's launch folder, in
+share/telecube_nodes/launch_lib/, so `ros2 launch` offers only launch files.
+
+An argument left empty leaves the params file's value; one given is passed to
+the nodes it concerns, typed as YAML would type it (true, 5, 20.0, text):
+
+    ros2 launch telecube_nodes tunnel.launch.py --show-args
+    ros2 launch telecube_nodes tunnel.launch.py generations:=5 tick_rate:=50.0 record:=run.mcap
+"""
 import os
 
 from ament_index_python.packages import get_package_share_directory
 from launch import LaunchDescription
+from launch.actions import DeclareLaunchArgument, OpaqueFunction
+from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
 
 PACKAGE = "telecube_nodes"
+WORLD, SWARM, GP = "lattice_world", "swarm", "gp_node"
+
+# (argument, default, description, the nodes it sets a parameter of)
+ARGUMENTS = [
+    ("namespace", "telecube", "namespace of every node and topic", ()),
+    ("params_file", "", "params YAML of all three nodes; empty: share/telecube_nodes/params/nodes/<task>.yaml", ()),
+    ("seed", "", "seed of the GP run and of the world's episodes; empty: the params file's", (WORLD, GP)),
+    ("generations", "", "GP generations; empty: the params file's", (GP,)),
+    ("population", "", "GP population size; empty: the params file's", (GP,)),
+    ("tick_rate", "", "world ticks per second (0: as fast as the swarm answers); empty: the params file's", (WORLD,)),
+    ("follow_winners", "", "true: the swarm deploys each new GP winner; empty: the params file's", (SWARM,)),
+    ("use_sim_time", "", "true: every node runs on the world's /clock; empty: wall time", (WORLD, SWARM, GP)),
+    ("record", "", "a file to record the run to (rosbag2 MCAP: Foxglove, ros2 bag play); empty: none", (WORLD,)),
+]
+
+
+def typed(text):
+    """A launch argument as a parameter value, as YAML types it."""
+    if text.lower() in ("true", "false"):
+        return text.lower() == "true"
+    for kind in (int, float):
+        try:
+            return kind(text)
+        except ValueError:
+            pass
+    return text
+
+
+def nodes(context, task):
+    given = {name: LaunchConfiguration(name).perform(context) for name, *_ in ARGUMENTS}
+    params = given["params_file"] or os.path.join(
+        get_package_share_directory(PACKAGE), "params", "nodes", f"{task}.yaml")
+    overrides = {WORLD: {}, SWARM: {}, GP: {}}
+    for name, _, _, targets in ARGUMENTS:
+        for node in targets:
+            if given[name] != "":
+                overrides[node][name] = typed(given[name])
+    return [
+        Node(package=PACKAGE, executable=exe, name=node, namespace=given["namespace"],
+             parameters=[params] + ([overrides[node]] if overrides[node] else []), output="screen")
+        for exe, node in [("lattice_world", WORLD), ("module_swarm", SWARM), ("gp_node", GP)]
+    ]
 
 
 def demo(task):
-    params = os.path.join(get_package_share_directory(PACKAGE), "params", "nodes", f"{task}.yaml")
-    return LaunchDescription([
-        Node(package=PACKAGE, executable="lattice_world", name="lattice_world", namespace="telecube",
-             parameters=[params], output="screen"),
-        Node(package=PACKAGE, executable="module_swarm", name="swarm", namespace="telecube",
-             parameters=[params], output="screen"),
-        Node(package=PACKAGE, executable="gp_node", name="gp_node", namespace="telecube",
-             parameters=[params], output="screen"),
-    ])
+    return LaunchDescription(
+        [DeclareLaunchArgument(name, default_value=default, description=description)
+         for name, default, description, _ in ARGUMENTS]
+        + [OpaqueFunction(function=nodes, args=[task])])

@@ -5,7 +5,7 @@
 #
 #   PREFIX/lib/telecube_nodes/{lattice_world,module_swarm,gp_node}
 #   PREFIX/share/ament_index/resource_index/packages/telecube_nodes
-#   PREFIX/share/telecube_nodes/{package.xml,launch/*.launch.py,params/...}
+#   PREFIX/share/telecube_nodes/{package.xml,launch/*.launch.py,launch_lib/telecube_demo.py,params/...}
 #   PREFIX/share/telecube_nodes/local_setup.sh   (adds PREFIX to AMENT_PREFIX_PATH)
 #
 # usage: nodes/install-ament.sh PREFIX [--no-build] [--bin-dir DIR]
@@ -33,13 +33,17 @@ if [ $build = 1 ]; then
 fi
 package=telecube_nodes
 mkdir -p "$prefix/lib/$package" "$prefix/share/ament_index/resource_index/packages" \
-  "$prefix/share/$package/launch"
+  "$prefix/share/$package/launch" "$prefix/share/$package/launch_lib"
 for exe in lattice_world module_swarm gp_node; do
   install -m 755 "$bin_dir/$exe" "$prefix/lib/$package/$exe"
 done
 : >"$prefix/share/ament_index/resource_index/packages/$package"
 install -m 644 nodes/package.xml "$prefix/share/$package/package.xml"
-install -m 644 launch_py/*.launch.py launch_py/telecube_demo.py "$prefix/share/$package/launch/"
+# Only launch files in launch/ (ros2 launch offers whatever is there); their
+# shared module beside it.
+rm -rf "$prefix/share/$package/launch" && mkdir "$prefix/share/$package/launch"
+install -m 644 launch_py/*.launch.py "$prefix/share/$package/launch/"
+install -m 644 launch_py/telecube_demo.py "$prefix/share/$package/launch_lib/"
 rm -rf "$prefix/share/$package/params"
 cp -r params "$prefix/share/$package/params"
 cat >"$prefix/share/$package/local_setup.sh" <<EOT

@@ -48,7 +48,8 @@ mod tables_tests {
             yaml[node]["ros__parameters"].as_mapping().unwrap_or_else(|| panic!("{file}: no {node}"));
         let mut names: Vec<&str> = params.keys().filter_map(|k| k.as_str()).collect();
         names.sort_unstable();
-        let mut expected: Vec<&str> = table.params.iter().map(|p| p.name).collect();
+        let mut expected: Vec<&str> =
+            table.params.iter().filter(|p| p.acts != crate::params::Acts::Reported).map(|p| p.name).collect();
         expected.sort_unstable();
         assert_eq!(names, expected, "{file}: {node}'s parameters");
         for (k, v) in params {

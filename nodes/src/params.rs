@@ -42,6 +42,9 @@ pub enum Acts {
     AtStartup,
     /// Set at run time and acted on (the node's set action).
     Live,
+    /// Set by the node to say what it does (the swarm's `program_source`):
+    /// read-only to everyone else, never given.
+    Reported,
 }
 
 /// One parameter of a node.
@@ -127,8 +130,9 @@ impl ParamSpec {
             additional_constraints: match self.acts {
                 Acts::AtStartup => "read at start-up only".to_string(),
                 Acts::Live => "acts at run time".to_string(),
+                Acts::Reported => "set by the node".to_string(),
             },
-            read_only: self.acts == Acts::AtStartup,
+            read_only: self.acts != Acts::Live,
             dynamic_typing: false,
             range,
         }
@@ -161,6 +165,9 @@ impl ParamTable {
         }
         for p in self.params {
             let value = match given.get(p.name) {
+                Some(_) if p.acts == Acts::Reported => {
+                    bail!("parameter {} is set by the node (it says what the node does), not given", p.name)
+                }
                 None => p.default_value(),
                 Some(v) => p.accept(&to_parameter(v)).map_err(|e| anyhow::anyhow!("parameter {e}"))?,
             };
@@ -193,6 +200,9 @@ impl ParamTable {
         if spec.acts == Acts::AtStartup && started.0.get(name) != Some(&value) {
             return Err(format!("{name} is read at start-up only; {}", self.restart_hint));
         }
+        if spec.acts == Acts::Reported {
+            return Err(format!("{name} is read-only: the node sets it to say what it does"));
+        }
         Ok(())
     }
 
@@ -213,6 +223,7 @@ impl ParamTable {
             let acts = match p.acts {
                 Acts::AtStartup => "start-up",
                 Acts::Live => "live",
+                Acts::Reported => "read-only",
             };
             md.push_str(&format!(
                 "| `{}` | {ty} | {default} | {range} | {acts} | {} |\n",
@@ -312,6 +323,7 @@ mod tests {
                 description: "r",
             },
             ParamSpec { name: "on", kind: Kind::Flag(false), acts: Acts::Live, description: "o" },
+            ParamSpec { name: "doing", kind: Kind::Text(""), acts: Acts::Reported, description: "d" },
         ],
         restart_hint: "restart it",
     };
@@ -349,6 +361,10 @@ mod tests {
         assert!(TABLE.check(&started, "rate", &ParameterValue::Double(30.0)).is_err());
         assert!(TABLE.check(&started, "on", &ParameterValue::Integer(1)).is_err());
         assert!(TABLE.check(&started, "use_sim_time", &ParameterValue::Boolean(true)).is_ok());
+        let reported = TABLE.check(&started, "doing", &ParameterValue::String("x".into()));
+        assert!(reported.unwrap_err().contains("read-only"));
+        assert!(TABLE.read(&given(&[("doing", Value::String("x".into()))])).is_err(), "never given");
+        assert!(TABLE.spec("doing").unwrap().descriptor().read_only);
     }
 
     #[test]

@@ -191,6 +191,9 @@ pub fn start_node(
     let started = values.clone();
     let (refused_tx, mut refused) = tokio::sync::mpsc::unbounded_channel::<String>();
     let validator = move |name: &str, value: &ParameterValue| {
+        if REPORTING.get() {
+            return Ok(()); // the node saying what it does: not a request
+        }
         let verdict = table.check(&started, name, value);
         let verdict = verdict.and_then(|()| validate.as_ref().map_or(Ok(()), |v| v(name, value)));
         if let Err(reason) = &verdict {
@@ -202,10 +205,20 @@ pub fn start_node(
         .declare(values, NodeOptions::new().enable_rosout(true))
         .parameter_validator(Box::new(validator));
     if let Some(on_set) = on_set {
-        options = options.parameter_set_action(on_set);
+        options = options.parameter_set_action(Box::new(move |name: &str, value: &ParameterValue| {
+            if REPORTING.get() {
+                return Ok(());
+            }
+            on_set(name, value)
+        }));
     }
     // The node keeps its context alive.
-    let mut node = shell.context()?.new_node(shell.node_name()?, options)?;
+    // ros2-client checks the declared values with the validator: they are
+    // the node's own, already read against the table.
+    REPORTING.set(true);
+    let node = shell.context().and_then(|c| Ok(c.new_node(shell.node_name()?, options)?));
+    REPORTING.set(false);
+    let mut node = node?;
     tokio::spawn(node.spinner()?.spin());
     let log = node.logging_handle();
     tokio::spawn(async move {
@@ -214,6 +227,25 @@ pub fn start_node(
         }
     });
     Ok(node)
+}
+
+thread_local! {
+    /// Set while [`report`] sets a parameter on this thread (the validator and
+    /// set action run on the caller's thread), so the node's own sets pass
+    /// the checks and trigger no action.
+    static REPORTING: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+}
+
+/// Sets parameter `name` to what the node is doing now (a read-only one
+/// included): `ros2 param get` then reads it back, and `/parameter_events`
+/// tells whoever follows. Not checked, not acted on.
+pub fn report(node: &Node, name: &str, value: ParameterValue) {
+    REPORTING.set(true);
+    let result = node.set_parameter(name, value);
+    REPORTING.set(false);
+    if let Err(e) = result {
+        log::warn!("cannot report parameter {name}: {e}");
+    }
 }
 
 /// Resolves on SIGINT or SIGTERM.

@@ -103,20 +103,33 @@ fn install(prefix: &Path) {
     assert!(status.success(), "install-ament.sh failed");
 }
 
-/// (name, executable, args) per node of a launch file.
+/// launch_check.py on an installed launch file with launch arguments `args`.
+fn launch_check(
+    python: &str,
+    env: &BTreeMap<String, String>,
+    prefix: &Path,
+    launch: &str,
+    args: &[&str],
+) -> std::process::Output {
+    Command::new(python)
+        .env_clear()
+        .envs(env)
+        .arg(root().join("tests/interop/launch_check.py"))
+        .arg(prefix.join("share/telecube_nodes/launch").join(launch))
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+/// (name, executable, args) per node of a launch file given launch arguments `args`.
 fn described(
     python: &str,
     env: &BTreeMap<String, String>,
     prefix: &Path,
     launch: &str,
+    args: &[&str],
 ) -> Vec<(String, String, Vec<String>)> {
-    let out = Command::new(python)
-        .env_clear()
-        .envs(env)
-        .arg(root().join("tests/interop/launch_check.py"))
-        .arg(prefix.join("share/telecube_nodes/launch").join(launch))
-        .output()
-        .unwrap();
+    let out = launch_check(python, env, prefix, launch, args);
     assert!(out.status.success(), "{launch}: {}", String::from_utf8_lossy(&out.stderr));
     String::from_utf8(out.stdout)
         .unwrap()
@@ -139,7 +152,9 @@ fn every_launch_file_runs_its_nodes_from_the_workspace() {
     let elsewhere = scratch("ament").join("cwd");
     std::fs::create_dir_all(&elsewhere).unwrap();
     for (domain, task) in [(21u16, "tunnel"), (22, "filter"), (23, "sort")] {
-        let nodes = described(&python, env, &prefix, &format!("{task}.launch.py"));
+        // What makes a demo end, through the launch arguments where there is one.
+        let launch_args = ["generations:=2", "population:=12", "tick_rate:=0.0"];
+        let nodes = described(&python, env, &prefix, &format!("{task}.launch.py"), &launch_args);
         let names: Vec<&str> = nodes.iter().map(|n| n.0.as_str()).collect();
         assert_eq!(names, ["lattice_world", "swarm", "gp_node"], "{task}");
         let mut procs = Vec::new();
@@ -150,8 +165,8 @@ fn every_launch_file_runs_its_nodes_from_the_workspace() {
             let mut args: Vec<String> =
                 args.iter().skip_while(|a| *a != "--ros-args").skip(1).cloned().collect();
             let extra: &[&str] = match name.as_str() {
-                "lattice_world" => &["episodes:=1", "tick_rate:=0.0", "tick_deadline:=30.0"],
-                "gp_node" => &["generations:=2", "population:=12", "linger:=false"],
+                "lattice_world" => &["episodes:=1", "tick_deadline:=30.0"],
+                "gp_node" => &["linger:=false"],
                 _ => &["wait_timeout:=30.0"],
             };
             args.extend(extra.iter().flat_map(|e| ["-p".to_string(), e.to_string()]));
@@ -168,4 +183,92 @@ fn every_launch_file_runs_its_nodes_from_the_workspace() {
         let summary = summaries(&out).into_iter().find(|s| s.trial == 0).unwrap_or_else(|| panic!("{out:?}"));
         assert_eq!((summary.missed, summary.mismatches), (0, 0), "{task}: {summary}");
     }
+}
+
+#[test]
+fn launch_files_declare_their_arguments_and_pass_them_to_the_nodes() {
+    let Some(python) = rclpy() else { return };
+    let (ws, env) = workspace(&python);
+    let prefix = ws.join("install/telecube_nodes");
+    // The launch folder holds launch files only (ros2 launch offers every file there).
+    let mut files: Vec<String> = std::fs::read_dir(prefix.join("share/telecube_nodes/launch"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().into_string().unwrap())
+        .collect();
+    files.sort();
+    assert_eq!(files, ["filter.launch.py", "sort.launch.py", "tunnel.launch.py"]);
+
+    // --show-args: each argument with a description.
+    let out = launch_check(&python, env, &prefix, "tunnel.launch.py", &["--show-args"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let shown: Vec<serde_json::Value> =
+        String::from_utf8(out.stdout).unwrap().lines().map(|l| serde_json::from_str(l).unwrap()).collect();
+    let names: Vec<&str> = shown.iter().map(|a| a["name"].as_str().unwrap()).collect();
+    let wanted = [
+        "namespace",
+        "params_file",
+        "seed",
+        "generations",
+        "population",
+        "tick_rate",
+        "follow_winners",
+        "use_sim_time",
+        "record",
+    ];
+    assert_eq!(names, wanted);
+    assert!(shown.iter().all(|a| a["description"].as_str().unwrap().len() > 10), "{shown:?}");
+
+    // Given, each reaches the nodes it concerns, typed; not given, none is passed.
+    let given = [
+        "namespace:=lab",
+        "params_file:=/elsewhere/mine.yaml",
+        "seed:=7",
+        "generations:=5",
+        "population:=30",
+        "tick_rate:=50.0",
+        "follow_winners:=false",
+        "use_sim_time:=True",
+        "record:=run.mcap",
+    ];
+    for task in ["tunnel", "filter", "sort"] {
+        let nodes = described(&python, env, &prefix, &format!("{task}.launch.py"), &given);
+        for (name, _, args) in &nodes {
+            let args = args.join(" ");
+            assert!(args.contains("-r __ns:=/lab"), "{name}: {args}");
+            assert!(args.contains("--params-file /elsewhere/mine.yaml"), "{name}: {args}");
+            assert!(args.contains("-p use_sim_time:=true"), "{name}: {args}");
+            let expected: &[&str] = match name.as_str() {
+                "lattice_world" => &["seed:=7", "tick_rate:=50.0", "record:=run.mcap"],
+                "gp_node" => &["seed:=7", "generations:=5", "population:=30"],
+                _ => &["follow_winners:=false"],
+            };
+            for e in expected {
+                assert!(args.contains(&format!("-p {e}")), "{task} {name}: {e} in {args}");
+            }
+            assert_eq!(
+                args.matches("-p ").count(),
+                expected.len() + 1,
+                "{task} {name}: only its own: {args}"
+            );
+        }
+        for (name, _, args) in described(&python, env, &prefix, &format!("{task}.launch.py"), &[]) {
+            assert!(
+                !args.iter().any(|a| a == "-p"),
+                "{task} {name}: nothing given, nothing passed: {args:?}"
+            );
+        }
+    }
+
+    // What the real `ros2 launch` lets through silently, the check refuses.
+    let out = launch_check(&python, env, &prefix, "tunnel.launch.py", &["generation:=5"]);
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("not declared"), "{out:?}");
+    let dir = scratch("launch_check");
+    std::fs::create_dir_all(&dir).unwrap();
+    let helper = dir.join("helper.py");
+    std::fs::write(&helper, "def demo(task):\n    return None\n").unwrap();
+    let out = launch_check(&python, env, &prefix, helper.to_str().unwrap(), &[]);
+    assert!(
+        String::from_utf8_lossy(&out.stderr).contains("required function 'generate_launch_description()'")
+    );
 }

@@ -190,6 +190,24 @@ fn rclpy_watches_a_module_and_swaps_the_program_by_parameter() {
     // A parameter read at start-up only is refused, with the reason.
     assert_eq!(got["startup_only"]["successful"], false, "{got}");
     assert!(got["startup_only"]["reason"].as_str().unwrap().contains("read at start-up"), "{got}");
+    // The parameters read back what runs, whichever way it came.
+    let read_back = |when: &str| {
+        let r = &got["read_back"][when];
+        (
+            r["program"].as_str().unwrap(),
+            r["program_file"].as_str().unwrap(),
+            r["program_source"].as_str().unwrap(),
+        )
+    };
+    assert_eq!(read_back("start"), ("0.0", "", "parameter program"));
+    assert_eq!(read_back("parameter"), ("(Move 0.5)", "", "parameter program"), "canonical text");
+    assert_eq!(
+        read_back("file"),
+        ("0.0", "params/programs/nothing.sexp", "program_file params/programs/nothing.sexp")
+    );
+    assert_eq!(read_back("winner"), ("(Move 0.25)", "", "winner of generation 29 (cost 1.500)"));
+    assert_eq!(got["read_only"]["successful"], false, "{got}");
+    assert!(got["read_only"]["reason"].as_str().unwrap().contains("read-only"), "{got}");
     let after = got["after"].as_array().unwrap();
     assert!(!after.is_empty(), "module 7's state topic went silent: {got}");
     let (first, last) = (&before[before.len() - 1]["cell"], &after[after.len() - 1]["cell"]);

@@ -6,8 +6,12 @@ What a researcher at a ROS 2 console would do: echo one module's state topic
 (NAMESPACE/mNNN/state), then set the swarm's `program` parameter through its
 rcl_interfaces/SetParameters service (what `ros2 param set` calls): first a
 program that does not parse (it must be refused with the parse error), then
-"(Move 0.8)" (it must be accepted, and the module must start moving). Writes
-what happened as JSON.
+"(Move 0.8)" (it must be accepted, and the module must start moving). Then
+what the parameters read back after each kind of swap: `program` (canonical
+text), `program_file` and `program_source`, at the start, after a program by
+parameter (written with a comment and extra spaces), after a program file,
+and after a winner published on NAMESPACE/gp/winner with follow_winners set.
+Writes what happened as JSON.
 """
 import json
 import sys
@@ -17,7 +21,8 @@ from pathlib import Path
 import rclpy
 from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
 from rcl_interfaces.srv import GetParameters, SetParameters
-from telecube_msgs.msg import ModuleState
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from telecube_msgs.msg import ModuleState, Winner
 
 
 def main():
@@ -56,6 +61,13 @@ def main():
     while not (setter.service_is_ready() and len(states) >= 5) and time.monotonic() < end:
         rclpy.spin_once(node, timeout_sec=0.1)
     got["before"] = states[-5:]
+
+    def read_back():
+        names = ["program", "program_file", "program_source"]
+        res = call(getter, GetParameters.Request(names=names))
+        return None if res is None else {n: v.string_value for n, v in zip(names, res.values)}
+
+    got["read_back"] = {"start": read_back()}
     got["refused"] = set_program("(Move 0.8")
     got["accepted"] = set_program("(Move 0.8)")
     got["startup_only"] = set_parameter(
@@ -65,6 +77,24 @@ def main():
     states.clear()
     spin_for(3.0)
     got["after"] = states[-20:]
+
+    def string(text):
+        return ParameterValue(type=ParameterType.PARAMETER_STRING, string_value=text)
+
+    set_program("(Move   0.5)  ; slower")
+    spin_for(1.0)
+    got["read_back"]["parameter"] = read_back()
+    set_parameter("program_file", string("params/programs/nothing.sexp"))
+    spin_for(1.0)
+    got["read_back"]["file"] = read_back()
+    latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+    winners = node.create_publisher(Winner, f"{ns}/gp/winner", latched)
+    winners.publish(Winner(program="(Move 0.25)", cost=1.5, generation=29))
+    spin_for(1.0)
+    set_parameter("follow_winners", ParameterValue(type=ParameterType.PARAMETER_BOOL, bool_value=True))
+    spin_for(1.0)
+    got["read_back"]["winner"] = read_back()
+    got["read_only"] = set_parameter("program_source", string("made up"))
     out.write_text(json.dumps(got))
     node.destroy_node()
     rclpy.shutdown()

@@ -53,7 +53,8 @@ pub async fn run(shell: NodeShell) -> Result<()> {
     // What it runs, as `ros2 param get` shows it: the module list and the program read.
     let values = values
         .with("modules", s.modules_text())
-        .with("program", ParameterValue::String(s.program_text.clone()));
+        .with("program", ParameterValue::String(s.program.to_string()))
+        .with("program_source", ParameterValue::String(s.program_source.clone()));
     let set = Arc::new(s.set.clone());
     let (swap_tx, swap_rx) = mpsc::unbounded_channel::<Swap>();
     let validator_set = set.clone();
@@ -173,7 +174,7 @@ pub async fn run(shell: NodeShell) -> Result<()> {
         winners,
         to_modules: program_tx,
         follow: s.follow_winners,
-        current: s.program_text.clone(),
+        current: s.program.to_string(),
     };
     programs.serve(&node, &shell.name, shutdown_signal()).await;
     Ok(())

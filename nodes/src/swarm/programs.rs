@@ -1,12 +1,15 @@
 //! Program swaps: from the `program` and `program_file` parameters and, with
 //! `follow_winners`, from winners on `gp/winner`. A program that parses goes to
 //! every module of the process (from the next tick's first view); one that
-//! does not is refused with the parse error, and the running one stays.
+//! does not is refused with the parse error, and the running one stays. After
+//! a swap the parameters read back what runs: `program` (canonical text),
+//! `program_file` (the file, or empty) and `program_source`.
 
 use super::settings::parse_program;
-use crate::shell::say;
-use ros2_client::{ros2, Node, Subscription};
+use crate::shell::{report, say};
+use ros2_client::{ros2, Node, ParameterValue, Subscription};
 use std::sync::Arc;
+use std::time::Duration;
 use telecube_msgs::Winner;
 use telecube_program::{PrimitiveSet, Program};
 use tokio::sync::{mpsc, watch};
@@ -25,22 +28,46 @@ pub struct Programs {
     pub winners: Subscription<Winner>,
     pub to_modules: watch::Sender<Arc<Program>>,
     pub follow: bool,
-    /// The running program's text.
+    /// The running program's canonical text.
     pub current: String,
+}
+
+/// Where a program came from.
+#[derive(Clone)]
+enum Source {
+    /// The `program` parameter, set to this text.
+    Parameter(String),
+    File(String),
+    Winner {
+        generation: u32,
+        cost: f64,
+    },
+}
+
+impl std::fmt::Display for Source {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Source::Parameter(_) => write!(f, "parameter program"),
+            Source::File(file) => write!(f, "program_file {file}"),
+            Source::Winner { generation, cost } => {
+                write!(f, "winner of generation {generation} (cost {cost:.3})")
+            }
+        }
+    }
 }
 
 impl Programs {
     /// Serves swaps until `stop` resolves.
     pub async fn serve(mut self, node: &Node, name: &str, stop: impl std::future::Future<Output = ()>) {
-        let mut latest_winner: Option<(String, String)> = None;
+        let mut latest_winner: Option<(String, Source)> = None;
         tokio::pin!(stop);
         loop {
             let (text, source) = tokio::select! {
                 _ = &mut stop => break,
                 swap = self.swaps.recv() => match swap {
-                    Some(Swap::Text(t)) => (t, "parameter program".to_string()),
+                    Some(Swap::Text(t)) => (t.clone(), Source::Parameter(t)),
                     Some(Swap::File(f)) => match crate::shell::read_file(&f) {
-                        Ok(t) => (t, format!("program_file {f}")),
+                        Ok(t) => (t, Source::File(f)),
                         Err(e) => { say(node, ros2::LogLevel::Warn, &format!("cannot read {f}: {e:#}")); continue }
                     },
                     Some(Swap::Follow(on)) => {
@@ -55,7 +82,7 @@ impl Programs {
                 },
                 w = self.winners.async_take() => match w {
                     Ok((w, _)) => {
-                        let source = format!("winner of generation {} (cost {:.3})", w.generation, w.cost);
+                        let source = Source::Winner { generation: w.generation, cost: w.cost };
                         latest_winner = Some((w.program.clone(), source.clone()));
                         if !self.follow {
                             continue;
@@ -65,19 +92,44 @@ impl Programs {
                     Err(_) => continue,
                 },
             };
-            if text == self.current {
-                continue;
-            }
             match parse_program(&text, &self.set) {
                 Ok(p) => {
-                    say(node, ros2::LogLevel::Info, &format!("{name}: new program from {source}: {p}"));
-                    let _ = self.to_modules.send(Arc::new(p));
-                    self.current = text;
+                    let canonical = p.to_string();
+                    if canonical != self.current {
+                        say(node, ros2::LogLevel::Info, &format!("{name}: new program from {source}: {p}"));
+                        let _ = self.to_modules.send(Arc::new(p));
+                        self.current = canonical;
+                    }
+                    self.report(node, &source).await;
                 }
                 Err(e) => {
                     say(node, ros2::LogLevel::Warn, &format!("{name}: program from {source} refused: {e}"))
                 }
             }
         }
+    }
+
+    /// The parameters say what runs now: `program` its canonical text,
+    /// `program_file` the file it came from (empty otherwise),
+    /// `program_source` where it came from.
+    async fn report(&self, node: &Node, source: &Source) {
+        if let Source::Parameter(given) = source {
+            // ros2-client stores a set value after its set action ran, on
+            // another thread: let it land before it is replaced.
+            let given = ParameterValue::String(given.clone());
+            for _ in 0..100 {
+                if node.get_parameter("program").as_ref() == Some(&given) {
+                    break;
+                }
+                tokio::time::sleep(Duration::from_millis(5)).await;
+            }
+        }
+        let file = match source {
+            Source::File(f) => f.clone(),
+            _ => String::new(),
+        };
+        report(node, "program", ParameterValue::String(self.current.clone()));
+        report(node, "program_file", ParameterValue::String(file));
+        report(node, "program_source", ParameterValue::String(source.to_string()));
     }
 }

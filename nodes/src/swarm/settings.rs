@@ -16,6 +16,7 @@ pub const PARAMS: ParamTable = ParamTable {
         param("primitives", Text("params/primitives/all.yaml"), AtStartup, "primitive set programs are parsed against"),
         param("program", Text(""), Live, "program text; setting it swaps every module's program at the next tick"),
         param("program_file", Text(""), Live, "program file; read at start-up (over program) and when set"),
+        param("program_source", Text(""), Reported, "where the running program came from: program_file FILE, parameter program, winner of generation N"),
         param("follow_winners", Flag(false), Live, "deploy each new winner from gp/winner (turned on: the latest one at once)"),
         param("wait_timeout", Number(0.5, 0.0..=3600.0), AtStartup, "seconds (below tick_deadline) to wait for neighbours' gradients and messages each tick"),
         param("module_topics", Flag(true), AtStartup, "publish mNNN/state for every module"),
@@ -28,8 +29,8 @@ pub struct Settings {
     pub modules: Vec<u32>,
     pub set: PrimitiveSet,
     pub program: Program,
-    /// The program's text as read (from `program_file` when given).
-    pub program_text: String,
+    /// Where the program came from, as `program_source` says it.
+    pub program_source: String,
     pub follow_winners: bool,
     pub wait: Duration,
     pub module_topics: bool,
@@ -65,11 +66,14 @@ impl Settings {
             .with_context(|| set_file.clone())?;
         let program_file = v.text("program_file")?;
         let mut program_text = v.text("program")?;
+        let mut program_source = "parameter program".to_string();
         if !program_file.is_empty() {
             program_text = crate::shell::read_file(&program_file)?;
+            program_source = format!("program_file {program_file}");
         }
         if program_text.trim().is_empty() {
             program_text = "0.0".to_string();
+            program_source = "default (no program given)".to_string();
         }
         let program = parse_program(&program_text, &set).map_err(|e| anyhow::anyhow!("program: {e}"))?;
         let modules_spec = v.text("modules")?;
@@ -86,7 +90,7 @@ impl Settings {
             modules,
             set,
             program,
-            program_text,
+            program_source,
             follow_winners: v.flag("follow_winners")?,
             wait: v.seconds("wait_timeout")?,
             module_topics: v.flag("module_topics")?,
