@@ -10,6 +10,7 @@ mod gp_node;
 mod hosts;
 mod launch;
 mod params;
+mod pause;
 mod recording;
 mod refusals;
 mod swarm;

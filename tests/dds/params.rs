@@ -29,7 +29,7 @@ fn every_parameter_is_described_with_its_range_and_read_only_flag() {
         for p in table.params {
             let d = &described[p.name];
             assert_eq!(d["description"], p.description, "{node} {}: {got}", p.name);
-            assert_eq!(d["read_only"], p.acts == Acts::AtStartup, "{node} {}", p.name);
+            assert_eq!(d["read_only"], p.acts != Acts::Live, "{node} {}", p.name);
             match &p.kind {
                 Kind::Integer(_, r) => {
                     assert_eq!(d["type"], 2, "{node} {} is an integer", p.name);

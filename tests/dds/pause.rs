@@ -1,0 +1,117 @@
+//! Pauses: a process stopped (SIGSTOP: a debugger, a container freeze, a
+//! laptop suspend) and continued (SIGCONT). epoll_wait fails with EINTR after
+//! a stop even with no signal handler (signal(7)); rustdds ended its event
+//! loop and its discovery loop on that error, and the participant went deaf
+//! for good (patches/README.md). The first test shows the fault with
+//! ros2-client alone; the second, the nodes coming back.
+
+use crate::common::{in_netns, summaries, Proc};
+use std::process::Command;
+use std::time::{Duration, Instant};
+
+/// Stops this process for `for_how_long`: a helper continues it.
+fn stop_self(for_how_long: Duration) {
+    let pid = std::process::id().to_string();
+    let script = format!("sleep {}; kill -CONT {pid}", for_how_long.as_secs_f64());
+    let _continuer = Command::new("sh").args(["-c", &script]).spawn().unwrap();
+    let status = Command::new("kill").args(["-STOP", &pid]).status().unwrap();
+    assert!(status.success());
+}
+
+#[test]
+fn a_participant_stopped_and_continued_still_delivers() {
+    if !in_netns() {
+        return;
+    }
+    // The test stops its own process: it runs in a process of its own.
+    let out = Command::new(std::env::current_exe().unwrap())
+        .args(["pause::stopped_participant", "--exact", "--ignored", "--nocapture", "--test-threads=1"])
+        .env("TELECUBE_STOPPED_PARTICIPANT", "1")
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout).to_string() + &String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success() && text.contains("1 passed"), "{text}");
+}
+
+#[test]
+#[ignore = "run in its own process by a_participant_stopped_and_continued_still_delivers"]
+fn stopped_participant() {
+    if std::env::var_os("TELECUBE_STOPPED_PARTICIPANT").is_none() {
+        return;
+    }
+    use ros2_client::{Context, ContextOptions, MessageTypeName, Name, NodeName, NodeOptions};
+    let rt = tokio::runtime::Builder::new_multi_thread().worker_threads(2).enable_all().build().unwrap();
+    rt.block_on(async {
+        let context = || Context::with_options(ContextOptions::new().domain_id(41)).unwrap();
+        let (ca, cb) = (context(), context());
+        let mut a = ca.new_node(NodeName::new("/repro", "writer").unwrap(), NodeOptions::new()).unwrap();
+        let mut b = cb.new_node(NodeName::new("/repro", "reader").unwrap(), NodeOptions::new()).unwrap();
+        let ty = MessageTypeName::new("std_msgs", "Float64");
+        let qos = telecube_nodes::shell::data_qos(10);
+        let name = Name::new("/repro", "value").unwrap();
+        let ta = a.create_topic(&name, ty.clone(), &qos).unwrap();
+        let tb = b.create_topic(&name, ty, &qos).unwrap();
+        let writer = a.create_publisher::<telecube_msgs::Float64>(&ta, None).unwrap();
+        let reader = b.create_subscription::<telecube_msgs::Float64>(&tb, None).unwrap();
+        // Delivered within 5 s (re-sent every 100 ms: the first may precede the match).
+        let delivered = |value: f64| {
+            let (writer, reader) = (&writer, &reader);
+            async move {
+                let end = Instant::now() + Duration::from_secs(5);
+                while Instant::now() < end {
+                    writer.async_publish(telecube_msgs::Float64 { data: value }).await.unwrap();
+                    if let Ok(Ok((got, _))) =
+                        tokio::time::timeout(Duration::from_millis(100), reader.async_take()).await
+                    {
+                        if got.data == value {
+                            return true;
+                        }
+                    }
+                }
+                false
+            }
+        };
+        assert!(delivered(0.0).await, "no delivery before any pause");
+        // Each stop lands the idle loops in epoll_wait; three make the fault all but certain.
+        for pause in 1..=3 {
+            stop_self(Duration::from_millis(700));
+            assert!(
+                delivered(pause as f64).await,
+                "no delivery after pause {pause}: the DDS threads are gone"
+            );
+        }
+    });
+}
+
+#[test]
+fn the_nodes_come_back_from_a_pause_of_the_swarm_and_of_the_world() {
+    if !in_netns() {
+        return;
+    }
+    let domain = 42;
+    let swarm = Proc::node(env!("CARGO_BIN_EXE_module_swarm"), domain, &["-p", "program:=(Move 0.5)"]);
+    let world = Proc::node(
+        env!("CARGO_BIN_EXE_lattice_world"),
+        domain,
+        &["-p", "episodes:=1", "-p", "ticks:=250", "-p", "tick_rate:=50.0", "-p", "tick_deadline:=0.2"],
+    );
+    std::thread::sleep(Duration::from_secs(2));
+    // The swarm, stopped: its modules miss deadlines, then answer again.
+    swarm.signal("STOP");
+    world.expect_line("missed the deadline", Duration::from_secs(5));
+    std::thread::sleep(Duration::from_secs(2));
+    swarm.signal("CONT");
+    let resumed = Instant::now();
+    world.expect_line("answers again", Duration::from_secs(10));
+    let back = resumed.elapsed();
+    // The world, stopped: the swarm waits, and the world goes on when continued.
+    world.signal("STOP");
+    std::thread::sleep(Duration::from_secs(2));
+    world.signal("CONT");
+    // Without the fix every tick of the rest waits out its deadline (0.2 s x ~150).
+    let (out, status) = world.finish(Duration::from_secs(20));
+    assert!(status.success(), "lattice_world: {status}");
+    let summary = summaries(&out).pop().unwrap_or_else(|| panic!("no episode summary: {out:#?}"));
+    assert_eq!(summary.ticks, 250, "{summary}");
+    assert!(back < Duration::from_millis(1500), "lockstep took {back:?} to return");
+}
