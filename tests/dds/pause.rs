@@ -13,9 +13,10 @@ use std::time::{Duration, Instant};
 fn stop_self(for_how_long: Duration) {
     let pid = std::process::id().to_string();
     let script = format!("sleep {}; kill -CONT {pid}", for_how_long.as_secs_f64());
-    let _continuer = Command::new("sh").args(["-c", &script]).spawn().unwrap();
+    let mut continuer = Command::new("sh").args(["-c", &script]).spawn().unwrap();
     let status = Command::new("kill").args(["-STOP", &pid]).status().unwrap();
     assert!(status.success());
+    assert!(continuer.wait().unwrap().success());
 }
 
 #[test]
