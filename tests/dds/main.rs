@@ -6,11 +6,11 @@
 
 mod clock;
 mod common;
+mod faults;
 mod gp_node;
 mod hosts;
 mod launch;
 mod params;
-mod pause;
 mod recording;
 mod refusals;
 mod swarm;

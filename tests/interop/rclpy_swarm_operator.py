@@ -81,19 +81,24 @@ def main():
     def string(text):
         return ParameterValue(type=ParameterType.PARAMETER_STRING, string_value=text)
 
+    def read_back_when(done, seconds=8.0):
+        """The read-back once `done` holds of it (or what it is after `seconds`)."""
+        end = time.monotonic() + seconds
+        r = read_back()
+        while not (r and done(r)) and time.monotonic() < end:
+            spin_for(0.1)
+            r = read_back()
+        return r
+
     set_program("(Move   0.5)  ; slower")
-    spin_for(1.0)
-    got["read_back"]["parameter"] = read_back()
+    got["read_back"]["parameter"] = read_back_when(lambda r: r["program"] == "(Move 0.5)")
     set_parameter("program_file", string("params/programs/nothing.sexp"))
-    spin_for(1.0)
-    got["read_back"]["file"] = read_back()
+    got["read_back"]["file"] = read_back_when(lambda r: r["program_source"].startswith("program_file"))
     latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
     winners = node.create_publisher(Winner, f"{ns}/gp/winner", latched)
     winners.publish(Winner(program="(Move 0.25)", cost=1.5, generation=29))
-    spin_for(1.0)
     set_parameter("follow_winners", ParameterValue(type=ParameterType.PARAMETER_BOOL, bool_value=True))
-    spin_for(1.0)
-    got["read_back"]["winner"] = read_back()
+    got["read_back"]["winner"] = read_back_when(lambda r: r["program_source"].startswith("winner"))
     got["read_only"] = set_parameter("program_source", string("made up"))
     out.write_text(json.dumps(got))
     node.destroy_node()

@@ -52,6 +52,16 @@ pub const HEARTBEAT_PERIOD_SLOW: crate::structure::duration::Duration =
 pub const HEARTBEAT_PERIOD_FAST: crate::structure::duration::Duration =
   crate::structure::duration::Duration::from_millis(100);
 
+// Telecube patch: a matched reliable reader that has sent no ACKNACK for this
+// long, while the writer heartbeats it (every HEARTBEAT_PERIOD_FAST while it is
+// behind), no longer holds back the writer's flow control: a reader whose
+// process died (SIGKILL) stays matched until its participant's lease expires
+// (50 s for rustdds), and its unacknowledged samples filled the send window
+// and blocked every write until then. It is still sent to; it counts again
+// from its next ACKNACK. KEEP_LAST semantics: a reader this slow may miss
+// samples, never block the writer.
+pub const UNRESPONSIVE_READER_TIMEOUT: std::time::Duration = std::time::Duration::from_secs(1);
+
 // Fallback upper bound on the number of CacheChanges a Writer retains in its
 // history when the Writer QoS does not specify ResourceLimits.max_samples. This
 // is only a memory-safety backstop: for reliable Writers, samples that matched

@@ -78,6 +78,9 @@ pub(crate) struct RtpsReaderProxy {
   // Count of the last ACKNACK / NACK_FRAG accepted from this reader. A reader
   // sends one ACKNACK to each of our locators; the copies carry the same count.
   pub last_acknack_count: Option<i32>,
+  // Telecube patch: when this reader was matched or last sent an ACKNACK or
+  // NACK_FRAG (constant::UNRESPONSIVE_READER_TIMEOUT).
+  pub last_heard: std::time::Instant,
   pub last_nackfrag_count: Option<i32>,
   qos: QosPolicies,
   frags_requested: BTreeMap<SequenceNumber, BitVec>,
@@ -114,6 +117,7 @@ impl RtpsReaderProxy {
       repair_data_scheduled: false,
       repair_frags_scheduled: false,
       last_acknack_count: None,
+      last_heard: std::time::Instant::now(), // Telecube patch
       last_nackfrag_count: None,
       qos,
       frags_requested: BTreeMap::new(),
@@ -243,6 +247,7 @@ impl RtpsReaderProxy {
       repair_data_scheduled: false,
       repair_frags_scheduled: false,
       last_acknack_count: None,
+      last_heard: std::time::Instant::now(), // Telecube patch
       last_nackfrag_count: None,
       qos: reader.qos_policy.clone(),
       frags_requested: BTreeMap::new(),
@@ -321,6 +326,7 @@ impl RtpsReaderProxy {
       repair_data_scheduled: false,
       repair_frags_scheduled: false,
       last_acknack_count: None,
+      last_heard: std::time::Instant::now(), // Telecube patch
       last_nackfrag_count: None,
       qos: discovered_reader_data.subscription_topic_data.qos(),
       frags_requested: BTreeMap::new(),

@@ -482,6 +482,11 @@ impl Writer {
     match event {
       TimedEvent::Heartbeat => {
         let readers_behind = self.handle_heartbeat_tick(false);
+        // Telecube patch: a reader that stopped answering stops holding the
+        // window back once it has been silent long enough, ACKNACK or not.
+        if readers_behind {
+          self.refresh_acked_frontier();
+        }
         // ^^ false = This is automatic heartbeat by timer, not manual by application
         // call.
         // Adaptive period: reschedule sooner (fast) while some reader still has
@@ -1193,6 +1198,7 @@ impl Writer {
             return;
           }
           reader_proxy.last_acknack_count = Some(an.count);
+          reader_proxy.last_heard = std::time::Instant::now(); // Telecube patch
 
           // Mark requested SNs as "unsent changes"
 
@@ -1302,6 +1308,7 @@ impl Writer {
         let Some(reader_proxy) = self.lookup_reader_proxy_mut(reader_guid) else {
           return;
         };
+        reader_proxy.last_heard = std::time::Instant::now(); // Telecube patch
         if reader_proxy.last_nackfrag_count == Some(nackfrag.count) {
           trace!(
             "Ignoring duplicate NACK_FRAG count={} from {:?}",
@@ -1340,11 +1347,16 @@ impl Writer {
       self.send_buffer.set_acked_frontier(None);
       return;
     }
+    // Telecube patch: readers silent for UNRESPONSIVE_READER_TIMEOUT do not
+    // hold the frontier back, and no reader holds it below the oldest sample
+    // still retained (what was evicted cannot be waited for).
+    let oldest = self.send_buffer.first_change_sequence_number();
     let frontier = self
       .readers
       .values()
       .filter(|rp| rp.qos().is_reliable())
-      .map(RtpsReaderProxy::acked_up_to_before)
+      .filter(|rp| rp.last_heard.elapsed() <= crate::rtps::constant::UNRESPONSIVE_READER_TIMEOUT)
+      .map(|rp| max(rp.acked_up_to_before(), oldest))
       .min();
     self.send_buffer.set_acked_frontier(frontier);
   }

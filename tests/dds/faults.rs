@@ -1,9 +1,16 @@
-//! Pauses: a process stopped (SIGSTOP: a debugger, a container freeze, a
-//! laptop suspend) and continued (SIGCONT). epoll_wait fails with EINTR after
-//! a stop even with no signal handler (signal(7)); rustdds ended its event
-//! loop and its discovery loop on that error, and the participant went deaf
-//! for good (patches/README.md). The first test shows the fault with
-//! ros2-client alone; the second, the nodes coming back.
+//! Faults of peers a node must survive (both fixed in the vendored rustdds,
+//! patches/README.md):
+//!
+//! - A pause: a process stopped (SIGSTOP: a debugger, a container freeze, a
+//!   laptop suspend) and continued (SIGCONT). epoll_wait fails with EINTR
+//!   after a stop even with no signal handler (signal(7)); rustdds ended its
+//!   event loop and its discovery loop on that error, and the participant
+//!   went deaf for good. The first test shows the fault with ros2-client
+//!   alone; the second, the nodes coming back.
+//! - A restart: a world killed (SIGKILL) stays matched until its
+//!   participant's lease expires (50 s); its readers never acknowledge, so
+//!   the swarm's reliable writers filled their send windows and blocked on
+//!   every write, and a new world starved until the lease ran out.
 
 use crate::common::{in_netns, summaries, Proc};
 use std::process::Command;
@@ -26,7 +33,7 @@ fn a_participant_stopped_and_continued_still_delivers() {
     }
     // The test stops its own process: it runs in a process of its own.
     let out = Command::new(std::env::current_exe().unwrap())
-        .args(["pause::stopped_participant", "--exact", "--ignored", "--nocapture", "--test-threads=1"])
+        .args(["faults::stopped_participant", "--exact", "--ignored", "--nocapture", "--test-threads=1"])
         .env("TELECUBE_STOPPED_PARTICIPANT", "1")
         .output()
         .unwrap();
@@ -115,4 +122,34 @@ fn the_nodes_come_back_from_a_pause_of_the_swarm_and_of_the_world() {
     let summary = summaries(&out).pop().unwrap_or_else(|| panic!("no episode summary: {out:#?}"));
     assert_eq!(summary.ticks, 250, "{summary}");
     assert!(back < Duration::from_millis(1500), "lockstep took {back:?} to return");
+}
+
+#[test]
+fn a_world_killed_and_started_again_is_served_at_once() {
+    if !in_netns() {
+        return;
+    }
+    let domain = 43;
+    let _swarm = Proc::node(env!("CARGO_BIN_EXE_module_swarm"), domain, &["-p", "program:=(Move 0.5)"]);
+    let world = |episodes: &str| {
+        let episodes = format!("episodes:={episodes}");
+        Proc::node(
+            env!("CARGO_BIN_EXE_lattice_world"),
+            domain,
+            &["-p", &episodes, "-p", "ticks:=1500", "-p", "tick_rate:=300.0", "-p", "tick_deadline:=0.2"],
+        )
+    };
+    let first = world("0");
+    std::thread::sleep(Duration::from_secs(3));
+    first.signal("KILL");
+    drop(first);
+    // 1,500 ticks: the swarm's writers fill their windows (4,096 samples a
+    // topic, 9 modules) well within them. Without the fix the run stalls
+    // there until the dead world's lease expires (50 s).
+    let started = Instant::now();
+    let (out, status) = world("1").finish(Duration::from_secs(30));
+    assert!(status.success(), "lattice_world: {status}: {out:#?}");
+    let summary = summaries(&out).pop().unwrap_or_else(|| panic!("no episode summary: {out:#?}"));
+    assert_eq!((summary.ticks, summary.missed), (1500, 0), "{summary}");
+    assert!(started.elapsed() < Duration::from_secs(20), "1,500 ticks at 300/s took {:?}", started.elapsed());
 }
