@@ -37,6 +37,7 @@ pub const PARAMS: ParamTable = ParamTable {
     node: "gp_node",
     params: &[
         param("task", Text("params/tasks/tunnel.yaml"), AtStartup, "task file (params/tasks/*.yaml)"),
+        param("file_roots", Text(""), AtStartup, "directories parameters and services may name files in, ':'-separated; empty: the working directory and the install's share/telecube_nodes"),
         param("primitives", Text("params/primitives/tunnel-gradient.yaml"), AtStartup, "primitive set the GP breeds from"),
         param("gp", Text(""), AtStartup, "GP settings file (params/gp/*.yaml); empty: the built-in defaults"),
         param("seed", Integer(1, 0..=i64::MAX), AtStartup, "run seed"),
@@ -164,6 +165,7 @@ fn breed(s: &Settings, events: mpsc::UnboundedSender<Event>, stop: &AtomicBool) 
 
 pub async fn run(shell: NodeShell) -> Result<()> {
     let values = PARAMS.read(&shell.args.params)?;
+    crate::files::set_roots(&values.text("file_roots")?)?;
     let s = Arc::new(Settings::from(&values)?);
     let name = shell.name.clone();
     let mut node = start_node(&shell, PARAMS, &values, None, None)?;

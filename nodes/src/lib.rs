@@ -14,6 +14,7 @@
 //! The pure crates (program, world, evolve) know nothing of DDS; conversions
 //! between their types and messages live in `telecube_msgs::protocol`.
 
+pub mod files;
 pub mod gp;
 pub mod params;
 pub mod ros_args;

@@ -35,9 +35,10 @@ pub fn resolve(path: &str) -> std::path::PathBuf {
     installed.filter(|p| p.exists()).unwrap_or(given)
 }
 
-/// Reads a file parameter (see [`resolve`]).
+/// Reads a file parameter ([`crate::files::read`]: a regular file, size-limited,
+/// inside `file_roots`).
 pub fn read_file(path: &str) -> Result<String> {
-    std::fs::read_to_string(resolve(path)).with_context(|| format!("cannot read {path}"))
+    Ok(crate::files::read(path)?)
 }
 
 /// A node's identity after `--ros-args`.
@@ -227,6 +228,30 @@ pub fn start_node(
         }
     });
     Ok(node)
+}
+
+/// At most one line a second of one kind: a flood of bad samples is one line
+/// a second, with how many went unsaid.
+#[derive(Default)]
+pub struct Throttle {
+    said_at: Option<std::time::Instant>,
+    unsaid: u64,
+}
+
+impl Throttle {
+    /// `Some(suffix)` when a line may be said now (the suffix counts those
+    /// not said since the last), `None` when it is to be counted only.
+    pub fn may_say(&mut self) -> Option<String> {
+        if self.said_at.is_some_and(|t| t.elapsed() < std::time::Duration::from_secs(1)) {
+            self.unsaid += 1;
+            return None;
+        }
+        self.said_at = Some(std::time::Instant::now());
+        Some(match std::mem::take(&mut self.unsaid) {
+            0 => String::new(),
+            n => format!(" ({n} more since the last report)"),
+        })
+    }
 }
 
 thread_local! {

@@ -184,3 +184,38 @@ pub fn tempdir(name: &str) -> std::path::PathBuf {
     std::fs::create_dir_all(&d).unwrap();
     d
 }
+
+#[test]
+fn inputs_past_the_limits_are_refused_without_reading_them_whole() {
+    let dir = tempdir("limits");
+    let big = dir.join("big.sexp");
+    std::fs::write(&big, vec![b' '; (1 << 20) + 1]).unwrap();
+    let nothing = "params/programs/nothing.sexp";
+    for (args, wanted) in [
+        (
+            vec!["run", "--task", "/dev/zero", "--program", nothing],
+            "/dev/zero is larger than the limit of 1048576 bytes",
+        ),
+        (
+            vec!["run", "--task", "params/tasks/tunnel.yaml", "--program", big.to_str().unwrap()],
+            "is larger than the limit",
+        ),
+        (vec!["check", "/dev/zero"], "larger than the limit"),
+        (vec!["evolve", "--threads", "100000", "--generations", "1"], "100000 is not in 1..=1024"),
+        (vec!["evolve", "--threads", "0", "--generations", "1"], "0 is not in 1..=1024"),
+    ] {
+        let o = telecube(&args, "");
+        assert!(!o.status.success(), "{args:?}");
+        assert!(stderr(&o).contains(wanted), "{args:?}: {}", stderr(&o));
+    }
+    // A task too big to lay out is refused from its sizes (it once took 23 GB).
+    let huge = dir.join("huge.yaml");
+    std::fs::write(
+        &huge,
+        "name: huge\nticks: 5\ntrials: 1\ntask: {kind: tunnel, size: [65536, 1024, 1], block: [65536, 1024, 1]}\n",
+    )
+    .unwrap();
+    let o = telecube(&["run", "--task", huge.to_str().unwrap(), "--program", nothing], "");
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("larger than the limit of 16777216"), "{}", stderr(&o));
+}

@@ -33,3 +33,72 @@ fn a_bad_winner_and_malformed_decisions_are_refused_aloud() {
     let more: Vec<String> = world.lines.try_iter().filter(|l| l.starts_with("decision refused: ")).collect();
     assert!(more.is_empty(), "said again within a second: {more:?}");
 }
+
+/// Files a peer names: outside `file_roots`, not regular, too big or not what
+/// they should be, each refused at once, and no answer repeats a byte of the
+/// file (a parse error gives its line:col only).
+#[test]
+fn files_a_peer_names_are_confined_bounded_and_never_repeated() {
+    let Some(python) = rclpy() else { return };
+    let domain = 44;
+    let dir = crate::common::scratch("hostile_files");
+    std::fs::create_dir_all(&dir).unwrap();
+    let fifo = dir.join("fifo.yaml");
+    let _ = std::fs::remove_file(&fifo);
+    assert!(std::process::Command::new("mkfifo").arg(&fifo).status().unwrap().success());
+    let big = dir.join("big.sexp");
+    std::fs::write(&big, vec![b' '; 2 << 20]).unwrap();
+    let huge = dir.join("huge.yaml");
+    std::fs::write(
+        &huge,
+        "name: huge\nticks: 5\ntrials: 1\ntask: {kind: tunnel, size: [65536, 1024, 1], block: [65536, 1024, 1]}\n",
+    )
+    .unwrap();
+    let _swarm = Proc::node(env!("CARGO_BIN_EXE_module_swarm"), domain, &["-p", "program:=0.0"]);
+    let _world = Proc::node(env!("CARGO_BIN_EXE_lattice_world"), domain, &["-p", "start_paused:=true"]);
+    let (fifo, big, huge) = (fifo.to_str().unwrap(), big.to_str().unwrap(), huge.to_str().unwrap());
+    let paths = [
+        "/etc/passwd",
+        "/proc/self/environ",
+        "/dev/zero",
+        fifo,
+        big,
+        huge,
+        "params/nodes/tunnel.yaml",
+        "params/programs/nothing.sexp",
+    ];
+    let mut args = vec!["/telecube"];
+    args.extend(paths);
+    let got = rclpy_peer(&python, domain, "rclpy_files.py", &args);
+    let secrets = [
+        std::fs::read_to_string("/etc/passwd").unwrap().lines().next().unwrap().to_string(),
+        "lattice_world".to_string(),
+        "ros__parameters".to_string(),
+        "Does nothing".to_string(),
+    ];
+    for (path, wanted_program, wanted_task) in [
+        ("/etc/passwd", "outside file_roots", "outside file_roots"),
+        ("/proc/self/environ", "outside file_roots", "outside file_roots"),
+        ("/dev/zero", "outside file_roots", "outside file_roots"),
+        (fifo, "is not a regular file", "is not a regular file"),
+        (big, "larger than the limit of 1048576 bytes", "larger than the limit"),
+        (huge, "1:1: unknown primitive", "larger than the limit of 16777216"),
+        ("params/nodes/tunnel.yaml", "unknown primitive", "not a valid task file at"),
+        ("params/programs/nothing.sexp", "", "not a valid task file"),
+    ] {
+        for (what, wanted) in [("program_file", wanted_program), ("task_file", wanted_task)] {
+            let answer = &got[path][what];
+            let reason = answer["reason"].as_str().unwrap_or_else(|| panic!("{path} {what}: {got}"));
+            if wanted.is_empty() {
+                continue; // nothing.sexp is a fine program
+            }
+            assert_eq!(answer["successful"], false, "{path} {what}: {answer}");
+            assert!(reason.contains(wanted), "{path} {what}: {reason}");
+            assert!(answer["seconds"].as_f64().unwrap() < 2.0, "{path} {what} took {answer}");
+            for secret in &secrets {
+                assert!(!reason.contains(secret.as_str()), "{path} {what} repeats {secret:?}: {reason}");
+            }
+        }
+    }
+    assert_eq!(got["params/programs/nothing.sexp"]["program_file"]["successful"], true, "{got}");
+}

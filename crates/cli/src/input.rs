@@ -1,19 +1,36 @@
-//! Reading the files the commands take: programs (a path or `-` for stdin) and
-//! primitive sets, with the file name in every error.
+//! Reading the files the commands take: programs (a path or `-` for stdin),
+//! primitive sets, tasks, GP settings and experiments, with the file name in
+//! every error, and at most [`MAX_FILE_BYTES`] of each (`/dev/zero` is an
+//! error, not an exhausted memory).
 
 use anyhow::{Context, Result};
 use std::io::Read;
 use std::path::Path;
 use telecube_program::{parse, ParseErrors, ParseLimits, PrimitiveSet, Program};
+use telecube_world::limits::MAX_FILE_BYTES;
 
-/// Reads a whole text file, or stdin for `-`.
+/// Reads a whole text file, or stdin for `-`, of at most [`MAX_FILE_BYTES`].
 pub fn read_text(path: &str) -> Result<String> {
     if path == "-" {
-        let mut s = String::new();
-        std::io::stdin().read_to_string(&mut s).context("reading standard input")?;
-        return Ok(s);
+        return bounded(std::io::stdin(), "standard input");
     }
-    std::fs::read_to_string(path).with_context(|| format!("cannot read {path}"))
+    read_file(Path::new(path))
+}
+
+/// Reads a whole text file of at most [`MAX_FILE_BYTES`].
+pub fn read_file(path: &Path) -> Result<String> {
+    let file = std::fs::File::open(path).with_context(|| format!("cannot read {}", path.display()))?;
+    bounded(file, &path.display().to_string())
+}
+
+fn bounded(from: impl Read, name: &str) -> Result<String> {
+    let mut bytes = Vec::new();
+    from.take(MAX_FILE_BYTES + 1).read_to_end(&mut bytes).with_context(|| format!("cannot read {name}"))?;
+    anyhow::ensure!(
+        bytes.len() as u64 <= MAX_FILE_BYTES,
+        "{name} is larger than the limit of {MAX_FILE_BYTES} bytes"
+    );
+    String::from_utf8(bytes).map_err(|_| anyhow::anyhow!("{name} is not UTF-8 text"))
 }
 
 /// The named primitive set, or every primitive when none is named.
@@ -21,7 +38,7 @@ pub fn primitive_set(path: Option<&Path>) -> Result<PrimitiveSet> {
     match path {
         None => Ok(PrimitiveSet::full()),
         Some(p) => {
-            let text = std::fs::read_to_string(p).with_context(|| format!("cannot read {}", p.display()))?;
+            let text = read_file(p)?;
             PrimitiveSet::from_yaml(&text).with_context(|| format!("{}", p.display()))
         }
     }

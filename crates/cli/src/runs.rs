@@ -205,7 +205,7 @@ pub fn gp_config(path: Option<&Path>) -> Result<GpConfig> {
     match path {
         None => Ok(GpConfig::default()),
         Some(p) => {
-            let text = std::fs::read_to_string(p).with_context(|| format!("cannot read {}", p.display()))?;
+            let text = crate::input::read_file(p)?;
             GpConfig::from_yaml(&text).with_context(|| p.display().to_string())
         }
     }

@@ -29,6 +29,10 @@ pub enum ProtocolError {
     View(u32),
     #[error("decision of module {0}: no face {1}")]
     Face(u32, i8),
+    #[error("decision of module {0}: {1} messages, more than the limit of {limit} a tick", limit = telecube_world::limits::MAX_MESSAGES_PER_TICK)]
+    Messages(u32, usize),
+    #[error("bodies: {0} bodies, more than a world's cells (at most {limit})", limit = telecube_world::limits::MAX_CELLS)]
+    TooManyBodies(usize),
 }
 
 /// The bodies message for the world's `bodies` this tick.
@@ -77,6 +81,9 @@ pub fn bodies_message(
 /// (embedded objects in the wall just outside).
 pub fn bodies_from_message(m: &WorldBodies) -> Result<(Bodies, Physics), ProtocolError> {
     let n = m.body_kinds.len();
+    if n as i64 > telecube_world::limits::MAX_CELLS {
+        return Err(ProtocolError::TooManyBodies(n));
+    }
     if m.body_cells.len() != 3 * n || m.body_ids.len() != n || m.body_values.len() != n {
         return Err(ProtocolError::Bodies);
     }
@@ -90,7 +97,10 @@ pub fn bodies_from_message(m: &WorldBodies) -> Result<(Bodies, Physics), Protoco
     if !physics.is_valid() {
         return Err(ProtocolError::Physics);
     }
-    if m.size.iter().any(|&s| !(1..=telecube_world::world::MAX_SIDE).contains(&s)) {
+    let cells = m.size.iter().map(|&s| i64::from(s)).product::<i64>();
+    if m.size.iter().any(|&s| !(1..=telecube_world::world::MAX_SIDE).contains(&s))
+        || cells > telecube_world::limits::MAX_CELLS
+    {
         return Err(ProtocolError::Geometry);
     }
     let mut bodies = Bodies { tick: m.tick, size: m.size, ..Bodies::default() };
@@ -169,6 +179,9 @@ pub fn decision_message(d: &Decision, episode: u32, message_to: Vec<u32>) -> Mod
 
 /// The decision a decision message describes.
 pub fn decision_from_message(m: &ModuleDecision) -> Result<Decision, ProtocolError> {
+    if m.message_to.len() > telecube_world::limits::MAX_MESSAGES_PER_TICK {
+        return Err(ProtocolError::Messages(m.module_id, m.message_to.len()));
+    }
     let moved = match m.moved_dir {
         -1 => None,
         f => {
@@ -411,12 +424,22 @@ mod tests {
             bodies_from_message(&WorldBodies { size: [0, 5, 5], ..m.clone() }),
             Err(ProtocolError::Geometry)
         );
-        assert_eq!(bodies_from_message(&WorldBodies { registers: 0, ..m }), Err(ProtocolError::Physics));
+        assert_eq!(
+            bodies_from_message(&WorldBodies { registers: 0, ..m.clone() }),
+            Err(ProtocolError::Physics)
+        );
         let view = ModuleView { cell: [i32::MAX, 0, 0], ..Default::default() };
         assert_eq!(view_from_message(&view, &bodies, &physics), Err(ProtocolError::View(0)));
         let view = ModuleView { tick: 1, ..Default::default() };
         assert_eq!(view_from_message(&view, &bodies, &physics), Err(ProtocolError::View(0)));
         let d = ModuleDecision { moved_dir: 6, ..Default::default() };
         assert_eq!(decision_from_message(&d), Err(ProtocolError::Face(0, 6)));
+        // Sizes past the limits (a forged decision, a forged world).
+        let flood = ModuleDecision { module_id: 3, message_to: vec![1; 250_000], ..Default::default() };
+        assert_eq!(decision_from_message(&flood), Err(ProtocolError::Messages(3, 250_000)));
+        let most = ModuleDecision { message_to: vec![1; telecube_world::limits::MAX_MESSAGES_PER_TICK], ..d };
+        assert!(decision_from_message(&ModuleDecision { moved_dir: -1, ..most }).is_ok());
+        let huge = WorldBodies { size: [65_536, 1024, 1], ..m.clone() };
+        assert_eq!(bodies_from_message(&huge), Err(ProtocolError::Geometry));
     }
 }

@@ -31,7 +31,7 @@ pub use decode::Dir;
 pub use gen::{Generator, Method};
 pub use interp::{Interpreter, ModuleContext, Outcome, DEFAULT_BUDGET};
 pub use lone::LoneModule;
-pub use parse::{parse, ParseError, ParseErrorKind, ParseErrors, ParseLimits, Pos};
+pub use parse::{parse, ParseError, ParseErrorKind, ParseErrors, ParseLimits, Pos, MAX_PROGRAM_BYTES};
 pub use primitive::{ArgKind, Family, Op, PrimitiveInfo, PRIMITIVES};
 pub use primset::{MacroDef, PrimitiveSet, PAPER_CONSTANTS};
 pub use print::{pretty, subtree_text, to_dot};

@@ -22,6 +22,11 @@ pub struct ParseLimits {
 /// The deepest nesting any limit may allow: deeper recursion could overflow the stack.
 pub const HARD_MAX_DEPTH: usize = 10_000;
 
+/// The longest program text read (1 MiB; the largest program allowed,
+/// 10,000 nodes, takes well under 200 KiB): longer text is refused before it
+/// is tokenised.
+pub const MAX_PROGRAM_BYTES: usize = 1 << 20;
+
 impl Default for ParseLimits {
     fn default() -> Self {
         ParseLimits { max_depth: 64, max_nodes: 10_000 }
@@ -66,6 +71,32 @@ pub enum ParseErrorKind {
     TooDeep { limit: usize },
     #[error("program has more than the limit of {limit} nodes")]
     TooLarge { limit: usize },
+    #[error("program text of {bytes} bytes is longer than the limit of {limit}")]
+    TooLong { bytes: usize, limit: usize },
+}
+
+impl ParseErrorKind {
+    /// The error without any of the text it was found in (an unknown name, a
+    /// token): what a node may say about a file a remote peer named, whose
+    /// contents are not the peer's to read.
+    pub fn redacted(&self) -> String {
+        match self {
+            ParseErrorKind::UnknownPrimitive { .. } => "unknown primitive".to_string(),
+            ParseErrorKind::NotFinite { .. } => "not a finite number".to_string(),
+            ParseErrorKind::ExpectedName { .. } => "expected a primitive name after '('".to_string(),
+            ParseErrorKind::Trailing { .. } => "unexpected text after the end of the program".to_string(),
+            ParseErrorKind::NotInSet { .. } => "a primitive not in the primitive set".to_string(),
+            ParseErrorKind::Arity { .. } => "a primitive with the wrong number of arguments".to_string(),
+            other => other.to_string(),
+        }
+    }
+}
+
+impl ParseErrors {
+    /// Every error as `line:col: what`, none quoting the text ([`ParseErrorKind::redacted`]).
+    pub fn redacted(&self) -> String {
+        self.0.iter().map(|e| format!("{}: {}", e.pos, e.kind.redacted())).collect::<Vec<_>>().join("\n")
+    }
 }
 
 fn did_you_mean(s: &Option<String>) -> String {
@@ -336,6 +367,10 @@ fn parse_number(text: &str) -> Option<f64> {
 /// Parses program text against a primitive set with the given limits.
 pub fn parse(src: &str, set: &PrimitiveSet, limits: ParseLimits) -> Result<Program, ParseErrors> {
     let limits = ParseLimits { max_depth: limits.max_depth.min(HARD_MAX_DEPTH), ..limits };
+    if src.len() > MAX_PROGRAM_BYTES {
+        let kind = ParseErrorKind::TooLong { bytes: src.len(), limit: MAX_PROGRAM_BYTES };
+        return Err(ParseErrors(vec![ParseError { pos: Pos { line: 1, col: 1 }, kind }]));
+    }
     let tokens = lex(src);
     let mut p =
         Parser { tokens, at: 0, set, limits, nodes: Vec::new(), macro_names: Vec::new(), errors: Vec::new() };
@@ -377,6 +412,26 @@ mod tests {
             Ok(p) => panic!("parsed: {p}"),
             Err(e) => e.0.iter().map(|e| e.to_string()).collect(),
         }
+    }
+
+    #[test]
+    fn redacted_errors_keep_the_place_and_drop_the_text() {
+        let secret = "root:*:20228:0:99999:7:::";
+        let e = parse(secret, &full(), ParseLimits::default()).unwrap_err();
+        assert!(e.to_string().contains("root"), "the full report names it");
+        assert_eq!(e.redacted(), "1:1: unknown primitive");
+        let e = parse("(Move 0.8) (secret 1.0)", &full(), ParseLimits::default()).unwrap_err();
+        assert!(!e.redacted().contains("secret") && e.redacted().starts_with("1:12: "), "{}", e.redacted());
+        let e = parse("(nan-ish 1e999)", &full(), ParseLimits::default()).unwrap_err();
+        assert!(!e.redacted().contains("1e999") && !e.redacted().contains("nan-ish"), "{}", e.redacted());
+    }
+
+    #[test]
+    fn text_longer_than_the_limit_is_refused_before_it_is_read() {
+        let long = format!("(Move 0.8){}", " ".repeat(MAX_PROGRAM_BYTES));
+        let e = parse(&long, &full(), ParseLimits::default()).unwrap_err();
+        assert!(matches!(e.0[0].kind, ParseErrorKind::TooLong { .. }), "{e}");
+        assert!(parse(&long[..MAX_PROGRAM_BYTES], &full(), ParseLimits::default()).is_ok());
     }
 
     #[test]

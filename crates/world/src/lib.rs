@@ -16,6 +16,7 @@
 
 pub mod controller;
 pub mod lattice;
+pub mod limits;
 pub mod remote;
 pub mod seeds;
 pub mod task;

@@ -116,6 +116,14 @@ impl TaskSpec {
                 if size.iter().any(|&s| s < 1) || (0..3).any(|i| block[i] < 1 || block[i] > size[i]) {
                     return bad("the block must fit inside the world (every size at least 1)");
                 }
+                let cells = size.iter().map(|&s| i64::from(s)).product::<i64>();
+                if size.iter().any(|&s| s > crate::limits::MAX_SIDE) || cells > crate::limits::MAX_CELLS {
+                    return bad(&format!(
+                        "a world of {cells} cells is larger than the limit of {} (sides at most {})",
+                        crate::limits::MAX_CELLS,
+                        crate::limits::MAX_SIDE
+                    ));
+                }
             }
             TaskKind::Filter(m) | TaskKind::Sort(m) => {
                 if [m.width, m.depth, m.layers, m.gap, m.headroom, m.hole_period].iter().any(|&v| v > 65_536)
@@ -137,6 +145,14 @@ impl TaskSpec {
                     return bad("break_penalty must be finite");
                 }
             }
+        }
+        // Checked before a trial is laid out, so an oversized task costs nothing.
+        let modules = self.max_modules();
+        if modules > crate::limits::MAX_MODULES as i64 {
+            return bad(&format!(
+                "up to {modules} modules is more than the limit of {}",
+                crate::limits::MAX_MODULES
+            ));
         }
         // Building one trial checks the physics and the world size.
         self.trial(0, 0).map(|_| ())
@@ -238,6 +254,16 @@ impl TaskSpec {
     }
 
     /// Modules in a trial of this task (the same in every trial).
+    /// The most modules a trial can lay out, from the sizes alone.
+    fn max_modules(&self) -> i64 {
+        match &self.task {
+            TaskKind::Tunnel { block, .. } => block.iter().map(|&b| i64::from(b)).product(),
+            TaskKind::Filter(m) | TaskKind::Sort(m) => {
+                i64::from(m.width) * i64::from(m.depth) * i64::from(m.layers)
+            }
+        }
+    }
+
     pub fn modules(&self) -> usize {
         self.trial(0, 0).map(|t| t.world.modules.len()).unwrap_or(0)
     }
@@ -300,4 +326,23 @@ fn membrane_world(
     }
     let (x, y) = columns[rng.random_range(0..columns.len())];
     Ok((world, [x, y, m.gap + m.layers]))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Oversized tasks are refused from their sizes, before a trial is laid out.
+    #[test]
+    fn tasks_past_the_limits_are_refused_before_they_are_built() {
+        let refused = |yaml: &str| TaskSpec::from_yaml(yaml).unwrap_err().to_string();
+        let full = "name: big\nticks: 5\ntrials: 1\ntask: {kind: tunnel, size: [65536, 1024, 1], block: [65536, 1024, 1]}\n";
+        assert!(refused(full).contains("larger than the limit of 16777216"), "{}", refused(full));
+        let membrane = "name: m\nticks: 5\ntrials: 1\ntask: {kind: filter, width: 1500, depth: 1500, layers: 1, gap: 1, headroom: 1, hole_period: 0, break_penalty: 1.0}\n";
+        assert!(
+            refused(membrane).contains("up to 2250000 modules is more than the limit of 2097152"),
+            "{}",
+            refused(membrane)
+        );
+    }
 }

@@ -78,9 +78,7 @@ pub(crate) struct Start<'a> {
     cells: &'a [Cell],
 }
 
-/// Largest world side, and largest world (2^26 cells: 512 MiB of lattice).
-pub const MAX_SIDE: i32 = 1 << 16;
-const MAX_CELLS: i64 = 1 << 26;
+pub use crate::limits::{MAX_CELLS, MAX_SIDE};
 
 /// Swarms up to this size find neighbours by checking every module; larger ones
 /// scan the lattice cube around the cell (for radius 2, 125 cells).

@@ -18,12 +18,12 @@ pub type TickLevels = Vec<Option<[f64; 2]>>;
 /// The messages to one module in one tick, by (sender, seq).
 pub type Mailbox = BTreeMap<(u32, u32), Envelope>;
 
-/// Module ids beyond any world's (2^26 cells at most, so far fewer modules),
-/// for levels that arrive before the first bodies tell the real number.
-pub const MAX_MODULES: usize = 1 << 22;
+/// Module ids beyond any world's, for levels that arrive before the first
+/// bodies tell the real number.
+pub use telecube_world::limits::MAX_MODULES;
 
 /// Messages kept for one module in one tick.
-pub const MAILBOX_MAX: usize = 4096;
+pub const MAILBOX_MAX: usize = telecube_world::limits::MAX_MESSAGES_PER_TICK;
 
 /// Ticks of this process an entry of the board is kept for.
 pub const BOARD_TICKS: u64 = 4;

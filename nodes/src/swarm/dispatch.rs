@@ -7,6 +7,7 @@
 
 use super::exchange::Exchange;
 use super::module::{Assignment, TickBodies};
+use crate::shell::Throttle;
 use crate::stamp::Stamp;
 use std::collections::{HashMap, VecDeque};
 use std::sync::Arc;
@@ -25,6 +26,9 @@ pub struct Dispatch {
     /// The bodies of the last few ticks, and views that came before theirs.
     recent: VecDeque<Arc<TickBodies>>,
     pending: Vec<ModuleView>,
+    /// Malformed bodies and views, said at most once a second each.
+    bad_bodies: Throttle,
+    bad_views: Throttle,
 }
 
 /// Ticks of bodies kept for views that arrive late.
@@ -36,7 +40,16 @@ impl Dispatch {
         programs: watch::Receiver<Arc<Program>>,
     ) -> Dispatch {
         let program = programs.borrow().clone();
-        Dispatch { routes, programs, program, current: None, recent: VecDeque::new(), pending: Vec::new() }
+        Dispatch {
+            routes,
+            programs,
+            program,
+            current: None,
+            recent: VecDeque::new(),
+            pending: Vec::new(),
+            bad_bodies: Throttle::default(),
+            bad_views: Throttle::default(),
+        }
     }
 
     /// A tick's bodies arrived: the board moves on (if the tick is new) and
@@ -50,7 +63,9 @@ impl Dispatch {
                 Arc::new(TickBodies { episode: b.episode, seed: b.seed, bodies, physics, silent })
             }
             Err(e) => {
-                log::warn!("{e}");
+                if let Some(also) = self.bad_bodies.may_say() {
+                    log::warn!("refused: {e}{also}");
+                }
                 return;
             }
         };
@@ -112,7 +127,11 @@ impl Dispatch {
                     program: self.program.clone(),
                 });
             }
-            Err(e) => log::warn!("{e}"),
+            Err(e) => {
+                if let Some(also) = self.bad_views.may_say() {
+                    log::warn!("refused: {e}{also}");
+                }
+            }
         }
     }
 }

@@ -29,7 +29,7 @@ pub use dispatch::Dispatch;
 pub use exchange::{Answer, Exchange};
 pub use module::{Assignment, ModuleTask, TickBodies};
 pub use programs::{Programs, Swap};
-pub use settings::{module_list, parse_program, Settings, PARAMS};
+pub use settings::{module_list, parse_program, parse_program_file, Settings, PARAMS};
 
 use crate::shell::{
     data_qos, latched_qos, publisher, say, shutdown_signal, start_node, subscription, topic, NodeShell,
@@ -49,6 +49,7 @@ pub const NODE: &str = "swarm";
 
 pub async fn run(shell: NodeShell) -> Result<()> {
     let values = PARAMS.read(&shell.args.params)?;
+    crate::files::set_roots(&values.text("file_roots")?)?;
     let s = Settings::from(&values)?;
     // What it runs, as `ros2 param get` shows it: the module list and the program read.
     let values = values
@@ -61,8 +62,7 @@ pub async fn run(shell: NodeShell) -> Result<()> {
     let validate: ParamHook = Box::new(move |name, value| match (name, value) {
         ("program", ParameterValue::String(text)) => parse_program(text, &validator_set).map(|_| ()),
         ("program_file", ParameterValue::String(f)) if !f.is_empty() => {
-            let text = crate::shell::read_file(f).map_err(|e| format!("{e:#}"))?;
-            parse_program(&text, &validator_set).map(|_| ())
+            parse_program_file(f, &validator_set).map(|_| ())
         }
         _ => Ok(()),
     });

@@ -5,7 +5,7 @@
 //! a swap the parameters read back what runs: `program` (canonical text),
 //! `program_file` (the file, or empty) and `program_source`.
 
-use super::settings::parse_program;
+use super::settings::{parse_program, parse_program_file};
 use crate::shell::{report, say};
 use ros2_client::{ros2, Node, ParameterValue, Subscription};
 use std::sync::Arc;
@@ -66,9 +66,9 @@ impl Programs {
                 _ = &mut stop => break,
                 swap = self.swaps.recv() => match swap {
                     Some(Swap::Text(t)) => (t.clone(), Source::Parameter(t)),
-                    Some(Swap::File(f)) => match crate::shell::read_file(&f) {
-                        Ok(t) => (t, Source::File(f)),
-                        Err(e) => { say(node, ros2::LogLevel::Warn, &format!("cannot read {f}: {e:#}")); continue }
+                    Some(Swap::File(f)) => match parse_program_file(&f, &self.set) {
+                        Ok(p) => (p.to_string(), Source::File(f)),
+                        Err(e) => { say(node, ros2::LogLevel::Warn, &format!("{name}: program_file refused: {e}")); continue }
                     },
                     Some(Swap::Follow(on)) => {
                         let was = std::mem::replace(&mut self.follow, on);

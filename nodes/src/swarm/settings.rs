@@ -12,6 +12,7 @@ pub const PARAMS: ParamTable = ParamTable {
     node: "swarm",
     params: &[
         param("task", Text("params/tasks/tunnel.yaml"), AtStartup, "task file; only to count the modules when modules is empty"),
+        param("file_roots", Text(""), AtStartup, "directories parameters and services may name files in, ':'-separated; empty: the working directory and the install's share/telecube_nodes"),
         param("modules", Text(""), AtStartup, "module ids this process runs (0-4,7); empty: every module of task"),
         param("primitives", Text("params/primitives/all.yaml"), AtStartup, "primitive set programs are parsed against"),
         param("program", Text(""), Live, "program text; setting it swaps every module's program at the next tick"),
@@ -42,6 +43,15 @@ pub fn parse_program(text: &str, set: &PrimitiveSet) -> Result<Program, String> 
     telecube_program::parse(text, set, ParseLimits::default()).map_err(|e| e.to_string())
 }
 
+/// The program in `file`. The error names the file and each error's line:col
+/// and kind, never the text: any peer may name a file, its contents are not
+/// theirs to read.
+pub fn parse_program_file(file: &str, set: &PrimitiveSet) -> Result<Program, String> {
+    let text = crate::shell::read_file(file).map_err(|e| format!("{e:#}"))?;
+    telecube_program::parse(&text, set, ParseLimits::default())
+        .map_err(|e| format!("{file}: {}", e.redacted()))
+}
+
 /// `0-8,12` -> [0..=8, 12].
 pub fn module_list(spec: &str) -> Result<Vec<u32>> {
     let mut out = Vec::new();
@@ -67,15 +77,19 @@ impl Settings {
         let program_file = v.text("program_file")?;
         let mut program_text = v.text("program")?;
         let mut program_source = "parameter program".to_string();
-        if !program_file.is_empty() {
-            program_text = crate::shell::read_file(&program_file)?;
-            program_source = format!("program_file {program_file}");
-        }
         if program_text.trim().is_empty() {
             program_text = "0.0".to_string();
             program_source = "default (no program given)".to_string();
         }
-        let program = parse_program(&program_text, &set).map_err(|e| anyhow::anyhow!("program: {e}"))?;
+        let given = parse_program(&program_text, &set).map_err(|e| anyhow::anyhow!("program: {e}"));
+        let program = if program_file.is_empty() {
+            given?
+        } else {
+            // A program given beside the file must still be a program: not ignored silently.
+            given.context("program (given beside program_file, which wins)")?;
+            program_source = format!("program_file {program_file}");
+            parse_program_file(&program_file, &set).map_err(|e| anyhow::anyhow!("program_file: {e}"))?
+        };
         let modules_spec = v.text("modules")?;
         let modules = if modules_spec.trim().is_empty() {
             let task_file = v.text("task")?;

@@ -35,7 +35,9 @@ pub use services::SERVICES;
 pub use settings::{Settings, PARAMS};
 pub use summary::{EpisodeSummary, NotASummary};
 
-use crate::shell::{data_qos, publisher, say, shutdown_signal, start_node, subscription, NodeShell};
+use crate::shell::{
+    data_qos, publisher, say, shutdown_signal, start_node, subscription, NodeShell, Throttle,
+};
 use anyhow::{Context as _, Result};
 use record::LiveRecording;
 use ros2_client::{ros2, Node, Publisher, Subscription};
@@ -160,22 +162,13 @@ fn trace(out: &mut Option<std::fs::File>, episode: &Episode, state: &telecube_wo
 /// Refused decisions, said at most once a second (with how many more), so a
 /// flood of malformed samples cannot flood the log.
 #[derive(Default)]
-struct Refusals {
-    said_at: Option<Instant>,
-    unsaid: u64,
-}
+struct Refusals(Throttle);
 
 impl Refusals {
     fn refused(&mut self, node: &Node, reason: &str) {
-        if self.said_at.is_some_and(|t| t.elapsed() < Duration::from_secs(1)) {
-            self.unsaid += 1;
-            return;
+        if let Some(also) = self.0.may_say() {
+            say(node, ros2::LogLevel::Warn, &format!("decision refused: {reason}{also}"));
         }
-        let more = std::mem::take(&mut self.unsaid);
-        let also =
-            if more > 0 { format!(" ({more} more refused since the last report)") } else { String::new() };
-        say(node, ros2::LogLevel::Warn, &format!("decision refused: {reason}{also}"));
-        self.said_at = Some(Instant::now());
     }
 }
 
@@ -276,6 +269,7 @@ impl Loop {
 
 pub async fn run(shell: NodeShell) -> Result<()> {
     let values = PARAMS.read(&shell.args.params)?;
+    crate::files::set_roots(&values.text("file_roots")?)?;
     let s = Settings::from(&values)?;
     let mut node = start_node(&shell, PARAMS, &values, None, None)?;
     let mut io = Endpoints::new(&mut node, &shell, s.queue_depth, s.publish_clock)?;

@@ -1,15 +1,16 @@
 //! `lattice_world`'s parameters (its table) and the settings read from them.
 
 use crate::params::{param, Acts::*, Kind::*, ParamTable, Values};
-use anyhow::{Context as _, Result};
+use anyhow::Result;
 use std::time::Duration;
-use telecube_world::TaskSpec;
+use telecube_world::{TaskError, TaskSpec};
 
 #[rustfmt::skip]
 pub const PARAMS: ParamTable = ParamTable {
     node: "lattice_world",
     params: &[
         param("task", Text("params/tasks/tunnel.yaml"), AtStartup, "task file (params/tasks/*.yaml)"),
+        param("file_roots", Text(""), AtStartup, "directories parameters and services may name files in, ':'-separated; empty: the working directory and the install's share/telecube_nodes"),
         param("seed", Integer(1, 0..=i64::MAX), AtStartup, "evaluation seed; episode e lays out trial e of it"),
         param("episodes", Integer(1, 0..=u32::MAX as i64), AtStartup, "episodes to run; 0: until shut down"),
         param("ticks", Integer(0, 0..=u32::MAX as i64), AtStartup, "ticks per episode; 0: the task's"),
@@ -54,10 +55,18 @@ pub struct Settings {
     pub record: Option<String>,
 }
 
-/// Reads a task file parameter (or the reset service's `task_file`).
+/// Reads a task file parameter (or the reset service's `task_file`). A file
+/// that is not YAML of a task is named with the place, never its text (any
+/// peer may name a file; its contents are not theirs to read).
 pub fn load_task(file: &str) -> Result<TaskSpec> {
     let text = crate::shell::read_file(file)?;
-    TaskSpec::from_yaml(&text).with_context(|| format!("task file {file}"))
+    TaskSpec::from_yaml(&text).map_err(|e| match e {
+        TaskError::Yaml(y) => {
+            let at = y.location().map(|l| format!(" at {}:{}", l.line(), l.column())).unwrap_or_default();
+            anyhow::anyhow!("task file {file}: not a valid task file{at} (its text is not repeated)")
+        }
+        other => anyhow::anyhow!("task file {file}: {other}"),
+    })
 }
 
 impl Settings {

@@ -39,14 +39,14 @@ pub struct Args {
     /// Continue the run whose checkpoint is in --out.
     #[arg(long)]
     resume: bool,
-    /// Worker threads (default: every core). The result does not depend on it.
-    #[arg(long)]
-    threads: Option<usize>,
+    /// Worker threads, 1 to 1024 (default: every core). The result does not depend on it.
+    #[arg(long, value_parser = clap::value_parser!(u16).range(1..=telecube_world::limits::MAX_THREADS as i64))]
+    threads: Option<u16>,
 }
 
 pub fn run(a: Args) -> Result<ExitCode> {
     if let Some(n) = a.threads {
-        rayon::ThreadPoolBuilder::new().num_threads(n.max(1)).build_global().ok();
+        rayon::ThreadPoolBuilder::new().num_threads(usize::from(n)).build_global().ok();
     }
     let mut gp = gp_config(a.gp.as_deref())?;
     if let Some(g) = a.generations {

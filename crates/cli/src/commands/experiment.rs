@@ -55,8 +55,7 @@ fn relative(base: &Path, p: &str) -> PathBuf {
 }
 
 pub fn run(a: Args) -> Result<ExitCode> {
-    let text =
-        std::fs::read_to_string(&a.file).with_context(|| format!("cannot read {}", a.file.display()))?;
+    let text = crate::input::read_file(&a.file)?;
     let mut spec =
         ExperimentSpec::from_yaml(&text).map_err(anyhow::Error::msg).context(a.file.display().to_string())?;
     if let Some(r) = a.runs {

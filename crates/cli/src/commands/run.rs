@@ -59,7 +59,7 @@ pub struct Args {
 
 /// Reads and checks a task file.
 pub fn task(path: &std::path::Path) -> Result<TaskSpec> {
-    let text = std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+    let text = input::read_file(path)?;
     TaskSpec::from_yaml(&text).with_context(|| path.display().to_string())
 }
 

@@ -1,0 +1,28 @@
+//! The sizes every entry enforces, stated once: task files (CLI and nodes),
+//! world bodies and decisions from DDS, the swarm's board. Input over a limit
+//! is refused before anything of its size is allocated, with the limit in the
+//! error.
+
+/// Largest world side, in cells.
+pub const MAX_SIDE: i32 = 1 << 16;
+
+/// Largest world, in cells (2^24: 16.8 M; 128 MiB of lattice).
+pub const MAX_CELLS: i64 = 1 << 24;
+
+/// Most modules a task may lay out (2^21: 2.1 M; the largest benchmark
+/// membrane has 10^6).
+pub const MAX_MODULES: usize = 1 << 21;
+
+/// Most neighbour messages one module may send in one tick (a decision's
+/// `message_to`; the swarm's mailbox per module and tick holds as many).
+pub const MAX_MESSAGES_PER_TICK: usize = 4096;
+
+/// Longest program text ([`telecube_program::MAX_PROGRAM_BYTES`]).
+pub use telecube_program::MAX_PROGRAM_BYTES;
+
+/// Largest input file read: task, program, primitive set, GP settings,
+/// experiment (1 MiB).
+pub const MAX_FILE_BYTES: u64 = 1 << 20;
+
+/// Most worker threads an evaluation pool may be given.
+pub const MAX_THREADS: usize = 1024;
