@@ -153,3 +153,27 @@ fn a_world_killed_and_started_again_is_served_at_once() {
     assert_eq!((summary.ticks, summary.missed), (1500, 0), "{summary}");
     assert!(started.elapsed() < Duration::from_secs(20), "1,500 ticks at 300/s took {:?}", started.elapsed());
 }
+
+#[test]
+fn a_second_world_on_a_namespace_refuses_to_run() {
+    if !in_netns() {
+        return;
+    }
+    let domain = 45;
+    let _swarm = Proc::node(env!("CARGO_BIN_EXE_module_swarm"), domain, &["-p", "program:=(Move 0.5)"]);
+    let args = ["-p", "episodes:=1", "-p", "ticks:=300", "-p", "tick_rate:=60.0"];
+    let first = Proc::node(env!("CARGO_BIN_EXE_lattice_world"), domain, &args);
+    std::thread::sleep(Duration::from_secs(2));
+    let (out, status) =
+        Proc::node(env!("CARGO_BIN_EXE_lattice_world"), domain, &args).finish(Duration::from_secs(10));
+    assert_eq!(status.code(), Some(1), "{out:#?}");
+    assert!(
+        out.iter().any(|l| l.contains("another lattice_world already publishes /telecube/world/views")),
+        "{out:#?}"
+    );
+    // The first world's episode went on in lockstep, untouched.
+    let (out, status) = first.finish(Duration::from_secs(30));
+    assert!(status.success());
+    let summary = summaries(&out).pop().unwrap_or_else(|| panic!("{out:#?}"));
+    assert_eq!((summary.ticks, summary.missed, summary.mismatches), (300, 0, 0), "{summary}");
+}

@@ -267,6 +267,34 @@ impl Loop {
     }
 }
 
+/// How long a starting world looks for another on its namespace before its
+/// first tick (DDS discovery on one host takes well under this).
+const DISCOVERY_SETTLE: Duration = Duration::from_secs(1);
+
+/// A second world on a namespace would send the same swarm views of another
+/// episode, and each module would start afresh for every view of the other:
+/// both episodes silently diverge. The world that starts second refuses to
+/// run (the first keeps running, and says so if it sees the second).
+async fn one_world_per_namespace(node: &Node, shell: &NodeShell) -> Result<()> {
+    let views = shell.topic("world/views")?.to_string();
+    let until = Instant::now() + DISCOVERY_SETTLE;
+    loop {
+        // Our own writer counts among the discovered ones.
+        let writers = node.publisher_count(&views);
+        if writers > 1 {
+            anyhow::bail!(
+                "another lattice_world already publishes {views}: two worlds on one namespace would each \
+                 corrupt the other's episode; stop it, or start this one elsewhere (-r __ns:=/other)"
+            );
+        }
+        if Instant::now() >= until {
+            log::debug!("{views}: {writers} writer(s) discovered, ours only");
+            return Ok(());
+        }
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    }
+}
+
 pub async fn run(shell: NodeShell) -> Result<()> {
     let values = PARAMS.read(&shell.args.params)?;
     crate::files::set_roots(&values.text("file_roots")?)?;
@@ -308,6 +336,7 @@ pub async fn run(shell: NodeShell) -> Result<()> {
         io.recording =
             Some(LiveRecording::start(&mut node, &shell, path, episode.modules() as u32, s.queue_depth)?);
     }
+    one_world_per_namespace(&node, &shell).await?;
     let mut w = Loop {
         fresh: true,
         paused: s.paused,
@@ -327,6 +356,8 @@ pub async fn run(shell: NodeShell) -> Result<()> {
     let mut episodes_done = 0u32;
     let mut told_conflict = std::collections::HashSet::new();
     let mut refusals = Refusals::default();
+    let views_topic = shell.topic("world/views")?.to_string();
+    let (mut others_checked, mut told_others) = (Instant::now(), false);
     while !stopping.load(Ordering::Relaxed) {
         if std::mem::take(&mut w.fresh) {
             w.show_start(&node, &io).await;
@@ -451,6 +482,20 @@ pub async fn run(shell: NodeShell) -> Result<()> {
         io.publish_cost(w.episode.cost()).await;
         clock_ticks += 1;
         io.publish_clock(clock_ticks, w.s.tick_period).await;
+        if others_checked.elapsed() >= Duration::from_secs(2) {
+            others_checked = Instant::now();
+            let others = node.publisher_count(&views_topic).saturating_sub(1);
+            if others > 0 && !told_others {
+                say(
+                    &node,
+                    ros2::LogLevel::Warn,
+                    &format!(
+                        "{others} other writer(s) of {views_topic}: another lattice_world on this namespace?"
+                    ),
+                );
+            }
+            told_others = others > 0;
+        }
         w.stepped();
 
         if w.episode.finished() {
