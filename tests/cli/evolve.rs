@@ -227,3 +227,42 @@ fn resuming_a_run_whose_checkpoint_is_gone_is_refused() {
         "the old results were overwritten"
     );
 }
+
+#[test]
+fn a_checkpoint_that_lies_about_its_generation_is_refused() {
+    let dir = tempdir("resume-lie").join("run");
+    let args = evolve_args(&dir);
+    let o = telecube(&args.iter().map(|s| s.as_str()).collect::<Vec<_>>(), "");
+    assert!(o.status.success(), "{}", stderr(&o));
+    let path = dir.join("checkpoint.json");
+    let mut cp: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+    cp["generation"] = serde_json::json!(4_000_000_000u32);
+    std::fs::write(&path, cp.to_string()).unwrap();
+    let mut resume = args.clone();
+    resume.push("--resume".into());
+    let o = telecube(&resume.iter().map(|s| s.as_str()).collect::<Vec<_>>(), "");
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("claims generation 4000000000 but holds the statistics of"),
+        "{}",
+        stderr(&o)
+    );
+}
+
+#[test]
+fn simplify_refuses_zero_trials_and_primitives_tells_both_progn_arities() {
+    let o = telecube(
+        &["simplify", "params/programs/nothing.sexp", "--task", "params/tasks/tunnel.yaml", "--trials", "0"],
+        "",
+    );
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(stderr(&o).contains("--trials must be at least 1"), "{}", stderr(&o));
+    let o = telecube(&["primitives"], "");
+    let out = stdout(&o);
+    let progn = out.lines().find(|l| l.starts_with("ProgN ")).unwrap();
+    assert!(progn.contains(" 2-64 "), "{progn}");
+    assert!(
+        out.contains("ProgN takes 2-64 arguments in program text; the GP generates it with 2-4"),
+        "{out}"
+    );
+}

@@ -312,6 +312,16 @@ impl Run<'_> {
                     .into(),
             ));
         }
+        // A checkpoint of generation g holds the statistics of g generations.
+        if cp.history.len() != cp.generation as usize
+            || cp.history.iter().enumerate().any(|(g, s)| s.generation as usize != g)
+        {
+            return Err(RunError::Mismatch(format!(
+                "it claims generation {} but holds the statistics of {} generations",
+                cp.generation,
+                cp.history.len()
+            )));
+        }
         if cp.population.len() != self.config.population {
             return Err(RunError::Mismatch(format!(
                 "it holds {} programs, the population is {}",

@@ -32,7 +32,8 @@ pub struct Args {
 pub fn run(a: Args) -> Result<ExitCode> {
     let mut task = super::run::task(&a.task)?;
     if let Some(k) = a.trials {
-        task.trials = k.max(1);
+        anyhow::ensure!(k > 0, "--trials must be at least 1");
+        task.trials = k;
     }
     let set = input::primitive_set(a.opts.primitives.as_deref())?;
     let program = input::program(&a.file, &set, a.opts.limits())?;
