@@ -1,0 +1,24 @@
+# GP settings of our Figure 4 reproduction (tunnel, three communication conditions).
+# The paper does not give its population or trial count; these are chosen so the
+# whole experiment (3 x 24 runs x 150 generations) fits in 15 minutes on 2 cores
+# (population 160 did once; on the same machine later it took about 20 minutes,
+# with the code of that time as with today's, so 120).
+population: 120
+generations: 150
+tournament: 4
+elitism: 2
+crossover_rate: 0.8
+subtree_mutation_rate: 0.1
+point_mutation_rate: 0.05
+point_mutation_per_node: 0.1
+internal_point_bias: 0.9
+init_depth: [2, 6]
+max_depth: 12              # tighter than Koza's 17: evolved tunnel programs bloat
+max_nodes: 100             # keeps bloat (and evaluation time) in check
+mutation_depth: 4
+parsimony: lexicographic
+trials: 3                  # trials per evaluation, shared by the whole generation
+validation_trials: 40
+finalists: 10              # the last generation's best 10 re-evaluated to pick the winner
+selection_trials: 20       # fresh trials they are re-evaluated on (not the validation's)
+budget: 10000

@@ -1,0 +1,4 @@
+# Every registered primitive.
+name: all
+description: every registered primitive
+primitives: [all]

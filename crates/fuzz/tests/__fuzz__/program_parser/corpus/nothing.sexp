@@ -1,0 +1,2 @@
+; Does nothing: the baseline every controller must beat.
+0.0
