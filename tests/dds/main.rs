@@ -13,5 +13,6 @@ mod launch;
 mod params;
 mod recording;
 mod refusals;
+mod soak;
 mod swarm;
 mod vendors;
