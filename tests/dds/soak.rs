@@ -175,6 +175,7 @@ fn a_hundred_modules_through_swaps_pauses_a_restart_and_a_flood() {
         "ticks_per_second_clean": rates,
         "rss_kib": { "swarm_a": [a.0, a.1], "swarm_b": [b.0, b.1], "lattice_world_after_restart": [w.0, w.1] },
         "fault_windows_s": windows,
+        "rss_series_kib_every_2_s": { "swarm_a": mem_a, "lattice_world_after_restart": mem_world },
     });
     std::fs::write(dir.join("figures.json"), serde_json::to_string_pretty(&figures).unwrap()).unwrap();
     eprintln!("soak figures: {figures}");
