@@ -102,3 +102,20 @@ fn files_a_peer_names_are_confined_bounded_and_never_repeated() {
     }
     assert_eq!(got["params/programs/nothing.sexp"]["program_file"]["successful"], true, "{got}");
 }
+
+/// A bad start-up `program` beside a `program_file` is refused, not ignored.
+#[test]
+fn a_bad_program_beside_a_program_file_is_refused_at_start() {
+    let (out, status) = Proc::node(
+        env!("CARGO_BIN_EXE_module_swarm"),
+        47,
+        &["-p", "program:=(Move 0.8", "-p", "program_file:=params/programs/nothing.sexp"],
+    )
+    .finish(Duration::from_secs(10));
+    assert_eq!(status.code(), Some(1), "{out:#?}");
+    let text = out.join("\n");
+    assert!(
+        text.contains("program (given beside program_file, which wins)") && text.contains("unbalanced"),
+        "{text}"
+    );
+}

@@ -31,7 +31,7 @@ pub enum ProtocolError {
     Face(u32, i8),
     #[error("decision of module {0}: {1} messages, more than the limit of {limit} a tick", limit = telecube_world::limits::MAX_MESSAGES_PER_TICK)]
     Messages(u32, usize),
-    #[error("bodies: {0} bodies, more than a world's cells (at most {limit})", limit = telecube_world::limits::MAX_CELLS)]
+    #[error("bodies: {0} bodies, more than the world's cells (and wall cells around) hold")]
     TooManyBodies(usize),
 }
 
@@ -102,6 +102,14 @@ pub fn bodies_from_message(m: &WorldBodies) -> Result<(Bodies, Physics), Protoco
         || cells > telecube_world::limits::MAX_CELLS
     {
         return Err(ProtocolError::Geometry);
+    }
+    // At most one body a cell, and objects embedded in the walls around.
+    let around = 2
+        * (i64::from(m.size[0]) * i64::from(m.size[1])
+            + i64::from(m.size[1]) * i64::from(m.size[2])
+            + i64::from(m.size[0]) * i64::from(m.size[2]));
+    if n as i64 > cells + around {
+        return Err(ProtocolError::TooManyBodies(n));
     }
     let mut bodies = Bodies { tick: m.tick, size: m.size, ..Bodies::default() };
     for i in 0..n {
@@ -441,5 +449,14 @@ mod tests {
         assert!(decision_from_message(&ModuleDecision { moved_dir: -1, ..most }).is_ok());
         let huge = WorldBodies { size: [65_536, 1024, 1], ..m.clone() };
         assert_eq!(bodies_from_message(&huge), Err(ProtocolError::Geometry));
+        // A million bodies in a 5 x 5 x 5 world: refused before one is looked at.
+        let crowd = WorldBodies {
+            body_kinds: vec![BODY_MODULE; 1_000_000],
+            body_cells: vec![0; 3_000_000],
+            body_ids: vec![0; 1_000_000],
+            body_values: vec![0.0; 1_000_000],
+            ..m.clone()
+        };
+        assert_eq!(bodies_from_message(&crowd), Err(ProtocolError::TooManyBodies(1_000_000)));
     }
 }
