@@ -2,8 +2,9 @@
 //! run. Real Jazzy rclpy watches the live topics while rosbags, reading the
 //! file on its own (its MCAP reader, types from the file's schemas), must find
 //! the same messages: world states and costs, module 0's states, the swarm's
-//! gradients, the GP node's statistics and winner; and the standard types'
-//! schemas must be Jazzy's.
+//! gradients, the GP node's statistics and winner; the standard types'
+//! schemas must be Jazzy's; and Foxglove's own decoder (mcap-ros2-support)
+//! must read every message too.
 
 use crate::common::{rclpy, root, scratch, KillOnDrop, Proc};
 use serde_json::Value;
@@ -72,6 +73,20 @@ fn a_recording_holds_what_rclpy_saw_live() {
         .unwrap();
     assert!(status.success(), "rosbags could not read the recording");
     let (live, rec) = (read_json(&live_json), read_json(&recorded_json));
+    // Foxglove's own reader and ROS 2 decoder (mcap-ros2-support) reads it the same.
+    let foxglove_json = dir.join("foxglove.json");
+    let status = Command::new(&python)
+        .current_dir(root())
+        .args(["tests/interop/recording_check.py", "foxglove"])
+        .args([&mcap, &foxglove_json])
+        .status()
+        .unwrap();
+    assert!(status.success(), "mcap-ros2-support could not decode the recording");
+    let fox = read_json(&foxglove_json);
+    assert_eq!(fox["counts"], rec["counts"], "messages per topic, Foxglove's decoder and rosbags");
+    for (tick, state) in rec["state"].as_object().unwrap() {
+        assert_eq!(fox["states"][tick], state["cost"], "tick {tick}'s cost");
+    }
 
     // Every topic of the run, under its type.
     for (topic, ty) in [

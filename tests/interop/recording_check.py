@@ -8,6 +8,10 @@ usage: recording_check.py read MCAP OUT_JSON
     rosbags (its own MCAP reader, typestore from the file's ros2msg schemas)
     decodes every message of the recording, in the same shape, and says which
     of the file's standard types differ from rosbags' ROS 2 Jazzy type store.
+usage: recording_check.py foxglove MCAP OUT_JSON
+    Foxglove's own Python reader and ROS 2 decoder (mcap, mcap-ros2-support:
+    the schema parsing Foxglove applies) decodes every message; writes the
+    count per topic and each world state's tick and cost.
 
 Messages are compared as plain values: fields by name, arrays as lists, NaN
 as the string "nan".
@@ -107,8 +111,22 @@ def read(mcap, out):
                                "differ_from_jazzy": differ}))
 
 
+def foxglove(mcap_path, out):
+    from mcap_ros2.reader import read_ros2_messages
+
+    counts, states = {}, {}
+    for m in read_ros2_messages(mcap_path):
+        topic = m.channel.topic
+        counts[topic] = counts.get(topic, 0) + 1
+        if topic.endswith("/world/state"):
+            states[str(m.ros_msg.tick)] = m.ros_msg.cost
+    out.write_text(json.dumps({"counts": counts, "states": states}))
+
+
 if __name__ == "__main__":
     if sys.argv[1] == "listen":
         listen(sys.argv[2], int(sys.argv[3]), float(sys.argv[4]), Path(sys.argv[5]))
+    elif sys.argv[1] == "foxglove":
+        foxglove(sys.argv[2], Path(sys.argv[3]))
     else:
         read(sys.argv[2], Path(sys.argv[3]))
