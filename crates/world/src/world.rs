@@ -63,7 +63,7 @@ pub enum WorldError {
     #[error("physics needs 1 to 256 registers, 1 to 255 message types, a sensor range of 1 to 8, a gradient range of 1 to 64 and a finite gradient_decay of at least 0")]
     BadPhysics,
     #[error(
-        "world size must be 1 to 65536 cells in every dimension and at most 2^26 cells in all, got {0:?}"
+        "world size must be 1 to 65536 cells in every dimension and at most 2^24 cells in all, got {0:?}"
     )]
     BadSize([i32; 3]),
 }
