@@ -29,6 +29,34 @@ pub trait Surroundings {
     /// Calls `f(module, cell)` for every module within Chebyshev distance `r` of
     /// `c` (the cube of side 2r+1 around it), `c` itself included.
     fn for_each_module_near<F: FnMut(u32, Cell)>(&self, c: Cell, r: i32, f: F);
+    /// Per sign, the module other than `module` with the highest positive level
+    /// within `r` of `c` (ties: the lowest id): its level, id and cell. A world
+    /// may answer it for every module at once ([`crate::neighbourhood`]).
+    fn strongest_near(&self, module: u32, c: Cell, r: i32) -> [Option<(f64, u32, Cell)>; 2] {
+        strongest_by_visiting(self, module, c, r)
+    }
+}
+
+/// [`Surroundings::strongest_near`] by visiting every module of the cube.
+pub fn strongest_by_visiting<S: Surroundings + ?Sized>(
+    s: &S,
+    module: u32,
+    c: Cell,
+    r: i32,
+) -> [Option<(f64, u32, Cell)>; 2] {
+    let mut best: [Option<(f64, u32, Cell)>; 2] = [None, None];
+    s.for_each_module_near(c, r, |m, at| {
+        if m == module {
+            return;
+        }
+        let g = s.gradient(m);
+        for sign in 0..2 {
+            if g[sign] > 0.0 && best[sign].is_none_or(|(b, id, _)| g[sign] > b || (g[sign] == b && m < id)) {
+                best[sign] = Some((g[sign], m, at));
+            }
+        }
+    });
+    best
 }
 
 /// Constants of the physics that programs see.
@@ -355,21 +383,13 @@ impl<S: Surroundings> ModuleContext for Controller<'_, S> {
     fn handle_gradient(&mut self) -> bool {
         let own = self.world.gradient(self.id);
         let here = self.state.cell;
-        // Per sign: (level, module id, offset); ties go to the lower id, so the
-        // order the neighbourhood is visited in never matters.
-        let mut best: [Option<(f64, u32, [i32; 3])>; 2] = [None, None];
-        let world = self.world;
-        world.for_each_module_near(here, self.physics.gradient_range, |m, at| {
-            if m == self.id {
-                return;
-            }
-            let g = world.gradient(m);
-            for sign in 0..2 {
-                let better = best[sign].is_none_or(|(b, id, _)| g[sign] > b || (g[sign] == b && m < id));
-                if g[sign] > own[sign] && better {
-                    best[sign] = Some((g[sign], m, [at[0] - here[0], at[1] - here[1], at[2] - here[2]]));
-                }
-            }
+        // Per sign, the strongest other module (ties go to the lower id, so the
+        // order the neighbourhood is visited in never matters), if above our own.
+        let strongest = self.world.strongest_near(self.id, here, self.physics.gradient_range);
+        let best: [Option<(f64, u32, [i32; 3])>; 2] = std::array::from_fn(|sign| {
+            strongest[sign]
+                .filter(|&(g, _, _)| g > own[sign])
+                .map(|(g, m, at)| (g, m, [at[0] - here[0], at[1] - here[1], at[2] - here[2]]))
         });
         let (offset, toward) = match best {
             [Some((_, _, o)), _] => (o, true),

@@ -17,6 +17,7 @@
 pub mod controller;
 pub mod lattice;
 pub mod limits;
+pub mod neighbourhood;
 pub mod remote;
 pub mod seeds;
 pub mod task;

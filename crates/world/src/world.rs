@@ -9,6 +9,7 @@
 
 use crate::controller::{Controller, Intent, ModuleState, Physics, Surroundings};
 use crate::lattice::{step, Cell, Lattice, Object, Occupant};
+use crate::neighbourhood::Field;
 use rand::SeedableRng;
 use rand_pcg::Pcg64Mcg;
 use telecube_program::{Dir, Interpreter, Program};
@@ -37,6 +38,12 @@ pub struct World {
     next_gradients: Vec<[f64; 2]>,
     /// Module cells (small swarms only; empty otherwise), see [`modules_near`].
     cells: Vec<Cell>,
+    /// Strongest levels per cube: at the start of the tick (HandleGradient)
+    /// and after the moves (the spread), for dense swarms.
+    start_fields: StartFields,
+    spread_fields: [Field; 2],
+    /// Module cells the fields are built from.
+    field_cells: Vec<Cell>,
     /// Reused each tick by the arbitration.
     claims: Vec<(Cell, u32)>,
     refused: Vec<bool>,
@@ -76,6 +83,20 @@ pub(crate) struct Start<'a> {
     any_embedded: bool,
     /// Module cells at the start of the tick, for small swarms (see [`modules_near`]).
     cells: &'a [Cell],
+    /// Strongest levels of every cube, built on first demand (dense swarms only).
+    strongest: Option<&'a StartFields>,
+    /// The radius the fields are built for.
+    gradient_range: i32,
+    /// Every module's cell at the start of the tick (when `strongest` is set).
+    field_cells: &'a [Cell],
+}
+
+/// The start-of-tick [`Field`]s of both signs, built the first time a module
+/// asks this tick (most programs never follow gradients).
+#[derive(Clone, Debug, Default)]
+pub(crate) struct StartFields {
+    built: std::cell::Cell<bool>,
+    fields: std::cell::RefCell<[Field; 2]>,
 }
 
 pub use crate::limits::{MAX_CELLS, MAX_SIDE};
@@ -129,6 +150,21 @@ impl Surroundings for Start<'_> {
     fn for_each_module_near<F: FnMut(u32, Cell)>(&self, c: Cell, r: i32, f: F) {
         modules_near(self.lattice, self.cells, c, r, f)
     }
+
+    fn strongest_near(&self, module: u32, c: Cell, r: i32) -> [Option<(f64, u32, Cell)>; 2] {
+        let Some(cache) = self.strongest.filter(|_| r == self.gradient_range) else {
+            return crate::controller::strongest_by_visiting(self, module, c, r);
+        };
+        if !cache.built.get() {
+            let mut fields = cache.fields.borrow_mut();
+            for (sign, f) in fields.iter_mut().enumerate() {
+                f.build(self.lattice, self.field_cells, self.gradients, sign, r);
+            }
+            cache.built.set(true);
+        }
+        let fields = cache.fields.borrow();
+        std::array::from_fn(|sign| fields[sign].strongest_other(c, module).map(|e| (e.level, e.id, e.cell)))
+    }
 }
 
 impl World {
@@ -160,6 +196,9 @@ impl World {
             next_inbox: Vec::new(),
             next_gradients: Vec::new(),
             cells: Vec::new(),
+            start_fields: StartFields::default(),
+            spread_fields: Default::default(),
+            field_cells: Vec::new(),
             claims: Vec::new(),
             refused: Vec::new(),
             falling: Vec::new(),
@@ -255,6 +294,9 @@ impl World {
             gradients: &self.gradients,
             any_embedded: self.objects.iter().any(|o| o.embedded),
             cells: &self.cells,
+            strongest: None,
+            gradient_range: self.physics.gradient_range,
+            field_cells: &[],
         }
     }
 
@@ -275,12 +317,22 @@ impl World {
         report: &mut TickReport,
     ) {
         self.small_swarm_cells();
+        self.start_fields.built.set(false);
+        let dense = self.cells.is_empty()
+            && Field::pays(self.lattice.size(), self.modules.len(), self.physics.gradient_range);
+        self.field_cells.clear();
+        if dense {
+            self.field_cells.extend(self.modules.iter().map(|m| m.cell));
+        }
         let start = Start {
             lattice: &self.lattice,
             objects: &self.objects,
             gradients: &self.gradients,
             any_embedded: self.objects.iter().any(|o| o.embedded),
             cells: &self.cells,
+            strongest: dense.then_some(&self.start_fields),
+            gradient_range: self.physics.gradient_range,
+            field_cells: &self.field_cells,
         };
         let r = self.physics.registers;
         let inbox_len = 6 * self.physics.message_types;
@@ -418,6 +470,28 @@ impl World {
         let decay = self.physics.gradient_decay;
         let r = self.physics.gradient_range;
         self.small_swarm_cells();
+        if self.cells.is_empty() && Field::pays(self.lattice.size(), self.modules.len(), r) {
+            // Dense: every module's strongest neighbour from three passes.
+            self.field_cells.clear();
+            self.field_cells.extend(self.modules.iter().map(|m| m.cell));
+            for (sign, f) in self.spread_fields.iter_mut().enumerate() {
+                f.build(&self.lattice, &self.field_cells, &self.gradients, sign, r);
+            }
+            for (id, m) in self.modules.iter().enumerate() {
+                let mut level: [f64; 2] = std::array::from_fn(|sign| {
+                    let best = self.spread_fields[sign].strongest_other(m.cell, id as u32);
+                    best.map_or(0.0, |e| 0.0f64.max(e.level - decay))
+                });
+                for (s, l) in level.iter_mut().enumerate() {
+                    if self.intents[id].emit[s] {
+                        *l = 1.0;
+                    }
+                }
+                self.next_gradients[id] = level.map(|l| l.max(0.0));
+            }
+            std::mem::swap(&mut self.gradients, &mut self.next_gradients);
+            return;
+        }
         for (id, m) in self.modules.iter().enumerate() {
             let mut level = [0.0f64; 2];
             let gradients = &self.gradients;
