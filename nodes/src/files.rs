@@ -32,10 +32,7 @@ static ROOTS: OnceLock<Vec<PathBuf>> = OnceLock::new();
 /// The working directory and the install's share directory (where installed
 /// nodes find the shipped params), those that exist.
 fn default_roots() -> Vec<PathBuf> {
-    let share = std::env::current_exe()
-        .ok()
-        .and_then(|exe| Some(exe.parent()?.parent()?.parent()?.join("share/telecube_nodes")));
-    [std::env::current_dir().ok(), share]
+    [std::env::current_dir().ok(), crate::shell::share_dir()]
         .into_iter()
         .flatten()
         .filter_map(|p| p.canonicalize().ok())

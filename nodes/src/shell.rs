@@ -29,10 +29,14 @@ pub fn resolve(path: &str) -> std::path::PathBuf {
     if given.is_absolute() || given.exists() {
         return given;
     }
-    let installed = std::env::current_exe()
-        .ok()
-        .and_then(|exe| Some(exe.parent()?.parent()?.parent()?.join("share/telecube_nodes").join(path)));
-    installed.filter(|p| p.exists()).unwrap_or(given)
+    share_dir().map(|share| share.join(path)).filter(|p| p.exists()).unwrap_or(given)
+}
+
+/// The installed share directory, `<prefix>/share/telecube_nodes/`, beside
+/// `<prefix>/lib/telecube_nodes/` where the executables live.
+pub fn share_dir() -> Option<std::path::PathBuf> {
+    let exe = std::env::current_exe().ok()?;
+    Some(exe.parent()?.parent()?.parent()?.join("share/telecube_nodes"))
 }
 
 /// Reads a file parameter ([`crate::files::read`]: a regular file, size-limited,

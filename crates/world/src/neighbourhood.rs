@@ -94,17 +94,31 @@ impl Field {
         2 * passes < scans
     }
 
-    /// Fills the field from the modules at `cells` (`cells[id]`, in `lattice`)
-    /// with their levels (`levels[id][sign]`), for cubes of radius `r`.
-    pub fn build(&mut self, lattice: &Lattice, cells: &[Cell], levels: &[[f64; 2]], sign: usize, r: i32) {
-        self.empty = cells.is_empty() || !levels.iter().any(|l| l[sign] > 0.0);
+    /// Fills the field from the modules at `cells` (module `id`'s cell is the
+    /// `id`th, in `lattice`) with their levels (`levels[id][sign]`), for cubes
+    /// of radius `r`.
+    pub fn build(
+        &mut self,
+        lattice: &Lattice,
+        cells: impl Iterator<Item = Cell>,
+        levels: &[[f64; 2]],
+        sign: usize,
+        r: i32,
+    ) {
+        self.empty = !levels.iter().any(|l| l[sign] > 0.0);
         if self.empty {
             return;
         }
         self.level.clear();
         self.level.extend(levels.iter().map(|l| l[sign]));
         self.cells.clear();
-        self.cells.extend_from_slice(cells);
+        self.cells.extend(cells);
+        self.fill(lattice, r);
+    }
+
+    /// [`Field::build`] once `level` and `cells` hold this build's modules.
+    fn fill(&mut self, lattice: &Lattice, r: i32) {
+        let cells = &self.cells;
         // The box of every module, grown by r and clipped to the world: queries
         // and contributions both lie inside it.
         let world = lattice.size();
@@ -125,10 +139,11 @@ impl Field {
         self.top.resize(n, Top2::EMPTY);
         self.scratch.clear();
         self.scratch.resize(n, Top2::EMPTY);
-        for (id, c) in cells.iter().enumerate() {
+        for id in 0..self.cells.len() {
             if self.level[id] > 0.0 {
-                debug_assert_eq!(lattice.get(*c), Occupant::Module(id as u32));
-                let i = self.index(*c);
+                let c = self.cells[id];
+                debug_assert_eq!(lattice.get(c), Occupant::Module(id as u32));
+                let i = self.index(c);
                 self.top[i].a = id as u32;
             }
         }
@@ -271,7 +286,7 @@ mod tests {
             let r = rng.random_range(1..6);
             for sign in 0..2 {
                 let mut field = Field::default();
-                field.build(&lattice, &cells, &levels, sign, r);
+                field.build(&lattice, cells.iter().copied(), &levels, sign, r);
                 for (id, &c) in cells.iter().enumerate() {
                     let id = id as u32;
                     assert_eq!(

@@ -42,8 +42,9 @@ pub struct World {
     /// and after the moves (the spread), for dense swarms.
     start_fields: StartFields,
     spread_fields: [Field; 2],
-    /// Module cells the fields are built from.
-    field_cells: Vec<Cell>,
+    /// Module cells at the start of the tick, for the start fields (the
+    /// modules themselves are being decided for while the fields are asked).
+    start_cells: Vec<Cell>,
     /// Reused each tick by the arbitration.
     claims: Vec<(Cell, u32)>,
     refused: Vec<bool>,
@@ -88,7 +89,7 @@ pub(crate) struct Start<'a> {
     /// The radius the fields are built for.
     gradient_range: i32,
     /// Every module's cell at the start of the tick (when `strongest` is set).
-    field_cells: &'a [Cell],
+    start_cells: &'a [Cell],
 }
 
 /// The start-of-tick [`Field`]s of both signs, built the first time a module
@@ -158,7 +159,7 @@ impl Surroundings for Start<'_> {
         if !cache.built.get() {
             let mut fields = cache.fields.borrow_mut();
             for (sign, f) in fields.iter_mut().enumerate() {
-                f.build(self.lattice, self.field_cells, self.gradients, sign, r);
+                f.build(self.lattice, self.start_cells.iter().copied(), self.gradients, sign, r);
             }
             cache.built.set(true);
         }
@@ -198,7 +199,7 @@ impl World {
             cells: Vec::new(),
             start_fields: StartFields::default(),
             spread_fields: Default::default(),
-            field_cells: Vec::new(),
+            start_cells: Vec::new(),
             claims: Vec::new(),
             refused: Vec::new(),
             falling: Vec::new(),
@@ -296,7 +297,7 @@ impl World {
             cells: &self.cells,
             strongest: None,
             gradient_range: self.physics.gradient_range,
-            field_cells: &[],
+            start_cells: &[],
         }
     }
 
@@ -320,9 +321,9 @@ impl World {
         self.start_fields.built.set(false);
         let dense = self.cells.is_empty()
             && Field::pays(self.lattice.size(), self.modules.len(), self.physics.gradient_range);
-        self.field_cells.clear();
+        self.start_cells.clear();
         if dense {
-            self.field_cells.extend(self.modules.iter().map(|m| m.cell));
+            self.start_cells.extend(self.modules.iter().map(|m| m.cell));
         }
         let start = Start {
             lattice: &self.lattice,
@@ -332,7 +333,7 @@ impl World {
             cells: &self.cells,
             strongest: dense.then_some(&self.start_fields),
             gradient_range: self.physics.gradient_range,
-            field_cells: &self.field_cells,
+            start_cells: &self.start_cells,
         };
         let r = self.physics.registers;
         let inbox_len = 6 * self.physics.message_types;
@@ -470,37 +471,31 @@ impl World {
         let decay = self.physics.gradient_decay;
         let r = self.physics.gradient_range;
         self.small_swarm_cells();
-        if self.cells.is_empty() && Field::pays(self.lattice.size(), self.modules.len(), r) {
-            // Dense: every module's strongest neighbour from three passes.
-            self.field_cells.clear();
-            self.field_cells.extend(self.modules.iter().map(|m| m.cell));
+        // Dense: every module's strongest neighbour from three passes (the same
+        // answer as the scan below, which small and sparse swarms keep).
+        let dense = self.cells.is_empty() && Field::pays(self.lattice.size(), self.modules.len(), r);
+        if dense {
             for (sign, f) in self.spread_fields.iter_mut().enumerate() {
-                f.build(&self.lattice, &self.field_cells, &self.gradients, sign, r);
+                f.build(&self.lattice, self.modules.iter().map(|m| m.cell), &self.gradients, sign, r);
             }
-            for (id, m) in self.modules.iter().enumerate() {
-                let mut level: [f64; 2] = std::array::from_fn(|sign| {
-                    let best = self.spread_fields[sign].strongest_other(m.cell, id as u32);
-                    best.map_or(0.0, |e| 0.0f64.max(e.level - decay))
-                });
-                for (s, l) in level.iter_mut().enumerate() {
-                    if self.intents[id].emit[s] {
-                        *l = 1.0;
-                    }
-                }
-                self.next_gradients[id] = level.map(|l| l.max(0.0));
-            }
-            std::mem::swap(&mut self.gradients, &mut self.next_gradients);
-            return;
         }
         for (id, m) in self.modules.iter().enumerate() {
             let mut level = [0.0f64; 2];
-            let gradients = &self.gradients;
-            modules_near(&self.lattice, &self.cells, m.cell, r, |n, _| {
-                if n as usize != id {
-                    let g = gradients[n as usize];
-                    level = [level[0].max(g[0] - decay), level[1].max(g[1] - decay)];
+            if dense {
+                for (sign, l) in level.iter_mut().enumerate() {
+                    if let Some(e) = self.spread_fields[sign].strongest_other(m.cell, id as u32) {
+                        *l = l.max(e.level - decay);
+                    }
                 }
-            });
+            } else {
+                let gradients = &self.gradients;
+                modules_near(&self.lattice, &self.cells, m.cell, r, |n, _| {
+                    if n as usize != id {
+                        let g = gradients[n as usize];
+                        level = [level[0].max(g[0] - decay), level[1].max(g[1] - decay)];
+                    }
+                });
+            }
             for (s, l) in level.iter_mut().enumerate() {
                 if self.intents[id].emit[s] {
                     *l = 1.0;

@@ -275,24 +275,25 @@ const DISCOVERY_SETTLE: Duration = Duration::from_secs(1);
 /// episode, and each module would start afresh for every view of the other:
 /// both episodes silently diverge. The world that starts second refuses to
 /// run (the first keeps running, and says so if it sees the second).
-async fn one_world_per_namespace(node: &Node, shell: &NodeShell) -> Result<()> {
-    let views = shell.topic("world/views")?.to_string();
+async fn one_world_per_namespace(node: &Node, views: &str) -> Result<()> {
     let until = Instant::now() + DISCOVERY_SETTLE;
     loop {
-        // Our own writer counts among the discovered ones.
-        let writers = node.publisher_count(&views);
-        if writers > 1 {
+        if other_view_writers(node, views) > 0 {
             anyhow::bail!(
                 "another lattice_world already publishes {views}: two worlds on one namespace would each \
                  corrupt the other's episode; stop it, or start this one elsewhere (-r __ns:=/other)"
             );
         }
         if Instant::now() >= until {
-            log::debug!("{views}: {writers} writer(s) discovered, ours only");
             return Ok(());
         }
         tokio::time::sleep(Duration::from_millis(50)).await;
     }
+}
+
+/// Writers of `views` other than ours (ours counts among the discovered ones).
+fn other_view_writers(node: &Node, views: &str) -> usize {
+    node.publisher_count(views).saturating_sub(1)
 }
 
 pub async fn run(shell: NodeShell) -> Result<()> {
@@ -318,6 +319,7 @@ pub async fn run(shell: NodeShell) -> Result<()> {
         None => None,
     };
     let episode = Episode::new(s.task.clone(), s.seed, first_episode_number(), 0, s.ticks)?;
+    let views_topic = shell.topic("world/views")?.to_string();
     say(
         &node,
         ros2::LogLevel::Info,
@@ -328,7 +330,7 @@ pub async fn run(shell: NodeShell) -> Result<()> {
             episode.modules(),
             s.seed,
             episode.ticks,
-            shell.topic("world/views")?,
+            views_topic,
             shell.topic("swarm/decisions")?
         ),
     );
@@ -336,7 +338,7 @@ pub async fn run(shell: NodeShell) -> Result<()> {
         io.recording =
             Some(LiveRecording::start(&mut node, &shell, path, episode.modules() as u32, s.queue_depth)?);
     }
-    one_world_per_namespace(&node, &shell).await?;
+    one_world_per_namespace(&node, &views_topic).await?;
     let mut w = Loop {
         fresh: true,
         paused: s.paused,
@@ -356,7 +358,6 @@ pub async fn run(shell: NodeShell) -> Result<()> {
     let mut episodes_done = 0u32;
     let mut told_conflict = std::collections::HashSet::new();
     let mut refusals = Refusals::default();
-    let views_topic = shell.topic("world/views")?.to_string();
     let (mut others_checked, mut told_others) = (Instant::now(), false);
     while !stopping.load(Ordering::Relaxed) {
         if std::mem::take(&mut w.fresh) {
@@ -484,7 +485,7 @@ pub async fn run(shell: NodeShell) -> Result<()> {
         io.publish_clock(clock_ticks, w.s.tick_period).await;
         if others_checked.elapsed() >= Duration::from_secs(2) {
             others_checked = Instant::now();
-            let others = node.publisher_count(&views_topic).saturating_sub(1);
+            let others = other_view_writers(&node, &views_topic);
             if others > 0 && !told_others {
                 say(
                     &node,
