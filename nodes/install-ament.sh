@@ -3,7 +3,7 @@
 # lattice_world` and `ros2 launch telecube_nodes tunnel.launch.py` find it once
 # the prefix is sourced (or on AMENT_PREFIX_PATH):
 #
-#   PREFIX/lib/telecube_nodes/{lattice_world,module_swarm,gp_node}
+#   PREFIX/lib/telecube_nodes/{lattice_world,module_swarm,gp_node,evaluator}
 #   PREFIX/share/ament_index/resource_index/packages/telecube_nodes
 #   PREFIX/share/telecube_nodes/{package.xml,launch/*.launch.py,launch_lib/telecube_demo.py,params/...}
 #   PREFIX/share/telecube_nodes/local_setup.sh   (adds PREFIX to AMENT_PREFIX_PATH)
@@ -34,7 +34,7 @@ fi
 package=telecube_nodes
 mkdir -p "$prefix/lib/$package" "$prefix/share/ament_index/resource_index/packages" \
   "$prefix/share/$package/launch" "$prefix/share/$package/launch_lib"
-for exe in lattice_world module_swarm gp_node; do
+for exe in lattice_world module_swarm gp_node evaluator; do
   install -m 755 "$bin_dir/$exe" "$prefix/lib/$package/$exe"
 done
 : >"$prefix/share/ament_index/resource_index/packages/$package"

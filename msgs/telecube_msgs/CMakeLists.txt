@@ -17,6 +17,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/ModuleDecision.msg"
   "srv/Reset.srv"
   "srv/Step.srv"
+  "action/Evaluate.action"
 )
 
 ament_export_dependencies(rosidl_default_runtime)

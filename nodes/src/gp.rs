@@ -17,6 +17,7 @@
 //! selection trials (`Run::select_winner`), with its validation cost.
 //! Parameters: [`PARAMS`]. Honours ROS_DOMAIN_ID, `--ros-args` and logs to /rosout.
 
+use crate::farm::{Farm, FarmSettings};
 use crate::params::{param, Acts::*, Kind::*, ParamTable, Values};
 use crate::shell::{data_qos, latched_qos, publisher, say, shutdown_signal, start_node, NodeShell};
 use anyhow::{Context as _, Result};
@@ -45,6 +46,10 @@ pub const PARAMS: ParamTable = ParamTable {
         param("population", Integer(0, 0..=1_000_000), AtStartup, "programs per generation; 0: the GP settings file's"),
         param("linger", Flag(true), AtStartup, "keep serving the winner (transient-local) after the run"),
         param("wait_for_subscribers", Number(0.0, 0.0..=3600.0), AtStartup, "seconds to wait for a gp/stats subscriber before breeding"),
+        param("evaluators", Flag(true), AtStartup, "send batches to every evaluator discovered in the namespace (telecube_msgs/action/Evaluate)"),
+        param("evaluate_locally", Flag(true), AtStartup, "evaluate on this host's cores too (false: evaluators only; with evaluators)"),
+        param("evaluator_deadline", Number(10.0, 0.1..=3600.0), AtStartup, "seconds a batch is given (plus 3x the evaluator's expected time) before it is sent again elsewhere"),
+        param("batch_seconds", Number(1.0, 0.01..=600.0), AtStartup, "most work (at the taker's measured rate) one batch holds"),
     ],
     restart_hint: "restart the node",
 };
@@ -86,6 +91,8 @@ pub struct Settings {
     pub linger: bool,
     /// Seconds to wait for a statistics subscriber before breeding (0: none).
     pub wait_for_subscribers: f64,
+    /// How batches spread over evaluators, if they do.
+    pub farm: Option<FarmSettings>,
 }
 
 impl Settings {
@@ -115,6 +122,17 @@ impl Settings {
             seed: v.count("seed")?,
             linger: v.flag("linger")?,
             wait_for_subscribers: v.number("wait_for_subscribers")?,
+            farm: v
+                .flag("evaluators")?
+                .then(|| -> Result<FarmSettings> {
+                    Ok(FarmSettings {
+                        namespace: String::new(),
+                        local: v.flag("evaluate_locally")?,
+                        deadline: v.seconds("evaluator_deadline")?,
+                        batch_seconds: v.number("batch_seconds")?,
+                    })
+                })
+                .transpose()?,
         })
     }
 
@@ -132,8 +150,17 @@ impl Settings {
 }
 
 /// Runs the GP to the end on this (blocking) thread, reporting every generation.
-fn breed(s: &Settings, events: mpsc::UnboundedSender<Event>, stop: &AtomicBool) -> Result<()> {
-    let run = Run { task: &s.task, set: &s.set, config: &s.gp, seed: s.seed };
+fn breed(
+    s: &Settings,
+    farm: Option<&Farm>,
+    events: mpsc::UnboundedSender<Event>,
+    stop: &AtomicBool,
+) -> Result<()> {
+    let run = Run::new(&s.task, &s.set, &s.gp, s.seed);
+    let run = match farm {
+        Some(f) => run.evaluated_by(f),
+        None => run,
+    };
     let mut state = run.initial();
     let mut best_so_far = f64::INFINITY;
     while !run.finished(&state) && !stop.load(Ordering::Relaxed) {
@@ -192,12 +219,25 @@ pub async fn run(shell: NodeShell) -> Result<()> {
         tokio::time::sleep(std::time::Duration::from_millis(50)).await;
     }
 
+    let farm = match &s.farm {
+        Some(settings) => {
+            let settings = FarmSettings { namespace: shell.namespace.clone(), ..settings.clone() };
+            let local = if settings.local { "this host's cores and " } else { "" };
+            say(
+                &node,
+                ros2::LogLevel::Info,
+                &format!("{name}: evaluating on {local}every evaluator in {}", settings.namespace),
+            );
+            Some(Arc::new(Farm::start(shell.context()?, &format!("{name}_farm"), settings)?))
+        }
+        None => None,
+    };
     let (tx, mut rx) = mpsc::unbounded_channel();
     let stop = Arc::new(AtomicBool::new(false));
     let gp = {
-        let (s, stop) = (s.clone(), stop.clone());
+        let (s, stop, farm) = (s.clone(), stop.clone(), farm.clone());
         tokio::task::spawn_blocking(move || {
-            if let Err(e) = breed(&s, tx.clone(), &stop) {
+            if let Err(e) = breed(&s, farm.as_deref(), tx.clone(), &stop) {
                 let _ = tx.send(Event::Failed(format!("{e:#}")));
             }
         })
@@ -222,6 +262,9 @@ pub async fn run(shell: NodeShell) -> Result<()> {
                     }
                 }
                 Some(Event::Finished(w)) => {
+                    if let Some(f) = &farm {
+                        say(&node, ros2::LogLevel::Info, &format!("evaluations: {}", f.report()));
+                    }
                     say(&node, ros2::LogLevel::Info, &format!("finished: winner {} cost {:.3} validation {:.3}", w.program, w.cost, w.validation_cost));
                     winners.publish(&mut node, &shell, w).await?;
                     finished = true;
@@ -240,6 +283,9 @@ pub async fn run(shell: NodeShell) -> Result<()> {
     }
     .await;
     stop.store(true, Ordering::Relaxed);
+    if let Some(f) = &farm {
+        f.stop();
+    }
     let _ = gp.await;
     outcome
 }

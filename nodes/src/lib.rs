@@ -9,11 +9,16 @@
 //! - [`world`]: `lattice_world`, the tick loop around the pure world.
 //! - [`swarm`]: `module_swarm`, one task per module.
 //! - [`gp`]: `gp_node`, the GP engine publishing statistics and winners.
+//! - [`evaluator`]: `evaluator`, fitness evaluation as a ROS 2 action.
+//! - [`farm`]: a GP's batches split over its own cores and every evaluator
+//!   it discovers (for `gp_node` and `telecube evolve --evaluators`).
 //! - [`markers`]: the world as RViz2 markers; [`ros_args`]: `--ros-args`.
 //!
 //! The pure crates (program, world, evolve) know nothing of DDS; conversions
 //! between their types and messages live in `telecube_msgs::protocol`.
 
+pub mod evaluator;
+pub mod farm;
 pub mod files;
 pub mod gp;
 pub mod params;
@@ -33,10 +38,11 @@ mod tables_tests {
     use crate::params::ParamTable;
     use ros2_client::ParameterValue;
 
-    const TABLES: [(&str, ParamTable); 3] = [
+    const TABLES: [(&str, ParamTable); 4] = [
         ("lattice_world", crate::world::PARAMS),
         ("swarm", crate::swarm::PARAMS),
         ("gp_node", crate::gp::PARAMS),
+        ("evaluator", crate::evaluator::PARAMS),
     ];
 
     fn read(rel: &str) -> String {
@@ -71,7 +77,8 @@ mod tables_tests {
         for task in ["tunnel", "filter", "sort"] {
             let file = format!("params/nodes/{task}.yaml");
             let yaml: serde_yaml_ng::Value = serde_yaml_ng::from_str(&read(&file)).unwrap();
-            for (node, table) in TABLES {
+            for (node, table) in &TABLES[..3] {
+                let (node, table) = (*node, *table);
                 check_section(&file, &yaml, node, table);
             }
         }
@@ -79,6 +86,10 @@ mod tables_tests {
         let file = "params/nodes/gp_node.yaml";
         let yaml: serde_yaml_ng::Value = serde_yaml_ng::from_str(&read(file)).unwrap();
         check_section(file, &yaml, "gp_node", crate::gp::PARAMS);
+        // The evaluator's names are unique per process: its file sets every node (`/**`).
+        let file = "params/nodes/evaluator.yaml";
+        let yaml: serde_yaml_ng::Value = serde_yaml_ng::from_str(&read(file)).unwrap();
+        check_section(file, &yaml, "/**", crate::evaluator::PARAMS);
     }
 
     /// Regenerates the tables for docs/NODES.md:

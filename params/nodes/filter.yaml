@@ -46,3 +46,7 @@ gp_node:
     population: 0         # 0: the GP settings file's
     linger: true          # keep serving the winner (transient-local) after the run
     wait_for_subscribers: 0.0
+    evaluators: true          # also send batches to every evaluator in the namespace
+    evaluate_locally: true
+    evaluator_deadline: 10.0
+    batch_seconds: 1.0

@@ -11,3 +11,7 @@ gp_node:
     population: 0      # 0: the GP settings file's
     linger: true       # after the run, keep serving the winner (transient-local) until SIGINT/SIGTERM
     wait_for_subscribers: 0.0  # seconds to wait for a statistics subscriber before breeding
+    evaluators: true           # also send batches to every evaluator discovered in the namespace
+    evaluate_locally: true     # false: evaluators only (this host does none of the evaluations)
+    evaluator_deadline: 10.0   # seconds a batch is given (plus 3x its expected time) before it is sent again elsewhere
+    batch_seconds: 1.0         # most work, at the taker's measured rate, one batch holds

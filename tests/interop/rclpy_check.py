@@ -3,7 +3,7 @@ telecube_msgs package built by rosidl (tests/interop/setup.sh).
 
 usage: rclpy_check.py CASES_JSON OUT_JSON
 
-For each case (a telecube_msgs interface, "msg/Name" or "srv/Name_Request", the
+For each case (a telecube_msgs interface, "msg/Name", "srv/Name_Request" or "action/Name_Goal", the
 bytes our Rust code wrote as hex, and their values as JSON): rclpy deserializes our bytes and must find the values,
 then serializes the values itself; its bytes go to OUT_JSON for the Rust side
 to decode. (Bytes are not compared directly: CDR leaves padding unspecified and
@@ -24,6 +24,9 @@ def message_class(interface):
     kind, name = interface.split("/")
     if kind == "msg":
         return getattr(importlib.import_module("telecube_msgs.msg"), name)
+    if kind == "action":
+        action, part = name.rsplit("_", 1)
+        return getattr(getattr(importlib.import_module("telecube_msgs.action"), action), part)
     service, part = name.rsplit("_", 1)
     return getattr(getattr(importlib.import_module("telecube_msgs.srv"), service), part)
 

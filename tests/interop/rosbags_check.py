@@ -30,6 +30,11 @@ def load(package: Path):
             # get_types_from_msg files any name under <pkg>/.../msg/: rename to the srv name.
             for name, definition in get_types_from_msg("\n".join(text), f"telecube_msgs/srv/{f.stem}_{part}").items():
                 types[f"telecube_msgs/srv/{name.rsplit('/', 1)[1]}"] = definition
+    for f in sorted((package / "action").glob("*.action")):
+        parts = f.read_text().split("\n---\n")
+        for part, text in zip(("Goal", "Result", "Feedback"), parts):
+            for name, definition in get_types_from_msg(text, f"telecube_msgs/action/{f.stem}_{part}").items():
+                types[f"telecube_msgs/action/{name.rsplit('/', 1)[1]}"] = definition
     store.register(types)
     return store
 

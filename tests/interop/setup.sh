@@ -32,7 +32,7 @@ fi
 
 pyver=$("$venv/bin/python" -c "import sys; print(f'python{sys.version_info[0]}.{sys.version_info[1]}')")
 sources=$({ echo "$pyver"; cat tests/interop/requirements.txt tests/interop/setup.sh msgs/telecube_msgs/package.xml \
-  msgs/telecube_msgs/CMakeLists.txt msgs/telecube_msgs/msg/* msgs/telecube_msgs/srv/*; } | sha256sum | cut -d' ' -f1)
+  msgs/telecube_msgs/CMakeLists.txt msgs/telecube_msgs/msg/* msgs/telecube_msgs/srv/* msgs/telecube_msgs/action/*; } | sha256sum | cut -d' ' -f1)
 if [ "$(cat "$prefix/.built-from" 2>/dev/null)" != "$sources" ]; then
   rm -rf "$base/ros"
   mkdir -p "$base/ros/build"

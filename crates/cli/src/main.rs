@@ -4,6 +4,7 @@
 //! parses arguments and maps errors to exit codes (0 ok, 1 failure, 2 usage).
 
 mod commands;
+mod evaluators;
 mod input;
 mod runs;
 

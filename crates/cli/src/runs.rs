@@ -76,11 +76,17 @@ pub struct RunSetup {
     pub seed: u64,
     pub task_file: String,
     pub primitives_file: String,
+    /// Who evaluates (none: this host's cores); the result does not depend on it.
+    pub evaluator: Option<std::sync::Arc<dyn telecube_evolve::Evaluator + Send + Sync>>,
 }
 
 impl RunSetup {
     pub fn run(&self) -> Run<'_> {
-        Run { task: &self.task, set: &self.set, config: &self.gp, seed: self.seed }
+        let run = Run::new(&self.task, &self.set, &self.gp, self.seed);
+        match &self.evaluator {
+            Some(e) => run.evaluated_by(e.as_ref()),
+            None => run,
+        }
     }
 
     fn checkpoint_path(&self) -> PathBuf {

@@ -13,23 +13,25 @@
 //! the best of those.
 
 use crate::config::GpConfig;
+use crate::evaluate::{Batch, EvaluationError, Evaluator, OnThisHost};
 use crate::operators::{better, Operators};
 use crate::stats::{median, GenerationStats};
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64Mcg;
-use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::time::Instant;
-use telecube_program::{parse, Interpreter, ParseLimits, PrimitiveSet, Program};
+use telecube_program::{parse, ParseLimits, PrimitiveSet, Program};
 use telecube_world::seeds::mix;
 use telecube_world::{TaskError, TaskSpec};
 
-/// Everything a run depends on.
+/// Everything a run depends on, and who evaluates its programs (which its
+/// result does not depend on).
 pub struct Run<'a> {
     pub task: &'a TaskSpec,
     pub set: &'a PrimitiveSet,
     pub config: &'a GpConfig,
     pub seed: u64,
+    pub evaluator: &'a dyn Evaluator,
 }
 
 /// The state between generations: what a checkpoint holds.
@@ -88,11 +90,29 @@ pub enum RunError {
     BadProgram { index: usize, message: String },
     #[error("the run has no evaluated generation, so no winner")]
     NoWinner,
+    #[error(transparent)]
+    Evaluation(#[from] EvaluationError),
 }
 
 const CHECKPOINT_FORMAT: u32 = 3;
 
-impl Run<'_> {
+impl<'a> Run<'a> {
+    /// A run evaluated on this host's cores.
+    pub fn new(task: &'a TaskSpec, set: &'a PrimitiveSet, config: &'a GpConfig, seed: u64) -> Run<'a> {
+        Run { task, set, config, seed, evaluator: &OnThisHost }
+    }
+
+    /// The same run, its programs evaluated by `evaluator`.
+    pub fn evaluated_by(self, evaluator: &'a dyn Evaluator) -> Run<'a> {
+        Run { evaluator, ..self }
+    }
+
+    /// Mean costs of `programs` on `task`'s trials of `seed`, by the run's evaluator.
+    fn costs(&self, task: &TaskSpec, seed: u64, programs: &[Program]) -> Result<Vec<f64>, RunError> {
+        let batch = Batch { task, set: self.set, budget: self.config.budget, seed, programs };
+        Ok(self.evaluator.costs(&batch)?)
+    }
+
     fn trials(&self) -> TaskSpec {
         let mut t = self.task.clone();
         if let Some(k) = self.config.trials {
@@ -119,15 +139,9 @@ impl Run<'_> {
         mix(self.seed, 0x6576_616c_0000_0000 | g as u64)
     }
 
-    /// Mean cost of each program on the trials of generation `g`, in parallel.
+    /// Mean cost of each program on the trials of generation `g`.
     pub fn evaluate(&self, population: &[Program], g: u32) -> Result<Vec<f64>, RunError> {
-        let task = self.trials();
-        let seed = self.evaluation_seed(g);
-        let budget = self.config.budget;
-        population
-            .par_iter()
-            .map_init(|| Interpreter::new(budget), |interp, p| Ok(task.evaluate(p, seed, interp)?.mean))
-            .collect()
+        self.costs(&self.trials(), self.evaluation_seed(g), population)
     }
 
     /// Whether the run has done all its generations.
@@ -242,17 +256,12 @@ impl Run<'_> {
     }
 
     /// The winner: the finalist with the lowest cost on `selection_trials` fresh
-    /// trials (ties: the better one in the last generation), evaluated in parallel.
+    /// trials (ties: the better one in the last generation).
     pub fn select_winner(&self, state: &State) -> Result<Winner, RunError> {
         let mut task = self.task.clone();
         task.trials = self.config.selection_trials.max(1);
-        let seed = self.selection_seed();
-        let budget = self.config.budget;
-        let costs: Vec<f64> = state
-            .finalists
-            .par_iter()
-            .map_init(|| Interpreter::new(budget), |interp, (p, _)| Ok(task.evaluate(p, seed, interp)?.mean))
-            .collect::<Result<_, RunError>>()?;
+        let finalists: Vec<Program> = state.finalists.iter().map(|(p, _)| p.clone()).collect();
+        let costs = self.costs(&task, self.selection_seed(), &finalists)?;
         let rank = (0..costs.len())
             .reduce(|a, b| if costs[b] < costs[a] { b } else { a })
             .ok_or(RunError::NoWinner)?;
@@ -270,7 +279,7 @@ impl Run<'_> {
     pub fn validate(&self, program: &Program, trials: u32, seed: u64) -> Result<f64, RunError> {
         let mut task = self.task.clone();
         task.trials = trials.max(1);
-        Ok(task.evaluate(program, seed, &mut Interpreter::new(self.config.budget))?.mean)
+        Ok(self.costs(&task, seed, std::slice::from_ref(program))?[0])
     }
 
     /// The run's settings but the generation count, as compared on resume.

@@ -6,6 +6,8 @@
 //!   lexicographic parsimony, subtree crossover, subtree and point mutation.
 //! - [`engine`]: a run as a pure function of its settings and seed; generations,
 //!   parallel evaluation (rayon), checkpoints that resume exactly.
+//! - [`evaluate`]: who evaluates a batch of programs ([`Evaluator`]: this
+//!   host's cores, or other hosts), and the digest of what a batch is run on.
 //! - [`experiment`]: conditions x runs as described by `params/experiments/*.yaml`.
 //! - [`stats`]: per-generation statistics, summaries, the Mann-Whitney U test.
 //! - [`analysis`]: primitive usage, unused primitives, frequent subtrees, simplification.
@@ -15,10 +17,12 @@
 pub mod analysis;
 pub mod config;
 pub mod engine;
+pub mod evaluate;
 pub mod experiment;
 pub mod operators;
 pub mod stats;
 
 pub use config::{ConfigError, GpConfig, Parsimony};
 pub use engine::{Checkpoint, Run, RunError, State, Winner};
+pub use evaluate::{Batch, EvaluationError, Evaluator, OnThisHost, Spec};
 pub use stats::GenerationStats;

@@ -1,7 +1,7 @@
 //! A run is a pure function of its settings and seed: the same on any number of
 //! threads, and the same when resumed from any generation's checkpoint.
 
-use telecube_evolve::{GenerationStats, GpConfig, Run, State};
+use telecube_evolve::{Batch, GenerationStats, GpConfig, Run, Spec, State};
 use telecube_program::PrimitiveSet;
 use telecube_world::TaskSpec;
 
@@ -24,7 +24,7 @@ fn costs(h: &[GenerationStats]) -> Vec<(u32, f64, f64, f64, usize)> {
 
 fn run_with_threads(threads: usize) -> State {
     let (task, set, config) = fixture();
-    let run = Run { task: &task, set: &set, config: &config, seed: 42 };
+    let run = Run::new(&task, &set, &config, 42);
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
     pool.install(|| {
         let mut state = run.initial();
@@ -42,10 +42,74 @@ fn the_result_does_not_depend_on_the_number_of_threads() {
     assert_eq!(one.best, three.best);
 }
 
+/// Answers a batch as a farm of unreliable hosts would: in pieces of random
+/// sizes, evaluated in random order through the travelling text form (the
+/// task and set read back from YAML, the programs from their text), some
+/// pieces twice with the later answer kept.
+struct Scrambled {
+    seed: u64,
+}
+
+impl telecube_evolve::Evaluator for Scrambled {
+    fn costs(&self, batch: &Batch<'_>) -> Result<Vec<f64>, telecube_evolve::EvaluationError> {
+        use rand::{seq::SliceRandom, Rng, SeedableRng};
+        let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(self.seed ^ batch.seed);
+        let spec = Spec::of(batch.task, batch.set, batch.budget);
+        let mut task = TaskSpec::from_yaml(&spec.task_yaml).unwrap();
+        task.trials = batch.task.trials;
+        let set = PrimitiveSet::from_yaml(&spec.set_yaml).unwrap();
+        assert_eq!(
+            Spec::digest(&task, &set, batch.budget),
+            Spec::digest(batch.task, batch.set, batch.budget)
+        );
+        let programs: Vec<_> = batch
+            .programs
+            .iter()
+            .map(|p| {
+                telecube_program::parse(&p.to_string(), &set, telecube_program::ParseLimits::default())
+                    .unwrap()
+            })
+            .collect();
+        let mut pieces = Vec::new();
+        let mut start = 0;
+        while start < programs.len() {
+            let end = (start + rng.random_range(1..=5)).min(programs.len());
+            pieces.push(start..end);
+            start = end;
+        }
+        let mut order: Vec<usize> =
+            (0..pieces.len()).chain(0..pieces.len()).filter(|_| rng.random_bool(0.7)).collect();
+        order.extend(0..pieces.len()); // every piece at least once
+        order.shuffle(&mut rng);
+        let mut costs = vec![f64::NAN; programs.len()];
+        for i in order {
+            let r = pieces[i].clone();
+            let part = Batch { task: &task, set: &set, programs: &programs[r.clone()], ..*batch };
+            costs[r].copy_from_slice(&telecube_evolve::evaluate::costs_here(&part, None)?);
+        }
+        Ok(costs)
+    }
+}
+
+#[test]
+fn the_result_does_not_depend_on_who_evaluates_in_what_pieces() {
+    let (task, set, config) = fixture();
+    let here = Run::new(&task, &set, &config, 42);
+    let scrambled = Scrambled { seed: 3 };
+    let farmed = Run::new(&task, &set, &config, 42).evaluated_by(&scrambled);
+    let (mut a, mut b) = (here.initial(), farmed.initial());
+    here.run_to_end(&mut a, |_, _| {}).unwrap();
+    farmed.run_to_end(&mut b, |_, _| {}).unwrap();
+    assert_eq!(a.population, b.population);
+    assert_eq!(costs(&a.history), costs(&b.history));
+    assert_eq!(a.finalists, b.finalists);
+    assert_eq!(here.select_winner(&a).unwrap(), farmed.select_winner(&b).unwrap());
+}
+
 #[test]
 fn resuming_from_a_checkpoint_gives_the_same_run() {
     let (task, set, config) = fixture();
-    let run = Run { task: &task, set: &set, config: &config, seed: 42 };
+    let run = Run::new(&task, &set, &config, 42);
     let mut straight = run.initial();
     run.run_to_end(&mut straight, |_, _| {}).unwrap();
 
@@ -65,8 +129,8 @@ fn resuming_from_a_checkpoint_gives_the_same_run() {
 fn a_finished_run_extended_with_more_generations_equals_a_longer_run() {
     let (task, set, config) = fixture();
     let longer = GpConfig { generations: 8, ..config.clone() };
-    let short = Run { task: &task, set: &set, config: &config, seed: 5 };
-    let long = Run { task: &task, set: &set, config: &longer, seed: 5 };
+    let short = Run::new(&task, &set, &config, 5);
+    let long = Run::new(&task, &set, &longer, 5);
     let mut straight = long.initial();
     long.run_to_end(&mut straight, |_, _| {}).unwrap();
     let mut first = short.initial();
@@ -80,10 +144,10 @@ fn a_finished_run_extended_with_more_generations_equals_a_longer_run() {
 #[test]
 fn a_checkpoint_of_other_settings_is_refused() {
     let (task, set, config) = fixture();
-    let run = Run { task: &task, set: &set, config: &config, seed: 42 };
+    let run = Run::new(&task, &set, &config, 42);
     let cp = run.checkpoint(&run.initial());
     let other_config = GpConfig { tournament: 7, ..config.clone() };
-    let other = Run { task: &task, set: &set, config: &other_config, seed: 42 };
+    let other = Run::new(&task, &set, &other_config, 42);
     assert!(other.restore(&cp).unwrap_err().to_string().contains("changed"));
 }
 
@@ -92,7 +156,7 @@ fn evolution_improves_on_the_initial_population() {
     let (task, set, mut config) = fixture();
     config.generations = 8;
     config.population = 40;
-    let run = Run { task: &task, set: &set, config: &config, seed: 7 };
+    let run = Run::new(&task, &set, &config, 7);
     let mut state = run.initial();
     let initial = state.population.clone();
     run.run_to_end(&mut state, |_, _| {}).unwrap();
@@ -106,8 +170,8 @@ fn evolution_improves_on_the_initial_population() {
 #[test]
 fn a_checkpoint_from_another_run_is_refused() {
     let (task, set, config) = fixture();
-    let run = Run { task: &task, set: &set, config: &config, seed: 42 };
-    let other = Run { task: &task, set: &set, config: &config, seed: 43 };
+    let run = Run::new(&task, &set, &config, 42);
+    let other = Run::new(&task, &set, &config, 43);
     let cp = other.checkpoint(&other.initial());
     assert!(run.restore(&cp).unwrap_err().to_string().contains("seed 43"));
 }
@@ -115,7 +179,7 @@ fn a_checkpoint_from_another_run_is_refused() {
 #[test]
 fn the_winner_is_the_finalist_best_on_fresh_trials() {
     let (task, set, config) = fixture();
-    let run = Run { task: &task, set: &set, config: &config, seed: 42 };
+    let run = Run::new(&task, &set, &config, 42);
     let state = run_with_threads(2);
     // Finalists: distinct programs, best first by the generation's costs.
     assert!(!state.finalists.is_empty() && state.finalists.len() <= config.finalists);
@@ -138,7 +202,7 @@ fn the_winner_is_the_finalist_best_on_fresh_trials() {
 #[test]
 fn a_checkpoint_from_before_finalists_is_refused_with_the_reason() {
     let (task, set, config) = fixture();
-    let run = Run { task: &task, set: &set, config: &config, seed: 42 };
+    let run = Run::new(&task, &set, &config, 42);
     let mut state = run.initial();
     run.step(&mut state).unwrap();
     let mut old = serde_json::to_value(run.checkpoint(&state)).unwrap();

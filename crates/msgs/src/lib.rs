@@ -296,6 +296,38 @@ message!(
     }
 );
 
+message!(
+    /// `Evaluate` action goal: a batch of programs and what they are evaluated on.
+    EvaluateGoal {
+        task: String,
+        primitives: String,
+        budget: u32,
+        trials: u32,
+        seed: u64,
+        programs: Vec<String>,
+        digest: String,
+    }
+);
+
+message!(
+    /// `Evaluate` action result: one mean cost per program, in the goal's order.
+    EvaluateResult {
+        costs: Vec<f64>,
+        module_ticks: u64,
+        cores: u32,
+        error: String,
+    }
+);
+
+message!(
+    /// `Evaluate` action feedback: programs done so far.
+    EvaluateFeedback {
+        done: u32,
+        total: u32,
+        cores: u32,
+    }
+);
+
 /// Why bytes could not be read as a message.
 #[derive(Debug, thiserror::Error)]
 pub enum CodecError {

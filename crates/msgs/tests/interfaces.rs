@@ -55,6 +55,16 @@ fn srv<Req: RosMessage, Resp: RosMessage>(name: &str) {
     assert_eq!(rust_fields::<Resp>(), parse_fields(&resp), "{name} response");
 }
 
+/// An `.action` file: goal, result and feedback, split by `---` lines.
+fn action<Goal: RosMessage, Res: RosMessage, Feedback: RosMessage>(name: &str) {
+    let text = std::fs::read_to_string(package().join(format!("action/{name}.action"))).unwrap();
+    let parts: Vec<String> = text.split("\n---\n").map(str::to_string).collect();
+    assert_eq!(parts.len(), 3, "{name}.action has goal, result and feedback");
+    assert_eq!(rust_fields::<Goal>(), parse_fields(&parts[0]), "{name} goal");
+    assert_eq!(rust_fields::<Res>(), parse_fields(&parts[1]), "{name} result");
+    assert_eq!(rust_fields::<Feedback>(), parse_fields(&parts[2]), "{name} feedback");
+}
+
 #[test]
 fn the_msg_parser_handles_constants_defaults_and_bounds() {
     let text = "# c\nint32 FOO=3\nstring NAME = \"a=b\"\nint32 x 5 # default\nstring<=10 label\nint32[<=5] small\nfloat64[] v";
@@ -76,12 +86,13 @@ fn every_rust_type_matches_its_interface_file() {
     msg::<ModuleDecision>();
     srv::<ResetRequest, ResetResponse>("Reset");
     srv::<StepRequest, StepResponse>("Step");
+    action::<EvaluateGoal, EvaluateResult, EvaluateFeedback>("Evaluate");
 }
 
 #[test]
 fn every_interface_file_has_a_rust_type_and_is_built() {
     let cmake = std::fs::read_to_string(package().join("CMakeLists.txt")).unwrap();
-    let mut files: Vec<String> = ["msg", "srv"]
+    let mut files: Vec<String> = ["msg", "srv", "action"]
         .iter()
         .flat_map(|d| {
             std::fs::read_dir(package().join(d))
@@ -91,6 +102,7 @@ fn every_interface_file_has_a_rust_type_and_is_built() {
         .collect();
     files.sort();
     let known = [
+        "action/Evaluate.action",
         "msg/GpStats.msg",
         "msg/Gradient.msg",
         "msg/ModuleDecision.msg",
@@ -248,6 +260,28 @@ fn samples() -> Vec<Sample> {
         sample("srv/Reset_Response", &ResetResponse { success: false, message: "no such file".into() }),
         sample("srv/Step_Request", &StepRequest { ticks: 5 }),
         sample("srv/Step_Response", &StepResponse { success: true, tick: 1 << 40, cost: 3.0 }),
+        sample(
+            "action/Evaluate_Goal",
+            &EvaluateGoal {
+                task: "name: tunnel\nticks: 200\n".into(),
+                primitives: "name: p\n".into(),
+                budget: 500,
+                trials: 3,
+                seed: u64::MAX - 7,
+                programs: vec!["(Move 4)".into(), "(If (HasNeighbor 2) (Move 5) (Move 4))".into()],
+                digest: "ab".repeat(32),
+            },
+        ),
+        sample(
+            "action/Evaluate_Result",
+            &EvaluateResult {
+                costs: vec![1.5, f64::MAX, 0.0],
+                module_ticks: 1 << 33,
+                cores: 2,
+                error: String::new(),
+            },
+        ),
+        sample("action/Evaluate_Feedback", &EvaluateFeedback { done: 7, total: 40, cores: 16 }),
     ]
 }
 
@@ -271,6 +305,9 @@ fn decode_as(interface: &str, bytes: &[u8]) -> serde_json::Value {
         "srv/Reset_Response" => as_json::<ResetResponse>(bytes),
         "srv/Step_Request" => as_json::<StepRequest>(bytes),
         "srv/Step_Response" => as_json::<StepResponse>(bytes),
+        "action/Evaluate_Goal" => as_json::<EvaluateGoal>(bytes),
+        "action/Evaluate_Result" => as_json::<EvaluateResult>(bytes),
+        "action/Evaluate_Feedback" => as_json::<EvaluateFeedback>(bytes),
         other => panic!("no Rust type for {other}"),
     }
 }

@@ -42,6 +42,8 @@ pub struct Args {
     /// Worker threads, 1 to 1024 (default: every core). The result does not depend on it.
     #[arg(long, value_parser = clap::value_parser!(u16).range(1..=telecube_world::limits::MAX_THREADS as i64))]
     threads: Option<u16>,
+    #[command(flatten)]
+    evaluators: crate::evaluators::EvaluatorArgs,
 }
 
 pub fn run(a: Args) -> Result<ExitCode> {
@@ -70,7 +72,9 @@ pub fn run(a: Args) -> Result<ExitCode> {
             "<built-in params/primitives/tunnel-gradient.yaml>".into(),
         ),
     };
-    let setup = RunSetup { dir: a.out.clone(), task, set, gp, seed: a.seed, task_file, primitives_file };
+    let evaluator = a.evaluators.farm()?;
+    let setup =
+        RunSetup { dir: a.out.clone(), task, set, gp, seed: a.seed, task_file, primitives_file, evaluator };
     eprintln!(
         "evolving for task \"{}\" with primitives \"{}\": {} generations x {} programs, seed {}",
         setup.task.name, setup.set.name, setup.gp.generations, setup.gp.population, setup.seed

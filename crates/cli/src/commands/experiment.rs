@@ -41,6 +41,8 @@ pub struct Args {
     /// Override the population.
     #[arg(long)]
     population: Option<usize>,
+    #[command(flatten)]
+    evaluators: crate::evaluators::EvaluatorArgs,
 }
 
 /// One finished run of one condition.
@@ -71,6 +73,7 @@ pub fn run(a: Args) -> Result<ExitCode> {
         gp.population = p;
     }
     gp.validate()?;
+    let evaluator = a.evaluators.farm()?;
     // Load and check everything before starting any run.
     let mut setups = Vec::new();
     for (c, cond) in spec.conditions.iter().enumerate() {
@@ -89,6 +92,7 @@ pub fn run(a: Args) -> Result<ExitCode> {
                     seed: spec.run_seed(c, r),
                     task_file: task_file.display().to_string(),
                     primitives_file: set_file.display().to_string(),
+                    evaluator: evaluator.clone(),
                 },
             ));
         }

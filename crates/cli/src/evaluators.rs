@@ -1,0 +1,55 @@
+//! `--evaluators`: `telecube evolve` and `telecube experiment` spread their
+//! evaluations over every `evaluator` node on the ROS 2 domain
+//! (`ROS_DOMAIN_ID`), besides this host's cores (telecube_nodes::farm). The
+//! result is the same as without, program for program and cost for cost.
+
+use anyhow::Result;
+use std::sync::Arc;
+use telecube_evolve::Evaluator;
+use telecube_nodes::farm::{Farm, FarmSettings};
+
+#[derive(clap::Args, Clone, Debug)]
+pub struct EvaluatorArgs {
+    /// Also evaluate on every `evaluator` node discovered on the ROS 2 domain (ROS_DOMAIN_ID).
+    #[arg(long)]
+    evaluators: bool,
+    /// The namespace evaluators are looked for in.
+    #[arg(long, value_name = "NS", default_value = "/telecube", requires = "evaluators")]
+    namespace: String,
+    /// Evaluate on the evaluators only, not on this host's cores.
+    #[arg(long, requires = "evaluators")]
+    evaluators_only: bool,
+    /// Seconds a batch is given (plus 3x the evaluator's expected time) before it is sent again elsewhere.
+    #[arg(long, value_name = "SECONDS", default_value_t = 10.0, requires = "evaluators")]
+    deadline: f64,
+}
+
+impl EvaluatorArgs {
+    /// The farm these arguments ask for, if any.
+    pub fn farm(&self) -> Result<Option<Arc<dyn Evaluator + Send + Sync>>> {
+        if !self.evaluators {
+            return Ok(None);
+        }
+        anyhow::ensure!(
+            self.deadline.is_finite() && (0.1..=3600.0).contains(&self.deadline),
+            "--deadline is 0.1 to 3600 seconds"
+        );
+        let settings = FarmSettings {
+            namespace: self.namespace.clone(),
+            local: !self.evaluators_only,
+            deadline: std::time::Duration::from_secs_f64(self.deadline),
+            ..FarmSettings::default()
+        };
+        let context = ros2_client::Context::with_options(
+            ros2_client::ContextOptions::new().domain_id(telecube_nodes::shell::domain_id()?),
+        )?;
+        let farm = Farm::start(context, &format!("telecube_{}", std::process::id()), settings)?;
+        eprintln!(
+            "evaluating on {}every evaluator in {} (ROS_DOMAIN_ID {})",
+            if self.evaluators_only { "" } else { "this host's cores and " },
+            self.namespace,
+            telecube_nodes::shell::domain_id()?
+        );
+        Ok(Some(Arc::new(farm)))
+    }
+}

@@ -1,0 +1,719 @@
+//! The evaluation farm: a GP's batches split over its own cores and every
+//! evaluator (telecube_msgs/action/Evaluate) it discovers on the domain.
+//!
+//! [`Farm`] is a [`telecube_evolve::Evaluator`]: the GP thread calls
+//! [`Farm::costs`] with a batch and gets one cost per program, as from its own
+//! cores. Inside, the batch's programs are cut into pieces by guided
+//! self-scheduling (each piece about half the unassigned programs times the
+//! taker's share of the farm's throughput, capped at `batch_seconds` of its
+//! work), so pieces shrink toward a generation's end and no one is left
+//! waiting on a big last piece. The calling thread evaluates pieces on this
+//! host's rayon pool (unless `local` is off); a dispatcher task on the farm's
+//! own runtime sends pieces to evaluators, one goal in flight per evaluator.
+//!
+//! Faults: a piece not answered within its deadline (`deadline` plus three
+//! times the evaluator's expected time for it) goes back to the unassigned
+//! programs and is taken again, by this host or another evaluator; that
+//! evaluator gets nothing more until it answers or is given up (four deadlines)
+//! and found again by discovery. An evaluator that rejects a goal (another
+//! task or set pinned, a digest mismatch) is not used for that digest again.
+//! A late answer fills only the costs still missing, which are the same
+//! numbers anyway: a cost is a pure function of the batch. So the run's result
+//! is the local run's, whatever the number of evaluators and whichever die.
+//!
+//! Discovery: evaluators are the action servers under the farm's namespace
+//! whose goal service is `<namespace>/<name>/evaluate` with the Evaluate
+//! type, found in DDS discovery (as `ros2 action list` finds them).
+
+use crate::evaluator::action_type;
+use crate::shell::{data_qos, latched_qos, say};
+use anyhow::Result;
+use ros2_client::action::{ActionClient, ActionClientQosPolicies};
+use ros2_client::action_msgs::GoalStatusEnum;
+use ros2_client::ros2::LogLevel as Level;
+use ros2_client::{Context, Name, Node, NodeLoggingHandle, NodeName, NodeOptions, ServiceMapping};
+use std::collections::{BTreeMap, HashSet, VecDeque};
+use std::ops::Range;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Condvar, Mutex};
+use std::time::{Duration, Instant};
+use telecube_evolve::evaluate::costs_here;
+use telecube_evolve::{Batch, EvaluationError, Evaluator, Spec};
+use telecube_msgs::{EvaluateFeedback, EvaluateGoal, EvaluateResult};
+
+/// How a farm works.
+#[derive(Clone, Debug)]
+pub struct FarmSettings {
+    /// Where evaluators are looked for (`/telecube`).
+    pub namespace: String,
+    /// Evaluate on this host's cores too.
+    pub local: bool,
+    /// The least time a piece is given before it is sent again elsewhere.
+    pub deadline: Duration,
+    /// The most work (at the taker's rate) one piece holds.
+    pub batch_seconds: f64,
+}
+
+impl Default for FarmSettings {
+    fn default() -> FarmSettings {
+        FarmSettings {
+            namespace: "/telecube".into(),
+            local: true,
+            deadline: Duration::from_secs(10),
+            batch_seconds: 1.0,
+        }
+    }
+}
+
+/// Who evaluated what, for the farm's report.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Tally {
+    pub pieces: u64,
+    pub programs: u64,
+}
+
+/// What a farm has done so far.
+#[derive(Clone, Debug, Default)]
+pub struct FarmReport {
+    pub local: Tally,
+    /// By evaluator (its action name).
+    pub remote: BTreeMap<String, Tally>,
+    /// Pieces sent again after a deadline or a failure.
+    pub resent: u64,
+    /// Answers that came after their piece was done elsewhere (ignored).
+    pub late: u64,
+    /// Evaluators that refused a digest (by action name).
+    pub refused: BTreeMap<String, u64>,
+}
+
+impl std::fmt::Display for FarmReport {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "evaluated here: {} programs in {} pieces", self.local.programs, self.local.pieces)?;
+        for (name, t) in &self.remote {
+            write!(f, "; by {name}: {} programs in {} pieces", t.programs, t.pieces)?;
+        }
+        write!(f, "; sent again: {}; late answers ignored: {}", self.resent, self.late)?;
+        for (name, n) in &self.refused {
+            write!(f, "; refused by {name}: {n} goals")?;
+        }
+        Ok(())
+    }
+}
+
+/// One batch in progress.
+struct Job {
+    id: u64,
+    goal: Arc<EvaluateGoal>,
+    costs: Vec<Option<f64>>,
+    missing: usize,
+    unassigned: VecDeque<Range<usize>>,
+    failures: u32,
+    error: Option<String>,
+}
+
+impl Job {
+    fn unassigned_count(&self) -> usize {
+        self.unassigned.iter().map(|r| r.len()).sum()
+    }
+
+    /// The next piece for a taker with `share` of the farm's rate and `cap` programs at most.
+    fn take(&mut self, share: f64, cap: usize) -> Option<Range<usize>> {
+        let left = self.unassigned_count();
+        let front = self.unassigned.pop_front()?;
+        let want = ((left as f64 * share / 2.0).ceil() as usize).clamp(1, cap.max(1));
+        let n = want.min(front.len());
+        if n < front.len() {
+            self.unassigned.push_front(front.start + n..front.end);
+        }
+        Some(front.start..front.start + n)
+    }
+
+    /// Stores costs for `range`; returns how many were still missing.
+    fn fill(&mut self, range: Range<usize>, costs: &[f64]) -> usize {
+        let mut filled = 0;
+        for (slot, &c) in self.costs[range].iter_mut().zip(costs) {
+            if slot.is_none() {
+                *slot = Some(c);
+                filled += 1;
+            }
+        }
+        self.missing -= filled;
+        filled
+    }
+
+    /// Puts back what is still missing of `range`, first in line.
+    fn give_back(&mut self, range: Range<usize>) {
+        let mut runs = Vec::new();
+        let mut i = range.start;
+        while i < range.end {
+            if self.costs[i].is_some() {
+                i += 1;
+                continue;
+            }
+            let start = i;
+            while i < range.end && self.costs[i].is_none() {
+                i += 1;
+            }
+            runs.push(start..i);
+        }
+        for r in runs.into_iter().rev() {
+            self.unassigned.push_front(r);
+        }
+    }
+}
+
+/// A throughput estimate, programs per second.
+#[derive(Clone, Copy, Default)]
+struct Rate(Option<f64>);
+
+impl Rate {
+    fn observe(&mut self, programs: usize, took: Duration) {
+        let r = programs as f64 / took.as_secs_f64().max(1e-6);
+        self.0 = Some(match self.0 {
+            Some(old) => 0.6 * old + 0.4 * r,
+            None => r,
+        });
+    }
+}
+
+enum Busy {
+    Idle,
+    /// A goal in flight: its job and piece, when it was sent, its deadline.
+    Working {
+        job: u64,
+        range: Range<usize>,
+        sent: Instant,
+        deadline: Instant,
+        expired: bool,
+    },
+}
+
+struct Remote {
+    client: Arc<ActionClient<EvaluateGoal, EvaluateResult, EvaluateFeedback>>,
+    /// Matching takes a moment after discovery: no goal before this.
+    ready_at: Instant,
+    busy: Busy,
+    rate: Rate,
+    refused: HashSet<String>,
+    /// Whether discovery still sees it.
+    seen: bool,
+}
+
+struct Book {
+    jobs: Vec<Job>,
+    next_job: u64,
+    remotes: BTreeMap<String, Remote>,
+    local_rate: Rate,
+    report: FarmReport,
+}
+
+impl Book {
+    /// The farm's total rate and `taker`'s share of it (unknown rates count as the known mean).
+    fn share(&self, taker: Option<&str>, local: bool) -> (f64, f64) {
+        let usable = |r: &&Remote| r.seen;
+        let known: Vec<f64> = self
+            .remotes
+            .values()
+            .filter(usable)
+            .filter_map(|r| r.rate.0)
+            .chain(local.then_some(self.local_rate.0).flatten())
+            .collect();
+        let mean = if known.is_empty() { 1.0 } else { known.iter().sum::<f64>() / known.len() as f64 };
+        let rate_of = |r: Rate| r.0.unwrap_or(mean);
+        let total: f64 = self.remotes.values().filter(usable).map(|r| rate_of(r.rate)).sum::<f64>()
+            + if local { rate_of(self.local_rate) } else { 0.0 };
+        let mine = match taker {
+            Some(name) => self.remotes.get(name).map_or(mean, |r| rate_of(r.rate)),
+            None => rate_of(self.local_rate),
+        };
+        (mine, (mine / total.max(1e-9)).min(1.0))
+    }
+}
+
+struct Shared {
+    book: Mutex<Book>,
+    changed: Condvar,
+    wake: tokio::sync::Notify,
+    stop: AtomicBool,
+    settings: FarmSettings,
+    /// The farm's node's console and /rosout.
+    log: NodeLoggingHandle,
+}
+
+/// A GP's evaluations over its own cores and every evaluator on the domain.
+pub struct Farm {
+    shared: Arc<Shared>,
+    runtime: Option<tokio::runtime::Runtime>,
+}
+
+impl Farm {
+    /// Starts the farm's node `name` (in the farm's namespace) on `context`
+    /// and its discovery and dispatch on a runtime of its own (so it may be
+    /// started from any thread, async or not).
+    pub fn start(context: Context, name: &str, settings: FarmSettings) -> Result<Farm> {
+        let runtime = tokio::runtime::Builder::new_multi_thread().worker_threads(1).enable_all().build()?;
+        let node_name = NodeName::new(&settings.namespace, name)
+            .map_err(|e| anyhow::anyhow!("node name {}/{name}: {e:?}", settings.namespace))?;
+        let mut node = context.clone().new_node(node_name, NodeOptions::new().enable_rosout(true))?;
+        runtime.spawn(node.spinner()?.spin());
+        let shared = Arc::new(Shared {
+            book: Mutex::new(Book {
+                jobs: Vec::new(),
+                next_job: 0,
+                remotes: BTreeMap::new(),
+                local_rate: Rate::default(),
+                report: FarmReport::default(),
+            }),
+            changed: Condvar::new(),
+            wake: tokio::sync::Notify::new(),
+            stop: AtomicBool::new(false),
+            settings,
+            log: node.logging_handle(),
+        });
+        runtime.spawn(dispatch(node, context, shared.clone()));
+        Ok(Farm { shared, runtime: Some(runtime) })
+    }
+
+    /// Evaluators discovered and in use now (action names).
+    pub fn evaluators(&self) -> Vec<String> {
+        let book = self.shared.book.lock().expect("farm book");
+        book.remotes.iter().filter(|(_, r)| r.seen).map(|(n, _)| n.clone()).collect()
+    }
+
+    pub fn report(&self) -> FarmReport {
+        self.shared.book.lock().expect("farm book").report.clone()
+    }
+
+    /// Makes every waiting and later [`Farm::costs`] return `Stopped`.
+    pub fn stop(&self) {
+        self.shared.stop.store(true, Ordering::Relaxed);
+        self.shared.changed.notify_all();
+        self.shared.wake.notify_one();
+    }
+}
+
+impl Drop for Farm {
+    fn drop(&mut self) {
+        self.stop();
+        if let Some(rt) = self.runtime.take() {
+            // Not waiting: a farm may be dropped on an async thread.
+            rt.shutdown_background();
+        }
+    }
+}
+
+impl Evaluator for Farm {
+    fn costs(&self, batch: &Batch<'_>) -> Result<Vec<f64>, EvaluationError> {
+        let shared = &self.shared;
+        let spec = Spec::of(batch.task, batch.set, batch.budget);
+        let goal = Arc::new(EvaluateGoal {
+            task: spec.task_yaml,
+            primitives: spec.set_yaml,
+            budget: batch.budget,
+            trials: batch.task.trials,
+            seed: batch.seed,
+            programs: batch.programs.iter().map(|p| p.to_string()).collect(),
+            digest: Spec::digest(batch.task, batch.set, batch.budget),
+        });
+        let n = batch.programs.len();
+        let id = {
+            let mut book = shared.book.lock().expect("farm book");
+            let id = book.next_job;
+            book.next_job += 1;
+            book.jobs.push(Job {
+                id,
+                goal,
+                costs: vec![None; n],
+                missing: n,
+                unassigned: if n > 0 { VecDeque::from([0..n]) } else { VecDeque::new() },
+                failures: 0,
+                error: None,
+            });
+            id
+        };
+        shared.wake.notify_one();
+        let local = shared.settings.local;
+        let threads = rayon::current_num_threads().max(1);
+        let outcome = loop {
+            let piece = {
+                let mut book = shared.book.lock().expect("farm book");
+                let pos =
+                    book.jobs.iter().position(|j| j.id == id).expect("a job stays until its caller takes it");
+                if shared.stop.load(Ordering::Relaxed) {
+                    break Err(EvaluationError::Stopped("the farm is shutting down".into()));
+                }
+                if let Some(e) = book.jobs[pos].error.clone() {
+                    break Err(EvaluationError::Stopped(e));
+                }
+                if book.jobs[pos].missing == 0 {
+                    break Ok(book.jobs[pos].costs.iter().map(|c| c.expect("no cost missing")).collect());
+                }
+                let taken = local
+                    .then(|| {
+                        let (rate, share) = book.share(None, true);
+                        let cap = match book.local_rate.0 {
+                            Some(_) => (rate * shared.settings.batch_seconds) as usize,
+                            None => threads * 2,
+                        };
+                        book.jobs[pos].take(share, cap.max(threads))
+                    })
+                    .flatten();
+                if taken.is_none() {
+                    let _ = shared.changed.wait_timeout(book, Duration::from_millis(50));
+                }
+                taken
+            };
+            let Some(range) = piece else { continue };
+            let started = Instant::now();
+            let part = Batch { programs: &batch.programs[range.clone()], ..*batch };
+            let costs = match costs_here(&part, None) {
+                Ok(c) => c,
+                Err(e) => {
+                    let mut book = shared.book.lock().expect("farm book");
+                    book.jobs.retain(|j| j.id != id);
+                    return Err(EvaluationError::Task(e));
+                }
+            };
+            let mut book = shared.book.lock().expect("farm book");
+            book.local_rate.observe(range.len(), started.elapsed());
+            book.report.local.pieces += 1;
+            book.report.local.programs += range.len() as u64;
+            if let Some(job) = book.jobs.iter_mut().find(|j| j.id == id) {
+                job.fill(range, &costs);
+            }
+            shared.changed.notify_all();
+        };
+        let mut book = shared.book.lock().expect("farm book");
+        book.jobs.retain(|j| j.id != id);
+        outcome
+    }
+}
+
+/// What a goal came to.
+enum Answer {
+    Costs(Vec<f64>),
+    Refused,
+    Failed(String),
+}
+
+/// One goal to one evaluator, to its end (or `give_up`).
+async fn send(
+    client: Arc<ActionClient<EvaluateGoal, EvaluateResult, EvaluateFeedback>>,
+    goal: EvaluateGoal,
+    give_up: Duration,
+) -> Answer {
+    let n = goal.programs.len();
+    let exchange = async {
+        let (goal_id, response) =
+            client.async_send_goal(goal).await.map_err(|e| format!("sending the goal: {e:?}"))?;
+        if !response.accepted {
+            return Ok(Answer::Refused);
+        }
+        let (status, result) = client
+            .async_request_result(goal_id)
+            .await
+            .map_err(|e| format!("asking for the result: {e:?}"))?;
+        if status != GoalStatusEnum::Succeeded || !result.error.is_empty() {
+            return Err(format!("the goal ended {status:?}: {}", result.error));
+        }
+        if result.costs.len() != n {
+            return Err(format!("{} costs for {n} programs", result.costs.len()));
+        }
+        Ok(Answer::Costs(result.costs))
+    };
+    match tokio::time::timeout(give_up, exchange).await {
+        Ok(Ok(answer)) => answer,
+        Ok(Err(e)) => Answer::Failed(e),
+        Err(_) => Answer::Failed(format!("no answer in {:.0} s", give_up.as_secs_f64())),
+    }
+}
+
+/// The DDS type of an Evaluate action's goal requests.
+const GOAL_REQUEST_TYPE: &str = "telecube_msgs::action::dds_::Evaluate_SendGoal_Request_";
+
+/// The evaluators discovery sees under `namespace`: their action names.
+fn discover(context: &Context, namespace: &str) -> Vec<String> {
+    let prefix = format!("rq{}/", namespace.trim_end_matches('/'));
+    let suffix = "/evaluate/_action/send_goalRequest";
+    let mut found: Vec<String> = context
+        .domain_participant()
+        .discovered_readers()
+        .iter()
+        .filter(|r| r.subscription_topic_data.type_name().as_str() == GOAL_REQUEST_TYPE)
+        .filter_map(|r| {
+            let t = &r.subscription_topic_data.topic_name;
+            let middle = t.strip_prefix(&prefix)?.strip_suffix(suffix)?;
+            (!middle.is_empty()).then(|| format!("{}/{middle}/evaluate", namespace.trim_end_matches('/')))
+        })
+        .collect();
+    found.sort();
+    found.dedup();
+    found
+}
+
+fn action_name(full: &str) -> Result<Name> {
+    let (parent, base) = full.rsplit_once('/').ok_or_else(|| anyhow::anyhow!("{full} has no /"))?;
+    Name::new(parent, base).map_err(|e| anyhow::anyhow!("action name {full}: {e:?}"))
+}
+
+/// Discovers evaluators, hands them pieces, and takes their answers.
+async fn dispatch(mut node: Node, context: Context, shared: Arc<Shared>) {
+    let settings = shared.settings.clone();
+    let (answers_tx, mut answers) =
+        tokio::sync::mpsc::unbounded_channel::<(String, u64, Range<usize>, Answer)>();
+    let mut last_discovery = Instant::now() - Duration::from_secs(60);
+    loop {
+        if shared.stop.load(Ordering::Relaxed) {
+            return;
+        }
+        tokio::select! {
+            _ = shared.wake.notified() => {}
+            _ = tokio::time::sleep(Duration::from_millis(100)) => {}
+            Some((name, job, range, answer)) = answers.recv() => {
+                take_answer(&shared, &name, job, range, answer);
+                while let Ok((name, job, range, answer)) = answers.try_recv() {
+                    take_answer(&shared, &name, job, range, answer);
+                }
+            }
+        }
+        let now = Instant::now();
+        if now.duration_since(last_discovery) > Duration::from_millis(500) {
+            last_discovery = now;
+            let found = discover(&context, &settings.namespace);
+            let mut book = shared.book.lock().expect("farm book");
+            for r in book.remotes.values_mut() {
+                r.seen = false;
+            }
+            for name in found {
+                if let Some(r) = book.remotes.get_mut(&name) {
+                    r.seen = true;
+                    continue;
+                }
+                let qos = ActionClientQosPolicies {
+                    goal_service: data_qos(10),
+                    result_service: data_qos(10),
+                    cancel_service: data_qos(10),
+                    feedback_subscription: data_qos(10),
+                    status_subscription: latched_qos(),
+                };
+                let client = match action_name(&name).and_then(|n| {
+                    node.create_action_client::<EvaluateGoal, EvaluateResult, EvaluateFeedback>(
+                        ServiceMapping::Enhanced,
+                        &n,
+                        &action_type(),
+                        qos,
+                    )
+                    .map_err(|e| anyhow::anyhow!("{e:?}"))
+                }) {
+                    Ok(c) => c,
+                    Err(e) => {
+                        say(&shared.log, Level::Warn, &format!("cannot use evaluator {name}: {e:#}"));
+                        continue;
+                    }
+                };
+                say(&shared.log, Level::Info, &format!("found evaluator {name}"));
+                book.remotes.insert(
+                    name,
+                    Remote {
+                        client: Arc::new(client),
+                        ready_at: now + Duration::from_millis(500),
+                        busy: Busy::Idle,
+                        rate: Rate::default(),
+                        refused: HashSet::new(),
+                        seen: true,
+                    },
+                );
+            }
+        }
+        let mut book = shared.book.lock().expect("farm book");
+        expire(&mut book, &shared, now);
+        assign(&mut book, &shared, now, &answers_tx);
+    }
+}
+
+/// Pieces past their deadline go back to be taken again.
+fn expire(book: &mut Book, shared: &Shared, now: Instant) {
+    let mut resent = Vec::new();
+    for (name, r) in book.remotes.iter_mut() {
+        if let Busy::Working { job, range, deadline, expired, .. } = &mut r.busy {
+            if !*expired && now >= *deadline {
+                *expired = true;
+                resent.push((name.clone(), *job, range.clone()));
+            }
+        }
+    }
+    for (name, job, range) in resent {
+        if let Some(j) = book.jobs.iter_mut().find(|j| j.id == job) {
+            if j.missing > 0 {
+                say(
+                    &shared.log,
+                    Level::Warn,
+                    &format!("evaluator {name} did not answer {} programs in time: sent again", range.len()),
+                );
+                j.give_back(range);
+                book.report.resent += 1;
+            }
+        }
+    }
+    shared.changed.notify_all();
+}
+
+/// Idle evaluators get the next pieces.
+fn assign(
+    book: &mut Book,
+    shared: &Shared,
+    now: Instant,
+    answers: &tokio::sync::mpsc::UnboundedSender<(String, u64, Range<usize>, Answer)>,
+) {
+    let settings = &shared.settings;
+    let names: Vec<String> = book
+        .remotes
+        .iter()
+        .filter(|(_, r)| r.seen && matches!(r.busy, Busy::Idle) && now >= r.ready_at)
+        .map(|(n, _)| n.clone())
+        .collect();
+    for name in names {
+        let (rate, share) = book.share(Some(&name), settings.local);
+        let known = book.remotes[&name].rate.0.is_some();
+        let refused = book.remotes[&name].refused.clone();
+        let Some(job) =
+            book.jobs.iter_mut().find(|j| !j.unassigned.is_empty() && !refused.contains(&j.goal.digest))
+        else {
+            continue;
+        };
+        // A first goal is a small probe: nothing is known of the evaluator yet.
+        let cap = if known { (rate * settings.batch_seconds) as usize } else { 4 };
+        let Some(range) = job.take(share, cap) else { continue };
+        let goal =
+            EvaluateGoal { programs: job.goal.programs[range.clone()].to_vec(), ..(*job.goal).clone() };
+        let expected = if known { range.len() as f64 / rate } else { 0.0 };
+        let deadline = now + settings.deadline + Duration::from_secs_f64(3.0 * expected);
+        let give_up = 4 * (settings.deadline + Duration::from_secs_f64(3.0 * expected));
+        let job_id = job.id;
+        let remote = book.remotes.get_mut(&name).expect("listed above");
+        remote.busy =
+            Busy::Working { job: job_id, range: range.clone(), sent: now, deadline, expired: false };
+        let (client, tx, name2) = (remote.client.clone(), answers.clone(), name.clone());
+        tokio::spawn(async move {
+            let answer = send(client, goal, give_up).await;
+            let _ = tx.send((name2, job_id, range, answer));
+        });
+    }
+}
+
+/// An evaluator's answer: costs fill what is missing; a refusal or failure puts the piece back.
+fn take_answer(shared: &Shared, name: &str, job_id: u64, range: Range<usize>, answer: Answer) {
+    let mut book = shared.book.lock().expect("farm book");
+    let book = &mut *book;
+    let Some(remote) = book.remotes.get_mut(name) else { return };
+    let (sent, expired) = match remote.busy {
+        Busy::Working { sent, expired, .. } => (sent, expired),
+        Busy::Idle => (Instant::now(), false),
+    };
+    remote.busy = Busy::Idle;
+    let job = book.jobs.iter_mut().find(|j| j.id == job_id);
+    match answer {
+        Answer::Costs(costs) => {
+            remote.rate.observe(range.len(), sent.elapsed());
+            let tally = book.report.remote.entry(name.to_string()).or_default();
+            tally.pieces += 1;
+            tally.programs += range.len() as u64;
+            let filled = job.map_or(0, |j| j.fill(range.clone(), &costs));
+            if filled < range.len() {
+                book.report.late += 1;
+            }
+        }
+        Answer::Refused => {
+            if let Some(job) = job {
+                remote.refused.insert(job.goal.digest.clone());
+                say(&shared.log, Level::Warn, &format!(
+                    "evaluator {name} refused a batch (it serves another task or primitive set, or the batch is over its limits): not used for this task"
+                ));
+                if !expired {
+                    job.give_back(range);
+                }
+            }
+            *book.report.refused.entry(name.to_string()).or_default() += 1;
+        }
+        Answer::Failed(reason) => {
+            say(
+                &shared.log,
+                Level::Warn,
+                &format!("evaluator {name}: {reason}; its {} programs are sent again", range.len()),
+            );
+            if let Some(job) = job {
+                if !expired {
+                    if job.missing > 0 {
+                        book.report.resent += 1;
+                    }
+                    job.give_back(range);
+                }
+                if reason.starts_with("the goal ended") {
+                    job.failures += 1;
+                    if job.failures >= 3 && !shared.settings.local {
+                        job.error = Some(format!("three evaluators failed a batch; the last said: {reason}"));
+                    }
+                }
+            }
+            // Given up: make the client anew when discovery finds it again.
+            book.remotes.remove(name);
+        }
+    }
+    shared.changed.notify_all();
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn job(n: usize) -> Job {
+        Job {
+            id: 0,
+            goal: Arc::new(EvaluateGoal::default()),
+            costs: vec![None; n],
+            missing: n,
+            unassigned: VecDeque::from([0..n]),
+            failures: 0,
+            error: None,
+        }
+    }
+
+    #[test]
+    fn pieces_shrink_toward_the_end_and_cover_every_program_once() {
+        let mut j = job(100);
+        let mut sizes = Vec::new();
+        while let Some(r) = j.take(0.5, 1000) {
+            sizes.push(r.len());
+            let costs: Vec<f64> = r.clone().map(|i| i as f64).collect();
+            assert_eq!(j.fill(r, &costs), costs.len());
+        }
+        assert_eq!(j.missing, 0);
+        assert_eq!(sizes.iter().sum::<usize>(), 100);
+        assert!(sizes.windows(2).all(|w| w[0] >= w[1]), "{sizes:?}");
+        assert_eq!(*sizes.last().unwrap(), 1);
+        assert!(j.costs.iter().enumerate().all(|(i, c)| *c == Some(i as f64)));
+    }
+
+    #[test]
+    fn a_piece_given_back_is_taken_again_and_a_late_answer_fills_nothing_twice() {
+        let mut j = job(10);
+        let a = j.take(1.0, 4).unwrap();
+        assert_eq!(a, 0..4);
+        let b = j.take(1.0, 4).unwrap();
+        j.fill(b.clone(), &[1.0; 4]);
+        // a is lost: it goes back first in line, and is taken again.
+        j.give_back(a.clone());
+        let again = j.take(1.0, 4).unwrap();
+        assert_eq!(again, a);
+        assert_eq!(j.fill(again, &[2.0; 4]), 4);
+        // The lost evaluator answers after all: nothing is missing there any more.
+        assert_eq!(j.fill(a, &[9.0; 4]), 0);
+        assert_eq!(j.costs[0], Some(2.0));
+        // Only what is missing goes back: a piece half done elsewhere.
+        let rest = j.take(1.0, 10).unwrap();
+        assert_eq!(rest, 8..10);
+        j.fill(9..10, &[3.0]);
+        j.give_back(rest);
+        assert_eq!(j.unassigned, VecDeque::from([8..9]));
+    }
+}
