@@ -700,7 +700,8 @@ mod tests {
         let a = j.take(1.0, 4).unwrap();
         assert_eq!(a, 0..4);
         let b = j.take(1.0, 4).unwrap();
-        j.fill(b.clone(), &[1.0; 4]);
+        assert_eq!(b, 4..7, "half of what is left");
+        j.fill(b.clone(), &[1.0; 3]);
         // a is lost: it goes back first in line, and is taken again.
         j.give_back(a.clone());
         let again = j.take(1.0, 4).unwrap();
@@ -711,9 +712,9 @@ mod tests {
         assert_eq!(j.costs[0], Some(2.0));
         // Only what is missing goes back: a piece half done elsewhere.
         let rest = j.take(1.0, 10).unwrap();
-        assert_eq!(rest, 8..10);
-        j.fill(9..10, &[3.0]);
+        assert_eq!(rest, 7..9);
+        j.fill(8..9, &[3.0]);
         j.give_back(rest);
-        assert_eq!(j.unassigned, VecDeque::from([8..9]));
+        assert_eq!(j.unassigned, VecDeque::from([7..8, 9..10]));
     }
 }
