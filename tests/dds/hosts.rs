@@ -12,7 +12,7 @@ use std::time::Duration;
 
 /// A host: a process holding a fresh network namespace (killed, and the
 /// namespace and its veth end with it, when dropped).
-struct Host(KillOnDrop);
+pub struct Host(KillOnDrop);
 
 impl Host {
     fn new() -> Result<Host, String> {
@@ -31,12 +31,12 @@ impl Host {
         Err("unshare did not make a namespace".into())
     }
 
-    fn netns(&self) -> String {
+    pub fn netns(&self) -> String {
         format!("/proc/{}/ns/net", self.0 .0.id())
     }
 
     /// `nsenter --net=... PROGRAM`: a command run on this host.
-    fn command(&self, program: &str) -> Command {
+    pub fn command(&self, program: &str) -> Command {
         let mut c = Command::new("nsenter");
         c.arg(format!("--net={}", self.netns())).arg(program);
         c
@@ -64,7 +64,7 @@ fn run(cmd: &str, args: &[&str]) -> bool {
 
 /// Two hosts joined by a veth pair, like two machines on one LAN; the test's
 /// own namespace is left as it was (other tests run in it meanwhile).
-fn two_hosts() -> Result<(Host, Host), String> {
+pub fn two_hosts() -> Result<(Host, Host), String> {
     let (a, b) = (Host::new()?, Host::new()?);
     let (pa, pb) = (a.0 .0.id().to_string(), b.0 .0.id().to_string());
     for args in [vec![

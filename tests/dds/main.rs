@@ -6,6 +6,7 @@
 
 mod clock;
 mod common;
+mod evaluators;
 mod faults;
 mod gp_node;
 mod hosts;

@@ -4,7 +4,8 @@ usage: rclpy_gp_listener.py NAMESPACE TIMEOUT_S [DEPTH SETTLE_S] OUT_JSON
 
 Subscribes to NAMESPACE/gp/winner with transient-local QoS, keep-last DEPTH
 (default 1; so it must receive the last winner even though it joins after
-gp_node published it) and to NAMESPACE/gp/stats with rclpy's default QoS;
+gp_node published it) and to NAMESPACE/gp/stats with rclpy's default QoS
+(each generation's number, and its best, mean, median and worst cost);
 writes what it got as JSON and exits once a winner with a validation cost has
 arrived and SETTLE_S more seconds have passed (default 0: at once), or at the
 timeout. A late listener with a deep history and a settle time shows whether
@@ -26,13 +27,17 @@ def main():
     depth, settle = (int(sys.argv[3]), float(sys.argv[4])) if len(sys.argv) == 6 else (1, 0.0)
     rclpy.init()
     node = rclpy.create_node("gp_listener")
-    got = {"winners": [], "stats": [], "nodes": []}
+    got = {"winners": [], "stats": [], "costs": [], "nodes": []}
     latched = QoSProfile(depth=depth, reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.TRANSIENT_LOCAL, history=HistoryPolicy.KEEP_LAST)
     node.create_subscription(Winner, f"{ns}/gp/winner", lambda m: got["winners"].append(
         {"program": m.program, "cost": m.cost, "validation_cost": None if math.isnan(m.validation_cost) else m.validation_cost,
          "generation": m.generation, "primitive_set": m.primitive_set, "task": m.task, "seed": m.seed}), latched)
-    node.create_subscription(GpStats, f"{ns}/gp/stats", lambda m: got["stats"].append(m.generation), 10)
+    def on_stats(m):
+        got["stats"].append(m.generation)
+        got["costs"].append([m.generation, m.best, m.mean, m.median, m.worst])
+
+    node.create_subscription(GpStats, f"{ns}/gp/stats", on_stats, 10)
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:
         rclpy.spin_once(node, timeout_sec=0.1)

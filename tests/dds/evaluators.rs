@@ -1,0 +1,422 @@
+//! GP evaluation spread over `evaluator` nodes, over real DDS: on another host,
+//! with evaluators killed, stopped and cut off, and with evaluators that serve
+//! another task. Every run must give the local run's result, program for
+//! program and cost for cost (compared exactly, as f64 bits through CDR), and
+//! the evaluators must really have done work (their own counts, said when they
+//! stop). Real Jazzy rclpy listens to gp_node and drives the action itself.
+
+use crate::common::{in_netns, rclpy, root, scratch, KillOnDrop, Proc};
+use crate::hosts::{two_hosts, Host};
+use std::process::{Command, Stdio};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+use telecube_evolve::{Batch, GpConfig, Run, Spec};
+use telecube_nodes::farm::{Farm, FarmSettings};
+use telecube_program::{parse, PrimitiveSet};
+use telecube_world::TaskSpec;
+
+const TASK: &str = "params/tasks/tunnel.yaml";
+const SET: &str = "params/primitives/tunnel-gradient.yaml";
+
+fn read(rel: &str) -> String {
+    std::fs::read_to_string(root().join(rel)).unwrap()
+}
+
+fn fixture(population: usize, generations: u32) -> (TaskSpec, PrimitiveSet, GpConfig) {
+    let task = TaskSpec::from_yaml(&read(TASK)).unwrap();
+    let set = PrimitiveSet::from_yaml(&read(SET)).unwrap();
+    let gp =
+        GpConfig { population, generations, ..GpConfig::from_yaml(&read("params/gp/default.yaml")).unwrap() };
+    (task, set, gp)
+}
+
+/// What a run comes to, exactly: every generation's best, mean, median and
+/// worst cost, the final population and the winner with its validation cost.
+#[derive(Debug, PartialEq)]
+struct Outcome {
+    costs: Vec<[u64; 4]>,
+    population: Vec<String>,
+    winner: (String, u64, u64),
+}
+
+fn bits(xs: [f64; 4]) -> [u64; 4] {
+    xs.map(f64::to_bits)
+}
+
+fn outcome(run: &Run<'_>) -> Outcome {
+    let mut state = run.initial();
+    run.run_to_end(&mut state, |_, _| {}).unwrap();
+    let w = run.select_winner(&state).unwrap();
+    let validation = run.validate(&w.program, run.config.validation_trials, run.validation_seed()).unwrap();
+    Outcome {
+        costs: state.history.iter().map(|s| bits([s.best, s.mean, s.median, s.worst])).collect(),
+        population: state.population.iter().map(|p| p.to_string()).collect(),
+        winner: (w.program.to_string(), w.generation_cost.to_bits(), validation.to_bits()),
+    }
+}
+
+/// The local run gp_node would make with these sizes and seed.
+fn local_outcome(population: usize, generations: u32, seed: u64) -> Outcome {
+    let (task, set, gp) = fixture(population, generations);
+    outcome(&Run::new(&task, &set, &gp, seed))
+}
+
+fn evaluator(domain: u16, args: &[&str]) -> Proc {
+    let p = Proc::node(env!("CARGO_BIN_EXE_evaluator"), domain, args);
+    p.expect_line("evaluating on", Duration::from_secs(20));
+    p
+}
+
+/// The programs an evaluator says it served when it stops (SIGINT).
+fn served(p: Proc) -> u64 {
+    p.signal("INT");
+    let (out, status) = p.finish(Duration::from_secs(20));
+    assert!(status.success(), "evaluator: {status}: {out:?}");
+    let line =
+        out.iter().find(|l| l.contains(": served ")).unwrap_or_else(|| panic!("no summary in {out:?}"));
+    line.split(" batches, ").nth(1).and_then(|r| r.split(' ').next()).and_then(|n| n.parse().ok()).unwrap()
+}
+
+fn farm(domain: u16, local: bool, deadline: f64) -> Farm {
+    // The farm joins the domain the test names, as the CLI's does from ROS_DOMAIN_ID.
+    let context =
+        ros2_client::Context::with_options(ros2_client::ContextOptions::new().domain_id(domain)).unwrap();
+    let settings = FarmSettings {
+        namespace: "/telecube".into(),
+        local,
+        deadline: Duration::from_secs_f64(deadline),
+        batch_seconds: 0.25,
+    };
+    Farm::start(context, "test_farm", settings).unwrap()
+}
+
+fn wait_for_evaluators(farm: &Farm, n: usize) {
+    let end = Instant::now() + Duration::from_secs(20);
+    while farm.evaluators().len() < n {
+        assert!(Instant::now() < end, "found {:?}, wanted {n} evaluators", farm.evaluators());
+        std::thread::sleep(Duration::from_millis(50));
+    }
+}
+
+/// Two hosts, or why not (then the test skips, unless interop is required).
+fn hosts() -> Option<(Host, Host)> {
+    match two_hosts() {
+        Ok(h) => Some(h),
+        Err(why) => {
+            let required = std::env::var("TELECUBE_REQUIRE_INTEROP").is_ok_and(|v| v == "1");
+            assert!(!required, "cannot make two hosts: {why}");
+            eprintln!("skipped: cannot make two hosts: {why}");
+            None
+        }
+    }
+}
+
+fn spawn_on(host: &Host, domain: u16, exe: &str, args: &[&str]) -> Proc {
+    let child = host
+        .command(exe)
+        .arg("--ros-args")
+        .args(args)
+        .current_dir(root())
+        .env("ROS_DOMAIN_ID", domain.to_string())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("nsenter starts");
+    Proc::from_child(child)
+}
+
+/// An rclpy listener of gp/stats and gp/winner on `host`.
+fn listener_on(host: &Host, python: &str, domain: u16, out: &std::path::Path) -> KillOnDrop {
+    let mut c = host.command(python);
+    c.current_dir(root())
+        .env("ROS_DOMAIN_ID", domain.to_string())
+        .args(["tests/interop/rclpy_gp_listener.py", "/telecube", "120"])
+        .arg(out)
+        .stdout(Stdio::null());
+    KillOnDrop(c.spawn().expect("the rclpy listener starts"))
+}
+
+/// What an rclpy listener heard, as an [`Outcome`] (population aside: the
+/// topics do not carry it).
+fn heard(out: &std::path::Path) -> (Vec<[u64; 4]>, (String, u64, u64)) {
+    let got: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out).unwrap()).unwrap();
+    let costs = got["costs"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| {
+            let f = |i: usize| c[i].as_f64().unwrap();
+            bits([f(1), f(2), f(3), f(4)])
+        })
+        .collect();
+    let w =
+        got["winners"].as_array().unwrap().iter().rev().find(|w| !w["validation_cost"].is_null()).unwrap();
+    let winner = (
+        w["program"].as_str().unwrap().to_string(),
+        w["cost"].as_f64().unwrap().to_bits(),
+        w["validation_cost"].as_f64().unwrap().to_bits(),
+    );
+    (costs, winner)
+}
+
+fn gp_node_args(population: usize, generations: u32, seed: u64, extra: &[&str]) -> Vec<String> {
+    let mut args: Vec<String> =
+        ["--params-file", "params/nodes/gp_node.yaml"].iter().map(|s| s.to_string()).collect();
+    for p in [
+        format!("population:={population}"),
+        format!("generations:={generations}"),
+        format!("seed:={seed}"),
+        "linger:=false".into(),
+        "wait_for_subscribers:=30.0".into(),
+    ] {
+        args.extend(["-p".to_string(), p]);
+    }
+    args.extend(extra.iter().map(|s| s.to_string()));
+    args
+}
+
+/// (a) gp_node on one host, two evaluators on another: the run is the local run.
+#[test]
+fn gp_node_on_one_host_and_evaluators_on_another_give_the_local_result() {
+    let Some(python) = rclpy() else { return };
+    let Some((host_a, host_b)) = hosts() else { return };
+    let domain = 48;
+    let (population, generations, seed) = (40, 5, 11);
+    let e1 = spawn_on(&host_b, domain, env!("CARGO_BIN_EXE_evaluator"), &[]);
+    let e2 = spawn_on(&host_b, domain, env!("CARGO_BIN_EXE_evaluator"), &["-p", "threads:=1"]);
+    for e in [&e1, &e2] {
+        e.expect_line("evaluating on", Duration::from_secs(20));
+    }
+    let out = scratch("evaluators_hosts").join("heard.json");
+    let mut listener = listener_on(&host_a, &python, domain, &out);
+    let args = gp_node_args(population, generations, seed, &["-p", "evaluate_locally:=false"]);
+    let args: Vec<&str> = args.iter().map(String::as_str).collect();
+    let gp = spawn_on(&host_a, domain, env!("CARGO_BIN_EXE_gp_node"), &args);
+    let (lines, status) = gp.finish(Duration::from_secs(120));
+    assert!(status.success(), "gp_node: {status}: {lines:?}");
+    assert!(listener.0.wait().unwrap().success());
+    let report =
+        lines.iter().find(|l| l.starts_with("evaluations: ")).expect("gp_node reports its evaluations");
+    assert!(report.contains("evaluated here: 0 programs"), "{report}");
+    let (costs, winner) = heard(&out);
+    let local = local_outcome(population, generations, seed);
+    assert_eq!(costs, local.costs, "the generations' costs differ from the local run's");
+    assert_eq!(winner, local.winner, "the winner differs from the local run's");
+    // Every evaluation was done on host B, by both evaluators.
+    let (n1, n2) = (served(e1), served(e2));
+    assert!(n1 > 0 && n2 > 0, "evaluators served {n1} and {n2}");
+    let evaluations = (population * generations as usize) as u64;
+    assert!(n1 + n2 >= evaluations, "{n1} + {n2} programs served, the generations alone need {evaluations}");
+}
+
+/// (b) One evaluator killed mid-generation, another stopped for longer than the
+/// deadline (then continued, so its late answer arrives): the local result.
+#[test]
+fn killed_and_stopped_evaluators_leave_the_result_as_it_was() {
+    if !in_netns() {
+        return;
+    }
+    let domain = 49;
+    let (population, generations, seed) = (300, 30, 12);
+    let killed = evaluator(domain, &["-p", "threads:=1"]);
+    let stopped = evaluator(domain, &["-p", "threads:=1"]);
+    let farm = farm(domain, true, 1.0);
+    wait_for_evaluators(&farm, 2);
+    let (task, set, gp) = fixture(population, generations);
+    let done = AtomicBool::new(false);
+    let farmed = std::thread::scope(|s| {
+        let run = s.spawn(|| {
+            let o = outcome(&Run::new(&task, &set, &gp, seed).evaluated_by(&farm));
+            done.store(true, Ordering::Relaxed);
+            o
+        });
+        // Mid-run, once both have answered: one killed, one stopped for 3 s.
+        let end = Instant::now() + Duration::from_secs(60);
+        while farm.report().remote.values().filter(|t| t.pieces > 0).count() < 2 {
+            assert!(Instant::now() < end && !done.load(Ordering::Relaxed), "{}", farm.report());
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        killed.signal("KILL");
+        stopped.signal("STOP");
+        std::thread::sleep(Duration::from_secs(3));
+        stopped.signal("CONT");
+        assert!(!done.load(Ordering::Relaxed), "the run ended before the faults were over: make it longer");
+        run.join().unwrap()
+    });
+    let report = farm.report();
+    eprintln!("{report}");
+    assert_eq!(farmed, local_outcome(population, generations, seed));
+    assert!(report.resent >= 2, "the lost pieces were not sent again: {report}");
+    assert!(served(stopped) > 0);
+}
+
+/// (c) The link to the evaluators' host cut mid-generation and restored: with no
+/// evaluation on gp_node's host, the run waits and then goes on over the link.
+#[test]
+fn a_link_cut_mid_generation_and_restored_leaves_the_result_as_it_was() {
+    let Some(python) = rclpy() else { return };
+    let Some((host_a, host_b)) = hosts() else { return };
+    let domain = 50;
+    let (population, generations, seed) = (60, 8, 13);
+    let e = spawn_on(&host_b, domain, env!("CARGO_BIN_EXE_evaluator"), &[]);
+    e.expect_line("evaluating on", Duration::from_secs(20));
+    let out = scratch("evaluators_cut").join("heard.json");
+    let mut listener = listener_on(&host_a, &python, domain, &out);
+    let args = gp_node_args(
+        population,
+        generations,
+        seed,
+        &["-p", "evaluate_locally:=false", "-p", "evaluator_deadline:=1.0", "-p", "batch_seconds:=0.2"],
+    );
+    let args: Vec<&str> = args.iter().map(String::as_str).collect();
+    let gp = spawn_on(&host_a, domain, env!("CARGO_BIN_EXE_gp_node"), &args);
+    gp.expect_line("generation 1 ", Duration::from_secs(60));
+    let link = |state: &str| {
+        let ok = host_a.command("ip").args(["link", "set", "tc-veth-a", state]).status().unwrap().success();
+        assert!(ok, "ip link set {state}");
+    };
+    link("down");
+    let cut = Instant::now();
+    std::thread::sleep(Duration::from_secs(4));
+    link("up");
+    let (lines, status) = gp.finish(Duration::from_secs(180));
+    assert!(status.success(), "gp_node: {status}: {lines:?}");
+    assert!(listener.0.wait().unwrap().success());
+    eprintln!("run resumed and ended {:.1} s after the cut", cut.elapsed().as_secs_f64());
+    assert!(lines.iter().any(|l| l.contains("sent again")), "no piece was sent again: {lines:?}");
+    let (costs, winner) = heard(&out);
+    let local = local_outcome(population, generations, seed);
+    assert_eq!(costs, local.costs);
+    assert_eq!(winner, local.winner);
+    assert!(served(e) > 0);
+}
+
+/// (d) Evaluators pinned to another task, or to this one: the other is refused
+/// and never used; the same one does every evaluation; the result is the local run's.
+#[test]
+fn an_evaluator_for_another_task_is_refused_and_never_used() {
+    if !in_netns() {
+        return;
+    }
+    let domain = 51;
+    let (population, generations, seed) = (60, 4, 14);
+    let other = evaluator(
+        domain,
+        &["-p", "task:=params/tasks/sort.yaml", "-p", "primitives:=params/primitives/all.yaml"],
+    );
+    let same = evaluator(domain, &["-p", &format!("task:={TASK}"), "-p", &format!("primitives:={SET}")]);
+    // Evaluators only: the one that serves this task must do everything.
+    let farm = farm(domain, false, 2.0);
+    wait_for_evaluators(&farm, 2);
+    let (task, set, gp) = fixture(population, generations);
+    let farmed = outcome(&Run::new(&task, &set, &gp, seed).evaluated_by(&farm));
+    assert_eq!(farmed, local_outcome(population, generations, seed));
+    let report = farm.report();
+    eprintln!("{report}");
+    assert_eq!(report.refused.len(), 1, "{report}");
+    let refused_name = report.refused.keys().next().unwrap();
+    assert!(!report.remote.contains_key(refused_name), "a refusing evaluator was used: {report}");
+    let (other_out, _) = {
+        other.signal("INT");
+        other.finish(Duration::from_secs(20))
+    };
+    assert!(
+        other_out.iter().any(|l| l.contains("refused a batch") && l.contains("serves only task \"sort\"")),
+        "{other_out:?}"
+    );
+    assert!(other_out.iter().any(|l| l.contains("served 0 batches")), "{other_out:?}");
+    assert!(served(same) > 0, "the evaluator pinned to this very task was not used: {report}");
+}
+
+/// rclpy calls the action: accepted goals answer exactly the costs this host
+/// computes, with feedback that first says the cores; a goal with a wrong
+/// digest is rejected.
+#[test]
+fn rclpy_calls_the_evaluate_action() {
+    let Some(python) = rclpy() else { return };
+    let domain = 52;
+    let e = evaluator(domain, &["-r", "__node:=eval_py"]);
+    let (mut task, set, _) = fixture(1, 1);
+    let programs =
+        ["(Move 4)", "(If (HasNeighbor 2) (Move 5) (Move 4))", "(ProgN (Move (RandDir)) (SetReg 0 0.2))"];
+    let spec = Spec::of(&task, &set, 1000);
+    let digest = Spec::digest(&task, &set, 1000);
+    let goal = |digest: &str| {
+        serde_json::json!({"task": spec.task_yaml, "primitives": spec.set_yaml, "budget": 1000, "trials": 3,
+            "seed": 77, "programs": programs, "digest": digest})
+    };
+    let dir = scratch("evaluators_rclpy");
+    let (goals, out) = (dir.join("goals.json"), dir.join("answers.json"));
+    std::fs::write(&goals, serde_json::to_string(&[goal(&digest), goal(&"0".repeat(64))]).unwrap()).unwrap();
+    let status = Command::new(&python)
+        .current_dir(root())
+        .env("ROS_DOMAIN_ID", domain.to_string())
+        .arg("tests/interop/rclpy_evaluate.py")
+        .arg("/telecube/eval_py/evaluate")
+        .arg(&goals)
+        .arg(&out)
+        .status()
+        .unwrap();
+    assert!(status.success());
+    let answers: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    let first = &answers[0];
+    assert_eq!(first["accepted"], true, "{answers}");
+    assert_eq!(first["status"], 4, "SUCCEEDED: {answers}");
+    task.trials = 3;
+    let parsed: Vec<_> = programs.iter().map(|p| parse(p, &set, Default::default()).unwrap()).collect();
+    let batch = Batch { task: &task, set: &set, budget: 1000, seed: 77, programs: &parsed };
+    let here = telecube_evolve::evaluate::costs_here(&batch, None).unwrap();
+    let theirs: Vec<u64> =
+        first["costs"].as_array().unwrap().iter().map(|c| c.as_f64().unwrap().to_bits()).collect();
+    assert_eq!(theirs, here.iter().map(|c| c.to_bits()).collect::<Vec<_>>());
+    assert_eq!(first["module_ticks"].as_u64().unwrap(), batch.module_ticks_per_program() * 3);
+    let feedback = first["feedback"].as_array().unwrap();
+    // rclpy may miss the very first feedback if it matched late; any it got counts up to 3 of 3 and names the cores.
+    assert!(feedback.iter().all(|f| f["total"] == 3 && f["cores"].as_u64().unwrap() >= 1), "{feedback:?}");
+    assert!(first["cores"].as_u64().unwrap() >= 1);
+    assert_eq!(answers[1]["accepted"], false, "a wrong digest must be refused: {answers}");
+    let (lines, _) = {
+        e.signal("INT");
+        e.finish(Duration::from_secs(20))
+    };
+    assert!(
+        lines.iter().any(|l| l.contains("refused a batch of 3 programs") && l.contains("digest")),
+        "{lines:?}"
+    );
+}
+
+/// `telecube experiment --evaluators` writes the same summary as without.
+#[test]
+fn an_experiment_over_evaluators_gives_the_same_summary() {
+    if !in_netns() {
+        return;
+    }
+    let domain = 53;
+    let telecube = std::path::Path::new(env!("CARGO_BIN_EXE_gp_node")).with_file_name("telecube");
+    assert!(telecube.exists(), "{} is not built: cargo build --release -p telecube", telecube.display());
+    let e = evaluator(domain, &[]);
+    let _ = std::fs::remove_dir_all(scratch("evaluators_experiment"));
+    let dir = scratch("evaluators_experiment");
+    let experiment = |out: &str, extra: &[&str]| {
+        let status = Command::new(&telecube)
+            .current_dir(root())
+            .env("ROS_DOMAIN_ID", domain.to_string())
+            .args(["experiment", "params/experiments/fig4-tunnel.yaml", "--runs", "2", "--generations", "3"])
+            .args(["--population", "30", "--out"])
+            .arg(dir.join(out))
+            .args(extra)
+            .stdout(Stdio::null())
+            .status()
+            .unwrap();
+        assert!(status.success(), "telecube experiment {extra:?}");
+        let mut summary: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(dir.join(out).join("summary.json")).unwrap())
+                .unwrap();
+        summary.as_object_mut().unwrap().remove("seconds");
+        (summary, std::fs::read_to_string(dir.join(out).join("curves.csv")).unwrap())
+    };
+    let here = experiment("here", &[]);
+    let farmed = experiment("farmed", &["--evaluators", "--evaluators-only", "--deadline", "5"]);
+    assert_eq!(farmed, here);
+    assert!(served(e) > 0);
+}
