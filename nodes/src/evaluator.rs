@@ -114,12 +114,11 @@ impl Parsed {
     }
 }
 
+/// A goal's task, set and programs, read and checked.
+type Checked = (Arc<TaskSpec>, Arc<PrimitiveSet>, Vec<Program>);
+
 /// Whether a goal may be served, and what it is: `Err` says why not.
-fn check(
-    goal: &EvaluateGoal,
-    pinned: Option<&Pinned>,
-    parsed: &mut Parsed,
-) -> Result<(Arc<TaskSpec>, Arc<PrimitiveSet>, Vec<Program>), String> {
+fn check(goal: &EvaluateGoal, pinned: Option<&Pinned>, parsed: &mut Parsed) -> Result<Checked, String> {
     let max_text = MAX_FILE_BYTES as usize;
     if goal.task.len() > max_text || goal.primitives.len() > max_text {
         return Err(format!("a task or primitive set over {max_text} bytes"));

@@ -84,6 +84,9 @@ pub struct FarmReport {
     pub late: u64,
     /// Evaluators that refused a digest (by action name).
     pub refused: BTreeMap<String, u64>,
+    /// Serialized (CDR) bytes of the goals sent and of the results received.
+    pub goal_bytes: u64,
+    pub result_bytes: u64,
 }
 
 impl std::fmt::Display for FarmReport {
@@ -162,6 +165,15 @@ impl Job {
     }
 }
 
+/// All of a batch of `n`, unassigned: one piece (none if empty).
+fn whole(n: usize) -> VecDeque<Range<usize>> {
+    let mut all = VecDeque::new();
+    if n > 0 {
+        all.push_back(0..n);
+    }
+    all
+}
+
 /// A throughput estimate, programs per second.
 #[derive(Clone, Copy, Default)]
 struct Rate(Option<f64>);
@@ -188,11 +200,24 @@ enum Busy {
     },
 }
 
+/// Goals in flight per evaluator: the next one waits in the evaluator's queue
+/// while the current one runs, so no round trip leaves it idle.
+const SLOTS: usize = 2;
+
+type Client = Arc<ActionClient<EvaluateGoal, EvaluateResult, EvaluateFeedback>>;
+
+/// An answer on its way back: evaluator, slot, job, piece, answer.
+type Delivery = (String, usize, u64, Range<usize>, Answer);
+
 struct Remote {
-    client: Arc<ActionClient<EvaluateGoal, EvaluateResult, EvaluateFeedback>>,
+    /// One client per slot: a client's responses are read by whoever waits
+    /// on it, so each in-flight goal has its own.
+    clients: Vec<Client>,
     /// Matching takes a moment after discovery: no goal before this.
     ready_at: Instant,
-    busy: Busy,
+    busy: Vec<Busy>,
+    /// When its last answer came (its rate counts from the later of this and a goal's sending).
+    last_answer: Option<Instant>,
     rate: Rate,
     refused: HashSet<String>,
     /// Whether discovery still sees it.
@@ -325,7 +350,7 @@ impl Evaluator for Farm {
                 goal,
                 costs: vec![None; n],
                 missing: n,
-                unassigned: if n > 0 { VecDeque::from([0..n]) } else { VecDeque::new() },
+                unassigned: whole(n),
                 failures: 0,
                 error: None,
             });
@@ -459,8 +484,7 @@ fn action_name(full: &str) -> Result<Name> {
 /// Discovers evaluators, hands them pieces, and takes their answers.
 async fn dispatch(mut node: Node, context: Context, shared: Arc<Shared>) {
     let settings = shared.settings.clone();
-    let (answers_tx, mut answers) =
-        tokio::sync::mpsc::unbounded_channel::<(String, u64, Range<usize>, Answer)>();
+    let (answers_tx, mut answers) = tokio::sync::mpsc::unbounded_channel::<Delivery>();
     let mut last_discovery = Instant::now() - Duration::from_secs(60);
     loop {
         if shared.stop.load(Ordering::Relaxed) {
@@ -469,10 +493,10 @@ async fn dispatch(mut node: Node, context: Context, shared: Arc<Shared>) {
         tokio::select! {
             _ = shared.wake.notified() => {}
             _ = tokio::time::sleep(Duration::from_millis(100)) => {}
-            Some((name, job, range, answer)) = answers.recv() => {
-                take_answer(&shared, &name, job, range, answer);
-                while let Ok((name, job, range, answer)) = answers.try_recv() {
-                    take_answer(&shared, &name, job, range, answer);
+            Some(delivery) = answers.recv() => {
+                take_answer(&shared, delivery);
+                while let Ok(delivery) = answers.try_recv() {
+                    take_answer(&shared, delivery);
                 }
             }
         }
@@ -489,21 +513,26 @@ async fn dispatch(mut node: Node, context: Context, shared: Arc<Shared>) {
                     r.seen = true;
                     continue;
                 }
-                let qos = ActionClientQosPolicies {
+                let qos = || ActionClientQosPolicies {
                     goal_service: data_qos(10),
                     result_service: data_qos(10),
                     cancel_service: data_qos(10),
                     feedback_subscription: data_qos(10),
                     status_subscription: latched_qos(),
                 };
-                let client = match action_name(&name).and_then(|n| {
-                    node.create_action_client::<EvaluateGoal, EvaluateResult, EvaluateFeedback>(
-                        ServiceMapping::Enhanced,
-                        &n,
-                        &action_type(),
-                        qos,
-                    )
-                    .map_err(|e| anyhow::anyhow!("{e:?}"))
+                let clients = match action_name(&name).and_then(|n| {
+                    (0..SLOTS)
+                        .map(|_| {
+                            node.create_action_client::<EvaluateGoal, EvaluateResult, EvaluateFeedback>(
+                                ServiceMapping::Enhanced,
+                                &n,
+                                &action_type(),
+                                qos(),
+                            )
+                            .map(Arc::new)
+                            .map_err(|e| anyhow::anyhow!("{e:?}"))
+                        })
+                        .collect::<Result<Vec<_>>>()
                 }) {
                     Ok(c) => c,
                     Err(e) => {
@@ -515,9 +544,10 @@ async fn dispatch(mut node: Node, context: Context, shared: Arc<Shared>) {
                 book.remotes.insert(
                     name,
                     Remote {
-                        client: Arc::new(client),
+                        clients,
                         ready_at: now + Duration::from_millis(500),
-                        busy: Busy::Idle,
+                        busy: (0..SLOTS).map(|_| Busy::Idle).collect(),
+                        last_answer: None,
                         rate: Rate::default(),
                         refused: HashSet::new(),
                         seen: true,
@@ -535,10 +565,12 @@ async fn dispatch(mut node: Node, context: Context, shared: Arc<Shared>) {
 fn expire(book: &mut Book, shared: &Shared, now: Instant) {
     let mut resent = Vec::new();
     for (name, r) in book.remotes.iter_mut() {
-        if let Busy::Working { job, range, deadline, expired, .. } = &mut r.busy {
-            if !*expired && now >= *deadline {
-                *expired = true;
-                resent.push((name.clone(), *job, range.clone()));
+        for busy in r.busy.iter_mut() {
+            if let Busy::Working { job, range, deadline, expired, .. } = busy {
+                if !*expired && now >= *deadline {
+                    *expired = true;
+                    resent.push((name.clone(), *job, range.clone()));
+                }
             }
         }
     }
@@ -563,16 +595,22 @@ fn assign(
     book: &mut Book,
     shared: &Shared,
     now: Instant,
-    answers: &tokio::sync::mpsc::UnboundedSender<(String, u64, Range<usize>, Answer)>,
+    answers: &tokio::sync::mpsc::UnboundedSender<Delivery>,
 ) {
     let settings = &shared.settings;
-    let names: Vec<String> = book
+    // An evaluator that has not answered in time gets nothing more until it does.
+    let late = |r: &Remote| r.busy.iter().any(|b| matches!(b, Busy::Working { expired: true, .. }));
+    let free: Vec<(String, usize)> = book
         .remotes
         .iter()
-        .filter(|(_, r)| r.seen && matches!(r.busy, Busy::Idle) && now >= r.ready_at)
-        .map(|(n, _)| n.clone())
+        .filter(|(_, r)| r.seen && now >= r.ready_at && !late(r))
+        .flat_map(|(n, r)| {
+            // Before its first answer, one probe at a time.
+            let slots = if r.rate.0.is_some() { SLOTS } else { 1 };
+            (0..slots).filter(|&i| matches!(r.busy[i], Busy::Idle)).map(move |i| (n.clone(), i))
+        })
         .collect();
-    for name in names {
+    for (name, slot) in free {
         let (rate, share) = book.share(Some(&name), settings.local);
         let known = book.remotes[&name].rate.0.is_some();
         let refused = book.remotes[&name].refused.clone();
@@ -586,35 +624,46 @@ fn assign(
         let Some(range) = job.take(share, cap) else { continue };
         let goal =
             EvaluateGoal { programs: job.goal.programs[range.clone()].to_vec(), ..(*job.goal).clone() };
-        let expected = if known { range.len() as f64 / rate } else { 0.0 };
+        // Queued behind the goal in the other slot: up to twice its own time.
+        let expected = if known { SLOTS as f64 * range.len() as f64 / rate } else { 0.0 };
         let deadline = now + settings.deadline + Duration::from_secs_f64(3.0 * expected);
         let give_up = 4 * (settings.deadline + Duration::from_secs_f64(3.0 * expected));
         let job_id = job.id;
+        book.report.goal_bytes += telecube_msgs::encode(&goal).map_or(0, |b| b.len() as u64);
         let remote = book.remotes.get_mut(&name).expect("listed above");
-        remote.busy =
+        remote.busy[slot] =
             Busy::Working { job: job_id, range: range.clone(), sent: now, deadline, expired: false };
-        let (client, tx, name2) = (remote.client.clone(), answers.clone(), name.clone());
+        let (client, tx, name2) = (remote.clients[slot].clone(), answers.clone(), name.clone());
         tokio::spawn(async move {
             let answer = send(client, goal, give_up).await;
-            let _ = tx.send((name2, job_id, range, answer));
+            let _ = tx.send((name2, slot, job_id, range, answer));
         });
     }
 }
 
 /// An evaluator's answer: costs fill what is missing; a refusal or failure puts the piece back.
-fn take_answer(shared: &Shared, name: &str, job_id: u64, range: Range<usize>, answer: Answer) {
+/// (An evaluator given up meanwhile still has its answers taken: costs fill,
+/// and a piece not yet expired goes back.)
+fn take_answer(shared: &Shared, (name, slot, job_id, range, answer): Delivery) {
+    let name = name.as_str();
     let mut book = shared.book.lock().expect("farm book");
     let book = &mut *book;
-    let Some(remote) = book.remotes.get_mut(name) else { return };
-    let (sent, expired) = match remote.busy {
-        Busy::Working { sent, expired, .. } => (sent, expired),
-        Busy::Idle => (Instant::now(), false),
+    let now = Instant::now();
+    let was = book.remotes.get_mut(name).map(|r| std::mem::replace(&mut r.busy[slot], Busy::Idle));
+    let (sent, expired) = match was {
+        Some(Busy::Working { sent, expired, .. }) => (sent, expired),
+        _ => (now, false),
     };
-    remote.busy = Busy::Idle;
     let job = book.jobs.iter_mut().find(|j| j.id == job_id);
     match answer {
         Answer::Costs(costs) => {
-            remote.rate.observe(range.len(), sent.elapsed());
+            if let Some(remote) = book.remotes.get_mut(name) {
+                let from = remote.last_answer.map_or(sent, |last| last.max(sent));
+                remote.rate.observe(range.len(), now.duration_since(from));
+                remote.last_answer = Some(now);
+            }
+            // A result: the costs, the counts and an empty error, in CDR.
+            book.report.result_bytes += 4 + 4 + 8 * costs.len() as u64 + 8 + 4 + 4 + 1;
             let tally = book.report.remote.entry(name.to_string()).or_default();
             tally.pieces += 1;
             tally.programs += range.len() as u64;
@@ -625,7 +674,9 @@ fn take_answer(shared: &Shared, name: &str, job_id: u64, range: Range<usize>, an
         }
         Answer::Refused => {
             if let Some(job) = job {
-                remote.refused.insert(job.goal.digest.clone());
+                if let Some(remote) = book.remotes.get_mut(name) {
+                    remote.refused.insert(job.goal.digest.clone());
+                }
                 say(&shared.log, Level::Warn, &format!(
                     "evaluator {name} refused a batch (it serves another task or primitive set, or the batch is over its limits): not used for this task"
                 ));
@@ -672,7 +723,7 @@ mod tests {
             goal: Arc::new(EvaluateGoal::default()),
             costs: vec![None; n],
             missing: n,
-            unassigned: VecDeque::from([0..n]),
+            unassigned: whole(n),
             failures: 0,
             error: None,
         }

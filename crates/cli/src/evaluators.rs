@@ -5,7 +5,6 @@
 
 use anyhow::Result;
 use std::sync::Arc;
-use telecube_evolve::Evaluator;
 use telecube_nodes::farm::{Farm, FarmSettings};
 
 #[derive(clap::Args, Clone, Debug)]
@@ -22,11 +21,14 @@ pub struct EvaluatorArgs {
     /// Seconds a batch is given (plus 3x the evaluator's expected time) before it is sent again elsewhere.
     #[arg(long, value_name = "SECONDS", default_value_t = 10.0, requires = "evaluators")]
     deadline: f64,
+    /// Wait (up to a minute) until this many evaluators are found before the first generation.
+    #[arg(long, value_name = "N", default_value_t = 0, requires = "evaluators")]
+    wait_for: usize,
 }
 
 impl EvaluatorArgs {
     /// The farm these arguments ask for, if any.
-    pub fn farm(&self) -> Result<Option<Arc<dyn Evaluator + Send + Sync>>> {
+    pub fn farm(&self) -> Result<Option<Arc<Farm>>> {
         if !self.evaluators {
             return Ok(None);
         }
@@ -50,6 +52,37 @@ impl EvaluatorArgs {
             self.namespace,
             telecube_nodes::shell::domain_id()?
         );
+        let waited = std::time::Instant::now();
+        while farm.evaluators().len() < self.wait_for {
+            anyhow::ensure!(
+                waited.elapsed() < std::time::Duration::from_secs(60),
+                "found {} of the {} evaluators --wait-for asks for within a minute",
+                farm.evaluators().len(),
+                self.wait_for
+            );
+            std::thread::sleep(std::time::Duration::from_millis(50));
+        }
         Ok(Some(Arc::new(farm)))
+    }
+}
+
+/// Who evaluates a run: the farm, or (none) this host's cores.
+pub fn evaluator(farm: &Option<Arc<Farm>>) -> Option<Arc<dyn telecube_evolve::Evaluator + Send + Sync>> {
+    farm.clone().map(|f| f as Arc<dyn telecube_evolve::Evaluator + Send + Sync>)
+}
+
+/// What the farm did, on stderr, with the bytes per evaluation sent to evaluators.
+pub fn report(farm: &Option<Arc<Farm>>) {
+    if let Some(f) = farm {
+        let r = f.report();
+        let remote: u64 = r.remote.values().map(|t| t.programs).sum();
+        eprintln!("{r}");
+        if remote > 0 {
+            eprintln!(
+                "to evaluators: {:.0} goal bytes and {:.1} result bytes per evaluation",
+                r.goal_bytes as f64 / remote as f64,
+                r.result_bytes as f64 / remote as f64
+            );
+        }
     }
 }

@@ -72,7 +72,8 @@ pub fn run(a: Args) -> Result<ExitCode> {
             "<built-in params/primitives/tunnel-gradient.yaml>".into(),
         ),
     };
-    let evaluator = a.evaluators.farm()?;
+    let farm = a.evaluators.farm()?;
+    let evaluator = crate::evaluators::evaluator(&farm);
     let setup =
         RunSetup { dir: a.out.clone(), task, set, gp, seed: a.seed, task_file, primitives_file, evaluator };
     eprintln!(
@@ -80,6 +81,7 @@ pub fn run(a: Args) -> Result<ExitCode> {
         setup.task.name, setup.set.name, setup.gp.generations, setup.gp.population, setup.seed
     );
     let outcome = evolve(&setup, a.resume)?;
+    crate::evaluators::report(&farm);
     if !a.no_gif {
         animate_winner(&setup, &outcome.program)?;
     }

@@ -73,7 +73,8 @@ pub fn run(a: Args) -> Result<ExitCode> {
         gp.population = p;
     }
     gp.validate()?;
-    let evaluator = a.evaluators.farm()?;
+    let farm = a.evaluators.farm()?;
+    let evaluator = crate::evaluators::evaluator(&farm);
     // Load and check everything before starting any run.
     let mut setups = Vec::new();
     for (c, cond) in spec.conditions.iter().enumerate() {
@@ -144,6 +145,7 @@ pub fn run(a: Args) -> Result<ExitCode> {
         })
         .collect::<Result<_>>()?;
     bar.finish_and_clear();
+    crate::evaluators::report(&farm);
     report(&spec, &out, &finished, gp.generations, started.elapsed().as_secs_f64())?;
     Ok(ExitCode::SUCCESS)
 }
