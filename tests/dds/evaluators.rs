@@ -175,6 +175,34 @@ fn gp_node_args(population: usize, generations: u32, seed: u64, extra: &[&str]) 
     args
 }
 
+/// Runs gp_node (`population`, `generations`, `seed`, `extra` parameters) on
+/// `host` with an rclpy listener beside it, calling `during` while it breeds;
+/// checks that what rclpy heard is exactly the local run; returns gp_node's lines.
+fn gp_node_heard_as_local(
+    host: &Host,
+    python: &str,
+    domain: u16,
+    name: &str,
+    (population, generations, seed): (usize, u32, u64),
+    extra: &[&str],
+    during: impl FnOnce(&Proc),
+) -> Vec<String> {
+    let out = scratch(name).join("heard.json");
+    let mut listener = listener_on(host, python, domain, &out);
+    let args = gp_node_args(population, generations, seed, extra);
+    let args: Vec<&str> = args.iter().map(String::as_str).collect();
+    let gp = spawn_on(host, domain, env!("CARGO_BIN_EXE_gp_node"), &args);
+    during(&gp);
+    let (lines, status) = gp.finish(Duration::from_secs(180));
+    assert!(status.success(), "gp_node: {status}: {lines:?}");
+    assert!(listener.0.wait().unwrap().success());
+    let (costs, winner) = heard(&out);
+    let local = local_outcome(population, generations, seed);
+    assert_eq!(costs, local.costs, "the generations' costs differ from the local run's");
+    assert_eq!(winner, local.winner, "the winner differs from the local run's");
+    lines
+}
+
 /// (a) gp_node on one host, two evaluators on another: the run is the local run.
 #[test]
 fn gp_node_on_one_host_and_evaluators_on_another_give_the_local_result() {
@@ -187,21 +215,12 @@ fn gp_node_on_one_host_and_evaluators_on_another_give_the_local_result() {
     for e in [&e1, &e2] {
         e.expect_line("evaluating on", Duration::from_secs(20));
     }
-    let out = scratch("evaluators_hosts").join("heard.json");
-    let mut listener = listener_on(&host_a, &python, domain, &out);
-    let args = gp_node_args(population, generations, seed, &["-p", "evaluate_locally:=false"]);
-    let args: Vec<&str> = args.iter().map(String::as_str).collect();
-    let gp = spawn_on(&host_a, domain, env!("CARGO_BIN_EXE_gp_node"), &args);
-    let (lines, status) = gp.finish(Duration::from_secs(120));
-    assert!(status.success(), "gp_node: {status}: {lines:?}");
-    assert!(listener.0.wait().unwrap().success());
+    let run = (population, generations, seed);
+    let extra = ["-p", "evaluate_locally:=false"];
+    let lines = gp_node_heard_as_local(&host_a, &python, domain, "evaluators_hosts", run, &extra, |_| {});
     let report =
         lines.iter().find(|l| l.starts_with("evaluations: ")).expect("gp_node reports its evaluations");
     assert!(report.contains("evaluated here: 0 programs"), "{report}");
-    let (costs, winner) = heard(&out);
-    let local = local_outcome(population, generations, seed);
-    assert_eq!(costs, local.costs, "the generations' costs differ from the local run's");
-    assert_eq!(winner, local.winner, "the winner differs from the local run's");
     // Every evaluation was done on host B, by both evaluators.
     let (n1, n2) = (served(e1), served(e2));
     assert!(n1 > 0 && n2 > 0, "evaluators served {n1} and {n2}");
@@ -260,34 +279,20 @@ fn a_link_cut_mid_generation_and_restored_leaves_the_result_as_it_was() {
     let (population, generations, seed) = (60, 8, 13);
     let e = spawn_on(&host_b, domain, env!("CARGO_BIN_EXE_evaluator"), &[]);
     e.expect_line("evaluating on", Duration::from_secs(20));
-    let out = scratch("evaluators_cut").join("heard.json");
-    let mut listener = listener_on(&host_a, &python, domain, &out);
-    let args = gp_node_args(
-        population,
-        generations,
-        seed,
-        &["-p", "evaluate_locally:=false", "-p", "evaluator_deadline:=1.0", "-p", "batch_seconds:=0.2"],
-    );
-    let args: Vec<&str> = args.iter().map(String::as_str).collect();
-    let gp = spawn_on(&host_a, domain, env!("CARGO_BIN_EXE_gp_node"), &args);
-    gp.expect_line("generation 1 ", Duration::from_secs(60));
     let link = |state: &str| {
         let ok = host_a.command("ip").args(["link", "set", "tc-veth-a", state]).status().unwrap().success();
         assert!(ok, "ip link set {state}");
     };
-    link("down");
-    let cut = Instant::now();
-    std::thread::sleep(Duration::from_secs(4));
-    link("up");
-    let (lines, status) = gp.finish(Duration::from_secs(180));
-    assert!(status.success(), "gp_node: {status}: {lines:?}");
-    assert!(listener.0.wait().unwrap().success());
-    eprintln!("run resumed and ended {:.1} s after the cut", cut.elapsed().as_secs_f64());
+    let extra =
+        ["-p", "evaluate_locally:=false", "-p", "evaluator_deadline:=1.0", "-p", "batch_seconds:=0.2"];
+    let run = (population, generations, seed);
+    let lines = gp_node_heard_as_local(&host_a, &python, domain, "evaluators_cut", run, &extra, |gp| {
+        gp.expect_line("generation 1 ", Duration::from_secs(60));
+        link("down");
+        std::thread::sleep(Duration::from_secs(4));
+        link("up");
+    });
     assert!(lines.iter().any(|l| l.contains("sent again")), "no piece was sent again: {lines:?}");
-    let (costs, winner) = heard(&out);
-    let local = local_outcome(population, generations, seed);
-    assert_eq!(costs, local.costs);
-    assert_eq!(winner, local.winner);
     assert!(served(e) > 0);
 }
 
