@@ -269,6 +269,7 @@ struct Shared {
 pub struct Farm {
     shared: Arc<Shared>,
     runtime: Option<tokio::runtime::Runtime>,
+    dispatch: Option<tokio::task::JoinHandle<()>>,
 }
 
 impl Farm {
@@ -295,8 +296,8 @@ impl Farm {
             settings,
             log: node.logging_handle(),
         });
-        runtime.spawn(dispatch(node, context, shared.clone()));
-        Ok(Farm { shared, runtime: Some(runtime) })
+        let dispatch = runtime.spawn(dispatch(node, context, shared.clone()));
+        Ok(Farm { shared, runtime: Some(runtime), dispatch: Some(dispatch) })
     }
 
     /// Evaluators discovered and in use now (action names).
@@ -320,9 +321,15 @@ impl Farm {
 impl Drop for Farm {
     fn drop(&mut self) {
         self.stop();
-        if let Some(rt) = self.runtime.take() {
-            // Not waiting: a farm may be dropped on an async thread.
-            rt.shutdown_background();
+        // The dispatcher owns the node: it must drop it while the spinner
+        // still runs (else ros2-client logs an error). A farm may be dropped
+        // on an async thread, so the waiting happens on a thread of its own.
+        if let (Some(rt), Some(dispatch)) = (self.runtime.take(), self.dispatch.take()) {
+            let _ = std::thread::spawn(move || {
+                let _ = rt.block_on(async { tokio::time::timeout(Duration::from_secs(2), dispatch).await });
+                rt.shutdown_timeout(Duration::from_secs(1));
+            })
+            .join();
         }
     }
 }
