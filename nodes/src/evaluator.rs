@@ -96,21 +96,23 @@ struct Work {
 /// batch after batch.
 #[derive(Default)]
 struct Parsed {
-    key: Option<(String, String)>,
-    value: Option<(Arc<TaskSpec>, Arc<PrimitiveSet>)>,
+    /// The task and set texts, and what they read as.
+    last: Option<(String, String, Arc<TaskSpec>, Arc<PrimitiveSet>)>,
 }
 
 impl Parsed {
     fn get(&mut self, goal: &EvaluateGoal) -> Result<(Arc<TaskSpec>, Arc<PrimitiveSet>), String> {
-        let key = (goal.task.clone(), goal.primitives.clone());
-        if self.key.as_ref() != Some(&key) {
-            let task = TaskSpec::from_yaml(&goal.task).map_err(|e| format!("the task does not read: {e}"))?;
-            let set = PrimitiveSet::from_yaml(&goal.primitives)
-                .map_err(|e| format!("the primitive set does not read: {e}"))?;
-            self.value = Some((Arc::new(task), Arc::new(set)));
-            self.key = Some(key);
+        if let Some((task_text, set_text, task, set)) = &self.last {
+            if *task_text == goal.task && *set_text == goal.primitives {
+                return Ok((task.clone(), set.clone()));
+            }
         }
-        Ok(self.value.clone().expect("set above"))
+        let task = TaskSpec::from_yaml(&goal.task).map_err(|e| format!("the task does not read: {e}"))?;
+        let set = PrimitiveSet::from_yaml(&goal.primitives)
+            .map_err(|e| format!("the primitive set does not read: {e}"))?;
+        let (task, set) = (Arc::new(task), Arc::new(set));
+        self.last = Some((goal.task.clone(), goal.primitives.clone(), task.clone(), set.clone()));
+        Ok((task, set))
     }
 }
 
@@ -205,7 +207,7 @@ async fn execute(server: &Server, work: Work, cores: u32, served: &std::sync::Mu
                 seed: work.seed,
                 programs: &work.programs,
             };
-            let ticks = batch.module_ticks_per_program() * work.programs.len() as u64;
+            let ticks = batch.task.module_ticks() * work.programs.len() as u64;
             costs_here(&batch, Some(&done)).map(|costs| (costs, ticks))
         })
     };
@@ -219,8 +221,10 @@ async fn execute(server: &Server, work: Work, cores: u32, served: &std::sync::Mu
             }
         }
     };
+    let outcome =
+        outcome.map_err(|e| format!("evaluation failed: {e}")).and_then(|r| r.map_err(|e| e.to_string()));
     let (status, result) = match outcome {
-        Ok(Ok((costs, module_ticks))) => {
+        Ok((costs, module_ticks)) => {
             let mut s = served.lock().expect("served");
             s.goals += 1;
             s.programs += costs.len() as u64;
@@ -228,16 +232,9 @@ async fn execute(server: &Server, work: Work, cores: u32, served: &std::sync::Mu
             s.busy += started.elapsed();
             (GoalEndStatus::Succeeded, EvaluateResult { costs, module_ticks, cores, error: String::new() })
         }
-        Ok(Err(e)) => {
+        Err(error) => {
             served.lock().expect("served").failed += 1;
-            (GoalEndStatus::Aborted, EvaluateResult { cores, error: e.to_string(), ..Default::default() })
-        }
-        Err(e) => {
-            served.lock().expect("served").failed += 1;
-            (
-                GoalEndStatus::Aborted,
-                EvaluateResult { cores, error: format!("evaluation failed: {e}"), ..Default::default() },
-            )
+            (GoalEndStatus::Aborted, EvaluateResult { cores, error, ..Default::default() })
         }
     };
     // The result goes when the client asks for it; a client that is gone never does.

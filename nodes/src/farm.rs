@@ -206,16 +206,21 @@ const SLOTS: usize = 2;
 
 type Client = Arc<ActionClient<EvaluateGoal, EvaluateResult, EvaluateFeedback>>;
 
+/// One goal in flight at most. Each slot has its own client: a client's
+/// responses are read by whoever waits on it, so concurrent goals on one
+/// client would take each other's answers.
+struct Slot {
+    client: Client,
+    busy: Busy,
+}
+
 /// An answer on its way back: evaluator, slot, job, piece, answer.
 type Delivery = (String, usize, u64, Range<usize>, Answer);
 
 struct Remote {
-    /// One client per slot: a client's responses are read by whoever waits
-    /// on it, so each in-flight goal has its own.
-    clients: Vec<Client>,
+    slots: Vec<Slot>,
     /// Matching takes a moment after discovery: no goal before this.
     ready_at: Instant,
-    busy: Vec<Busy>,
     /// When its last answer came (its rate counts from the later of this and a goal's sending).
     last_answer: Option<Instant>,
     rate: Rate,
@@ -423,17 +428,17 @@ impl Evaluator for Farm {
 
 /// What a goal came to.
 enum Answer {
-    Costs(Vec<f64>),
+    /// The costs, and the result's size in CDR.
+    Costs(Vec<f64>, usize),
     Refused,
+    /// The evaluator answered that it could not evaluate the piece.
+    Aborted(String),
+    /// No usable answer: the exchange failed or timed out.
     Failed(String),
 }
 
 /// One goal to one evaluator, to its end (or `give_up`).
-async fn send(
-    client: Arc<ActionClient<EvaluateGoal, EvaluateResult, EvaluateFeedback>>,
-    goal: EvaluateGoal,
-    give_up: Duration,
-) -> Answer {
+async fn send(client: Client, goal: EvaluateGoal, give_up: Duration) -> Answer {
     let n = goal.programs.len();
     let exchange = async {
         let (goal_id, response) =
@@ -446,12 +451,13 @@ async fn send(
             .await
             .map_err(|e| format!("asking for the result: {e:?}"))?;
         if status != GoalStatusEnum::Succeeded || !result.error.is_empty() {
-            return Err(format!("the goal ended {status:?}: {}", result.error));
+            return Ok(Answer::Aborted(format!("the goal ended {status:?}: {}", result.error)));
         }
         if result.costs.len() != n {
             return Err(format!("{} costs for {n} programs", result.costs.len()));
         }
-        Ok(Answer::Costs(result.costs))
+        let bytes = telecube_msgs::encode(&result).map_or(0, |b| b.len());
+        Ok(Answer::Costs(result.costs, bytes))
     };
     match tokio::time::timeout(give_up, exchange).await {
         Ok(Ok(answer)) => answer,
@@ -527,7 +533,7 @@ async fn dispatch(mut node: Node, context: Context, shared: Arc<Shared>) {
                     feedback_subscription: data_qos(10),
                     status_subscription: latched_qos(),
                 };
-                let clients = match action_name(&name).and_then(|n| {
+                let slots = match action_name(&name).and_then(|n| {
                     (0..SLOTS)
                         .map(|_| {
                             node.create_action_client::<EvaluateGoal, EvaluateResult, EvaluateFeedback>(
@@ -536,7 +542,7 @@ async fn dispatch(mut node: Node, context: Context, shared: Arc<Shared>) {
                                 &action_type(),
                                 qos(),
                             )
-                            .map(Arc::new)
+                            .map(|c| Slot { client: Arc::new(c), busy: Busy::Idle })
                             .map_err(|e| anyhow::anyhow!("{e:?}"))
                         })
                         .collect::<Result<Vec<_>>>()
@@ -551,9 +557,8 @@ async fn dispatch(mut node: Node, context: Context, shared: Arc<Shared>) {
                 book.remotes.insert(
                     name,
                     Remote {
-                        clients,
+                        slots,
                         ready_at: now + Duration::from_millis(500),
-                        busy: (0..SLOTS).map(|_| Busy::Idle).collect(),
                         last_answer: None,
                         rate: Rate::default(),
                         refused: HashSet::new(),
@@ -572,8 +577,8 @@ async fn dispatch(mut node: Node, context: Context, shared: Arc<Shared>) {
 fn expire(book: &mut Book, shared: &Shared, now: Instant) {
     let mut resent = Vec::new();
     for (name, r) in book.remotes.iter_mut() {
-        for busy in r.busy.iter_mut() {
-            if let Busy::Working { job, range, deadline, expired, .. } = busy {
+        for slot in r.slots.iter_mut() {
+            if let Busy::Working { job, range, deadline, expired, .. } = &mut slot.busy {
                 if !*expired && now >= *deadline {
                     *expired = true;
                     resent.push((name.clone(), *job, range.clone()));
@@ -606,7 +611,7 @@ fn assign(
 ) {
     let settings = &shared.settings;
     // An evaluator that has not answered in time gets nothing more until it does.
-    let late = |r: &Remote| r.busy.iter().any(|b| matches!(b, Busy::Working { expired: true, .. }));
+    let late = |r: &Remote| r.slots.iter().any(|s| matches!(s.busy, Busy::Working { expired: true, .. }));
     let free: Vec<(String, usize)> = book
         .remotes
         .iter()
@@ -614,13 +619,13 @@ fn assign(
         .flat_map(|(n, r)| {
             // Before its first answer, one probe at a time.
             let slots = if r.rate.0.is_some() { SLOTS } else { 1 };
-            (0..slots).filter(|&i| matches!(r.busy[i], Busy::Idle)).map(move |i| (n.clone(), i))
+            (0..slots).filter(|&i| matches!(r.slots[i].busy, Busy::Idle)).map(move |i| (n.clone(), i))
         })
         .collect();
     for (name, slot) in free {
         let (rate, share) = book.share(Some(&name), settings.local);
         let known = book.remotes[&name].rate.0.is_some();
-        let refused = book.remotes[&name].refused.clone();
+        let refused = &book.remotes[&name].refused;
         let Some(job) =
             book.jobs.iter_mut().find(|j| !j.unassigned.is_empty() && !refused.contains(&j.goal.digest))
         else {
@@ -638,9 +643,9 @@ fn assign(
         let job_id = job.id;
         book.report.goal_bytes += telecube_msgs::encode(&goal).map_or(0, |b| b.len() as u64);
         let remote = book.remotes.get_mut(&name).expect("listed above");
-        remote.busy[slot] =
+        remote.slots[slot].busy =
             Busy::Working { job: job_id, range: range.clone(), sent: now, deadline, expired: false };
-        let (client, tx, name2) = (remote.clients[slot].clone(), answers.clone(), name.clone());
+        let (client, tx, name2) = (remote.slots[slot].client.clone(), answers.clone(), name.clone());
         tokio::spawn(async move {
             let answer = send(client, goal, give_up).await;
             let _ = tx.send((name2, slot, job_id, range, answer));
@@ -656,21 +661,21 @@ fn take_answer(shared: &Shared, (name, slot, job_id, range, answer): Delivery) {
     let mut book = shared.book.lock().expect("farm book");
     let book = &mut *book;
     let now = Instant::now();
-    let was = book.remotes.get_mut(name).map(|r| std::mem::replace(&mut r.busy[slot], Busy::Idle));
+    let was = book.remotes.get_mut(name).map(|r| std::mem::replace(&mut r.slots[slot].busy, Busy::Idle));
     let (sent, expired) = match was {
         Some(Busy::Working { sent, expired, .. }) => (sent, expired),
         _ => (now, false),
     };
     let job = book.jobs.iter_mut().find(|j| j.id == job_id);
+    let aborted = matches!(answer, Answer::Aborted(_));
     match answer {
-        Answer::Costs(costs) => {
+        Answer::Costs(costs, bytes) => {
             if let Some(remote) = book.remotes.get_mut(name) {
                 let from = remote.last_answer.map_or(sent, |last| last.max(sent));
                 remote.rate.observe(range.len(), now.duration_since(from));
                 remote.last_answer = Some(now);
             }
-            // A result: the costs, the counts and an empty error, in CDR.
-            book.report.result_bytes += 4 + 4 + 8 * costs.len() as u64 + 8 + 4 + 4 + 1;
+            book.report.result_bytes += bytes as u64;
             let tally = book.report.remote.entry(name.to_string()).or_default();
             tally.pieces += 1;
             tally.programs += range.len() as u64;
@@ -693,7 +698,7 @@ fn take_answer(shared: &Shared, (name, slot, job_id, range, answer): Delivery) {
             }
             *book.report.refused.entry(name.to_string()).or_default() += 1;
         }
-        Answer::Failed(reason) => {
+        Answer::Aborted(reason) | Answer::Failed(reason) => {
             say(
                 &shared.log,
                 Level::Warn,
@@ -706,15 +711,17 @@ fn take_answer(shared: &Shared, (name, slot, job_id, range, answer): Delivery) {
                     }
                     job.give_back(range);
                 }
-                if reason.starts_with("the goal ended") {
+                if aborted {
                     job.failures += 1;
                     if job.failures >= 3 && !shared.settings.local {
                         job.error = Some(format!("three evaluators failed a batch; the last said: {reason}"));
                     }
                 }
             }
-            // Given up: make the client anew when discovery finds it again.
-            book.remotes.remove(name);
+            if !aborted {
+                // Given up: make the clients anew when discovery finds it again.
+                book.remotes.remove(name);
+            }
         }
     }
     shared.changed.notify_all();

@@ -96,7 +96,8 @@ pub struct Settings {
 }
 
 impl Settings {
-    pub fn from(v: &Values) -> Result<Settings> {
+    /// The settings `v` gives a node in `namespace` (where its evaluators are looked for).
+    pub fn from(v: &Values, namespace: &str) -> Result<Settings> {
         let (task_file, set_file, gp_file) = (v.text("task")?, v.text("primitives")?, v.text("gp")?);
         let read = crate::shell::read_file;
         let task = TaskSpec::from_yaml(&read(&task_file)?).with_context(|| task_file.clone())?;
@@ -126,7 +127,7 @@ impl Settings {
                 .flag("evaluators")?
                 .then(|| -> Result<FarmSettings> {
                     Ok(FarmSettings {
-                        namespace: String::new(),
+                        namespace: namespace.to_string(),
                         local: v.flag("evaluate_locally")?,
                         deadline: v.seconds("evaluator_deadline")?,
                         batch_seconds: v.number("batch_seconds")?,
@@ -193,7 +194,7 @@ fn breed(
 pub async fn run(shell: NodeShell) -> Result<()> {
     let values = PARAMS.read(&shell.args.params)?;
     crate::files::set_roots(&values.text("file_roots")?)?;
-    let s = Arc::new(Settings::from(&values)?);
+    let s = Arc::new(Settings::from(&values, &shell.namespace)?);
     let name = shell.name.clone();
     let mut node = start_node(&shell, PARAMS, &values, None, None)?;
 
@@ -221,14 +222,13 @@ pub async fn run(shell: NodeShell) -> Result<()> {
 
     let farm = match &s.farm {
         Some(settings) => {
-            let settings = FarmSettings { namespace: shell.namespace.clone(), ..settings.clone() };
             let local = if settings.local { "this host's cores and " } else { "" };
             say(
                 &node,
                 ros2::LogLevel::Info,
                 &format!("{name}: evaluating on {local}every evaluator in {}", settings.namespace),
             );
-            Some(Arc::new(Farm::start(shell.context()?, &format!("{name}_farm"), settings)?))
+            Some(Arc::new(Farm::start(shell.context()?, &format!("{name}_farm"), settings.clone())?))
         }
         None => None,
     };

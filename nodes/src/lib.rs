@@ -12,7 +12,8 @@
 //! - [`evaluator`]: `evaluator`, fitness evaluation as a ROS 2 action.
 //! - [`farm`]: a GP's batches split over its own cores and every evaluator
 //!   it discovers (for `gp_node` and `telecube evolve --evaluators`).
-//! - [`markers`]: the world as RViz2 markers; [`ros_args`]: `--ros-args`.
+//! - [`ros_args`]: `--ros-args`; [`files`]: files parameters name; [`stamp`]:
+//!   (episode, tick). The world as RViz2 markers is `telecube_msgs::markers`.
 //!
 //! The pure crates (program, world, evolve) know nothing of DDS; conversions
 //! between their types and messages live in `telecube_msgs::protocol`.

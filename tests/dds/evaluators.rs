@@ -6,7 +6,7 @@
 //! stop). Real Jazzy rclpy listens to gp_node and drives the action itself.
 
 use crate::common::{in_netns, rclpy, root, scratch, KillOnDrop, Proc};
-use crate::hosts::{two_hosts, Host};
+use crate::hosts::{two_hosts_or_skip, Host};
 use std::process::{Command, Stdio};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
@@ -98,19 +98,6 @@ fn wait_for_evaluators(farm: &Farm, n: usize) {
     }
 }
 
-/// Two hosts, or why not (then the test skips, unless interop is required).
-fn hosts() -> Option<(Host, Host)> {
-    match two_hosts() {
-        Ok(h) => Some(h),
-        Err(why) => {
-            let required = std::env::var("TELECUBE_REQUIRE_INTEROP").is_ok_and(|v| v == "1");
-            assert!(!required, "cannot make two hosts: {why}");
-            eprintln!("skipped: cannot make two hosts: {why}");
-            None
-        }
-    }
-}
-
 fn spawn_on(host: &Host, domain: u16, exe: &str, args: &[&str]) -> Proc {
     let child = host
         .command(exe)
@@ -123,6 +110,13 @@ fn spawn_on(host: &Host, domain: u16, exe: &str, args: &[&str]) -> Proc {
         .spawn()
         .expect("nsenter starts");
     Proc::from_child(child)
+}
+
+/// An evaluator on `host`, once it serves.
+fn evaluator_on(host: &Host, domain: u16, args: &[&str]) -> Proc {
+    let p = spawn_on(host, domain, env!("CARGO_BIN_EXE_evaluator"), args);
+    p.expect_line("evaluating on", Duration::from_secs(20));
+    p
 }
 
 /// An rclpy listener of gp/stats and gp/winner on `host`.
@@ -207,14 +201,11 @@ fn gp_node_heard_as_local(
 #[test]
 fn gp_node_on_one_host_and_evaluators_on_another_give_the_local_result() {
     let Some(python) = rclpy() else { return };
-    let Some((host_a, host_b)) = hosts() else { return };
+    let Some((host_a, host_b)) = two_hosts_or_skip() else { return };
     let domain = 48;
     let (population, generations, seed) = (40, 5, 11);
-    let e1 = spawn_on(&host_b, domain, env!("CARGO_BIN_EXE_evaluator"), &[]);
-    let e2 = spawn_on(&host_b, domain, env!("CARGO_BIN_EXE_evaluator"), &["-p", "threads:=1"]);
-    for e in [&e1, &e2] {
-        e.expect_line("evaluating on", Duration::from_secs(20));
-    }
+    let e1 = evaluator_on(&host_b, domain, &[]);
+    let e2 = evaluator_on(&host_b, domain, &["-p", "threads:=1"]);
     let run = (population, generations, seed);
     let extra = ["-p", "evaluate_locally:=false"];
     let lines = gp_node_heard_as_local(&host_a, &python, domain, "evaluators_hosts", run, &extra, |_| {});
@@ -274,11 +265,10 @@ fn killed_and_stopped_evaluators_leave_the_result_as_it_was() {
 #[test]
 fn a_link_cut_mid_generation_and_restored_leaves_the_result_as_it_was() {
     let Some(python) = rclpy() else { return };
-    let Some((host_a, host_b)) = hosts() else { return };
+    let Some((host_a, host_b)) = two_hosts_or_skip() else { return };
     let domain = 50;
     let (population, generations, seed) = (60, 8, 13);
-    let e = spawn_on(&host_b, domain, env!("CARGO_BIN_EXE_evaluator"), &[]);
-    e.expect_line("evaluating on", Duration::from_secs(20));
+    let e = evaluator_on(&host_b, domain, &[]);
     let link = |state: &str| {
         let ok = host_a.command("ip").args(["link", "set", "tc-veth-a", state]).status().unwrap().success();
         assert!(ok, "ip link set {state}");
@@ -374,7 +364,7 @@ fn rclpy_calls_the_evaluate_action() {
     let theirs: Vec<u64> =
         first["costs"].as_array().unwrap().iter().map(|c| c.as_f64().unwrap().to_bits()).collect();
     assert_eq!(theirs, here.iter().map(|c| c.to_bits()).collect::<Vec<_>>());
-    assert_eq!(first["module_ticks"].as_u64().unwrap(), batch.module_ticks_per_program() * 3);
+    assert_eq!(first["module_ticks"].as_u64().unwrap(), batch.task.module_ticks() * 3);
     let feedback = first["feedback"].as_array().unwrap();
     // rclpy may miss the very first feedback if it matched late; any it got counts up to 3 of 3 and names the cores.
     assert!(feedback.iter().all(|f| f["total"] == 3 && f["cores"].as_u64().unwrap() >= 1), "{feedback:?}");

@@ -90,20 +90,25 @@ pub fn two_hosts() -> Result<(Host, Host), String> {
     Ok((a, b))
 }
 
+/// Two hosts, or why not said (then the test skips, unless interop is required).
+pub fn two_hosts_or_skip() -> Option<(Host, Host)> {
+    match two_hosts() {
+        Ok(h) => Some(h),
+        Err(why) => {
+            let required = std::env::var("TELECUBE_REQUIRE_INTEROP").is_ok_and(|v| v == "1");
+            assert!(!required, "cannot make two hosts: {why}");
+            eprintln!("skipped: cannot make two hosts: {why}");
+            None
+        }
+    }
+}
+
 #[test]
 fn lockstep_with_the_swarm_on_two_hosts() {
     if !in_netns() {
         return;
     }
-    let (host_a, host_b) = match two_hosts() {
-        Ok(h) => h,
-        Err(why) => {
-            let required = std::env::var("TELECUBE_REQUIRE_INTEROP").is_ok_and(|v| v == "1");
-            assert!(!required, "cannot make two hosts: {why}");
-            eprintln!("skipped: cannot make two hosts: {why}");
-            return;
-        }
-    };
+    let Some((host_a, host_b)) = two_hosts_or_skip() else { return };
     let domain = 18;
     let (task, program, set) = (
         "params/tasks/tunnel.yaml",

@@ -42,15 +42,14 @@ impl EvaluatorArgs {
             deadline: std::time::Duration::from_secs_f64(self.deadline),
             ..FarmSettings::default()
         };
-        let context = ros2_client::Context::with_options(
-            ros2_client::ContextOptions::new().domain_id(telecube_nodes::shell::domain_id()?),
-        )?;
+        let domain = telecube_nodes::shell::domain_id()?;
+        let context =
+            ros2_client::Context::with_options(ros2_client::ContextOptions::new().domain_id(domain))?;
         let farm = Farm::start(context, &format!("telecube_{}", std::process::id()), settings)?;
         eprintln!(
-            "evaluating on {}every evaluator in {} (ROS_DOMAIN_ID {})",
+            "evaluating on {}every evaluator in {} (ROS_DOMAIN_ID {domain})",
             if self.evaluators_only { "" } else { "this host's cores and " },
             self.namespace,
-            telecube_nodes::shell::domain_id()?
         );
         let waited = std::time::Instant::now();
         while farm.evaluators().len() < self.wait_for {

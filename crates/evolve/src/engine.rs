@@ -167,7 +167,7 @@ impl<'a> Run<'a> {
             .expect("population is never empty");
         let task = self.trials();
         let evaluations = costs.len() as u64;
-        let module_ticks = evaluations * task.trials as u64 * task.ticks as u64 * task.modules() as u64;
+        let module_ticks = evaluations * task.module_ticks();
         let distinct: std::collections::HashSet<String> =
             state.population.iter().map(|p| p.to_string()).collect();
         let stats = GenerationStats {

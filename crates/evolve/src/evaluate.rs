@@ -29,13 +29,6 @@ pub struct Batch<'a> {
     pub programs: &'a [Program],
 }
 
-impl Batch<'_> {
-    /// Module-ticks one evaluation of one program costs (for throughput figures).
-    pub fn module_ticks_per_program(&self) -> u64 {
-        self.task.trials as u64 * self.task.ticks as u64 * self.task.modules() as u64
-    }
-}
-
 /// Why a batch could not be evaluated.
 #[derive(Debug, thiserror::Error)]
 pub enum EvaluationError {

@@ -267,6 +267,11 @@ impl TaskSpec {
     pub fn modules(&self) -> usize {
         self.trial(0, 0).map(|t| t.world.modules.len()).unwrap_or(0)
     }
+
+    /// Module-ticks one evaluation simulates (every trial), for throughput figures.
+    pub fn module_ticks(&self) -> u64 {
+        self.trials as u64 * self.ticks as u64 * self.modules() as u64
+    }
 }
 
 /// Costs of one fitness evaluation.
