@@ -185,6 +185,42 @@ fn every_launch_file_runs_its_nodes_from_the_workspace() {
     }
 }
 
+/// The evaluator's launch file: one evaluator from the install, its params file,
+/// no node name (its own is unique), the arguments given passed; it serves.
+#[test]
+fn the_evaluator_launch_file_starts_an_evaluator_from_the_install() {
+    let Some(python) = rclpy() else { return };
+    let (ws, env) = workspace(&python);
+    let prefix = ws.join("install/telecube_nodes");
+    let out = launch_check(&python, env, &prefix, "evaluator.launch.py", &["--show-args"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let shown: Vec<String> = String::from_utf8(out.stdout)
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str::<serde_json::Value>(l).unwrap()["name"].as_str().unwrap().to_string())
+        .collect();
+    assert_eq!(shown, ["namespace", "params_file", "threads", "task", "primitives"]);
+    let out = launch_check(&python, env, &prefix, "evaluator.launch.py", &["threads:=1", "namespace:=lab"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let text = String::from_utf8(out.stdout).unwrap();
+    let nodes: Vec<serde_json::Value> = text.lines().map(|l| serde_json::from_str(l).unwrap()).collect();
+    assert_eq!(nodes.len(), 1, "{text}");
+    let node = &nodes[0];
+    assert!(node["name"].is_null(), "the evaluator names itself: {node}");
+    let exe = node["executable"].as_str().unwrap();
+    assert!(exe.starts_with(prefix.to_str().unwrap()) && exe.ends_with("/evaluator"), "{exe}");
+    let args: Vec<String> =
+        node["args"].as_array().unwrap().iter().map(|a| a.as_str().unwrap().into()).collect();
+    let joined = args.join(" ");
+    assert!(joined.contains("-r __ns:=/lab"), "{joined}");
+    assert!(joined.contains("params/nodes/evaluator.yaml") && joined.contains("-p threads:=1"), "{joined}");
+    assert_eq!(joined.matches("-p ").count(), 1, "only what was given: {joined}");
+    let args: Vec<&str> =
+        args.iter().skip_while(|a| *a != "--ros-args").skip(1).map(String::as_str).collect();
+    let evaluator = Proc::node_in(exe, 24, &scratch("ament"), &args);
+    evaluator.expect_line("evaluating on 1 threads at /lab/evaluator_", Duration::from_secs(20));
+}
+
 #[test]
 fn launch_files_declare_their_arguments_and_pass_them_to_the_nodes() {
     let Some(python) = rclpy() else { return };
@@ -196,7 +232,7 @@ fn launch_files_declare_their_arguments_and_pass_them_to_the_nodes() {
         .map(|e| e.unwrap().file_name().into_string().unwrap())
         .collect();
     files.sort();
-    assert_eq!(files, ["filter.launch.py", "sort.launch.py", "tunnel.launch.py"]);
+    assert_eq!(files, ["evaluator.launch.py", "filter.launch.py", "sort.launch.py", "tunnel.launch.py"]);
 
     // --show-args: each argument with a description.
     let out = launch_check(&python, env, &prefix, "tunnel.launch.py", &["--show-args"]);
