@@ -12,8 +12,9 @@
 //! A goal is refused (rejected, and said with the reason) when its digest is
 //! not that of what it carries, when the evaluator was started with a task and
 //! primitive set (`task`, `primitives`) and the goal is for others, or when a
-//! program does not parse or a size is over its limit. Goals are evaluated one
-//! at a time, in the order they were accepted; each uses every thread.
+//! program does not parse or a size is over its limit. A goal is accepted as
+//! soon as it is checked and evaluated in turn, one at a time in the order
+//! accepted; each uses every thread.
 //!
 //! The default name is unique (`evaluator_<host>_<pid>`): several evaluators on
 //! one domain each serve their own action, which `gp_node` and `telecube
@@ -24,7 +25,7 @@
 use crate::params::{param, Acts::*, Kind::*, ParamTable, Values};
 use crate::shell::{data_qos, latched_qos, say, shutdown_signal, start_node, NodeShell, Throttle};
 use anyhow::{Context as _, Result};
-use ros2_client::action::{ActionServerQosPolicies, AsyncActionServer, GoalEndStatus, NewGoalHandle};
+use ros2_client::action::{AcceptedGoalHandle, ActionServerQosPolicies, AsyncActionServer, GoalEndStatus};
 use ros2_client::{ros2, ActionTypeName, ServiceMapping};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Arc;
@@ -84,7 +85,7 @@ struct Pinned {
 
 /// A goal checked and parsed, ready to evaluate.
 struct Work {
-    handle: NewGoalHandle<EvaluateGoal>,
+    goal: AcceptedGoalHandle<EvaluateGoal>,
     task: Arc<TaskSpec>,
     set: Arc<PrimitiveSet>,
     budget: u32,
@@ -188,10 +189,10 @@ struct Served {
 /// Evaluates one accepted goal: feedback while it runs, then the result
 /// (ABORTED with the error if the task cannot be laid out).
 async fn execute(server: &Server, work: Work, cores: u32, served: &std::sync::Mutex<Served>) -> Result<()> {
-    let accepted =
-        server.accept_goal(work.handle).await.map_err(|e| anyhow::anyhow!("accepting a goal: {e:?}"))?;
-    let executing =
-        server.start_executing_goal(accepted).await.map_err(|e| anyhow::anyhow!("starting a goal: {e:?}"))?;
+    let executing = server
+        .start_executing_goal(work.goal.clone())
+        .await
+        .map_err(|e| anyhow::anyhow!("starting a goal: {e:?}"))?;
     let total = work.programs.len() as u32;
     let feedback = |done: u32| EvaluateFeedback { done, total, cores };
     let _ = server.publish_feedback(executing.clone(), feedback(0)).await;
@@ -322,10 +323,18 @@ pub async fn run(shell: NodeShell) -> Result<()> {
                 let Some(goal) = server.get_new_goal(handle.clone()) else { continue };
                 match check(&goal, pinned.as_ref(), &mut parsed) {
                     Ok((task, set, programs)) => {
+                        // Accepted at once, as ROS 2 expects; evaluated in turn.
+                        let accepted = match server.accept_goal(handle).await {
+                            Ok(a) => a,
+                            Err(e) => {
+                                say(&node, ros2::LogLevel::Warn, &format!("accepting a goal: {e:?}"));
+                                continue;
+                            }
+                        };
                         let mut task_for_trials = (*task).clone();
                         task_for_trials.trials = goal.trials;
                         let work = Work {
-                            handle,
+                            goal: accepted,
                             task: Arc::new(task_for_trials),
                             set,
                             budget: goal.budget,

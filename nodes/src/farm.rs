@@ -21,6 +21,9 @@
 //! numbers anyway: a cost is a pure function of the batch. So the run's result
 //! is the local run's, whatever the number of evaluators and whichever die.
 //!
+//! A batch that starts while no evaluator is known is evaluated here alone
+//! (its programs are not even printed to text); the next one goes out.
+//!
 //! Discovery: evaluators are the action servers under the farm's namespace
 //! whose goal service is `<namespace>/<name>/evaluate` with the Evaluate
 //! type, found in DDS discovery (as `ros2 action list` finds them).
@@ -106,7 +109,9 @@ impl std::fmt::Display for FarmReport {
 /// One batch in progress.
 struct Job {
     id: u64,
-    goal: Arc<EvaluateGoal>,
+    /// The batch as evaluators get it; none while no evaluator is known
+    /// (a batch that starts so stays here: the next one goes out).
+    goal: Option<Arc<EvaluateGoal>>,
     costs: Vec<Option<f64>>,
     missing: usize,
     unassigned: VecDeque<Range<usize>>,
@@ -342,15 +347,18 @@ impl Drop for Farm {
 impl Evaluator for Farm {
     fn costs(&self, batch: &Batch<'_>) -> Result<Vec<f64>, EvaluationError> {
         let shared = &self.shared;
-        let spec = Spec::of(batch.task, batch.set, batch.budget);
-        let goal = Arc::new(EvaluateGoal {
-            task: spec.task_yaml,
-            primitives: spec.set_yaml,
-            budget: batch.budget,
-            trials: batch.task.trials,
-            seed: batch.seed,
-            programs: batch.programs.iter().map(|p| p.to_string()).collect(),
-            digest: Spec::digest(batch.task, batch.set, batch.budget),
+        let remote = !shared.settings.local || !self.evaluators().is_empty();
+        let goal = remote.then(|| {
+            let spec = Spec::of(batch.task, batch.set, batch.budget);
+            Arc::new(EvaluateGoal {
+                task: spec.task_yaml,
+                primitives: spec.set_yaml,
+                budget: batch.budget,
+                trials: batch.task.trials,
+                seed: batch.seed,
+                programs: batch.programs.iter().map(|p| p.to_string()).collect(),
+                digest: Spec::digest(batch.task, batch.set, batch.budget),
+            })
         });
         let n = batch.programs.len();
         let id = {
@@ -626,16 +634,25 @@ fn assign(
         let (rate, share) = book.share(Some(&name), settings.local);
         let known = book.remotes[&name].rate.0.is_some();
         let refused = &book.remotes[&name].refused;
-        let Some(job) =
-            book.jobs.iter_mut().find(|j| !j.unassigned.is_empty() && !refused.contains(&j.goal.digest))
-        else {
+        let Some((job, whole)) = book.jobs.iter_mut().find_map(|j| {
+            let g = j.goal.clone()?;
+            (!j.unassigned.is_empty() && !refused.contains(&g.digest)).then_some((j, g))
+        }) else {
             continue;
         };
         // A first goal is a small probe: nothing is known of the evaluator yet.
         let cap = if known { (rate * settings.batch_seconds) as usize } else { 4 };
         let Some(range) = job.take(share, cap) else { continue };
-        let goal =
-            EvaluateGoal { programs: job.goal.programs[range.clone()].to_vec(), ..(*job.goal).clone() };
+        // The piece's programs only (cloning the whole goal would copy them all).
+        let goal = EvaluateGoal {
+            task: whole.task.clone(),
+            primitives: whole.primitives.clone(),
+            budget: whole.budget,
+            trials: whole.trials,
+            seed: whole.seed,
+            programs: whole.programs[range.clone()].to_vec(),
+            digest: whole.digest.clone(),
+        };
         // Queued behind the goal in the other slot: up to twice its own time.
         let expected = if known { SLOTS as f64 * range.len() as f64 / rate } else { 0.0 };
         let deadline = now + settings.deadline + Duration::from_secs_f64(3.0 * expected);
@@ -687,7 +704,9 @@ fn take_answer(shared: &Shared, (name, slot, job_id, range, answer): Delivery) {
         Answer::Refused => {
             if let Some(job) = job {
                 if let Some(remote) = book.remotes.get_mut(name) {
-                    remote.refused.insert(job.goal.digest.clone());
+                    if let Some(g) = &job.goal {
+                        remote.refused.insert(g.digest.clone());
+                    }
                 }
                 say(&shared.log, Level::Warn, &format!(
                     "evaluator {name} refused a batch (it serves another task or primitive set, or the batch is over its limits): not used for this task"
@@ -734,7 +753,7 @@ mod tests {
     fn job(n: usize) -> Job {
         Job {
             id: 0,
-            goal: Arc::new(EvaluateGoal::default()),
+            goal: Some(Arc::new(EvaluateGoal::default())),
             costs: vec![None; n],
             missing: n,
             unassigned: whole(n),
