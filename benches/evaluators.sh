@@ -5,12 +5,12 @@
 # farm's overhead, not a speedup. Each run is `telecube evolve` (the farm
 # gp_node uses too) on the tunnel with the default GP settings; the rate is
 # sum(evaluations) / sum(evaluation seconds) over generations 1.. from
-# stats.jsonl (generation 0 overlaps discovery). Every run must give the same
-# winner. Prints a Markdown table (docs/PERFORMANCE.md quotes it) and the
+# stats.jsonl (generation 0 overlaps discovery), the median of ROUNDS rounds
+# that run every configuration in turn. Every run must give the same winner. Prints a Markdown table (docs/PERFORMANCE.md quotes it) and the
 # bytes per evaluation the farm sent and received.
 #
-#   benches/evaluators.sh                     # population 1000, 10 generations
-#   POPULATION=300 GENERATIONS=5 benches/evaluators.sh
+#   benches/evaluators.sh                     # population 1000, 10 generations, 3 rounds
+#   POPULATION=300 GENERATIONS=5 ROUNDS=1 benches/evaluators.sh
 set -euo pipefail
 cd "$(dirname "$0")/.."
 if [ "${TELECUBE_IN_NETNS:-}" != 1 ]; then
@@ -22,6 +22,7 @@ dir=target/bench-evaluators
 rm -rf "$dir" && mkdir -p "$dir"
 population=${POPULATION:-1000}
 generations=${GENERATIONS:-10}
+rounds=${ROUNDS:-3}
 export ROS_DOMAIN_ID=90
 pids=()
 stop_evaluators() {
@@ -50,25 +51,37 @@ n = sum(r["evaluations_per_second"] * r["seconds"] for r in rows)
 print(f"{n / sum(r['seconds'] for r in rows):.0f}")
 PY
 }
-run here
-start_evaluators 1 2; run one_remote --evaluators --wait-for 1 --evaluators-only; stop_evaluators
-start_evaluators 1 2; run here_and_one --evaluators --wait-for 1; stop_evaluators
-start_evaluators 2 1; run two_remote --evaluators --wait-for 2 --evaluators-only; stop_evaluators
-start_evaluators 2 2; run here_and_two --evaluators --wait-for 2; stop_evaluators
-base=$(rate "$dir/here")
-echo "| evaluations on | evaluations/s | of this host alone | evaluated here | goal bytes / evaluation | result bytes / evaluation |"
-echo "|---|---:|---:|---:|---:|---:|"
-for name in here one_remote here_and_one two_remote here_and_two; do
-  r=$(rate "$dir/$name")
-  bytes=$(grep -o "to evaluators: [0-9]* goal bytes and [0-9.]* result" "$dir/$name.err" | awk '{print $3 " | " $7}' || true)
-  share=$(grep -o "evaluated here: [0-9]* programs" "$dir/$name.err" | awk '{print $3}' || true)
+names="here one_remote here_and_one two_remote here_and_two"
+# Rounds of every configuration in turn, so that the machine's drift falls on all alike.
+for round in $(seq 1 "$rounds"); do
+  run here-$round
+  start_evaluators 1 2; run one_remote-$round --evaluators --wait-for 1 --evaluators-only; stop_evaluators
+  start_evaluators 1 2; run here_and_one-$round --evaluators --wait-for 1; stop_evaluators
+  start_evaluators 2 1; run two_remote-$round --evaluators --wait-for 2 --evaluators-only; stop_evaluators
+  start_evaluators 2 2; run here_and_two-$round --evaluators --wait-for 2; stop_evaluators
+done
+median() { # NAME: the median rate over the rounds, and the range
+  local rates=()
+  for round in $(seq 1 "$rounds"); do rates+=("$(rate "$dir/$1-$round")"); done
+  python3 -c "import statistics, sys; r = sorted(map(float, sys.argv[1:])); print(f'{statistics.median(r):.0f} {r[0]:.0f}-{r[-1]:.0f}')" "${rates[@]}"
+}
+read -r base _ <<<"$(median here)"
+echo "| evaluations on | evaluations/s (median of $rounds) | range | of this host alone | evaluated here | goal bytes / evaluation | result bytes / evaluation |"
+echo "|---|---:|---:|---:|---:|---:|---:|"
+for name in $names; do
+  read -r r range <<<"$(median "$name")"
+  err="$dir/$name-1.err"
+  bytes=$(grep -o "to evaluators: [0-9]* goal bytes and [0-9.]* result" "$err" | awk '{print $3 " | " $7}' || true)
+  share=$(grep -o "evaluated here: [0-9]* programs" "$err" | awk '{print $3}' || true)
   [ -n "$bytes" ] || bytes="- | -"
   label=$(case $name in here) echo "this host (2 threads)";; one_remote) echo "1 evaluator (2 threads), none here";;
     here_and_one) echo "this host + 1 evaluator";; two_remote) echo "2 evaluators (1 thread each), none here";;
     here_and_two) echo "this host + 2 evaluators";; esac)
-  echo "| $label | $r | $(python3 -c "print(f'{$r/$base:.2f}')") | ${share:-all} | $bytes |"
-  w=$(grep '^winner:' "$dir/$name.out")
-  [ "$w" = "$(grep '^winner:' "$dir/here.out")" ] || { echo "$name: another winner: $w" >&2; exit 1; }
+  echo "| $label | $r | $range | $(python3 -c "print(f'{$r/$base:.2f}')") | ${share:-all} | $bytes |"
+  for round in $(seq 1 "$rounds"); do
+    w=$(grep '^winner:' "$dir/$name-$round.out")
+    [ "$w" = "$(grep '^winner:' "$dir/here-1.out")" ] || { echo "$name-$round: another winner: $w" >&2; exit 1; }
+  done
 done
 echo
-echo "(population $population, $generations generations; every run gave the same winner)"
+echo "(population $population, $generations generations, $rounds rounds; every run gave the same winner)"
