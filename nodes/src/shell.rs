@@ -258,6 +258,46 @@ impl Throttle {
     }
 }
 
+/// At most `rate` events a second on average, for what observers watch (world
+/// and module states): a token bucket holding two, so a tick that comes a
+/// little early at a steady tick rate near `rate` is not skipped. A rate of 0
+/// lets everything through.
+pub struct Rate {
+    per_second: f64,
+    tokens: f64,
+    last: Option<std::time::Instant>,
+}
+
+impl Rate {
+    const BURST: f64 = 2.0;
+
+    pub fn new(per_second: f64) -> Rate {
+        Rate { per_second, tokens: Rate::BURST, last: None }
+    }
+
+    /// Whether an event may happen now (and, if so, it is counted).
+    pub fn due(&mut self) -> bool {
+        self.due_at(std::time::Instant::now())
+    }
+
+    fn due_at(&mut self, now: std::time::Instant) -> bool {
+        if self.per_second <= 0.0 {
+            return true;
+        }
+        if let Some(last) = self.last {
+            let refill = now.saturating_duration_since(last).as_secs_f64() * self.per_second;
+            self.tokens = (self.tokens + refill).min(Rate::BURST);
+        }
+        self.last = Some(now);
+        if self.tokens >= 1.0 {
+            self.tokens -= 1.0;
+            true
+        } else {
+            false
+        }
+    }
+}
+
 thread_local! {
     /// Set while [`report`] sets a parameter on this thread (the validator and
     /// set action run on the caller's thread), so the node's own sets pass
@@ -373,6 +413,22 @@ fn shorthand_params(rest: &[String], params: &mut BTreeMap<String, Value>) -> Re
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_rate_lets_through_its_rate_on_average_and_a_steady_stream_near_it_whole() {
+        let start = std::time::Instant::now();
+        let at = |s: f64| start + std::time::Duration::from_secs_f64(s);
+        // 100 events a second through a rate of 10: 10 a second, and the first two at once.
+        let mut r = Rate::new(10.0);
+        let passed = (0..1000).filter(|&i| r.due_at(at(i as f64 * 0.01))).count();
+        assert!((100..=103).contains(&passed), "{passed} of 1000 in 10 s at 10/s");
+        // A steady 30 a second, each early or late by up to 20%, through a rate of 30: all of them.
+        let mut r = Rate::new(30.0);
+        let jitter = [0.0, 0.2, -0.2, 0.1, -0.1];
+        assert!((0..300).all(|i| r.due_at(at((i as f64 + jitter[i % 5]) / 30.0))));
+        let mut every = Rate::new(0.0);
+        assert!((0..10).all(|_| every.due_at(start)), "0: every event");
+    }
 
     #[test]
     fn topics_are_namespaced_and_remapped() {

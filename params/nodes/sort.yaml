@@ -16,7 +16,8 @@ lattice_world:
     wait_for_swarm: 30.0  # s the first tick (and the first after a reset) waits, until a module has answered
     resend_after: 0.25    # s before views are sent again while answers are missing
     start_paused: false   # true: wait for ~/resume or ~/step
-    publish_state: true   # world/state and world/markers every tick (world/cost always)
+    publish_state: true   # world/state and world/markers (world/cost always, every tick)
+    state_rate: 0.0       # states a second at most, on average; 0: every tick (30 for big swarms at full speed)
     trace: ""             # a path: write every tick as telecube run --trace does
     frame_id: map         # frame of the RViz markers on world/markers
     queue_depth: 4096     # keep-last depth of the per-tick topics (a whole tick's samples)
@@ -34,6 +35,7 @@ swarm:
     follow_winners: true  # deploy each new winner from gp/winner
     wait_timeout: 0.5     # s (below tick_deadline) to wait for neighbours' gradients and messages each tick
     module_topics: true   # publish mNNN/state per module
+    state_rate: 0.0       # mNNN/state a second at most per module, on average; 0: every tick
     queue_depth: 4096     # keep-last depth of the per-tick topics
 gp_node:
   ros__parameters:

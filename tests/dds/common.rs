@@ -154,7 +154,8 @@ fn forward(out: impl std::io::Read + Send + 'static, tx: mpsc::Sender<String>, e
 /// Runs a peer script of tests/interop/ on `domain` with `args` and the path of
 /// the JSON file it writes; returns what it wrote.
 pub fn rclpy_peer(python: &str, domain: u16, script: &str, args: &[&str]) -> serde_json::Value {
-    let out = scratch("rclpy_peers").join(script.replace(".py", ".json"));
+    // One file per script and domain: tests running side by side use the same script.
+    let out = scratch("rclpy_peers").join(format!("{}-{domain}.json", script.trim_end_matches(".py")));
     let status = std::process::Command::new(python)
         .current_dir(root())
         .env("ROS_DOMAIN_ID", domain.to_string())

@@ -168,7 +168,7 @@ fn a_second_world_on_a_namespace_refuses_to_run() {
         Proc::node(env!("CARGO_BIN_EXE_lattice_world"), domain, &args).finish(Duration::from_secs(10));
     assert_eq!(status.code(), Some(1), "{out:#?}");
     assert!(
-        out.iter().any(|l| l.contains("another lattice_world already publishes /telecube/world/views")),
+        out.iter().any(|l| l.contains("another lattice_world already publishes /telecube/world/bodies")),
         "{out:#?}"
     );
     // The first world's episode went on in lockstep, untouched.

@@ -96,8 +96,8 @@ fn a_recording_holds_what_rclpy_saw_live() {
         ("/clock", "rosgraph_msgs/msg/Clock"),
         ("/telecube/m000/state", "telecube_msgs/msg/ModuleState"),
         ("/telecube/m008/state", "telecube_msgs/msg/ModuleState"),
-        ("/telecube/swarm/gradients", "telecube_msgs/msg/Gradient"),
-        ("/telecube/swarm/messages", "telecube_msgs/msg/NeighborMessage"), // tunnel-messaging sends them
+        ("/telecube/swarm/gradients", "telecube_msgs/msg/Gradients"),
+        ("/telecube/swarm/messages", "telecube_msgs/msg/NeighborMessages"), // tunnel-messaging sends them
         ("/telecube/gp/stats", "telecube_msgs/msg/GpStats"),
         ("/telecube/gp/winner", "telecube_msgs/msg/Winner"),
     ] {

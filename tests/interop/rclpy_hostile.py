@@ -4,9 +4,10 @@ usage: rclpy_hostile.py NAMESPACE OUT_JSON
 
 1. Publishes a winner whose program does not parse on NAMESPACE/gp/winner
    (reliable, transient-local, as gp_node does), for a swarm that follows winners.
-2. Waits for the world's first view on NAMESPACE/world/views and answers it
-   with malformed decisions for module 0 (face 9 does not exist), five times,
-   for that very episode and tick, so the world reads (and refuses) them.
+2. Waits for the world's first tick on NAMESPACE/world/bodies (its bodies and
+   views) and answers it with malformed decisions for module 0 (face 9 does
+   not exist), five samples of ModuleDecisions, for that very episode and tick,
+   so the world reads (and refuses) them.
 """
 import json
 import sys
@@ -15,7 +16,7 @@ from pathlib import Path
 
 import rclpy
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-from telecube_msgs.msg import ModuleDecision, ModuleView, Winner
+from telecube_msgs.msg import ModuleDecision, ModuleDecisions, Winner, WorldBodies
 
 
 def main():
@@ -25,9 +26,9 @@ def main():
     latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.TRANSIENT_LOCAL, history=HistoryPolicy.KEEP_LAST)
     winners = node.create_publisher(Winner, f"{ns}/gp/winner", latched)
-    decisions = node.create_publisher(ModuleDecision, f"{ns}/swarm/decisions", 100)
+    decisions = node.create_publisher(ModuleDecisions, f"{ns}/swarm/decisions", 100)
     views = []
-    node.create_subscription(ModuleView, f"{ns}/world/views", lambda v: views.append((v.episode, v.tick)), 100)
+    node.create_subscription(WorldBodies, f"{ns}/world/bodies", lambda b: views.append((b.episode, b.tick)), 100)
     # The swarm's reader must match first: a sample sent before is kept, but only while we live.
     end = time.monotonic() + 15
     while winners.get_subscription_count() == 0 and time.monotonic() < end:
@@ -41,8 +42,9 @@ def main():
     if views:
         episode, tick = views[-1]
         for _ in range(5):
-            decisions.publish(ModuleDecision(episode=episode, tick=tick, module_id=0, moved_dir=9, pushed_object=-1,
-                                             registers=[0.0] * 4))
+            bad = ModuleDecision(episode=episode, tick=tick, module_id=0, moved_dir=9, pushed_object=-1,
+                                 registers=[0.0] * 4)
+            decisions.publish(ModuleDecisions(decisions=[bad]))
             sent += 1
             rclpy.spin_once(node, timeout_sec=0.05)
     end = time.monotonic() + 3

@@ -5,8 +5,8 @@ usage: rclpy_soak.py NAMESPACE SWARMS SECONDS FLOOD_AT OUT_JSON
 
 For SECONDS: every 3 s sets `program` on each swarm node named in SWARMS
 (comma-separated node names under NAMESPACE), cycling through three programs;
-at FLOOD_AT seconds, answers the world's current view with 20,000 malformed
-decisions. Writes when each swap and the flood happened (Unix seconds) and
+at FLOOD_AT seconds, answers the world's current tick with 20,000 samples of
+malformed decisions. Writes when each swap and the flood happened (Unix seconds) and
 whether each swap was accepted.
 """
 import json
@@ -17,7 +17,7 @@ from pathlib import Path
 import rclpy
 from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
 from rcl_interfaces.srv import SetParameters
-from telecube_msgs.msg import ModuleDecision, ModuleView
+from telecube_msgs.msg import ModuleDecision, ModuleDecisions, WorldBodies
 
 PROGRAMS = ["(Move 0.5)", "(If (ReadSensorShouldPass 0.0) (Move 0.2) (Move 0.8))", "0.0"]
 
@@ -27,9 +27,9 @@ def main():
     rclpy.init()
     node = rclpy.create_node("soak_operator")
     setters = [node.create_client(SetParameters, f"{ns}/{s}/set_parameters") for s in swarms]
-    decisions = node.create_publisher(ModuleDecision, f"{ns}/swarm/decisions", 1000)
+    decisions = node.create_publisher(ModuleDecisions, f"{ns}/swarm/decisions", 1000)
     latest = {}
-    node.create_subscription(ModuleView, f"{ns}/world/views", lambda v: latest.update(view=(v.episode, v.tick)), 10)
+    node.create_subscription(WorldBodies, f"{ns}/world/bodies", lambda b: latest.update(view=(b.episode, b.tick)), 10)
     swaps, flood = [], None
     start = time.monotonic()
     next_swap = start + 3.0
@@ -48,9 +48,10 @@ def main():
         if flood is None and now >= start + flood_at and latest:
             episode, tick = latest["view"]
             began = time.time()
+            bad = ModuleDecisions(decisions=[ModuleDecision(episode=episode, tick=tick, module_id=0, moved_dir=9,
+                                                            pushed_object=-1, registers=[0.0] * 4)])
             for _ in range(20_000):
-                decisions.publish(ModuleDecision(episode=episode, tick=tick, module_id=0, moved_dir=9,
-                                                 pushed_object=-1, registers=[0.0] * 4))
+                decisions.publish(bad)
             flood = {"began": began, "ended": time.time(), "sent": 20_000}
         for at, f in list(pending):
             if f.done():

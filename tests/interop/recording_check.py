@@ -54,7 +54,7 @@ class Collected:
         elif topic == f"{ns}/m000/state":
             got["m000"][str(msg.tick)] = plain(msg)
         elif topic == f"{ns}/swarm/gradients":
-            got["gradients"].append(plain(msg))
+            got["gradients"].extend(plain(g) for g in msg.levels)
         elif topic == f"{ns}/gp/stats":
             got["stats"].append(plain(msg))
         elif topic == f"{ns}/gp/winner":
@@ -65,14 +65,14 @@ def listen(ns, ticks, seconds, out):
     import rclpy
     from rclpy.qos import QoSProfile, ReliabilityPolicy
     from std_msgs.msg import Float64
-    from telecube_msgs.msg import GpStats, Gradient, ModuleState, WorldState
+    from telecube_msgs.msg import GpStats, Gradients, ModuleState, WorldState
 
     rclpy.init()
     node = rclpy.create_node("recording_listener")
     seen = Collected(ns)
     qos = QoSProfile(depth=4096, reliability=ReliabilityPolicy.RELIABLE)
     for msg_type, name in [(WorldState, "world/state"), (Float64, "world/cost"), (ModuleState, "m000/state"),
-                           (Gradient, "swarm/gradients"), (GpStats, "gp/stats")]:
+                           (Gradients, "swarm/gradients"), (GpStats, "gp/stats")]:
         topic = f"{ns}/{name}"
         node.create_subscription(msg_type, topic, lambda m, t=topic: seen.add(t, m), qos)
     end = time.monotonic() + seconds

@@ -13,8 +13,9 @@
 
 use bolero::check;
 use telecube_msgs::{
-    decode, encode, Float64, GpStats, Gradient, MarkerArray, ModuleDecision, ModuleState, ModuleView,
-    NeighborMessage, ResetRequest, StepRequest, Winner, WorldBodies, WorldState,
+    decode, encode, Float64, GpStats, Gradient, Gradients, MarkerArray, ModuleDecision, ModuleDecisions,
+    ModuleState, ModuleView, NeighborMessage, NeighborMessages, ResetRequest, StepRequest, Winner,
+    WorldBodies, WorldState,
 };
 use telecube_program::{parse, ParseLimits, PrimitiveSet};
 
@@ -110,14 +111,21 @@ fn every_decoder(bytes: &[u8]) {
     {
         if let Some(b) = cdr::<WorldBodies>(bytes) {
             if let Ok((bodies, physics)) = bodies_from_message(&b) {
-                if let Some(v) = cdr::<ModuleView>(bytes) {
-                    let _ = view_from_message(&v, &bodies, &physics);
+                for v in &b.views {
+                    let _ = view_from_message(v, &bodies, &physics);
                 }
             }
         }
         if let Some(d) = cdr::<ModuleDecision>(bytes) {
             let _ = decision_from_message(&d);
         }
+        if let Some(batch) = cdr::<ModuleDecisions>(bytes) {
+            for d in &batch.decisions {
+                let _ = decision_from_message(d);
+            }
+        }
+        let _ = cdr::<Gradients>(bytes);
+        let _ = cdr::<NeighborMessages>(bytes);
         let _ = cdr::<ModuleView>(bytes);
         let _ = cdr::<Gradient>(bytes);
         let _ = cdr::<NeighborMessage>(bytes);
@@ -185,6 +193,7 @@ fn write_corpus() {
         body_kinds: vec![telecube_msgs::BODY_MODULE],
         body_ids: vec![0],
         body_values: vec![0.0],
+        views: vec![ModuleView { cell: [1, 1, 1], message_from: vec![0], ..Default::default() }],
         ..Default::default()
     };
     let samples: Vec<(&str, Vec<u8>)> = vec![
@@ -205,6 +214,27 @@ fn write_corpus() {
         ),
         ("gradient", encode(&Gradient { positive: 0.5, ..Default::default() }).unwrap()),
         ("message", encode(&NeighborMessage { value: 0.25, ..Default::default() }).unwrap()),
+        (
+            "gradients",
+            encode(&Gradients { levels: vec![Gradient { positive: 0.5, ..Default::default() }; 2] }).unwrap(),
+        ),
+        (
+            "messages",
+            encode(&NeighborMessages {
+                messages: vec![NeighborMessage { value: 0.25, ..Default::default() }],
+            })
+            .unwrap(),
+        ),
+        (
+            "decisions",
+            encode(&ModuleDecisions {
+                decisions: vec![
+                    ModuleDecision { moved_dir: 2, registers: vec![0.5; 4], ..Default::default() };
+                    2
+                ],
+            })
+            .unwrap(),
+        ),
         ("state", encode(&state).unwrap()),
         ("winner", encode(&Winner { program: "(Move 0.8)".into(), ..Default::default() }).unwrap()),
         (

@@ -184,7 +184,8 @@ message!(
 );
 
 message!(
-    /// Every body of the world at the start of a tick, once for all modules.
+    /// Everything the swarm needs for a tick, once for all modules: every body
+    /// of the world at its start and each module's part of its view.
     WorldBodies {
         episode: u32,
         seed: u64,
@@ -202,6 +203,29 @@ message!(
         body_ids: Vec<u32>,
         body_values: Vec<f64>,
         silent: Vec<u32>,
+        /// Each module's own part of its view, in module id order.
+        views: Vec<ModuleView>,
+    }
+);
+
+message!(
+    /// A swarm process's modules' levels of one tick (one sample per process).
+    Gradients {
+        levels: Vec<Gradient>,
+    }
+);
+
+message!(
+    /// The neighbour messages a swarm process's modules sent in one tick.
+    NeighborMessages {
+        messages: Vec<NeighborMessage>,
+    }
+);
+
+message!(
+    /// A swarm process's modules' decisions of one tick (one sample per process).
+    ModuleDecisions {
+        decisions: Vec<ModuleDecision>,
     }
 );
 

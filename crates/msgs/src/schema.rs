@@ -8,7 +8,10 @@
 //! ROS 2 Jazzy (the interop test compares it with rosbags' Jazzy type store).
 
 use crate::standard::{Clock, MarkerArray, Time};
-use crate::{Float64, GpStats, Gradient, Interface, ModuleState, NeighborMessage, Winner, WorldState};
+use crate::{
+    Float64, GpStats, Gradient, Gradients, Interface, ModuleState, NeighborMessage, NeighborMessages, Winner,
+    WorldState,
+};
 
 /// A message type a recording can hold.
 pub trait Schema: Interface + serde::Serialize {
@@ -27,6 +30,8 @@ impl Schema for WorldState {}
 impl Schema for ModuleState {}
 impl Schema for Gradient {}
 impl Schema for NeighborMessage {}
+impl Schema for Gradients {}
+impl Schema for NeighborMessages {}
 impl Schema for GpStats {}
 impl Schema for Winner {}
 impl Schema for Float64 {}
@@ -44,6 +49,16 @@ const DEFINITIONS: &[(&str, &str, &[&str])] = &[
     ("telecube_msgs/msg/ModuleState", include_str!("../../../msgs/telecube_msgs/msg/ModuleState.msg"), &[]),
     ("telecube_msgs/msg/ObjectState", include_str!("../../../msgs/telecube_msgs/msg/ObjectState.msg"), &[]),
     ("telecube_msgs/msg/Gradient", include_str!("../../../msgs/telecube_msgs/msg/Gradient.msg"), &[]),
+    (
+        "telecube_msgs/msg/Gradients",
+        include_str!("../../../msgs/telecube_msgs/msg/Gradients.msg"),
+        &["telecube_msgs/msg/Gradient"],
+    ),
+    (
+        "telecube_msgs/msg/NeighborMessages",
+        include_str!("../../../msgs/telecube_msgs/msg/NeighborMessages.msg"),
+        &["telecube_msgs/msg/NeighborMessage"],
+    ),
     (
         "telecube_msgs/msg/NeighborMessage",
         include_str!("../../../msgs/telecube_msgs/msg/NeighborMessage.msg"),

@@ -84,6 +84,9 @@ fn every_rust_type_matches_its_interface_file() {
     msg::<ModuleView>();
     msg::<WorldBodies>();
     msg::<ModuleDecision>();
+    msg::<Gradients>();
+    msg::<NeighborMessages>();
+    msg::<ModuleDecisions>();
     srv::<ResetRequest, ResetResponse>("Reset");
     srv::<StepRequest, StepResponse>("Step");
     action::<EvaluateGoal, EvaluateResult, EvaluateFeedback>("Evaluate");
@@ -105,10 +108,13 @@ fn every_interface_file_has_a_rust_type_and_is_built() {
         "action/Evaluate.action",
         "msg/GpStats.msg",
         "msg/Gradient.msg",
+        "msg/Gradients.msg",
         "msg/ModuleDecision.msg",
+        "msg/ModuleDecisions.msg",
         "msg/ModuleState.msg",
         "msg/ModuleView.msg",
         "msg/NeighborMessage.msg",
+        "msg/NeighborMessages.msg",
         "msg/ObjectState.msg",
         "msg/Winner.msg",
         "msg/WorldBodies.msg",
@@ -206,8 +212,74 @@ fn samples() -> Vec<Sample> {
                 body_ids: vec![4, 0],
                 body_values: vec![0.0, 0.625],
                 silent: vec![9],
+                views: vec![
+                    ModuleView { episode: 3, tick: 17, module_id: 4, cell: [1, 3, 4], ..Default::default() },
+                    ModuleView { module_id: 5, arms: 0b11, message_from: vec![4], ..Default::default() },
+                ],
             },
         ),
+        sample(
+            "msg/Gradients",
+            &Gradients {
+                levels: vec![
+                    Gradient {
+                        episode: 1,
+                        tick: 9,
+                        module_id: 4,
+                        cell: [0, 9, 1],
+                        positive: 0.7,
+                        negative: 0.1,
+                    },
+                    Gradient { module_id: 5, cell: [-1, 0, 0], negative: 1.0, ..Default::default() },
+                ],
+            },
+        ),
+        sample(
+            "msg/NeighborMessages",
+            &NeighborMessages {
+                messages: vec![
+                    NeighborMessage {
+                        episode: 2,
+                        tick: 3,
+                        from_module: 1,
+                        to_module: 2,
+                        seq: 0,
+                        face: 5,
+                        kind: 1,
+                        value: -0.5,
+                    },
+                    NeighborMessage {
+                        from_module: 1,
+                        to_module: 0,
+                        seq: 1,
+                        value: 1.0,
+                        ..Default::default()
+                    },
+                ],
+            },
+        ),
+        sample(
+            "msg/ModuleDecisions",
+            &ModuleDecisions {
+                decisions: vec![
+                    ModuleDecision {
+                        episode: 3,
+                        tick: 17,
+                        module_id: 5,
+                        moved_dir: 2,
+                        registers: vec![0.5],
+                        ..Default::default()
+                    },
+                    ModuleDecision {
+                        module_id: 6,
+                        pushed_object: 7,
+                        message_to: vec![5],
+                        ..Default::default()
+                    },
+                ],
+            },
+        ),
+        sample("msg/ModuleDecisions", &ModuleDecisions::default()),
         sample(
             "msg/ModuleDecision",
             &ModuleDecision {
@@ -301,6 +373,9 @@ fn decode_as(interface: &str, bytes: &[u8]) -> serde_json::Value {
         "msg/ModuleView" => as_json::<ModuleView>(bytes),
         "msg/WorldBodies" => as_json::<WorldBodies>(bytes),
         "msg/ModuleDecision" => as_json::<ModuleDecision>(bytes),
+        "msg/Gradients" => as_json::<Gradients>(bytes),
+        "msg/NeighborMessages" => as_json::<NeighborMessages>(bytes),
+        "msg/ModuleDecisions" => as_json::<ModuleDecisions>(bytes),
         "srv/Reset_Request" => as_json::<ResetRequest>(bytes),
         "srv/Reset_Response" => as_json::<ResetResponse>(bytes),
         "srv/Step_Request" => as_json::<StepRequest>(bytes),

@@ -6,6 +6,8 @@
 //!   language's `ModuleContext`) and the [`Intent`] it hands the world.
 //! - [`remote`]: a module run elsewhere: the [`LocalView`] it is sent, its
 //!   [`ModuleMind`], the [`Decision`] it answers, and [`World::step_decided`].
+//! - [`shared`]: a tick's start as a swarm process shares it among its modules
+//!   ([`SharedStart`], [`Levelled`]) instead of a view cut for each.
 //! - [`world`]: the world and its tick (decide, arbitrate, move, latches, messages,
 //!   gradients, gravity).
 //! - [`task`]: tunnel, filtering and sorting membranes as YAML, trials and costs.
@@ -20,6 +22,7 @@ pub mod limits;
 pub mod neighbourhood;
 pub mod remote;
 pub mod seeds;
+pub mod shared;
 pub mod task;
 pub mod trace;
 pub mod world;
@@ -27,6 +30,7 @@ pub mod world;
 pub use controller::{Controller, Intent, Message, ModuleState, Physics, Surroundings};
 pub use lattice::{Cell, Lattice, Object, Occupant};
 pub use remote::{Bodies, Decision, Envelope, LocalView, ModuleMind};
+pub use shared::{Levelled, SharedStart};
 pub use task::{Evaluation, Goal, Membrane, TaskError, TaskKind, TaskSpec, Trial};
 pub use trace::{Snapshot, TraceError, TraceLine};
 pub use world::{TickReport, World, WorldError};

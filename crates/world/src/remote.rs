@@ -18,6 +18,7 @@
 
 use crate::controller::{Controller, Intent, Message, ModuleState, Physics, Surroundings};
 use crate::lattice::{Cell, Occupant};
+use crate::shared::Levelled;
 use crate::world::{module_rng, TickReport, World};
 use telecube_program::{Dir, Interpreter, ModuleContext, Outcome, Program};
 
@@ -204,6 +205,44 @@ impl ModuleMind {
         self.level
     }
 
+    /// [`ModuleMind::advance_level`] on a process's shared start: `previous`
+    /// holds last tick's levels, `cell` is where the module starts this tick.
+    pub fn advance_level_in(&mut self, previous: &Levelled, cell: Cell) -> [f64; 2] {
+        if previous.start().tick == 0 {
+            self.level = [0.0; 2];
+            return self.level;
+        }
+        let decay = self.physics.gradient_decay;
+        // The strongest neighbour less the decay is the strongest of them all
+        // less the decay (rounding is monotone): the same level the scan finds.
+        let strongest = previous.strongest_near(self.id, cell, self.physics.gradient_range);
+        let mut level = [0.0f64; 2];
+        for (sign, l) in level.iter_mut().enumerate() {
+            if let Some((g, _, _)) = strongest[sign] {
+                *l = l.max(g - decay);
+            }
+            if self.emitted[sign] {
+                *l = 1.0;
+            }
+        }
+        self.level = level.map(|l| l.max(0.0));
+        self.level
+    }
+
+    /// [`ModuleMind::decide`] on a process's shared start, `now` holding this
+    /// tick's levels; the module starts the tick in `cell` with `arms` and
+    /// `latches`.
+    pub fn decide_in(
+        &mut self,
+        now: &Levelled,
+        (cell, arms, latches): (Cell, u8, u8),
+        arrived: &mut [Envelope],
+        program: &Program,
+        interp: &mut Interpreter,
+    ) -> (Decision, Vec<Envelope>) {
+        self.decide_on(now, now.start().tick, (cell, arms, latches), arrived, program, interp)
+    }
+
     /// Runs `program` for one tick on `view` (its `gradients` filled in with the
     /// start-of-tick levels of the module and its gradient neighbours), after
     /// reading `arrived`: the messages sent to it last tick. Returns the decision
@@ -211,6 +250,18 @@ impl ModuleMind {
     pub fn decide(
         &mut self,
         view: &LocalView,
+        arrived: &mut [Envelope],
+        program: &Program,
+        interp: &mut Interpreter,
+    ) -> (Decision, Vec<Envelope>) {
+        self.decide_on(view, view.tick, (view.cell, view.arms, view.latches), arrived, program, interp)
+    }
+
+    fn decide_on<S: Surroundings>(
+        &mut self,
+        world: &S,
+        tick: u64,
+        (cell, arms, latches): (Cell, u8, u8),
         arrived: &mut [Envelope],
         program: &Program,
         interp: &mut Interpreter,
@@ -225,13 +276,13 @@ impl ModuleMind {
                 self.inbox[face * t + kind] = e.message.value;
             }
         }
-        self.state.cell = view.cell;
-        self.state.arms = view.arms;
-        self.state.latches = view.latches;
+        self.state.cell = cell;
+        self.state.arms = arms;
+        self.state.latches = latches;
         self.intent.clear();
         let outcome: Outcome = {
             let mut ctx = Controller {
-                world: view,
+                world,
                 id: self.id,
                 physics: &self.physics,
                 state: &mut self.state,
@@ -243,7 +294,7 @@ impl ModuleMind {
         };
         self.emitted = self.intent.emit;
         let decision = Decision {
-            tick: view.tick,
+            tick,
             id: self.id,
             arms: self.state.arms,
             latches: self.state.latches,
@@ -414,11 +465,12 @@ mod tests {
         std::fs::read_to_string(format!("{}/../../{path}", env!("CARGO_MANIFEST_DIR"))).unwrap()
     }
 
-    /// Steps one world in-process and a twin through views, minds and decisions,
-    /// routing messages and levels between minds as a transport would, and
-    /// requires identical worlds after every tick.
-    fn lockstep(task_file: &str, program: &Program, seed: u64, ticks: u32) -> u32 {
-        let spec = TaskSpec::from_yaml(&root(task_file)).unwrap();
+    /// Steps one world in-process and a twin through views (or, `shared`, a
+    /// process's shared start), minds and decisions, routing messages and
+    /// levels between minds as a transport would, and requires identical
+    /// worlds after every tick.
+    fn lockstep(task: &str, program: &Program, seed: u64, ticks: u32, shared: bool) -> u32 {
+        let spec = TaskSpec::from_yaml(task).unwrap();
         let trial = spec.trial(0, seed).unwrap();
         let (mut world, mut twin) = (trial.world.clone(), trial.world);
         let mut minds: Vec<ModuleMind> =
@@ -428,6 +480,47 @@ mod tests {
         let mut mail: HashMap<u32, Vec<Envelope>> = HashMap::new();
         let mut moves = 0;
         for _ in 0..ticks {
+            if shared {
+                let n = twin.modules.len();
+                let start = std::sync::Arc::new(crate::SharedStart::new(&twin.bodies(), twin.physics));
+                let last: Vec<_> = (0..n as u32).map(|id| levels.get(&id).copied()).collect();
+                let previous = Levelled::new(start.clone(), &last);
+                let now: Vec<_> = (0..n)
+                    .map(|id| Some(minds[id].advance_level_in(&previous, twin.modules[id].cell)))
+                    .collect();
+                for (id, level) in now.iter().enumerate() {
+                    assert_eq!(
+                        level.unwrap(),
+                        twin.gradients[id],
+                        "module {id}'s level at tick {}",
+                        twin.tick
+                    );
+                }
+                let current = Levelled::new(start, &now);
+                let mut next_mail: HashMap<u32, Vec<Envelope>> = HashMap::new();
+                let mut decisions = Vec::new();
+                for (id, mind) in minds.iter_mut().enumerate() {
+                    let m = &twin.modules[id];
+                    let mut arrived = mail.remove(&(id as u32)).unwrap_or_default();
+                    let (d, sent) = mind.decide_in(
+                        &current,
+                        (m.cell, m.arms, m.latches),
+                        &mut arrived,
+                        program,
+                        &mut interp,
+                    );
+                    for e in sent {
+                        next_mail.entry(e.message.to).or_default().push(e);
+                    }
+                    decisions.push(Some(d));
+                }
+                levels = now.iter().enumerate().map(|(id, l)| (id as u32, l.unwrap())).collect();
+                mail = next_mail;
+                moves += world.step(program, &mut interp).moves;
+                twin.step_decided(&decisions);
+                assert_eq!(crate::Snapshot::of(&world), crate::Snapshot::of(&twin), "tick {}", world.tick);
+                continue;
+            }
             let mut views: Vec<LocalView> =
                 (0..twin.modules.len() as u32).map(|id| twin.local_view(id).unwrap()).collect();
             let now: HashMap<u32, [f64; 2]> = views
@@ -479,11 +572,31 @@ mod tests {
             let set = PrimitiveSet::from_yaml(&root(&format!("params/primitives/{set}.yaml"))).unwrap();
             let program = telecube_program::parse(&root(program), &set, Default::default()).unwrap();
             for seed in [1, 7] {
-                let moves = lockstep(task, &program, seed, 60);
-                assert!(
-                    moves > 0 || set.name == "all",
-                    "{task} seed {seed}: nothing moved, the test proves little"
-                );
+                for shared in [false, true] {
+                    let moves = lockstep(&root(task), &program, seed, 60, shared);
+                    assert!(
+                        moves > 0 || set.name == "all",
+                        "{task} seed {seed}: nothing moved, the test proves little"
+                    );
+                }
+            }
+        }
+    }
+
+    /// A dense block: modules past the pairwise search, gradients answered by fields.
+    #[test]
+    fn a_dense_block_runs_identically_through_views_and_the_shared_start() {
+        let task = "name: block\nticks: 20\ntrials: 1\n\
+            physics: { registers: 4, message_types: 2, sensor_range: 2, gradient_decay: 0.1, gradient_range: 5 }\n\
+            task: { kind: tunnel, size: [24, 12, 10], block: [8, 8, 8] }\n";
+        for (program, set) in
+            [("tunnel-gradient", "tunnel-gradient"), ("tunnel-messaging", "tunnel-messaging")]
+        {
+            let set = PrimitiveSet::from_yaml(&root(&format!("params/primitives/{set}.yaml"))).unwrap();
+            let text = root(&format!("params/programs/{program}.sexp"));
+            let program = telecube_program::parse(&text, &set, Default::default()).unwrap();
+            for shared in [false, true] {
+                assert!(lockstep(task, &program, 3, 12, shared) > 0, "nothing moved");
             }
         }
     }
@@ -503,7 +616,9 @@ mod tests {
             let method =
                 if i % 2 == 0 { telecube_program::Method::Grow } else { telecube_program::Method::Full };
             let program = generator.tree(&mut rng, 5, method);
-            lockstep(task, &program, i as u64, 25);
+            for shared in [false, true] {
+                lockstep(&root(task), &program, i as u64, 25, shared);
+            }
         }
     }
 

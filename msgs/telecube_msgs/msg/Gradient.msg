@@ -1,5 +1,5 @@
 # A module's gradient levels at the start of a tick (a source emits 1.0; each hop
-# loses the task's gradient_decay). Shared topic /telecube/swarm/gradients.
+# loses the task's gradient_decay). An element of Gradients.
 uint32 episode
 uint64 tick
 uint32 module_id

@@ -1,4 +1,4 @@
-# A module's answer for one tick (shared topic /telecube/swarm/decisions).
+# A module's answer for one tick (an element of ModuleDecisions).
 uint32 episode
 uint64 tick
 uint32 module_id

@@ -1,5 +1,5 @@
 # A message from one module to the face neighbour it was sent toward; it is read
-# in the tick after it was sent (shared topic /telecube/swarm/messages).
+# in the tick after it was sent (an element of NeighborMessages).
 uint32 episode
 uint64 tick
 uint32 from_module

@@ -1,6 +1,7 @@
-# Every body of the world at the start of a tick, once for all modules (shared
-# topic /telecube/world/bodies): each swarm process cuts its modules' views from
-# it (a module sees the bodies within its view radius).
+# Everything the swarm needs for one tick, once for all modules (shared topic
+# /telecube/world/bodies): every body of the world at the start of the tick,
+# from which each swarm process cuts its modules' views (a module sees the
+# bodies within its view radius), and each module's own part of its view.
 # Changes with every episode (a reset, or the next trial): a module starts afresh.
 uint32 episode
 # The trial's seed: each module derives its random stream from it and its id.
@@ -26,3 +27,5 @@ uint32[] body_ids
 float64[] body_values
 # Modules that missed last tick's deadline: do not wait for their gradients.
 uint32[] silent
+# Each module's own part of its view, in module id order.
+ModuleView[] views

@@ -2,13 +2,16 @@
 //!
 //! Runs the modules named by `modules` (`0-8`, `5-8,12`; empty: every module of
 //! `task`), each as its own tokio task owning its mind ([`ModuleTask`]: one
-//! method per phase of a tick). The process cuts each module's view from the
-//! tick's bodies ([`Dispatch`]), and its modules exchange gradient levels and
-//! neighbour messages with every module over `<ns>/swarm/gradients` and
-//! `<ns>/swarm/messages` through one [`Board`] per process; decisions go to
-//! `<ns>/swarm/decisions`, states (with `module_topics`) to `<ns>/mNNN/state`.
-//! Each topic has one reader and one writer per process, demultiplexed by
-//! module id ([`Exchange`]).
+//! method per phase of a tick). The process's [`Conductor`] takes them
+//! through each tick of `<ns>/world/bodies` (every body and every module's
+//! view, one sample): each module cuts its own view, and the modules exchange
+//! gradient levels and neighbour messages with every module over
+//! `<ns>/swarm/gradients` and `<ns>/swarm/messages` through one [`Board`] per
+//! process; decisions go to `<ns>/swarm/decisions`, states (with
+//! `module_topics`, at most `state_rate` a second) to `<ns>/mNNN/state`. Each
+//! per-tick topic has one reader and one writer per process and one sample per
+//! process per phase, whose elements say which module each is ([`Exchange`]);
+//! levels and mail between modules of one process go on its board directly.
 //!
 //! The program comes from the `program` or `program_file` parameter; setting
 //! either (`ros2 param set /telecube/swarm program "(Move 0.8)"`) swaps it on
@@ -18,16 +21,16 @@
 //! Parameters: [`PARAMS`].
 
 mod board;
-mod dispatch;
+mod conductor;
 mod exchange;
 mod module;
 mod programs;
 mod settings;
 
 pub use board::Board;
-pub use dispatch::Dispatch;
+pub use conductor::Conductor;
 pub use exchange::{Answer, Exchange};
-pub use module::{Assignment, ModuleTask, TickBodies};
+pub use module::{Ask, ModuleTask, Replied, Reply, TickBodies};
 pub use programs::{Programs, Swap};
 pub use settings::{module_list, parse_program, parse_program_file, Settings, PARAMS};
 
@@ -37,11 +40,9 @@ use crate::shell::{
 };
 use anyhow::Result;
 use ros2_client::{ros2, ParameterValue};
-use std::collections::HashMap;
+use std::collections::BTreeMap;
 use std::sync::Arc;
-use telecube_msgs::{
-    Gradient, ModuleDecision, ModuleState, ModuleView, NeighborMessage, Winner, WorldBodies,
-};
+use telecube_msgs::{Gradients, ModuleDecisions, ModuleState, NeighborMessages, Winner, WorldBodies};
 use tokio::sync::{mpsc, watch};
 
 /// The node's default name (the executable is `module_swarm`).
@@ -80,22 +81,22 @@ pub async fn run(shell: NodeShell) -> Result<()> {
 
     let depth = s.queue_depth;
     let bodies_sub = subscription::<WorldBodies>(&mut node, &shell, "world/bodies", data_qos(16))?;
-    let views_sub = subscription::<ModuleView>(&mut node, &shell, "world/views", data_qos(depth))?;
-    // Levels and mail go to every module, local ones included: one topic, a writer and a reader.
-    let gradients_topic = topic::<Gradient>(&node, &shell, "swarm/gradients", &data_qos(depth))?;
-    let messages_topic = topic::<NeighborMessage>(&node, &shell, "swarm/messages", &data_qos(depth))?;
+    // Levels and mail go to every process, this one included: one topic, a writer and a reader.
+    let gradients_topic = topic::<Gradients>(&node, &shell, "swarm/gradients", &data_qos(depth))?;
+    let messages_topic = topic::<NeighborMessages>(&node, &shell, "swarm/messages", &data_qos(depth))?;
     let exchange = Arc::new(Exchange::new(
         node.create_publisher(&gradients_topic, None)?,
         node.create_publisher(&messages_topic, None)?,
-        publisher::<ModuleDecision>(&mut node, &shell, "swarm/decisions", data_qos(depth))?,
+        publisher::<ModuleDecisions>(&mut node, &shell, "swarm/decisions", data_qos(depth))?,
         s.wait,
     ));
-    let gradients_sub = node.create_subscription::<Gradient>(&gradients_topic, None)?;
-    let messages_sub = node.create_subscription::<NeighborMessage>(&messages_topic, None)?;
+    let gradients_sub = node.create_subscription::<Gradients>(&gradients_topic, None)?;
+    let messages_sub = node.create_subscription::<NeighborMessages>(&messages_topic, None)?;
     let winners = subscription::<Winner>(&mut node, &shell, "gp/winner", latched_qos())?;
 
     // One task per module.
-    let mut routes = HashMap::new();
+    let mut routes = BTreeMap::new();
+    let (replies_tx, replies) = mpsc::unbounded_channel();
     for &id in &s.modules {
         let state_topic = if s.module_topics {
             Some(publisher::<ModuleState>(&mut node, &shell, &format!("m{id:03}/state"), data_qos(10))?)
@@ -104,7 +105,7 @@ pub async fn run(shell: NodeShell) -> Result<()> {
         };
         let (tx, rx) = mpsc::unbounded_channel();
         routes.insert(id, tx);
-        let task = tokio::spawn(ModuleTask::new(id, exchange.clone(), state_topic).run(rx));
+        let task = tokio::spawn(ModuleTask::new(id, replies_tx.clone(), state_topic).run(rx));
         tokio::spawn(async move {
             if let Err(e) = task.await {
                 log::error!("module {id}: its task ended: {e}");
@@ -125,45 +126,48 @@ pub async fn run(shell: NodeShell) -> Result<()> {
         ),
     );
 
-    // Levels and mail from every module. Everything that has arrived goes on
-    // the board before the waiting modules are woken once.
+    // Levels and mail from every process. Everything that has arrived goes on
+    // the board before the waiting conductor is woken once.
     let feed = exchange.clone();
     tokio::spawn(async move {
         loop {
+            let (mut levels, mut mail) = (Vec::new(), Vec::new());
             tokio::select! {
-                g = gradients_sub.async_take() => if let Ok((g, _)) = g {
-                    feed.board().insert_level(&g);
-                },
-                m = messages_sub.async_take() => if let Ok((m, _)) = m {
-                    feed.board().insert_mail(&m);
-                },
+                g = gradients_sub.async_take() => if let Ok((g, _)) = g { levels.push(g) },
+                m = messages_sub.async_take() => if let Ok((m, _)) = m { mail.push(m) },
+            }
+            while let Ok(Some((g, _))) = gradients_sub.take() {
+                levels.push(g);
+            }
+            while let Ok(Some((m, _))) = messages_sub.take() {
+                mail.push(m);
             }
             {
                 let mut b = feed.board();
-                while let Ok(Some((g, _))) = gradients_sub.take() {
-                    b.insert_level(&g);
+                for g in levels.iter().flat_map(|batch| &batch.levels) {
+                    b.insert_level(g);
                 }
-                while let Ok(Some((m, _))) = messages_sub.take() {
-                    b.insert_mail(&m);
+                for m in mail.iter().flat_map(|batch| &batch.messages) {
+                    b.insert_mail(m);
                 }
             }
             feed.wake();
         }
     });
 
-    // Views to their modules, with the program of the tick.
-    let boards = exchange.clone();
-    let mut dispatch = Dispatch::new(routes, program_rx);
+    // The world's ticks, one at a time; a tick that fell behind gives way to
+    // the newest (a slow tick, a restart).
+    let mut conductor =
+        Conductor::new(routes, replies, exchange.clone(), program_rx, s.module_topics, s.state_rate);
     tokio::spawn(async move {
         loop {
-            tokio::select! {
-                b = bodies_sub.async_take() => if let Ok((b, _)) = b {
-                    dispatch.on_bodies(b, &boards);
-                },
-                v = views_sub.async_take() => if let Ok((v, _)) = v {
-                    dispatch.on_view(v);
-                },
+            let Ok((mut b, _)) = bodies_sub.async_take().await else { continue };
+            while let Ok(Some((newer, _))) = bodies_sub.take() {
+                if !(newer.episode == b.episode && newer.tick < b.tick) {
+                    b = newer;
+                }
             }
+            conductor.on_bodies(b).await;
         }
     });
 

@@ -21,6 +21,7 @@ pub const PARAMS: ParamTable = ParamTable {
         param("follow_winners", Flag(false), Live, "deploy each new winner from gp/winner (turned on: the latest one at once)"),
         param("wait_timeout", Number(0.5, 0.0..=3600.0), AtStartup, "seconds (below tick_deadline) to wait for neighbours' gradients and messages each tick"),
         param("module_topics", Flag(true), AtStartup, "publish mNNN/state for every module"),
+        param("state_rate", Number(0.0, 0.0..=10_000.0), AtStartup, "mNNN/state samples a second at most per module, on average (a viewer needs ~30); 0: every tick"),
         param("queue_depth", Integer(4096, 1..=1_000_000), AtStartup, "keep-last depth of the per-tick topics"),
     ],
     restart_hint: "restart the swarm to change it",
@@ -35,6 +36,8 @@ pub struct Settings {
     pub follow_winners: bool,
     pub wait: Duration,
     pub module_topics: bool,
+    /// States a second at most (0: every tick).
+    pub state_rate: f64,
     pub queue_depth: usize,
 }
 
@@ -108,6 +111,7 @@ impl Settings {
             follow_winners: v.flag("follow_winners")?,
             wait: v.seconds("wait_timeout")?,
             module_topics: v.flag("module_topics")?,
+            state_rate: v.number("state_rate")?,
             queue_depth: v.count("queue_depth")?,
         })
     }

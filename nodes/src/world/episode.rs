@@ -8,7 +8,7 @@ use super::summary::EpisodeSummary;
 use crate::stamp::Stamp;
 use anyhow::Result;
 use telecube_msgs::protocol::{bodies_message, view_message, world_state_message};
-use telecube_msgs::{ModuleView, WorldBodies, WorldState};
+use telecube_msgs::{WorldBodies, WorldState};
 use telecube_world::seeds::trial_seed;
 use telecube_world::{Snapshot, TaskSpec, Trial};
 
@@ -133,16 +133,16 @@ impl Episode {
         self.trial.goal.cost(&self.trial.world)
     }
 
-    /// This tick's bodies (once for all modules) and each module's own part.
-    pub fn views(&self) -> (WorldBodies, Vec<ModuleView>) {
+    /// This tick's bodies with each module's own part, once for all modules.
+    pub fn views(&self) -> WorldBodies {
         let world = &self.trial.world;
         let silent = (0..self.modules() as u32).filter(|&m| self.missed[m as usize]).collect();
         let seed = trial_seed(self.seed, self.trial_index);
-        let bodies = bodies_message(&world.bodies(), self.number, seed, &world.physics, silent);
-        let views = (0..self.modules() as u32)
+        let mut bodies = bodies_message(&world.bodies(), self.number, seed, &world.physics, silent);
+        bodies.views = (0..self.modules() as u32)
             .filter_map(|id| view_message(world, id, self.number, self.message_from[id as usize].clone()))
             .collect();
-        (bodies, views)
+        bodies
     }
 
     /// The world now, with its cost: what the trace, the state and the markers show.
@@ -240,7 +240,7 @@ mod tests {
         assert!(tick(&mut e, &[], vec![]).is_empty());
         assert_eq!(tick(&mut e, &[3], vec![]), vec![Liveness::Missed { modules: vec![3], tick: 1 }]);
         assert!(tick(&mut e, &[3], vec![]).is_empty(), "said once");
-        let (bodies, _) = e.views();
+        let bodies = e.views();
         assert_eq!(bodies.silent, vec![3], "the others do not wait for it");
         assert_eq!(tick(&mut e, &[], vec![]), vec![Liveness::Back { modules: vec![3], tick: 3 }]);
         assert_eq!(module_ranges(&[0, 1, 2, 5, 7, 8]), "0-2, 5, 7-8");
@@ -267,13 +267,13 @@ mod tests {
     fn receivers_are_told_the_accepted_senders() {
         let mut e = episode();
         tick(&mut e, &[], vec![1, 3]);
-        let (_, views) = e.views();
+        let views = e.views().views;
         assert_eq!(views[1].message_from, vec![0]);
         assert_eq!(views[3].message_from, vec![0]);
         assert!(views[2].message_from.is_empty());
         assert_eq!(e.summary(0.0).messages, 2);
         tick(&mut e, &[0], vec![1]);
-        let (_, views) = e.views();
+        let views = e.views().views;
         assert!(views[1].message_from.is_empty(), "a late sender's messages are dropped");
     }
 }

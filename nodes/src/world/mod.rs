@@ -1,18 +1,19 @@
 //! `lattice_world`: the Telecube world as a ROS 2 node.
 //!
 //! It owns the world (crates/world) and runs the tick loop: each tick it
-//! publishes its bodies once on `<ns>/world/bodies` (WorldBodies: swarm
-//! processes cut their modules' views from them) and every module its own
-//! ModuleView on `<ns>/world/views` (one shared topic, demultiplexed by module
-//! id), collects the modules' decisions from `<ns>/swarm/decisions` until all
-//! are in or the tick deadline passes ([`Lockstep`]: a module that misses it
-//! does nothing that tick and is reported), applies them ([`Episode::apply`],
+//! publishes one sample on `<ns>/world/bodies` (WorldBodies: every body, from
+//! which swarm processes cut their modules' views, and each module's own part
+//! of its view), collects the modules' decisions from `<ns>/swarm/decisions`
+//! (one ModuleDecisions sample per swarm process) until all are in or the tick
+//! deadline passes ([`Lockstep`]: a module that misses it does nothing that
+//! tick and is reported), applies them ([`Episode::apply`],
 //! `World::step_decided` re-checks every move), and publishes
-//! `<ns>/world/state`, `<ns>/world/cost` (std_msgs/Float64) and
-//! `<ns>/world/markers` (RViz2). Neighbour messages and gradients never pass
-//! through it. Views are re-sent, with doubling back-off, while decisions are
-//! missing: samples right after a DDS match can be lost, and a module answers
-//! a repeated view with its cached answer.
+//! `<ns>/world/state` and `<ns>/world/markers` (RViz2; at most `state_rate` a
+//! second) and `<ns>/world/cost` (std_msgs/Float64). Neighbour messages and
+//! gradients never pass through it. The tick's sample is re-sent, with
+//! doubling back-off, while decisions are missing: samples right after a DDS
+//! match can be lost, and a swarm process answers a repeated tick with its
+//! cached answers.
 //!
 //! Episode `e` lays out trial `e` of the evaluation seeded `seed`, so a run's
 //! trace (`trace` parameter, [`TraceLine`]s) is line for line what `telecube
@@ -36,7 +37,7 @@ pub use settings::{Settings, PARAMS};
 pub use summary::{EpisodeSummary, NotASummary};
 
 use crate::shell::{
-    data_qos, publisher, say, shutdown_signal, start_node, subscription, NodeShell, Throttle,
+    data_qos, publisher, say, shutdown_signal, start_node, subscription, NodeShell, Rate, Throttle,
 };
 use anyhow::{Context as _, Result};
 use record::LiveRecording;
@@ -48,8 +49,8 @@ use std::sync::Arc;
 use std::time::{Duration, Instant};
 use telecube_msgs::standard::{Clock, Time};
 use telecube_msgs::{
-    Float64, MarkerArray, ModuleDecision, ModuleView, ResetResponse, StepResponse, TriggerResponse,
-    WorldBodies, WorldState,
+    Float64, MarkerArray, ModuleDecisions, ResetResponse, StepResponse, TriggerResponse, WorldBodies,
+    WorldState,
 };
 use telecube_world::TraceLine;
 use tokio::sync::oneshot;
@@ -59,8 +60,7 @@ pub const NODE: &str = "lattice_world";
 /// The world node's endpoints, and the recording of what it publishes.
 struct Endpoints {
     bodies: Publisher<WorldBodies>,
-    views: Publisher<ModuleView>,
-    decisions: Subscription<ModuleDecision>,
+    decisions: Subscription<ModuleDecisions>,
     state: Publisher<WorldState>,
     markers: Publisher<MarkerArray>,
     cost: Publisher<Float64>,
@@ -80,7 +80,6 @@ impl Endpoints {
         Ok(Endpoints {
             clock: if clock { Some(publisher(node, shell, "/clock", data_qos(1))?) } else { None },
             bodies: publisher(node, shell, "world/bodies", data_qos(16))?,
-            views: publisher(node, shell, "world/views", data_qos(depth))?,
             decisions: subscription(node, shell, "swarm/decisions", data_qos(depth))?,
             state: publisher(node, shell, "world/state", data_qos(10))?,
             markers: publisher(node, shell, "world/markers", data_qos(10))?,
@@ -118,14 +117,9 @@ impl Endpoints {
     /// The tick's bodies and views. A full writer (a reader that stopped
     /// acknowledging) must not stop the world: the sample is skipped and the
     /// re-send retries.
-    async fn send_views(&self, bodies: &WorldBodies, views: &[ModuleView]) {
+    async fn send_views(&self, bodies: &WorldBodies) {
         if let Err(e) = self.bodies.async_publish(bodies.clone()).await {
             log::warn!("publishing bodies: {e:?}");
-        }
-        for v in views {
-            if let Err(e) = self.views.async_publish(v.clone()).await {
-                log::warn!("publishing a view: {e:?}");
-            }
         }
     }
 }
@@ -274,7 +268,8 @@ const DISCOVERY_SETTLE: Duration = Duration::from_secs(1);
 /// A second world on a namespace would send the same swarm views of another
 /// episode, and each module would start afresh for every view of the other:
 /// both episodes silently diverge. The world that starts second refuses to
-/// run (the first keeps running, and says so if it sees the second).
+/// run (the first keeps running, and says so if it sees the second). `views`
+/// is the full name of `world/bodies`, which carries the views.
 async fn one_world_per_namespace(node: &Node, views: &str) -> Result<()> {
     let until = Instant::now() + DISCOVERY_SETTLE;
     loop {
@@ -319,12 +314,12 @@ pub async fn run(shell: NodeShell) -> Result<()> {
         None => None,
     };
     let episode = Episode::new(s.task.clone(), s.seed, first_episode_number(), 0, s.ticks)?;
-    let views_topic = shell.topic("world/views")?.to_string();
+    let views_topic = shell.topic("world/bodies")?.to_string();
     say(
         &node,
         ros2::LogLevel::Info,
         &format!(
-            "{}: task {} ({} modules), seed {}, {} ticks per episode; views on {}, decisions on {}",
+            "{}: task {} ({} modules), seed {}, {} ticks per episode; bodies and views on {}, decisions on {}",
             shell.name,
             s.task.name,
             episode.modules(),
@@ -358,6 +353,7 @@ pub async fn run(shell: NodeShell) -> Result<()> {
     let mut episodes_done = 0u32;
     let mut told_conflict = std::collections::HashSet::new();
     let mut refusals = Refusals::default();
+    let mut state_rate = Rate::new(w.s.state_rate);
     let (mut others_checked, mut told_others) = (Instant::now(), false);
     while !stopping.load(Ordering::Relaxed) {
         if std::mem::take(&mut w.fresh) {
@@ -402,13 +398,13 @@ pub async fn run(shell: NodeShell) -> Result<()> {
 
         // One tick: views out, decisions in, arbitration.
         let stamp = w.episode.stamp();
-        let (bodies, views) = w.episode.views();
-        io.send_views(&bodies, &views).await;
+        let bodies = w.episode.views();
+        io.send_views(&bodies).await;
         let wait = if w.episode.first { w.s.wait_for_swarm.max(w.s.deadline) } else { w.s.deadline };
         let deadline = Instant::now() + wait;
         let mut resend_every = w.s.resend_after;
         let mut resend_at = Instant::now() + resend_every;
-        let mut lockstep = Lockstep::new(stamp, views.len());
+        let mut lockstep = Lockstep::new(stamp, bodies.views.len());
         // A long first wait says within a second whom it waits for (a reset to
         // a bigger task than the swarm serves, a swarm not started yet).
         let mut tell_at = (w.episode.first && wait > Duration::from_secs(1))
@@ -426,23 +422,28 @@ pub async fn run(shell: NodeShell) -> Result<()> {
                         wait.as_secs_f64(),
                         episode::module_ranges(&missing),
                         missing.len(),
-                        views.len()
+                        bodies.views.len()
                     ),
                 );
             }
             let wake = tell_at.map_or(deadline.min(resend_at), |t| deadline.min(resend_at).min(t));
             match tokio::time::timeout_at(wake.into(), io.decisions.async_take()).await {
-                Ok(Ok((m, _))) => match lockstep.offer(&m) {
-                    Offer::Conflict(id) if told_conflict.insert(id) => say(
-                        &node,
-                        ros2::LogLevel::Warn,
-                        &format!(
-                            "module {id} answered twice, differently: is it running in two swarm processes?"
-                        ),
-                    ),
-                    Offer::Refused(e) => refusals.refused(&node, &e.to_string()),
-                    _ => {}
-                },
+                Ok(Ok((batch, _))) => {
+                    for m in &batch.decisions {
+                        match lockstep.offer(m) {
+                            Offer::Conflict(id) if told_conflict.insert(id) => say(
+                                &node,
+                                ros2::LogLevel::Warn,
+                                &format!(
+                                    "module {id} answered twice, differently: is it running in two swarm \
+                                     processes?"
+                                ),
+                            ),
+                            Offer::Refused(e) => refusals.refused(&node, &e.to_string()),
+                            _ => {}
+                        }
+                    }
+                }
                 Ok(Err(e)) => log::warn!("reading decisions: {e:?}"),
                 Err(_) if Instant::now() >= deadline => break,
                 Err(_) if Instant::now() < resend_at => {} // time to tell whom it waits for
@@ -451,7 +452,7 @@ pub async fn run(shell: NodeShell) -> Result<()> {
                     // become the load of a slow tick.
                     resend_every = (resend_every * 2).min(Duration::from_secs(2));
                     resend_at = Instant::now() + resend_every;
-                    io.send_views(&bodies, &views).await;
+                    io.send_views(&bodies).await;
                 }
             }
         }
@@ -473,10 +474,11 @@ pub async fn run(shell: NodeShell) -> Result<()> {
             w.episode_started = Instant::now();
         }
         // One snapshot for the trace, the markers and the state (it scans the lattice).
-        if w.trace.is_some() || w.s.publish_state {
+        let show = w.s.publish_state && state_rate.due();
+        if w.trace.is_some() || show {
             let snap = w.episode.snapshot();
             trace(&mut w.trace, &w.episode, &snap)?;
-            if w.s.publish_state {
+            if show {
                 w.publish_state(&node, &io, &snap).await;
             }
         }

@@ -16,7 +16,7 @@ use std::io::BufWriter;
 use std::sync::{Arc, Mutex};
 use telecube_msgs::recording::Recorder;
 use telecube_msgs::schema::Schema;
-use telecube_msgs::{GpStats, Gradient, ModuleState, NeighborMessage, Winner};
+use telecube_msgs::{GpStats, Gradients, ModuleState, NeighborMessages, Winner};
 
 type Sink = Arc<Mutex<Option<Recorder<BufWriter<std::fs::File>>>>>;
 
@@ -73,8 +73,8 @@ impl LiveRecording {
             modules: HashSet::new(),
             depth,
         };
-        live.follow::<Gradient>(node, shell, "swarm/gradients", data_qos(depth))?;
-        live.follow::<NeighborMessage>(node, shell, "swarm/messages", data_qos(depth))?;
+        live.follow::<Gradients>(node, shell, "swarm/gradients", data_qos(depth))?;
+        live.follow::<NeighborMessages>(node, shell, "swarm/messages", data_qos(depth))?;
         live.follow::<GpStats>(node, shell, "gp/stats", data_qos(10))?;
         live.follow::<Winner>(node, shell, "gp/winner", latched_qos())?;
         live.follow_modules(node, shell, modules)?;
