@@ -134,6 +134,37 @@ fn lockstep_tunnel_with_neighbour_messages_across_three_processes() {
     assert!(messages > 0 || !in_netns(), "no neighbour message was sent: the test proves little");
 }
 
+/// A dense block of 1,000 modules (gradients reach 5 cells, so every module
+/// hears hundreds), split over three processes, sending a neighbour message
+/// every tick and following gradients.
+#[test]
+fn lockstep_a_thousand_module_block_across_three_processes() {
+    let program = scratch("lockstep").join("chatty.sexp");
+    std::fs::write(
+        &program,
+        "(ProgN (SendMessage 0.8 0.0 (ReadReg 0.0)) (If (LT 0.5 (GetMessage 1.0 0.0)) (SendPositiveGradient) \
+         (If (HandleGradient) 1.0 (If (NormalizeDensity) 1.0 \
+         (ProgN (Move (RandDir)) (SetReg 0.0 (Sub 1.0 (ReadReg 0.0))))))))",
+    )
+    .unwrap();
+    let task = scratch("lockstep").join("block-1000.yaml");
+    std::fs::write(
+        &task,
+        "name: block-1000\ndescription: a dense block of 1,000 modules\nticks: 15\ntrials: 2\n\
+         physics: { registers: 4, message_types: 2, sensor_range: 2, gradient_decay: 0.1, gradient_range: 5 }\n\
+         task: { kind: tunnel, size: [40, 20, 12], block: [10, 10, 10] }\n",
+    )
+    .unwrap();
+    let messages = lockstep(
+        54,
+        task.to_str().unwrap(),
+        program.to_str().unwrap(),
+        "params/primitives/all.yaml",
+        &["0-332", "333-665", "666-999"],
+    );
+    assert!(messages > 0 || !in_netns(), "no neighbour message was sent: the test proves little");
+}
+
 #[test]
 fn lockstep_tunnel_with_the_swarm_split_over_two_processes() {
     lockstep(
