@@ -20,7 +20,7 @@ lattice_world:
     state_rate: 0.0       # states a second at most, on average; 0: every tick (30 for big swarms at full speed)
     trace: ""             # a path: write every tick as telecube run --trace does
     frame_id: map         # frame of the RViz markers on world/markers
-    queue_depth: 4096     # keep-last depth of the per-tick topics (a whole tick's samples)
+    queue_depth: 64       # keep-last depth of the per-tick topics (one sample per swarm process a tick, and re-sends)
     publish_clock: true   # simulated time on /clock after every tick (for use_sim_time nodes, rosbag)
     tick_period: 0.1      # simulated seconds per tick
     record: ""            # a path: record the run as a rosbag2 MCAP (Foxglove, ros2 bag play, telecube render)
@@ -36,7 +36,7 @@ swarm:
     wait_timeout: 0.5     # s (below tick_deadline) to wait for neighbours' gradients and messages each tick
     module_topics: true   # publish mNNN/state per module
     state_rate: 0.0       # mNNN/state a second at most per module, on average; 0: every tick
-    queue_depth: 4096     # keep-last depth of the per-tick topics
+    queue_depth: 64       # keep-last depth of the per-tick topics (one sample per swarm process and phase)
 gp_node:
   ros__parameters:
     task: params/tasks/filter.yaml

@@ -94,6 +94,9 @@ pub async fn run(shell: NodeShell) -> Result<()> {
     let messages_sub = node.create_subscription::<NeighborMessages>(&messages_topic, None)?;
     let winners = subscription::<Winner>(&mut node, &shell, "gp/winner", latched_qos())?;
 
+    if s.module_topics {
+        enough_files_for(s.modules.len())?;
+    }
     // One task per module.
     let mut routes = BTreeMap::new();
     let (replies_tx, replies) = mpsc::unbounded_channel();
@@ -182,4 +185,29 @@ pub async fn run(shell: NodeShell) -> Result<()> {
     };
     programs.serve(&node, &shell.name, shutdown_signal()).await;
     Ok(())
+}
+
+/// File descriptors a rustdds writer holds (measured: 2,000 more with 1,000
+/// `mNNN/state` writers), and what the rest of the process needs.
+const FILES_PER_WRITER: u64 = 2;
+const FILES_BESIDES: u64 = 256;
+
+/// Refuses, with the way out, per-module state topics for more modules than
+/// this process may open files for (on Linux, where `/proc/self/limits` says).
+fn enough_files_for(modules: usize) -> Result<()> {
+    let Ok(limits) = std::fs::read_to_string("/proc/self/limits") else { return Ok(()) };
+    let soft = limits
+        .lines()
+        .find(|l| l.starts_with("Max open files"))
+        .and_then(|l| l.split_whitespace().nth(3))
+        .and_then(|v| v.parse::<u64>().ok());
+    let needed = modules as u64 * FILES_PER_WRITER + FILES_BESIDES;
+    match soft {
+        Some(limit) if needed > limit => anyhow::bail!(
+            "module_topics: {modules} mNNN/state writers need about {needed} open files, more than this \
+             process may open ({limit}, ulimit -n): raise the limit, split the modules over more processes \
+             (modules:=...), or set module_topics:=false"
+        ),
+        _ => Ok(()),
+    }
 }

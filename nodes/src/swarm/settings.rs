@@ -22,7 +22,7 @@ pub const PARAMS: ParamTable = ParamTable {
         param("wait_timeout", Number(0.5, 0.0..=3600.0), AtStartup, "seconds (below tick_deadline) to wait for neighbours' gradients and messages each tick"),
         param("module_topics", Flag(true), AtStartup, "publish mNNN/state for every module"),
         param("state_rate", Number(0.0, 0.0..=10_000.0), AtStartup, "mNNN/state samples a second at most per module, on average (a viewer needs ~30); 0: every tick"),
-        param("queue_depth", Integer(4096, 1..=1_000_000), AtStartup, "keep-last depth of the per-tick topics"),
+        param("queue_depth", Integer(64, 1..=1_000_000), AtStartup, "keep-last depth of the per-tick topics (one sample per swarm process and phase, and re-sends: more than 64 swarm processes need more)"),
     ],
     restart_hint: "restart the swarm to change it",
 };

@@ -23,7 +23,7 @@ pub const PARAMS: ParamTable = ParamTable {
         param("state_rate", Number(0.0, 0.0..=10_000.0), AtStartup, "world/state and world/markers a second at most, on average (a viewer needs ~30); 0: every tick"),
         param("trace", Text(""), AtStartup, "a file to write every tick to, as telecube run --trace does; empty: none"),
         param("frame_id", Text("map"), AtStartup, "frame of the RViz markers on world/markers"),
-        param("queue_depth", Integer(4096, 1..=1_000_000), AtStartup, "keep-last depth of the per-tick topics (a whole tick's samples)"),
+        param("queue_depth", Integer(64, 1..=1_000_000), AtStartup, "keep-last depth of the per-tick topics (one sample per swarm process and tick, and re-sends: more than 64 swarm processes need more)"),
         param("publish_clock", Flag(true), AtStartup, "publish simulated time on /clock (rosgraph_msgs/Clock) after every tick, for nodes with use_sim_time"),
         param("tick_period", Number(0.1, 0.000_001..=3600.0), AtStartup, "simulated seconds per tick on /clock"),
         param("record", Text(""), AtStartup, "a file to record the run to, a rosbag2 MCAP (world, swarm and GP topics; Foxglove, ros2 bag play); empty: none"),
