@@ -133,7 +133,7 @@ median() { tr ' ' '\n' | awk 'NF' | sort -g | awk '{ v[NR] = $1 } END { if (NR) 
 
 # SOAK=S: resident memory of the world and the swarm every 5 s of an S-second run.
 if [ -n "${SOAK:-}" ]; then
-  echo "| modules | seconds | world RSS (MiB) | swarm RSS (MiB)"
+  echo "| modules | seconds | world RSS (MiB) | swarm RSS (MiB) |"
   echo "|---:|---:|---:|---:|"
   for n in $sizes; do
     task=$(task_file "$n" 1000000)
