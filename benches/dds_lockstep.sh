@@ -13,7 +13,8 @@
 # direction, as ours does). Needs tests/interop/setup.sh's venv.
 #
 # Prints a Markdown table and writes target/bench-dds/lockstep.csv (ticks/s,
-# CPU time per module-tick with start-up included, peak resident memory).
+# CPU time per module-tick with start-up included, peak resident memory) and
+# its plot, lockstep.svg (benches/plot_lockstep.awk).
 #
 #   benches/dds_lockstep.sh                 # all sizes, one round
 #   SIZES="9 100" ROUNDS=3 benches/dds_lockstep.sh   # the median of 3 rounds
@@ -172,4 +173,5 @@ for n in $sizes; do
     echo "$n,$procs,$o,$c,${peaks% / *},${peaks#* / },$p,$b" >>"$csv"
   done
 done
-echo "(written to $csv)" >&2
+awk -f benches/plot_lockstep.awk "$csv" >"$dir/lockstep.svg"
+echo "(written to $csv and $dir/lockstep.svg)" >&2

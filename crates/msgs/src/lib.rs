@@ -165,6 +165,9 @@ message!(
         cell: [i32; 3],
         positive: f64,
         negative: f64,
+        /// It emits during this tick (its level at the start of the next is 1.0).
+        emits_positive: bool,
+        emits_negative: bool,
     }
 );
 

@@ -181,7 +181,16 @@ fn samples() -> Vec<Sample> {
         ),
         sample(
             "msg/Gradient",
-            &Gradient { episode: 1, tick: 9, module_id: 4, cell: [0, 9, 1], positive: 0.7, negative: 0.1 },
+            &Gradient {
+                episode: 1,
+                tick: 9,
+                module_id: 4,
+                cell: [0, 9, 1],
+                positive: 0.7,
+                negative: 0.1,
+                emits_positive: true,
+                emits_negative: false,
+            },
         ),
         sample(
             "msg/ModuleView",
@@ -229,6 +238,8 @@ fn samples() -> Vec<Sample> {
                         cell: [0, 9, 1],
                         positive: 0.7,
                         negative: 0.1,
+                        emits_positive: false,
+                        emits_negative: true,
                     },
                     Gradient { module_id: 5, cell: [-1, 0, 0], negative: 1.0, ..Default::default() },
                 ],

@@ -29,7 +29,7 @@ pub mod world;
 
 pub use controller::{Controller, Intent, Message, ModuleState, Physics, Surroundings};
 pub use lattice::{Cell, Lattice, Object, Occupant};
-pub use remote::{Bodies, Decision, Envelope, LocalView, ModuleMind};
+pub use remote::{relayed_level, Bodies, Decision, Envelope, LocalView, ModuleMind};
 pub use shared::{Levelled, SharedStart};
 pub use task::{Evaluation, Goal, Membrane, TaskError, TaskKind, TaskSpec, Trial};
 pub use trace::{Snapshot, TraceError, TraceLine};

@@ -136,6 +136,36 @@ pub struct ModuleMind {
     intent: Intent,
 }
 
+/// The level module `id` in `cell` starts this tick with, `previous` holding
+/// last tick's levels and `emitted` whether it emitted then: 1.0 where it
+/// emitted, else the strongest of its neighbours' levels less the decay (never
+/// below 0; 0 at tick 0). What its own mind computes, and what another process
+/// computes for it to sense it without waiting for its level.
+pub fn relayed_level(
+    previous: &Levelled,
+    id: u32,
+    cell: Cell,
+    emitted: [bool; 2],
+    physics: &Physics,
+) -> [f64; 2] {
+    if previous.start().tick == 0 {
+        return [0.0; 2];
+    }
+    // The strongest neighbour less the decay is the strongest of them all
+    // less the decay (rounding is monotone): the same level the scan finds.
+    let strongest = previous.strongest_near(id, cell, physics.gradient_range);
+    let mut level = [0.0f64; 2];
+    for (sign, l) in level.iter_mut().enumerate() {
+        if let Some((g, _, _)) = strongest[sign] {
+            *l = l.max(g - physics.gradient_decay);
+        }
+        if emitted[sign] {
+            *l = 1.0;
+        }
+    }
+    level.map(|l| l.max(0.0))
+}
+
 /// A message as it travels: its sender and its place in the sender's sends of the tick.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Envelope {
@@ -208,25 +238,14 @@ impl ModuleMind {
     /// [`ModuleMind::advance_level`] on a process's shared start: `previous`
     /// holds last tick's levels, `cell` is where the module starts this tick.
     pub fn advance_level_in(&mut self, previous: &Levelled, cell: Cell) -> [f64; 2] {
-        if previous.start().tick == 0 {
-            self.level = [0.0; 2];
-            return self.level;
-        }
-        let decay = self.physics.gradient_decay;
-        // The strongest neighbour less the decay is the strongest of them all
-        // less the decay (rounding is monotone): the same level the scan finds.
-        let strongest = previous.strongest_near(self.id, cell, self.physics.gradient_range);
-        let mut level = [0.0f64; 2];
-        for (sign, l) in level.iter_mut().enumerate() {
-            if let Some((g, _, _)) = strongest[sign] {
-                *l = l.max(g - decay);
-            }
-            if self.emitted[sign] {
-                *l = 1.0;
-            }
-        }
-        self.level = level.map(|l| l.max(0.0));
+        self.level = relayed_level(previous, self.id, cell, self.emitted, &self.physics);
         self.level
+    }
+
+    /// Whether it emitted last tick (what, with last tick's levels, decides
+    /// its level now: [`relayed_level`]).
+    pub fn emitted(&self) -> [bool; 2] {
+        self.emitted
     }
 
     /// [`ModuleMind::decide`] on a process's shared start, `now` holding this
@@ -486,7 +505,15 @@ mod tests {
                 let last: Vec<_> = (0..n as u32).map(|id| levels.get(&id).copied()).collect();
                 let previous = Levelled::new(start.clone(), &last);
                 let now: Vec<_> = (0..n)
-                    .map(|id| Some(minds[id].advance_level_in(&previous, twin.modules[id].cell)))
+                    .map(|id| {
+                        // What another process computes for this module, from what it published.
+                        let cell = twin.modules[id].cell;
+                        let relayed =
+                            relayed_level(&previous, id as u32, cell, minds[id].emitted(), &twin.physics);
+                        let level = minds[id].advance_level_in(&previous, cell);
+                        assert_eq!(relayed, level);
+                        Some(level)
+                    })
                     .collect();
                 for (id, level) in now.iter().enumerate() {
                     assert_eq!(

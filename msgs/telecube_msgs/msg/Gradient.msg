@@ -6,3 +6,7 @@ uint32 module_id
 int32[3] cell
 float64 positive
 float64 negative
+# Whether the module emits during this tick (its level at the start of the next
+# is then 1.0): with the levels, what any process needs to relay the gradient.
+bool emits_positive
+bool emits_negative

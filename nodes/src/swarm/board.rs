@@ -12,8 +12,16 @@ use telecube_world::Envelope;
 /// Whose mail of which tick.
 pub type MailKey = (Stamp, u32);
 
+/// What a module's `Gradient` of one tick said: its level at the start of the
+/// tick, and whether it emits during it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Heard {
+    pub level: [f64; 2],
+    pub emits: [bool; 2],
+}
+
 /// The levels of one tick, by module id.
-pub type TickLevels = Vec<Option<[f64; 2]>>;
+pub type TickLevels = Vec<Option<Heard>>;
 
 /// The messages to one module in one tick, by (sender, seq).
 pub type Mailbox = BTreeMap<(u32, u32), Envelope>;
@@ -85,7 +93,8 @@ impl Board {
         if tick.len() <= id {
             tick.resize(id + 1, None);
         }
-        tick[id] = Some([g.positive, g.negative]);
+        tick[id] =
+            Some(Heard { level: [g.positive, g.negative], emits: [g.emits_positive, g.emits_negative] });
     }
 
     pub fn insert_mail(&mut self, m: &NeighborMessage) {
@@ -102,12 +111,16 @@ impl Board {
     }
 
     /// The levels of one tick (index: module id).
-    pub fn levels(&self, s: Stamp) -> &[Option<[f64; 2]>] {
+    pub fn levels(&self, s: Stamp) -> &[Option<Heard>] {
         self.levels.get(&s).map_or(&[], |l| &l.0)
     }
 
-    pub fn level(&self, s: Stamp, module: u32) -> Option<[f64; 2]> {
+    pub fn heard(&self, s: Stamp, module: u32) -> Option<Heard> {
         self.levels(s).get(module as usize).copied().flatten()
+    }
+
+    pub fn level(&self, s: Stamp, module: u32) -> Option<[f64; 2]> {
+        self.heard(s, module).map(|h| h.level)
     }
 
     pub fn mail(&self, key: MailKey) -> Option<&Mailbox> {

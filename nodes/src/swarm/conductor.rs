@@ -1,25 +1,28 @@
 //! [`Conductor`]: takes a swarm process's modules through each tick the world
-//! sends, phase by phase, so that waiting happens once per process, not once
-//! per module, and each phase leaves the process as one sample:
+//! sends, so that waiting happens once per process and tick, not once per
+//! module and phase, and the process answers with one sample per topic:
 //!
 //! 1. the tick's bodies arrive (one `world/bodies` sample with every module's
-//!    view) and become one index all its modules read ([`SharedStart`]);
-//!    once other processes' levels of last tick that its modules need are in
-//!    (within gradient range of one of them), each module task moves its
-//!    level on;
-//! 2. the process's levels go out as one `swarm/gradients` sample and onto the
-//!    board directly (its own modules read them from there: intra-process
-//!    delivery, the DDS copy that comes back changes nothing);
-//! 3. once the levels of this tick and last tick's mail its modules wait for
-//!    have arrived from other processes (or `wait_timeout` passed), each module
-//!    decides; the mail goes out as one `swarm/messages` sample and the
-//!    decisions as one `swarm/decisions` sample.
+//!    view) and become one index all its modules read ([`SharedStart`]); the
+//!    process waits, once, for what other processes sent at the end of the
+//!    last tick that its modules need: the levels and emissions of their
+//!    modules within twice the gradient range, and the mail the views name;
+//! 2. each module task moves its own level on; the levels of other processes'
+//!    modules that ours sense are relayed here by the same rule
+//!    ([`relayed_level`]) from what they sent, so no process waits for
+//!    another's levels in the middle of a tick;
+//! 3. each module decides; the process's levels and emissions go out as one
+//!    `swarm/gradients` sample, its mail as one `swarm/messages` sample and
+//!    its decisions as one `swarm/decisions` sample, and onto its own board
+//!    directly (intra-process delivery: the DDS copy that comes back changes
+//!    nothing).
 //!
 //! Neighbours the world reports silent are not waited for, and a tick that
 //! does not directly follow the last one the process ran waits for nothing of
 //! the last tick. A repeated tick (the world or another process lost a
 //! sample) gets this process's last two ticks' samples again.
 
+use super::board::Heard;
 use super::exchange::{Answer, Exchange};
 use super::module::{Ask, Replied, Reply, TickBodies};
 use crate::shell::{Rate, Throttle};
@@ -28,9 +31,9 @@ use std::collections::BTreeMap;
 use std::sync::Arc;
 use std::time::Duration;
 use telecube_msgs::protocol::bodies_from_message;
-use telecube_msgs::{Gradients, ModuleDecisions, ModuleView, NeighborMessages, WorldBodies};
+use telecube_msgs::{ModuleView, WorldBodies};
 use telecube_program::Program;
-use telecube_world::{Envelope, Levelled, SharedStart};
+use telecube_world::{relayed_level, Envelope, Levelled, SharedStart};
 use tokio::sync::{mpsc, watch};
 
 pub struct Conductor {
@@ -85,13 +88,11 @@ impl Conductor {
         let stamp = Stamp::new(b.episode, b.tick);
         if let Some(i) = self.answered.iter().position(|(s, _)| *s == stamp) {
             // A repeated tick: what a peer may be missing is this tick's
-            // levels or decisions, or last tick's mail.
+            // samples, or last tick's levels and mail.
             if i > 0 {
-                self.exchange.publish_decisions(&self.answered[i - 1].1).await;
+                self.exchange.publish(&self.answered[i - 1].1, false).await;
             }
-            let a = &self.answered[i].1;
-            self.exchange.publish_levels(a).await;
-            self.exchange.publish_decisions(a).await;
+            self.exchange.publish(&self.answered[i].1, true).await;
             return;
         }
         let last = self.answered.last().map(|(s, _)| *s);
@@ -114,6 +115,7 @@ impl Conductor {
         };
         self.exchange.board().next_tick(stamp, tick.start.modules().max(1));
         let answer = self.run_tick(stamp, &tick, b.views, last.is_some_and(|l| stamp.follows(l))).await;
+        self.exchange.publish(&answer, true).await;
         self.answered.push((stamp, answer));
         if self.answered.len() > 2 {
             self.answered.remove(0);
@@ -138,28 +140,69 @@ impl Conductor {
             }
         }
         let start = &tick.start;
-        // Other processes' modules within gradient range of one of ours (and
-        // not silent): whose levels this process waits for.
-        let ours: Vec<bool> = (0..start.modules() as u32).map(|id| self.modules.contains_key(&id)).collect();
-        let needed: Vec<u32> = if ours.iter().all(|&o| o) {
-            Vec::new()
+        let r = start.physics.gradient_range;
+        // Other processes' modules whose levels this tick ours sense (within
+        // gradient range of one of ours): this process relays them itself
+        // from last tick's levels (those within twice the range) and emissions,
+        // so it waits for nothing in the middle of the tick.
+        let n = start.modules() as u32;
+        let ours: Vec<bool> = (0..n).map(|id| self.modules.contains_key(&id)).collect();
+        let (sensed, relayed_from): (Vec<u32>, Vec<u32>) = if ours.iter().all(|&o| o) {
+            (Vec::new(), Vec::new())
         } else {
-            let near = start.near_any(&ours, start.physics.gradient_range);
-            (0..start.modules() as u32)
-                .filter(|&id| {
-                    near[id as usize] && !ours[id as usize] && tick.silent.binary_search(&id).is_err()
-                })
-                .collect()
+            let others = |near: Vec<bool>| -> Vec<u32> {
+                (0..n).filter(|&id| near[id as usize] && !ours[id as usize]).collect()
+            };
+            (others(start.near_any(&ours, r)), others(start.near_any(&ours, 2 * r)))
         };
-        let mut complete = true;
-
-        // Phase 1: levels moved on from last tick's.
+        let awaited: Vec<u32> =
+            relayed_from.iter().copied().filter(|id| tick.silent.binary_search(id).is_err()).collect();
+        // Last tick's mail each module expects, by sender.
+        let expected: BTreeMap<u32, BTreeMap<u32, usize>> = mine
+            .iter()
+            .map(|(id, v)| {
+                let mut from = BTreeMap::new();
+                for s in &v.message_from {
+                    *from.entry(*s).or_default() += 1;
+                }
+                (*id, from)
+            })
+            .filter(|(_, from)| !from.is_empty())
+            .collect();
         if let Some(p) = previous {
-            complete &=
-                self.exchange.wait_until(until, |b| needed.iter().all(|&n| b.level(p, n).is_some())).await;
+            let complete = self
+                .exchange
+                .wait_until(until, |b| {
+                    awaited.iter().all(|&m| b.heard(p, m).is_some())
+                        && expected.iter().all(|(&id, from)| {
+                            let mailbox = b.mail((p, id));
+                            from.iter().all(|(&s, &n)| {
+                                mailbox.is_some_and(|m| m.range((s, 0)..=(s, u32::MAX)).count() >= n)
+                            })
+                        })
+                })
+                .await;
+            if complete == self.waits_timed_out {
+                self.waits_timed_out = !complete;
+                if self.waits_timed_out {
+                    log::warn!(
+                        "tick {}: neighbours' levels or messages of the last tick missing; its modules decide \
+                         without them",
+                        stamp.tick
+                    );
+                }
+            }
         }
+        let heard: Vec<Option<Heard>> =
+            previous.map_or_else(Vec::new, |p| self.exchange.board().levels(p).to_vec());
+        let before = Arc::new(Levelled::new(
+            start.clone(),
+            &heard.iter().map(|h| h.map(|h| h.level)).collect::<Vec<_>>(),
+        ));
+
+        // Phase 1: every module's level of this tick (ours by their minds,
+        // the others ours sense relayed here, as their own minds do).
         let phase = self.next_phase();
-        let before = Arc::new(Levelled::new(start.clone(), &levels_of(&self.exchange, previous)));
         for (id, view) in &mine {
             self.ask(
                 *id,
@@ -172,10 +215,20 @@ impl Conductor {
                 },
             );
         }
+        let mut now: Vec<Option<[f64; 2]>> = vec![None; n as usize];
+        for &id in &sensed {
+            let emitted = heard.get(id as usize).copied().flatten().map_or([false; 2], |h| h.emits);
+            if let Some(cell) = start.cell_of(id) {
+                now[id as usize] = Some(relayed_level(&before, id, cell, emitted, &start.physics));
+            }
+        }
         let mut levels = BTreeMap::new();
         for reply in self.collect(phase, mine.len(), until).await {
             match reply.what {
                 Replied::Started(g) => {
+                    if let Some(l) = now.get_mut(g.module_id as usize) {
+                        *l = Some([g.positive, g.negative]);
+                    }
                     levels.insert(reply.id, g);
                 }
                 Replied::Refused(e) => {
@@ -186,62 +239,14 @@ impl Conductor {
                 Replied::Decided { .. } => {}
             }
         }
-        let gradients = Gradients { levels: levels.into_values().collect() };
-        {
-            let mut b = self.exchange.board();
-            for g in &gradients.levels {
-                b.insert_level(g);
-            }
-        }
-        let mut answer = Answer {
-            gradients,
-            messages: NeighborMessages::default(),
-            decisions: ModuleDecisions::default(),
-        };
-        self.exchange.publish_levels(&answer).await;
 
-        // Phase 2: other processes' levels of this tick, last tick's mail, decisions.
-        let deciding: Vec<u32> = answer.gradients.levels.iter().map(|g| g.module_id).collect();
-        let expected: BTreeMap<u32, BTreeMap<u32, usize>> = deciding
-            .iter()
-            .map(|id| {
-                let mut from = BTreeMap::new();
-                for s in &mine[id].message_from {
-                    *from.entry(*s).or_default() += 1;
-                }
-                (*id, from)
-            })
-            .filter(|(_, from)| !from.is_empty())
-            .collect();
-        complete &= self
-            .exchange
-            .wait_until(until, |b| {
-                needed.iter().all(|&n| b.level(stamp, n).is_some())
-                    && previous.is_none_or(|p| {
-                        expected.iter().all(|(&id, from)| {
-                            let mailbox = b.mail((p, id));
-                            from.iter().all(|(&s, &n)| {
-                                mailbox.is_some_and(|m| m.range((s, 0)..=(s, u32::MAX)).count() >= n)
-                            })
-                        })
-                    })
-            })
-            .await;
-        if complete == self.waits_timed_out {
-            self.waits_timed_out = !complete;
-            if self.waits_timed_out {
-                log::warn!(
-                    "tick {}: neighbours' levels or messages missing; its modules decide without them",
-                    stamp.tick
-                );
-            }
-        }
+        // Phase 2: decisions, with this tick's levels and last tick's mail
+        // from the senders the world accepted (a late sender's messages are
+        // dropped with the rest of its action).
         let phase = self.next_phase();
-        let now = Arc::new(Levelled::new(start.clone(), &levels_of(&self.exchange, Some(stamp))));
+        let now = Arc::new(Levelled::new(start.clone(), &now));
         let publish_state = self.module_topics && self.state_rate.due();
-        for id in &deciding {
-            // Last tick's mail from the senders the world accepted (a late
-            // sender's messages are dropped with the rest of its action).
+        for id in levels.keys() {
             let mail: Vec<Envelope> = match (previous, expected.get(id)) {
                 (Some(p), Some(from)) => self
                     .exchange
@@ -257,22 +262,25 @@ impl Conductor {
             );
         }
         let mut decided = BTreeMap::new();
-        for reply in self.collect(phase, deciding.len(), until).await {
+        for reply in self.collect(phase, levels.len(), until).await {
             if let Replied::Decided { messages, decision } = reply.what {
                 decided.insert(reply.id, (messages, decision));
             }
         }
-        {
-            let mut b = self.exchange.board();
-            for (messages, decision) in decided.into_values() {
-                for m in &messages {
-                    b.insert_mail(m);
-                }
-                answer.messages.messages.extend(messages);
-                answer.decisions.decisions.push(decision);
+        let mut answer = Answer::default();
+        let mut b = self.exchange.board();
+        for (id, (messages, decision)) in decided {
+            let Some(mut g) = levels.remove(&id) else { continue };
+            g.emits_positive = decision.emit_positive;
+            g.emits_negative = decision.emit_negative;
+            b.insert_level(&g);
+            for m in &messages {
+                b.insert_mail(m);
             }
+            answer.gradients.levels.push(g);
+            answer.messages.messages.extend(messages);
+            answer.decisions.decisions.push(decision);
         }
-        self.exchange.publish_decisions(&answer).await;
         answer
     }
 
@@ -303,9 +311,4 @@ impl Conductor {
         }
         got
     }
-}
-
-/// The levels of one tick as they are on the board now (none for no tick).
-fn levels_of(exchange: &Exchange, tick: Option<Stamp>) -> Vec<Option<[f64; 2]>> {
-    tick.map_or_else(Vec::new, |s| exchange.board().levels(s).to_vec())
 }

@@ -1,7 +1,7 @@
 //! [`Exchange`]: what a swarm process shares between the task that reads
 //! other processes' levels and mail and the conductor that waits for them:
 //! the [`Board`] of what arrived, the wake-up when more arrives, and the
-//! process's one writer per topic (one sample per phase for all its modules:
+//! process's one writer per topic (one sample per tick for all its modules:
 //! per-module endpoints and samples slow rustdds down sharply past a hundred
 //! modules).
 
@@ -24,6 +24,7 @@ pub struct Exchange {
 }
 
 /// A process's samples for one tick, sent again when the tick is repeated.
+#[derive(Default)]
 pub struct Answer {
     pub gradients: Gradients,
     pub messages: NeighborMessages,
@@ -69,23 +70,23 @@ impl Exchange {
         }
     }
 
-    /// Publishes a tick's levels. A full writer (a reader that stopped
-    /// acknowledging) must not stop the swarm: a repeated tick sends again.
-    pub async fn publish_levels(&self, a: &Answer) {
+    /// Publishes a tick's levels, its mail (if any) and (`with_decisions`)
+    /// its decisions; what other processes need before the world does. A
+    /// full writer (a reader that stopped acknowledging) must not stop the
+    /// swarm: a repeated tick sends again.
+    pub async fn publish(&self, a: &Answer, with_decisions: bool) {
         if let Err(e) = self.gradients.async_publish(a.gradients.clone()).await {
             log::warn!("publishing levels: {e:?}");
         }
-    }
-
-    /// Publishes a tick's mail (if any) and decisions.
-    pub async fn publish_decisions(&self, a: &Answer) {
         if !a.messages.messages.is_empty() {
             if let Err(e) = self.messages.async_publish(a.messages.clone()).await {
                 log::warn!("publishing messages: {e:?}");
             }
         }
-        if let Err(e) = self.decisions.async_publish(a.decisions.clone()).await {
-            log::warn!("publishing decisions: {e:?}");
+        if with_decisions {
+            if let Err(e) = self.decisions.async_publish(a.decisions.clone()).await {
+                log::warn!("publishing decisions: {e:?}");
+            }
         }
     }
 }

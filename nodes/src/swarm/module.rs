@@ -148,6 +148,9 @@ impl ModuleTask {
             cell: view.cell,
             positive: level[0],
             negative: level[1],
+            // What it emits this tick is known once it has decided.
+            emits_positive: false,
+            emits_negative: false,
         };
         self.tick = Some(Tick {
             stamp,
