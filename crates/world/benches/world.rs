@@ -1,6 +1,8 @@
 //! World throughput: module-ticks per second on one core for the tunnel (a
-//! reference controller and random 50-node programs), and the cost per
-//! module-tick of membranes of 10^2, 10^4 and 10^6 modules.
+//! reference controller and random 50-node programs), the cost per
+//! module-tick of membranes of 10^2, 10^4 and 10^6 modules, and of dense
+//! blocks of 10^3, 10^4 and 10^5 modules following gradients (the tunnel's
+//! reference controller, gradients reaching 5 cells).
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use rand::SeedableRng;
@@ -82,5 +84,35 @@ fn membranes(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, tunnel, membranes);
+fn dense_blocks(c: &mut Criterion) {
+    let program = parse_any(&params("programs/tunnel-gradient.sexp")).expect("program");
+    let mut g = c.benchmark_group("dense_block_tick");
+    g.sample_size(10);
+    // Cubes of 10^3, 22^3 and 47^3 modules (1,000, 10,648 and 103,823), in a
+    // tunnel four sides long, after 20 ticks (the gradient has spread).
+    for side in [10, 22, 47] {
+        let spec = TaskSpec::from_yaml(&format!(
+            "name: block\nticks: 1\ntrials: 1\n\
+             physics: {{ registers: 4, message_types: 2, sensor_range: 2, gradient_decay: 0.1, gradient_range: 5 }}\n\
+             task: {{ kind: tunnel, size: [{}, {}, {}], block: [{side}, {side}, {side}] }}\n",
+            4 * side,
+            2 * side,
+            side + 2
+        ))
+        .expect("task");
+        let mut world = spec.trial(0, 1).expect("lays out").world;
+        let mut interp = Interpreter::default();
+        for _ in 0..20 {
+            world.step(&program, &mut interp);
+        }
+        let n = world.modules.len() as u64;
+        g.throughput(Throughput::Elements(n));
+        g.bench_with_input(BenchmarkId::from_parameter(n), &n, |b, _| {
+            b.iter(|| world.step(&program, &mut interp))
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, tunnel, membranes, dense_blocks);
 criterion_main!(benches);
