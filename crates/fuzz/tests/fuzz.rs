@@ -107,12 +107,16 @@ fn a_huge_length_prefix_is_refused_without_allocating_it() {
 }
 
 fn every_decoder(bytes: &[u8]) {
-    use telecube_msgs::protocol::{bodies_from_message, decision_from_message, view_from_message};
+    use telecube_msgs::protocol::{bodies_from_message, decision_from_message, own_part};
     {
         if let Some(b) = cdr::<WorldBodies>(bytes) {
             if let Ok((bodies, physics)) = bodies_from_message(&b) {
+                let start = std::sync::Arc::new(telecube_world::SharedStart::new(&bodies, physics));
+                let levelled = telecube_world::Levelled::new(start.clone(), &[]);
                 for v in &b.views {
-                    let _ = view_from_message(v, &bodies, &physics);
+                    if let Ok((cell, _, _)) = own_part(v, &start) {
+                        let _ = telecube_world::Surroundings::strongest_near(&levelled, v.module_id, cell, 5);
+                    }
                 }
             }
         }

@@ -1,4 +1,4 @@
-//! The world–module protocol: [`LocalView`] and [`Decision`] of the pure world
+//! The world–module protocol: [`Bodies`], views and [`Decision`]s of the pure world
 //! crate to and from their messages, checking everything that arrives (a
 //! message from outside never panics the receiver); and the observers' side:
 //! world and module states ([`Snapshot`]) and GP statistics
@@ -12,7 +12,9 @@ use crate::{
 use telecube_evolve::GenerationStats;
 use telecube_program::Dir;
 use telecube_world::trace::{ModuleSnapshot, ObjectSnapshot};
-use telecube_world::{Bodies, Decision, Envelope, LocalView, Message, Occupant, Physics, Snapshot, World};
+use telecube_world::{
+    Bodies, Cell, Decision, Envelope, Message, Occupant, Physics, SharedStart, Snapshot, World,
+};
 
 /// Why a protocol message was refused.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -152,16 +154,13 @@ pub fn view_message(world: &World, id: u32, episode: u32, message_from: Vec<u32>
     })
 }
 
-/// Module `m.module_id`'s view: its part, and its cut of the tick's bodies.
-pub fn view_from_message(
-    m: &ModuleView,
-    bodies: &Bodies,
-    physics: &Physics,
-) -> Result<LocalView, ProtocolError> {
-    if m.tick != bodies.tick || !(0..3).all(|i| (0..bodies.size[i]).contains(&m.cell[i])) {
+/// Module `m.module_id`'s own part of the tick whose bodies `start` indexes:
+/// its cell, arms and latches, checked (the same tick, a cell inside the world).
+pub fn own_part(m: &ModuleView, start: &SharedStart) -> Result<(Cell, u8, u8), ProtocolError> {
+    if m.tick != start.tick || !(0..3).all(|i| (0..start.size[i]).contains(&m.cell[i])) {
         return Err(ProtocolError::View(m.module_id));
     }
-    Ok(bodies.view(m.module_id, m.cell, m.arms & 0x3f, m.latches & 0x3f, physics))
+    Ok((m.cell, m.arms & 0x3f, m.latches & 0x3f))
 }
 
 /// The decision message; `message_to` lists the receivers of the messages it sent.
@@ -386,10 +385,11 @@ mod tests {
                 bodies_from_message(&crate::decode(&crate::encode(&m).unwrap()).unwrap()).unwrap();
             assert_eq!(physics, world.physics);
             assert_eq!(bodies, world.bodies());
-            for id in 0..world.modules.len() as u32 {
-                let view = world.local_view(id).unwrap();
-                let v = view_message(&world, id, 1, vec![]).unwrap();
-                assert_eq!(view_from_message(&v, &bodies, &physics).unwrap(), view);
+            let start = SharedStart::new(&bodies, physics);
+            for (id, m) in world.modules.iter().enumerate() {
+                let v = view_message(&world, id as u32, 1, vec![]).unwrap();
+                assert_eq!(own_part(&v, &start).unwrap(), (m.cell, m.arms, m.latches));
+                assert_eq!(start.cell_of(id as u32), Some(m.cell));
             }
         }
         let d = Decision {
@@ -436,10 +436,11 @@ mod tests {
             bodies_from_message(&WorldBodies { registers: 0, ..m.clone() }),
             Err(ProtocolError::Physics)
         );
+        let start = SharedStart::new(&bodies, physics);
         let view = ModuleView { cell: [i32::MAX, 0, 0], ..Default::default() };
-        assert_eq!(view_from_message(&view, &bodies, &physics), Err(ProtocolError::View(0)));
+        assert_eq!(own_part(&view, &start), Err(ProtocolError::View(0)));
         let view = ModuleView { tick: 1, ..Default::default() };
-        assert_eq!(view_from_message(&view, &bodies, &physics), Err(ProtocolError::View(0)));
+        assert_eq!(own_part(&view, &start), Err(ProtocolError::View(0)));
         let d = ModuleDecision { moved_dir: 6, ..Default::default() };
         assert_eq!(decision_from_message(&d), Err(ProtocolError::Face(0, 6)));
         // Sizes past the limits (a forged decision, a forged world).

@@ -4,10 +4,11 @@
 //! - [`lattice`]: cells, occupants, objects; outside the bounds is wall.
 //! - [`controller`]: one module's view during a tick ([`Controller`] implements the
 //!   language's `ModuleContext`) and the [`Intent`] it hands the world.
-//! - [`remote`]: a module run elsewhere: the [`LocalView`] it is sent, its
-//!   [`ModuleMind`], the [`Decision`] it answers, and [`World::step_decided`].
-//! - [`shared`]: a tick's start as a swarm process shares it among its modules
-//!   ([`SharedStart`], [`Levelled`]) instead of a view cut for each.
+//! - [`remote`]: a module run elsewhere: the [`Bodies`] it is sent (once for
+//!   all modules), its [`ModuleMind`], the [`Decision`] it answers, and
+//!   [`World::step_decided`].
+//! - [`shared`]: a tick's start as a swarm process indexes it once for all its
+//!   modules ([`SharedStart`], [`Levelled`]).
 //! - [`world`]: the world and its tick (decide, arbitrate, move, latches, messages,
 //!   gradients, gravity).
 //! - [`task`]: tunnel, filtering and sorting membranes as YAML, trials and costs.
@@ -29,7 +30,7 @@ pub mod world;
 
 pub use controller::{Controller, Intent, Message, ModuleState, Physics, Surroundings};
 pub use lattice::{Cell, Lattice, Object, Occupant};
-pub use remote::{relayed_level, Bodies, Decision, Envelope, LocalView, ModuleMind};
+pub use remote::{relayed_level, Bodies, Decision, Envelope, ModuleMind};
 pub use shared::{Levelled, SharedStart};
 pub use task::{Evaluation, Goal, Membrane, TaskError, TaskKind, TaskSpec, Trial};
 pub use trace::{Snapshot, TraceError, TraceLine};

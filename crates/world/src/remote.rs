@@ -3,10 +3,10 @@
 //!
 //! The world owns the physical state (cells, arms, latches, objects) and
 //! arbitrates; a module owns its mind (registers, random stream, inbox, gradient
-//! level). Each tick the world hands every module a [`LocalView`] (its own body and
-//! every non-empty cell within [`LocalView::radius`], cut from the world's
-//! [`Bodies`], which travel once per tick for all modules); the module's [`ModuleMind`]
-//! runs the program on it through the same [`Controller`] the in-process
+//! level). Each tick the world hands the modules its [`Bodies`] (once for all
+//! of them), which a swarm process indexes once for all its modules
+//! ([`SharedStart`](crate::SharedStart)); each module's [`ModuleMind`] runs the
+//! program on that index through the same [`Controller`] the in-process
 //! simulation uses and answers with a [`Decision`]; [`World::step_decided`] applies
 //! the decisions with the same phases as [`World::step`].
 //!
@@ -21,79 +21,6 @@ use crate::lattice::{Cell, Occupant};
 use crate::shared::Levelled;
 use crate::world::{module_rng, TickReport, World};
 use telecube_program::{Dir, Interpreter, ModuleContext, Outcome, Program};
-
-/// What a module is told at the start of a tick.
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct LocalView {
-    pub tick: u64,
-    pub id: u32,
-    /// World bounds: everything outside is wall.
-    pub size: [i32; 3],
-    pub cell: Cell,
-    pub arms: u8,
-    pub latches: u8,
-    /// Every non-empty cell inside the bounds within the radius, sorted by cell.
-    pub bodies: Vec<(Cell, Occupant)>,
-    /// Objects embedded in walls within the radius (the tunnel's).
-    pub embedded: Vec<(Cell, u32)>,
-    /// Values of the objects in `bodies` and `embedded`.
-    pub object_values: Vec<(u32, f64)>,
-    /// Gradient levels at the start of the tick of the module itself and the
-    /// modules within gradient range, sorted by id; the module fills these in
-    /// from its neighbours (the world does not send them).
-    pub gradients: Vec<(u32, [f64; 2])>,
-}
-
-impl LocalView {
-    /// How far a module can look or reach in one tick (Chebyshev cells): the
-    /// farthest of sensing, gradients and a slide's checks, plus the one cell it
-    /// may have moved before sensing again.
-    pub fn radius(physics: &Physics) -> i32 {
-        physics.sensor_range.max(physics.gradient_range).max(2) + 1
-    }
-
-    fn inside(&self, c: Cell) -> bool {
-        (0..3).all(|i| (0..self.size[i]).contains(&c[i]))
-    }
-
-    /// The modules in the view within Chebyshev distance `r` of the module's cell.
-    pub fn modules_within(&self, r: i32) -> impl Iterator<Item = u32> + '_ {
-        self.bodies.iter().filter_map(move |&(c, o)| match o {
-            Occupant::Module(m) if (0..3).all(|i| (c[i] - self.cell[i]).abs() <= r) => Some(m),
-            _ => None,
-        })
-    }
-}
-
-impl Surroundings for LocalView {
-    fn occupant(&self, c: Cell) -> Occupant {
-        if !self.inside(c) {
-            return Occupant::Wall;
-        }
-        match self.bodies.binary_search_by(|(b, _)| cell_order(*b).cmp(&cell_order(c))) {
-            Ok(i) => self.bodies[i].1,
-            Err(_) => Occupant::Empty,
-        }
-    }
-    fn embedded_object(&self, c: Cell) -> Option<u32> {
-        self.embedded.iter().find(|(e, _)| *e == c).map(|(_, o)| *o)
-    }
-    fn object_value(&self, object: u32) -> f64 {
-        self.object_values.iter().find(|(o, _)| *o == object).map_or(0.0, |(_, v)| *v)
-    }
-    fn gradient(&self, module: u32) -> [f64; 2] {
-        self.gradients.binary_search_by_key(&module, |(m, _)| *m).map_or([0.0; 2], |i| self.gradients[i].1)
-    }
-    fn for_each_module_near<F: FnMut(u32, Cell)>(&self, c: Cell, r: i32, mut f: F) {
-        for &(b, o) in &self.bodies {
-            if let Occupant::Module(m) = o {
-                if (0..3).all(|i| (b[i] - c[i]).abs() <= r) {
-                    f(m, b);
-                }
-            }
-        }
-    }
-}
 
 /// Bodies are sorted z, then y, then x (the lattice's scan order).
 fn cell_order(c: Cell) -> [i32; 3] {
@@ -203,41 +130,11 @@ impl ModuleMind {
         self.emitted = [false; 2];
     }
 
-    /// The modules whose gradient levels this module needs: those within gradient
-    /// range of its cell (itself excluded).
-    pub fn gradient_neighbours<'v>(&self, view: &'v LocalView) -> impl Iterator<Item = u32> + 'v {
-        let id = self.id;
-        view.modules_within(self.physics.gradient_range).filter(move |&m| m != id)
-    }
-
-    /// Moves the gradient on to the start of `view.tick`: 1.0 where the module
-    /// emitted last tick, else the strongest of its neighbours' previous levels
-    /// minus the decay (never below 0). `previous` gives a neighbour's level at
-    /// the start of the last tick. Call once per tick, before [`ModuleMind::decide`];
-    /// at tick 0 every level is 0.
-    pub fn advance_level(&mut self, view: &LocalView, previous: impl Fn(u32) -> [f64; 2]) -> [f64; 2] {
-        if view.tick == 0 {
-            self.level = [0.0; 2];
-            return self.level;
-        }
-        let decay = self.physics.gradient_decay;
-        let mut level = [0.0f64; 2];
-        for m in self.gradient_neighbours(view) {
-            let g = previous(m);
-            level = [level[0].max(g[0] - decay), level[1].max(g[1] - decay)];
-        }
-        for (s, l) in level.iter_mut().enumerate() {
-            if self.emitted[s] {
-                *l = 1.0;
-            }
-        }
-        self.level = level.map(|l| l.max(0.0));
-        self.level
-    }
-
-    /// [`ModuleMind::advance_level`] on a process's shared start: `previous`
-    /// holds last tick's levels, `cell` is where the module starts this tick.
-    pub fn advance_level_in(&mut self, previous: &Levelled, cell: Cell) -> [f64; 2] {
+    /// Moves the gradient on to the start of this tick ([`relayed_level`]):
+    /// `previous` holds last tick's levels on this tick's start, `cell` is
+    /// where the module starts it. Call once per tick, before
+    /// [`ModuleMind::decide`].
+    pub fn advance_level(&mut self, previous: &Levelled, cell: Cell) -> [f64; 2] {
         self.level = relayed_level(previous, self.id, cell, self.emitted, &self.physics);
         self.level
     }
@@ -248,10 +145,11 @@ impl ModuleMind {
         self.emitted
     }
 
-    /// [`ModuleMind::decide`] on a process's shared start, `now` holding this
-    /// tick's levels; the module starts the tick in `cell` with `arms` and
-    /// `latches`.
-    pub fn decide_in(
+    /// Runs `program` for one tick on the process's shared start, `now`
+    /// holding this tick's levels; the module starts the tick in `cell` with
+    /// `arms` and `latches` and reads `arrived`, the messages sent to it last
+    /// tick. Returns the decision for the world and the messages to send.
+    pub fn decide(
         &mut self,
         now: &Levelled,
         (cell, arms, latches): (Cell, u8, u8),
@@ -259,32 +157,7 @@ impl ModuleMind {
         program: &Program,
         interp: &mut Interpreter,
     ) -> (Decision, Vec<Envelope>) {
-        self.decide_on(now, now.start().tick, (cell, arms, latches), arrived, program, interp)
-    }
-
-    /// Runs `program` for one tick on `view` (its `gradients` filled in with the
-    /// start-of-tick levels of the module and its gradient neighbours), after
-    /// reading `arrived`: the messages sent to it last tick. Returns the decision
-    /// for the world and the messages to send.
-    pub fn decide(
-        &mut self,
-        view: &LocalView,
-        arrived: &mut [Envelope],
-        program: &Program,
-        interp: &mut Interpreter,
-    ) -> (Decision, Vec<Envelope>) {
-        self.decide_on(view, view.tick, (view.cell, view.arms, view.latches), arrived, program, interp)
-    }
-
-    fn decide_on<S: Surroundings>(
-        &mut self,
-        world: &S,
-        tick: u64,
-        (cell, arms, latches): (Cell, u8, u8),
-        arrived: &mut [Envelope],
-        program: &Program,
-        interp: &mut Interpreter,
-    ) -> (Decision, Vec<Envelope>) {
+        let tick = now.start().tick;
         // Senders in id order, each in its own order: the in-process delivery order.
         arrived.sort_by_key(|e| (e.from, e.seq));
         let t = self.physics.message_types;
@@ -301,7 +174,7 @@ impl ModuleMind {
         self.intent.clear();
         let outcome: Outcome = {
             let mut ctx = Controller {
-                world,
+                world: now,
                 id: self.id,
                 physics: &self.physics,
                 state: &mut self.state,
@@ -351,7 +224,7 @@ pub struct Bodies {
 }
 
 impl Bodies {
-    /// Sorts what arrived in any order into the order [`Bodies::view`] needs.
+    /// Sorts what arrived in any order (z, then y, then x), one body a cell.
     pub fn sort(&mut self) {
         self.cells.sort_by_key(|(c, _)| cell_order(*c));
         self.cells.dedup_by_key(|(c, _)| *c);
@@ -361,36 +234,6 @@ impl Bodies {
     /// The value of an object (0 if it is not known).
     pub fn value_of(&self, object: u32) -> f64 {
         self.object_values.binary_search_by_key(&object, |v| v.0).map_or(0.0, |i| self.object_values[i].1)
-    }
-
-    /// The view of module `id`, in `cell` with `arms` and `latches`: the bodies
-    /// within [`LocalView::radius`] of its cell (`gradients` left empty).
-    pub fn view(&self, id: u32, cell: Cell, arms: u8, latches: u8, physics: &Physics) -> LocalView {
-        let r = LocalView::radius(physics);
-        let lo: [i32; 3] = std::array::from_fn(|i| (cell[i] - r).max(0));
-        let hi: [i32; 3] = std::array::from_fn(|i| (cell[i] + r).min(self.size[i] - 1));
-        let mut view =
-            LocalView { tick: self.tick, id, size: self.size, cell, arms, latches, ..LocalView::default() };
-        // Rows of the cube: one binary search each, then a short scan.
-        for z in lo[2]..=hi[2] {
-            for y in lo[1]..=hi[1] {
-                let start = self.cells.partition_point(|(c, _)| cell_order(*c) < [z, y, lo[0]]);
-                for &(c, o) in self.cells[start..].iter().take_while(|(c, _)| cell_order(*c) <= [z, y, hi[0]])
-                {
-                    view.bodies.push((c, o));
-                    if let Occupant::Object(o) = o {
-                        view.object_values.push((o, self.value_of(o)));
-                    }
-                }
-            }
-        }
-        for &(c, o) in &self.embedded {
-            if (0..3).all(|i| (c[i] - cell[i]).abs() <= r) {
-                view.embedded.push((c, o));
-                view.object_values.push((o, self.value_of(o)));
-            }
-        }
-        view
     }
 }
 
@@ -409,13 +252,6 @@ impl World {
         };
         bodies.sort();
         bodies
-    }
-
-    /// What module `id` is told at the start of this tick (`gradients` left
-    /// empty): its cut of [`World::bodies`].
-    pub fn local_view(&self, id: u32) -> Option<LocalView> {
-        let m = self.modules.get(id as usize)?;
-        Some(self.bodies().view(id, m.cell, m.arms, m.latches, &self.physics))
     }
 
     /// Runs one tick on decisions made elsewhere: `decisions[id]` for module `id`,
@@ -484,91 +320,43 @@ mod tests {
         std::fs::read_to_string(format!("{}/../../{path}", env!("CARGO_MANIFEST_DIR"))).unwrap()
     }
 
-    /// Steps one world in-process and a twin through views (or, `shared`, a
-    /// process's shared start), minds and decisions, routing messages and
-    /// levels between minds as a transport would, and requires identical
-    /// worlds after every tick.
-    fn lockstep(task: &str, program: &Program, seed: u64, ticks: u32, shared: bool) -> u32 {
+    /// Steps one world in-process and a twin through a swarm process's shared
+    /// start, minds and decisions, routing messages and levels between minds
+    /// as a transport would, and requires identical worlds after every tick.
+    fn lockstep(task: &str, program: &Program, seed: u64, ticks: u32) -> u32 {
         let spec = TaskSpec::from_yaml(task).unwrap();
         let trial = spec.trial(0, seed).unwrap();
         let (mut world, mut twin) = (trial.world.clone(), trial.world);
+        let n = twin.modules.len();
         let mut minds: Vec<ModuleMind> =
-            (0..twin.modules.len() as u32).map(|id| ModuleMind::new(id, twin.physics, seed)).collect();
+            (0..n as u32).map(|id| ModuleMind::new(id, twin.physics, seed)).collect();
         let mut interp = Interpreter::new(telecube_program::DEFAULT_BUDGET);
-        let mut levels: HashMap<u32, [f64; 2]> = HashMap::new();
+        let mut levels: Vec<Option<[f64; 2]>> = Vec::new();
         let mut mail: HashMap<u32, Vec<Envelope>> = HashMap::new();
         let mut moves = 0;
         for _ in 0..ticks {
-            if shared {
-                let n = twin.modules.len();
-                let start = std::sync::Arc::new(crate::SharedStart::new(&twin.bodies(), twin.physics));
-                let last: Vec<_> = (0..n as u32).map(|id| levels.get(&id).copied()).collect();
-                let previous = Levelled::new(start.clone(), &last);
-                let now: Vec<_> = (0..n)
-                    .map(|id| {
-                        // What another process computes for this module, from what it published.
-                        let cell = twin.modules[id].cell;
-                        let relayed =
-                            relayed_level(&previous, id as u32, cell, minds[id].emitted(), &twin.physics);
-                        let level = minds[id].advance_level_in(&previous, cell);
-                        assert_eq!(relayed, level);
-                        Some(level)
-                    })
-                    .collect();
-                for (id, level) in now.iter().enumerate() {
-                    assert_eq!(
-                        level.unwrap(),
-                        twin.gradients[id],
-                        "module {id}'s level at tick {}",
-                        twin.tick
-                    );
-                }
-                let current = Levelled::new(start, &now);
-                let mut next_mail: HashMap<u32, Vec<Envelope>> = HashMap::new();
-                let mut decisions = Vec::new();
-                for (id, mind) in minds.iter_mut().enumerate() {
-                    let m = &twin.modules[id];
-                    let mut arrived = mail.remove(&(id as u32)).unwrap_or_default();
-                    let (d, sent) = mind.decide_in(
-                        &current,
-                        (m.cell, m.arms, m.latches),
-                        &mut arrived,
-                        program,
-                        &mut interp,
-                    );
-                    for e in sent {
-                        next_mail.entry(e.message.to).or_default().push(e);
-                    }
-                    decisions.push(Some(d));
-                }
-                levels = now.iter().enumerate().map(|(id, l)| (id as u32, l.unwrap())).collect();
-                mail = next_mail;
-                moves += world.step(program, &mut interp).moves;
-                twin.step_decided(&decisions);
-                assert_eq!(crate::Snapshot::of(&world), crate::Snapshot::of(&twin), "tick {}", world.tick);
-                continue;
-            }
-            let mut views: Vec<LocalView> =
-                (0..twin.modules.len() as u32).map(|id| twin.local_view(id).unwrap()).collect();
-            let now: HashMap<u32, [f64; 2]> = views
-                .iter()
-                .map(|v| {
-                    let l = minds[v.id as usize].advance_level(v, |m| levels[&m]);
-                    (v.id, l)
+            let start = std::sync::Arc::new(crate::SharedStart::new(&twin.bodies(), twin.physics));
+            let previous = Levelled::new(start.clone(), &levels);
+            let now: Vec<_> = (0..n)
+                .map(|id| {
+                    // What another process computes for this module, from what it published.
+                    let cell = twin.modules[id].cell;
+                    let relayed =
+                        relayed_level(&previous, id as u32, cell, minds[id].emitted(), &twin.physics);
+                    let level = minds[id].advance_level(&previous, cell);
+                    assert_eq!(relayed, level);
+                    assert_eq!(level, twin.gradients[id], "module {id}'s level at tick {}", twin.tick);
+                    Some(level)
                 })
                 .collect();
-            for (id, level) in &now {
-                assert_eq!(*level, twin.gradients[*id as usize], "module {id}'s level at tick {}", twin.tick);
-            }
+            let current = Levelled::new(start, &now);
             let mut next_mail: HashMap<u32, Vec<Envelope>> = HashMap::new();
             let mut decisions = Vec::new();
-            for v in &mut views {
-                let mind = &mut minds[v.id as usize];
-                v.gradients =
-                    std::iter::once(v.id).chain(mind.gradient_neighbours(v)).map(|m| (m, now[&m])).collect();
-                v.gradients.sort_by_key(|g| g.0);
-                let mut arrived = mail.remove(&v.id).unwrap_or_default();
-                let (d, sent) = mind.decide(v, &mut arrived, program, &mut interp);
+            for (id, mind) in minds.iter_mut().enumerate() {
+                let m = &twin.modules[id];
+                let mut arrived = mail.remove(&(id as u32)).unwrap_or_default();
+                let (d, sent) =
+                    mind.decide(&current, (m.cell, m.arms, m.latches), &mut arrived, program, &mut interp);
                 for e in sent {
                     next_mail.entry(e.message.to).or_default().push(e);
                 }
@@ -587,7 +375,7 @@ mod tests {
     }
 
     #[test]
-    fn reference_programs_run_identically_through_views() {
+    fn reference_programs_run_identically_through_the_shared_start() {
         for (task, program, set) in [
             ("params/tasks/tunnel.yaml", "params/programs/tunnel-gradient.sexp", "tunnel-gradient"),
             ("params/tasks/tunnel.yaml", "params/programs/tunnel-nocomm.sexp", "tunnel-nocomm"),
@@ -599,20 +387,18 @@ mod tests {
             let set = PrimitiveSet::from_yaml(&root(&format!("params/primitives/{set}.yaml"))).unwrap();
             let program = telecube_program::parse(&root(program), &set, Default::default()).unwrap();
             for seed in [1, 7] {
-                for shared in [false, true] {
-                    let moves = lockstep(&root(task), &program, seed, 60, shared);
-                    assert!(
-                        moves > 0 || set.name == "all",
-                        "{task} seed {seed}: nothing moved, the test proves little"
-                    );
-                }
+                let moves = lockstep(&root(task), &program, seed, 60);
+                assert!(
+                    moves > 0 || set.name == "all",
+                    "{task} seed {seed}: nothing moved, the test proves little"
+                );
             }
         }
     }
 
     /// A dense block: modules past the pairwise search, gradients answered by fields.
     #[test]
-    fn a_dense_block_runs_identically_through_views_and_the_shared_start() {
+    fn a_dense_block_runs_identically_through_the_shared_start() {
         let task = "name: block\nticks: 20\ntrials: 1\n\
             physics: { registers: 4, message_types: 2, sensor_range: 2, gradient_decay: 0.1, gradient_range: 5 }\n\
             task: { kind: tunnel, size: [24, 12, 10], block: [8, 8, 8] }\n";
@@ -622,14 +408,12 @@ mod tests {
             let set = PrimitiveSet::from_yaml(&root(&format!("params/primitives/{set}.yaml"))).unwrap();
             let text = root(&format!("params/programs/{program}.sexp"));
             let program = telecube_program::parse(&text, &set, Default::default()).unwrap();
-            for shared in [false, true] {
-                assert!(lockstep(task, &program, 3, 12, shared) > 0, "nothing moved");
-            }
+            assert!(lockstep(task, &program, 3, 12) > 0, "nothing moved");
         }
     }
 
     #[test]
-    fn random_programs_run_identically_through_views() {
+    fn random_programs_run_identically_through_the_shared_start() {
         use rand::SeedableRng;
         let set = PrimitiveSet::from_yaml(&root("params/primitives/all.yaml")).unwrap();
         let generator = telecube_program::Generator::new(&set);
@@ -643,27 +427,7 @@ mod tests {
             let method =
                 if i % 2 == 0 { telecube_program::Method::Grow } else { telecube_program::Method::Full };
             let program = generator.tree(&mut rng, 5, method);
-            for shared in [false, true] {
-                lockstep(&root(task), &program, i as u64, 25, shared);
-            }
-        }
-    }
-
-    #[test]
-    fn a_cut_view_holds_exactly_the_bodies_of_the_cube() {
-        for task in ["params/tasks/tunnel.yaml", "params/tasks/filter.yaml", "params/tasks/sort.yaml"] {
-            let world = TaskSpec::from_yaml(&root(task)).unwrap().trial(1, 9).unwrap().world;
-            let bodies = world.bodies();
-            let r = LocalView::radius(&world.physics);
-            for (id, m) in world.modules.iter().enumerate() {
-                let view = world.local_view(id as u32).unwrap();
-                let near = |c: Cell| (0..3).all(|i| (c[i] - m.cell[i]).abs() <= r);
-                let expected: Vec<_> = bodies.cells.iter().filter(|(c, _)| near(*c)).copied().collect();
-                assert_eq!(view.bodies, expected, "{task} module {id}");
-                assert!(view.bodies.contains(&(m.cell, Occupant::Module(id as u32))));
-                let embedded: Vec<_> = bodies.embedded.iter().filter(|(c, _)| near(*c)).copied().collect();
-                assert_eq!(view.embedded, embedded);
-            }
+            lockstep(&root(task), &program, i as u64, 25);
         }
     }
 

@@ -1,22 +1,20 @@
 //! The start of a tick as a swarm process holds it for all its modules: one
-//! read-only index shared by every module instead of a [`LocalView`] cut for
-//! each.
+//! read-only index shared by every module instead of a view cut for each.
 //!
-//! A cut view copies every body within the view radius (13^3 cells at a
-//! gradient range of 5), and a module then scans it for its gradient
-//! neighbours: in a dense swarm that is every module times a thousand cells,
-//! twice a tick. [`SharedStart`] holds the tick's bodies as a lattice and each
+//! A cut view would copy every body within reach (13^3 cells at a gradient
+//! range of 5), and a module would then scan it for its gradient neighbours:
+//! in a dense swarm that is every module times a thousand cells, twice a tick
+//! (what the swarm did before: 14.6 ticks/s at 1,000 modules, now 210). [`SharedStart`] holds the tick's bodies as a lattice and each
 //! module's cell; [`Levelled`] adds one tick's gradient levels and answers
 //! everything a module senses exactly as the world's own start-of-tick view
 //! does (small swarms search their module list in id order, large ones the
 //! lattice; dense ones answer gradient questions from a [`Field`] built once
 //! for all modules). A module's mind runs on it through
-//! [`ModuleMind::advance_level_in`] and [`ModuleMind::decide_in`]; the tests in
-//! `remote.rs` step a world through both and require the in-process world.
+//! [`ModuleMind::advance_level`] and [`ModuleMind::decide`]; the tests in
+//! `remote.rs` step a world through them and require the in-process world.
 //!
-//! [`LocalView`]: crate::LocalView
-//! [`ModuleMind::advance_level_in`]: crate::ModuleMind::advance_level_in
-//! [`ModuleMind::decide_in`]: crate::ModuleMind::decide_in
+//! [`ModuleMind::advance_level`]: crate::ModuleMind::advance_level
+//! [`ModuleMind::decide`]: crate::ModuleMind::decide
 
 use crate::controller::{strongest_by_visiting, Physics, Surroundings};
 use crate::lattice::{Cell, Lattice, Occupant};

@@ -130,11 +130,12 @@ fn reference_controllers_beat_doing_nothing() {
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(64))]
 
-    /// A module's view, cut from the world's bodies by rows, holds exactly the
-    /// bodies of the cube around it, whatever the world: walls, modules,
-    /// objects free and embedded, anywhere (edges and corners included).
+    /// A swarm process's index of the world's bodies answers as the world
+    /// does, whatever the world: every cell's occupant (outside is wall),
+    /// embedded objects and values, and the modules near any cell (walls,
+    /// modules, objects free and embedded, anywhere, edges and corners included).
     #[test]
-    fn a_view_is_exactly_the_cube_around_its_module(
+    fn the_shared_start_answers_as_the_world(
         size in prop::array::uniform3(1i32..12),
         fill in prop::collection::vec((0i32..12, 0i32..12, 0i32..12, 0u8..4), 1..80),
         gradient_range in 1i32..6,
@@ -152,17 +153,30 @@ proptest! {
             };
         }
         let bodies = w.bodies();
-        let r = telecube_world::LocalView::radius(&w.physics);
-        for (id, m) in w.modules.iter().enumerate() {
-            let view = w.local_view(id as u32).unwrap();
-            let near = |c: [i32; 3]| (0..3).all(|i| (c[i] - m.cell[i]).abs() <= r);
-            let cube: Vec<_> = bodies.cells.iter().filter(|(c, _)| near(*c)).copied().collect();
-            prop_assert_eq!(&view.bodies, &cube);
-            let embedded: Vec<_> = bodies.embedded.iter().filter(|(c, _)| near(*c)).copied().collect();
-            prop_assert_eq!(&view.embedded, &embedded);
-            for (c, o) in &cube {
-                prop_assert_eq!(telecube_world::Surroundings::occupant(&view, *c), *o);
+        let start = std::sync::Arc::new(telecube_world::SharedStart::new(&bodies, w.physics));
+        let now = telecube_world::Levelled::new(start, &[]);
+        use telecube_world::Surroundings;
+        for z in -1..=size[2] {
+            for y in -1..=size[1] {
+                for x in -1..=size[0] {
+                    let c = [x, y, z];
+                    prop_assert_eq!(now.occupant(c), w.lattice.get(c), "cell {:?}", c);
+                    let embedded = w.objects.iter().position(|o| o.embedded && o.cell == c).map(|i| i as u32);
+                    prop_assert_eq!(now.embedded_object(c), embedded);
+                    let mut near = Vec::new();
+                    now.for_each_module_near(c, gradient_range, |m, at| near.push((m, at)));
+                    near.sort_unstable();
+                    let mut expected: Vec<_> = w.modules.iter().enumerate()
+                        .filter(|(_, m)| (0..3).all(|i| (m.cell[i] - c[i]).abs() <= gradient_range))
+                        .map(|(id, m)| (id as u32, m.cell))
+                        .collect();
+                    expected.sort_unstable();
+                    prop_assert_eq!(near, expected);
+                }
             }
+        }
+        for (id, o) in w.objects.iter().enumerate() {
+            prop_assert_eq!(now.object_value(id as u32), o.value);
         }
     }
 }

@@ -16,7 +16,7 @@
 use crate::stamp::Stamp;
 use ros2_client::Publisher;
 use std::sync::Arc;
-use telecube_msgs::protocol::{decision_message, envelope_message, module_state_message};
+use telecube_msgs::protocol::{decision_message, envelope_message, module_state_message, own_part};
 use telecube_msgs::{Gradient, ModuleDecision, ModuleState, ModuleView, NeighborMessage};
 use telecube_program::{Interpreter, Program, DEFAULT_BUDGET};
 use telecube_world::trace::ModuleSnapshot;
@@ -125,12 +125,10 @@ impl ModuleTask {
     fn start(&mut self, tick: &TickBodies, view: &ModuleView, follows: bool, previous: &Levelled) -> Replied {
         self.tick = None;
         let start = &tick.start;
-        if view.tick != start.tick || !(0..3).all(|i| (0..start.size[i]).contains(&view.cell[i])) {
-            return Replied::Refused(format!(
-                "view of module {}: for another tick than its bodies, or a cell outside the world",
-                self.id
-            ));
-        }
+        let part = match own_part(view, start) {
+            Ok(part) => part,
+            Err(e) => return Replied::Refused(e.to_string()),
+        };
         let stamp = tick.stamp();
         if self.mind.as_ref().is_none_or(|(e, _)| *e != stamp.episode) {
             self.mind = Some((stamp.episode, ModuleMind::new(self.id, start.physics, tick.seed)));
@@ -140,7 +138,7 @@ impl ModuleTask {
             // Ticks were skipped: whatever it emitted then is long gone.
             mind.forget_emissions();
         }
-        let level = mind.advance_level_in(previous, view.cell);
+        let level = mind.advance_level(previous, part.0);
         let level = Gradient {
             episode: stamp.episode,
             tick: stamp.tick,
@@ -152,11 +150,7 @@ impl ModuleTask {
             emits_positive: false,
             emits_negative: false,
         };
-        self.tick = Some(Tick {
-            stamp,
-            part: (view.cell, view.arms & 0x3f, view.latches & 0x3f),
-            level: level.clone(),
-        });
+        self.tick = Some(Tick { stamp, part, level: level.clone() });
         Replied::Started(level)
     }
 
@@ -171,7 +165,7 @@ impl ModuleTask {
     ) -> Option<(Vec<NeighborMessage>, ModuleDecision)> {
         let t = self.tick.take()?;
         let (_, mind) = self.mind.as_mut()?;
-        let (decision, sent) = mind.decide_in(now, t.part, &mut mail, program, &mut self.interp);
+        let (decision, sent) = mind.decide(now, t.part, &mut mail, program, &mut self.interp);
         let messages: Vec<_> =
             sent.iter().map(|e| envelope_message(e, t.stamp.episode, t.stamp.tick)).collect();
         if let (true, Some(p)) = (publish_state, &self.state_topic) {
