@@ -10,7 +10,7 @@
 //! process; decisions go to `<ns>/swarm/decisions`, states (with
 //! `module_topics`, at most `state_rate` a second) to `<ns>/mNNN/state`. Each
 //! per-tick topic has one reader and one writer per process and one sample per
-//! process per phase, whose elements say which module each is ([`Exchange`]);
+//! process per tick, whose elements say which module each is ([`Exchange`]);
 //! levels and mail between modules of one process go on its board directly.
 //!
 //! The program comes from the `program` or `program_file` parameter; setting
