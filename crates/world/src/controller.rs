@@ -35,6 +35,29 @@ pub trait Surroundings {
     fn strongest_near(&self, module: u32, c: Cell, r: i32) -> [Option<(f64, u32, Cell)>; 2] {
         strongest_by_visiting(self, module, c, r)
     }
+    /// By face, the modules other than `module` in the half of the cube of
+    /// radius `r` around `c` beyond that face, for the horizontal faces (the
+    /// vertical ones count 0): NormalizeDensity's question. A world may
+    /// answer it from one count for every module ([`crate::neighbourhood::Census`]).
+    fn crowding(&self, module: u32, c: Cell, r: i32) -> [u32; 6] {
+        crowding_by_visiting(self, module, c, r)
+    }
+}
+
+/// [`Surroundings::crowding`] by visiting every module of the cube.
+pub fn crowding_by_visiting<S: Surroundings + ?Sized>(s: &S, module: u32, c: Cell, r: i32) -> [u32; 6] {
+    let mut counts = [0u32; 6];
+    s.for_each_module_near(c, r, |m, at| {
+        if m == module {
+            return;
+        }
+        let (dx, dy) = (at[0] - c[0], at[1] - c[1]);
+        counts[Dir::PY.index()] += u32::from(dy > 0);
+        counts[Dir::NY.index()] += u32::from(dy < 0);
+        counts[Dir::PX.index()] += u32::from(dx > 0);
+        counts[Dir::NX.index()] += u32::from(dx < 0);
+    });
+    counts
 }
 
 /// [`Surroundings::strongest_near`] by visiting every module of the cube.
@@ -238,19 +261,8 @@ impl<S: Surroundings> Controller<'_, S> {
 
     /// Horizontal direction toward the clearly less crowded side, if any.
     fn sparser_side(&self) -> Option<Dir> {
-        let c = self.state.cell;
         // counts[d] = modules in the half of the neighbourhood beyond face d.
-        let mut counts = [0u32; 6];
-        self.world.for_each_module_near(c, self.physics.sensor_range, |m, at| {
-            if m == self.id {
-                return;
-            }
-            let (dx, dy) = (at[0] - c[0], at[1] - c[1]);
-            counts[Dir::PY.index()] += u32::from(dy > 0);
-            counts[Dir::NY.index()] += u32::from(dy < 0);
-            counts[Dir::PX.index()] += u32::from(dx > 0);
-            counts[Dir::NX.index()] += u32::from(dx < 0);
-        });
+        let counts = self.world.crowding(self.id, self.state.cell, self.physics.sensor_range);
         Dir::HORIZONTAL
             .into_iter()
             .filter(|d| counts[d.opposite().index()] >= counts[d.index()] + 2)

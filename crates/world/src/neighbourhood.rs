@@ -21,47 +21,36 @@ pub struct Strongest {
     pub cell: Cell,
 }
 
-/// No module.
-const NONE: u32 = u32::MAX;
+/// A module as the passes compare it: the rank of its level among this
+/// build's distinct levels (1 for the lowest) above, `u32::MAX - id` below,
+/// so a larger key is a higher level or the same level and a lower id; 0 is
+/// no module. Every module has its own key, so merges are max and min, no
+/// branches and no lookups.
+type Key = u64;
 
-/// The best two module ids of a set of cells, `NONE` where there are fewer.
-/// Eight bytes: the passes move these, not levels and cells.
-#[derive(Clone, Copy, Debug)]
-struct Top2 {
-    a: u32,
-    b: u32,
+/// No module.
+const NONE: Key = 0;
+
+fn id_of(k: Key) -> u32 {
+    u32::MAX - k as u32
 }
 
-/// `x` before `y`: a higher level, or the same level and a lower id (none last).
-#[inline]
-fn beats(level: &[f64], x: u32, y: u32) -> bool {
-    if x == NONE {
-        return false;
-    }
-    if y == NONE {
-        return true;
-    }
-    let (lx, ly) = (level[x as usize], level[y as usize]);
-    lx > ly || (lx == ly && x < y)
+/// The best two modules of a set of cells (`a >= b`), `NONE` where there are fewer.
+#[derive(Clone, Copy, Debug)]
+struct Top2 {
+    a: Key,
+    b: Key,
 }
 
 impl Top2 {
     const EMPTY: Top2 = Top2 { a: NONE, b: NONE };
 
+    /// The best two of both (each module is in one of them at most).
     #[inline]
-    fn merge(&mut self, o: Top2, level: &[f64]) {
-        self.push(o.a, level);
-        self.push(o.b, level);
-    }
-
-    #[inline]
-    fn push(&mut self, e: u32, level: &[f64]) {
-        if beats(level, e, self.a) {
-            self.b = self.a;
-            self.a = e;
-        } else if beats(level, e, self.b) {
-            self.b = e;
-        }
+    fn merge(&mut self, o: Top2) {
+        let (hi, lo) = (self.a.max(o.a), self.a.min(o.a));
+        self.b = lo.max(self.b.max(o.b));
+        self.a = hi;
     }
 }
 
@@ -73,8 +62,9 @@ pub struct Field {
     size: [i32; 3],
     /// No module has a positive level: every answer is none.
     empty: bool,
-    /// Each module's level of this sign, and its cell.
+    /// Each module's level of this sign, its key, and its cell.
     level: Vec<f64>,
+    key: Vec<Key>,
     cells: Vec<Cell>,
     top: Vec<Top2>,
     scratch: Vec<Top2>,
@@ -139,12 +129,23 @@ impl Field {
         self.top.resize(n, Top2::EMPTY);
         self.scratch.clear();
         self.scratch.resize(n, Top2::EMPTY);
+        // Ranks of the distinct positive levels (positive floats order as their bits).
+        let mut ranks: Vec<u64> = self.level.iter().filter(|&&l| l > 0.0).map(|l| l.to_bits()).collect();
+        ranks.sort_unstable();
+        ranks.dedup();
+        self.key.clear();
+        self.key.extend(self.level.iter().enumerate().map(
+            |(id, l)| match ranks.binary_search(&l.to_bits()) {
+                Ok(rank) if *l > 0.0 => ((rank as u64 + 1) << 32) | u64::from(u32::MAX - id as u32),
+                _ => NONE,
+            },
+        ));
         for id in 0..self.cells.len() {
-            if self.level[id] > 0.0 {
+            if self.key[id] != NONE {
                 let c = self.cells[id];
                 debug_assert_eq!(lattice.get(c), Occupant::Module(id as u32));
                 let i = self.index(c);
-                self.top[i].a = id as u32;
+                self.top[i].a = self.key[id];
             }
         }
         let stride = [1usize, size[0] as usize, (size[0] * size[1]) as usize];
@@ -158,7 +159,6 @@ impl Field {
                     &mut self.scratch,
                     &mut self.prefix,
                     &mut self.suffix,
-                    &self.level,
                     [start, step, len, r],
                 );
             }
@@ -180,8 +180,11 @@ impl Field {
             return None;
         }
         let t = self.top[self.index(c)];
-        let e = if t.a == id { t.b } else { t.a };
-        (e != NONE).then(|| Strongest { level: self.level[e as usize], id: e, cell: self.cells[e as usize] })
+        let k = if t.a != NONE && id_of(t.a) == id { t.b } else { t.a };
+        (k != NONE).then(|| {
+            let e = id_of(k) as usize;
+            Strongest { level: self.level[e], id: e as u32, cell: self.cells[e] }
+        })
     }
 }
 
@@ -195,7 +198,6 @@ fn window_line(
     out: &mut [Top2],
     prefix: &mut Vec<Top2>,
     suffix: &mut Vec<Top2>,
-    level: &[f64],
     [start, step, len, r]: [usize; 4],
 ) {
     let (w, padded) = (2 * r + 1, len + 2 * r);
@@ -206,21 +208,127 @@ fn window_line(
     suffix.resize(padded, Top2::EMPTY);
     for j in 0..padded {
         let mut t = if j % w == 0 { Top2::EMPTY } else { prefix[j - 1] };
-        t.merge(at(j), level);
+        t.merge(at(j));
         prefix[j] = t;
     }
     for j in (0..padded).rev() {
         let mut t = if j % w == w - 1 || j == padded - 1 { Top2::EMPTY } else { suffix[j + 1] };
-        t.merge(at(j), level);
+        t.merge(at(j));
         suffix[j] = t;
     }
     for k in 0..len {
         // Cell k's window is padded[k ..= k + 2r].
         let mut t = suffix[k];
         if k % w != 0 {
-            t.merge(prefix[k + 2 * r], level);
+            t.merge(prefix[k + 2 * r]);
         }
         out[start + k * step] = t;
+    }
+}
+
+/// How many modules lie in any box, from a summed-area table over the box
+/// that holds every module: what NormalizeDensity asks of every module (the
+/// modules in each half of its sensing cube), in eight lookups instead of a
+/// scan of the (2r+1)^3 cube. Counts are integers: exactly the scan's.
+#[derive(Clone, Debug, Default)]
+pub struct Census {
+    origin: Cell,
+    size: [i32; 3],
+    /// `sums[(z * (sy + 1) + y) * (sx + 1) + x]`: modules in `origin ..< origin + (x, y, z)`.
+    sums: Vec<u32>,
+}
+
+impl Census {
+    /// Counts the modules at `cells`.
+    pub fn build(&mut self, cells: &[Cell]) {
+        let Some(&first) = cells.first() else {
+            self.size = [0; 3];
+            return;
+        };
+        let (mut lo, mut hi) = (first, first);
+        for c in cells {
+            for i in 0..3 {
+                lo[i] = lo[i].min(c[i]);
+                hi[i] = hi[i].max(c[i]);
+            }
+        }
+        self.origin = lo;
+        self.size = std::array::from_fn(|i| hi[i] - lo[i] + 1);
+        let [sx, sy, sz] = self.size.map(|s| s as usize + 1);
+        self.sums.clear();
+        self.sums.resize(sx * sy * sz, 0);
+        for c in cells {
+            let d: [usize; 3] = std::array::from_fn(|i| (c[i] - lo[i]) as usize + 1);
+            self.sums[(d[2] * sy + d[1]) * sx + d[0]] += 1;
+        }
+        // Prefix sums along each axis in turn.
+        for z in 0..sz {
+            for y in 0..sy {
+                for x in 1..sx {
+                    self.sums[(z * sy + y) * sx + x] += self.sums[(z * sy + y) * sx + x - 1];
+                }
+            }
+        }
+        for z in 0..sz {
+            for y in 1..sy {
+                for x in 0..sx {
+                    self.sums[(z * sy + y) * sx + x] += self.sums[(z * sy + y - 1) * sx + x];
+                }
+            }
+        }
+        for z in 1..sz {
+            for y in 0..sy {
+                for x in 0..sx {
+                    self.sums[(z * sy + y) * sx + x] += self.sums[((z - 1) * sy + y) * sx + x];
+                }
+            }
+        }
+    }
+
+    /// Modules in the box `lo ..= hi` (any box: what lies outside the
+    /// modules' box holds none).
+    pub fn count(&self, lo: Cell, hi: Cell) -> u32 {
+        let [sx, sy, _] = self.size.map(|s| s as usize + 1);
+        let mut a = [0usize; 3];
+        let mut b = [0usize; 3];
+        for i in 0..3 {
+            // Prefix coordinates: [a, b) in cells of the modules' box.
+            let l = (lo[i] - self.origin[i]).clamp(0, self.size[i]);
+            let h = (hi[i] - self.origin[i] + 1).clamp(0, self.size[i]);
+            if h <= l {
+                return 0;
+            }
+            (a[i], b[i]) = (l as usize, h as usize);
+        }
+        let at = |x: usize, y: usize, z: usize| i64::from(self.sums[(z * sy + y) * sx + x]);
+        let n = at(b[0], b[1], b[2]) - at(a[0], b[1], b[2]) - at(b[0], a[1], b[2]) - at(b[0], b[1], a[2])
+            + at(a[0], a[1], b[2])
+            + at(a[0], b[1], a[2])
+            + at(b[0], a[1], a[2])
+            - at(a[0], a[1], a[2]);
+        n as u32
+    }
+
+    /// The modules in each horizontal half of the cube of radius `r` around
+    /// `c`, by face (+Y, -Y, +X, -X; the vertical faces count 0): what
+    /// [`crate::Surroundings::crowding`] answers.
+    pub fn crowding(&self, c: Cell, r: i32) -> [u32; 6] {
+        let (lo, hi) = (c.map(|v| v - r), c.map(|v| v + r));
+        let mut counts = [0u32; 6];
+        let with = |i: usize, from: i32, to: i32| {
+            let (mut l, mut h) = (lo, hi);
+            (l[i], h[i]) = (from, to);
+            (l, h)
+        };
+        for (face, (l, h)) in [
+            (telecube_program::Dir::PY, with(1, c[1] + 1, hi[1])),
+            (telecube_program::Dir::NY, with(1, lo[1], c[1] - 1)),
+            (telecube_program::Dir::PX, with(0, c[0] + 1, hi[0])),
+            (telecube_program::Dir::NX, with(0, lo[0], c[0] - 1)),
+        ] {
+            counts[face.index()] = self.count(l, h);
+        }
+        counts
     }
 }
 
@@ -297,6 +405,53 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// Random swarms: the census counts each half of every module's cube (and
+    /// of cells beside the swarm, past the world's edges) as a scan does.
+    #[test]
+    fn the_census_agrees_with_the_scan() {
+        let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(11);
+        for trial in 0..60 {
+            let size = [rng.random_range(1..14), rng.random_range(1..10), rng.random_range(1..8)];
+            let density = rng.random_range(0.05..1.0);
+            let mut cells = Vec::new();
+            for z in 0..size[2] {
+                for y in 0..size[1] {
+                    for x in 0..size[0] {
+                        if rng.random_bool(density) {
+                            cells.push([x, y, z]);
+                        }
+                    }
+                }
+            }
+            let mut census = Census::default();
+            census.build(&cells);
+            let r = rng.random_range(1..5);
+            for _ in 0..40 {
+                let c = [
+                    rng.random_range(-2..size[0] + 2),
+                    rng.random_range(-2..size[1] + 2),
+                    rng.random_range(-2..size[2] + 2),
+                ];
+                let mut expected = [0u32; 6];
+                for m in cells.iter().filter(|m| (0..3).all(|i| (m[i] - c[i]).abs() <= r)) {
+                    let (dx, dy) = (m[0] - c[0], m[1] - c[1]);
+                    expected[telecube_program::Dir::PY.index()] += u32::from(dy > 0);
+                    expected[telecube_program::Dir::NY.index()] += u32::from(dy < 0);
+                    expected[telecube_program::Dir::PX.index()] += u32::from(dx > 0);
+                    expected[telecube_program::Dir::NX.index()] += u32::from(dx < 0);
+                }
+                assert_eq!(
+                    census.crowding(c, r),
+                    expected,
+                    "trial {trial}: size {size:?}, r {r}, cell {c:?}"
+                );
+            }
+        }
+        let mut none = Census::default();
+        none.build(&[]);
+        assert_eq!(none.crowding([0; 3], 2), [0; 6]);
     }
 
     #[test]

@@ -16,9 +16,9 @@
 //! [`ModuleMind::advance_level`]: crate::ModuleMind::advance_level
 //! [`ModuleMind::decide`]: crate::ModuleMind::decide
 
-use crate::controller::{strongest_by_visiting, Physics, Surroundings};
+use crate::controller::{crowding_by_visiting, strongest_by_visiting, Physics, Surroundings};
 use crate::lattice::{Cell, Lattice, Occupant};
-use crate::neighbourhood::Field;
+use crate::neighbourhood::{Census, Field};
 use crate::remote::Bodies;
 use std::sync::{Arc, OnceLock};
 
@@ -151,6 +151,8 @@ pub struct Levelled {
     levels: Vec<[f64; 2]>,
     /// Both signs' fields, built by the first module that asks (dense swarms).
     fields: OnceLock<[Field; 2]>,
+    /// The modules counted, for NormalizeDensity (dense swarms, on first demand).
+    census: OnceLock<Census>,
 }
 
 impl Levelled {
@@ -159,7 +161,7 @@ impl Levelled {
     pub fn new(start: Arc<SharedStart>, levels: &[Option<[f64; 2]>]) -> Levelled {
         let n = start.modules();
         let levels = (0..n).map(|id| levels.get(id).copied().flatten().unwrap_or([0.0; 2])).collect();
-        Levelled { start, levels, fields: OnceLock::new() }
+        Levelled { start, levels, fields: OnceLock::new(), census: OnceLock::new() }
     }
 
     pub fn start(&self) -> &SharedStart {
@@ -210,6 +212,18 @@ impl Surroundings for Levelled {
         }
         let fields = self.fields();
         std::array::from_fn(|sign| fields[sign].strongest_other(c, module).map(|e| (e.level, e.id, e.cell)))
+    }
+    fn crowding(&self, module: u32, c: Cell, r: i32) -> [u32; 6] {
+        if !self.start.dense {
+            return crowding_by_visiting(self, module, c, r);
+        }
+        let census = self.census.get_or_init(|| {
+            let mut census = Census::default();
+            let cells: Vec<Cell> = self.start.cells.iter().flatten().copied().collect();
+            census.build(&cells);
+            census
+        });
+        census.crowding(c, r)
     }
 }
 

@@ -9,7 +9,7 @@
 
 use crate::controller::{Controller, Intent, ModuleState, Physics, Surroundings};
 use crate::lattice::{step, Cell, Lattice, Object, Occupant};
-use crate::neighbourhood::Field;
+use crate::neighbourhood::{Census, Field};
 use rand::SeedableRng;
 use rand_pcg::Pcg64Mcg;
 use telecube_program::{Dir, Interpreter, Program};
@@ -98,6 +98,9 @@ pub(crate) struct Start<'a> {
 pub(crate) struct StartFields {
     built: std::cell::Cell<bool>,
     fields: std::cell::RefCell<[Field; 2]>,
+    /// The modules counted, for NormalizeDensity, on first demand too.
+    counted: std::cell::Cell<bool>,
+    census: std::cell::RefCell<Census>,
 }
 
 pub use crate::limits::{MAX_CELLS, MAX_SIDE};
@@ -165,6 +168,17 @@ impl Surroundings for Start<'_> {
         }
         let fields = cache.fields.borrow();
         std::array::from_fn(|sign| fields[sign].strongest_other(c, module).map(|e| (e.level, e.id, e.cell)))
+    }
+
+    fn crowding(&self, module: u32, c: Cell, r: i32) -> [u32; 6] {
+        let Some(cache) = self.strongest else {
+            return crate::controller::crowding_by_visiting(self, module, c, r);
+        };
+        if !cache.counted.get() {
+            cache.census.borrow_mut().build(self.start_cells);
+            cache.counted.set(true);
+        }
+        cache.census.borrow().crowding(c, r)
     }
 }
 
@@ -319,6 +333,7 @@ impl World {
     ) {
         self.small_swarm_cells();
         self.start_fields.built.set(false);
+        self.start_fields.counted.set(false);
         let dense = self.cells.is_empty()
             && Field::pays(self.lattice.size(), self.modules.len(), self.physics.gradient_range);
         self.start_cells.clear();
