@@ -261,25 +261,14 @@ impl Census {
             let d: [usize; 3] = std::array::from_fn(|i| (c[i] - lo[i]) as usize + 1);
             self.sums[(d[2] * sy + d[1]) * sx + d[0]] += 1;
         }
-        // Prefix sums along each axis in turn.
-        for z in 0..sz {
-            for y in 0..sy {
-                for x in 1..sx {
-                    self.sums[(z * sy + y) * sx + x] += self.sums[(z * sy + y) * sx + x - 1];
-                }
-            }
-        }
-        for z in 0..sz {
-            for y in 1..sy {
-                for x in 0..sx {
-                    self.sums[(z * sy + y) * sx + x] += self.sums[(z * sy + y - 1) * sx + x];
-                }
-            }
-        }
-        for z in 1..sz {
-            for y in 0..sy {
-                for x in 0..sx {
-                    self.sums[(z * sy + y) * sx + x] += self.sums[((z - 1) * sy + y) * sx + x];
+        // Prefix sums along each axis in turn (in index order, so the cell one
+        // step back along the axis is already summed).
+        let (sides, strides) = ([sx, sy, sz], [1, sx, sx * sy]);
+        for axis in 0..3 {
+            let step = strides[axis];
+            for i in 0..self.sums.len() {
+                if (i / step) % sides[axis] != 0 {
+                    self.sums[i] += self.sums[i - step];
                 }
             }
         }

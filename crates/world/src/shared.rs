@@ -85,38 +85,19 @@ impl SharedStart {
 
     /// `near[id]`: whether module `id` is within Chebyshev distance `r` of
     /// any module `of` holds (`of[id]` true); what a process waits for from
-    /// others. One box count over the lattice (three sliding-window passes),
-    /// not a cube per module.
+    /// others. One [`Census`] of those modules, then a box count per module,
+    /// not a cube scan per module.
     pub fn near_any(&self, of: &[bool], r: i32) -> Vec<bool> {
-        let size = self.size.map(|s| s.max(1) as usize);
-        let n = size.iter().product::<usize>();
-        let mut count = vec![0u32; n];
-        let index = |c: Cell| (c[2] as usize * size[1] + c[1] as usize) * size[0] + c[0] as usize;
-        for (id, c) in self.cells.iter().enumerate() {
-            if let (Some(c), true) = (c, of.get(id).copied().unwrap_or(false)) {
-                count[index(*c)] += 1;
-            }
-        }
-        let r = r.max(0) as usize;
-        let stride = [1, size[0], size[0] * size[1]];
-        let mut line = Vec::new();
-        for axis in 0..3 {
-            let (len, step) = (size[axis], stride[axis]);
-            for start in (0..n).filter(|s| (s / step) % len == 0) {
-                // Prefix sums of the line, then each cell's window [k - r, k + r].
-                line.clear();
-                line.push(0u32);
-                for k in 0..len {
-                    let last = line[k];
-                    line.push(last.saturating_add(count[start + k * step]));
-                }
-                for k in 0..len {
-                    let (lo, hi) = (k.saturating_sub(r), (k + r + 1).min(len));
-                    count[start + k * step] = line[hi] - line[lo];
-                }
-            }
-        }
-        self.cells.iter().map(|c| c.is_some_and(|c| count[index(c)] > 0)).collect()
+        let counted: Vec<Cell> = (self.cells.iter().enumerate())
+            .filter(|(id, _)| of.get(*id).copied().unwrap_or(false))
+            .filter_map(|(_, c)| *c)
+            .collect();
+        let mut census = Census::default();
+        census.build(&counted);
+        self.cells
+            .iter()
+            .map(|c| c.is_some_and(|c| census.count(c.map(|v| v - r), c.map(|v| v + r)) > 0))
+            .collect()
     }
 
     fn for_each_module_near<F: FnMut(u32, Cell)>(&self, c: Cell, r: i32, mut f: F) {

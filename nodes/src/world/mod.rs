@@ -268,14 +268,14 @@ const DISCOVERY_SETTLE: Duration = Duration::from_secs(1);
 /// A second world on a namespace would send the same swarm views of another
 /// episode, and each module would start afresh for every view of the other:
 /// both episodes silently diverge. The world that starts second refuses to
-/// run (the first keeps running, and says so if it sees the second). `views`
+/// run (the first keeps running, and says so if it sees the second). `bodies`
 /// is the full name of `world/bodies`, which carries the views.
-async fn one_world_per_namespace(node: &Node, views: &str) -> Result<()> {
+async fn one_world_per_namespace(node: &Node, bodies: &str) -> Result<()> {
     let until = Instant::now() + DISCOVERY_SETTLE;
     loop {
-        if other_view_writers(node, views) > 0 {
+        if other_bodies_writers(node, bodies) > 0 {
             anyhow::bail!(
-                "another lattice_world already publishes {views}: two worlds on one namespace would each \
+                "another lattice_world already publishes {bodies}: two worlds on one namespace would each \
                  corrupt the other's episode; stop it, or start this one elsewhere (-r __ns:=/other)"
             );
         }
@@ -286,9 +286,9 @@ async fn one_world_per_namespace(node: &Node, views: &str) -> Result<()> {
     }
 }
 
-/// Writers of `views` other than ours (ours counts among the discovered ones).
-fn other_view_writers(node: &Node, views: &str) -> usize {
-    node.publisher_count(views).saturating_sub(1)
+/// Writers of `bodies` other than ours (ours counts among the discovered ones).
+fn other_bodies_writers(node: &Node, bodies: &str) -> usize {
+    node.publisher_count(bodies).saturating_sub(1)
 }
 
 pub async fn run(shell: NodeShell) -> Result<()> {
@@ -314,7 +314,7 @@ pub async fn run(shell: NodeShell) -> Result<()> {
         None => None,
     };
     let episode = Episode::new(s.task.clone(), s.seed, first_episode_number(), 0, s.ticks)?;
-    let views_topic = shell.topic("world/bodies")?.to_string();
+    let bodies_topic = shell.topic("world/bodies")?.to_string();
     say(
         &node,
         ros2::LogLevel::Info,
@@ -325,7 +325,7 @@ pub async fn run(shell: NodeShell) -> Result<()> {
             episode.modules(),
             s.seed,
             episode.ticks,
-            views_topic,
+            bodies_topic,
             shell.topic("swarm/decisions")?
         ),
     );
@@ -333,7 +333,7 @@ pub async fn run(shell: NodeShell) -> Result<()> {
         io.recording =
             Some(LiveRecording::start(&mut node, &shell, path, episode.modules() as u32, s.queue_depth)?);
     }
-    one_world_per_namespace(&node, &views_topic).await?;
+    one_world_per_namespace(&node, &bodies_topic).await?;
     let mut w = Loop {
         fresh: true,
         paused: s.paused,
@@ -487,13 +487,13 @@ pub async fn run(shell: NodeShell) -> Result<()> {
         io.publish_clock(clock_ticks, w.s.tick_period).await;
         if others_checked.elapsed() >= Duration::from_secs(2) {
             others_checked = Instant::now();
-            let others = other_view_writers(&node, &views_topic);
+            let others = other_bodies_writers(&node, &bodies_topic);
             if others > 0 && !told_others {
                 say(
                     &node,
                     ros2::LogLevel::Warn,
                     &format!(
-                        "{others} other writer(s) of {views_topic}: another lattice_world on this namespace?"
+                        "{others} other writer(s) of {bodies_topic}: another lattice_world on this namespace?"
                     ),
                 );
             }
