@@ -10,6 +10,8 @@
 ;   object's cell pushes it when the cell beyond is free); a module in its way
 ;   steps aside, down first: stepping down into a hole of the layer below, it
 ;   leaves its cell to the object and holds it up from below once it arrives.
+; Conditions (truth: > 0) all read booleans: ReadSensorIsObject, ReadSensorShouldPass,
+; LT (GetZ below 3.5: not the top layer) and each Move's success.
 (If (ReadSensorIsObject 0.0)
     (If (LT (GetZ) 3.5)
         0.0

@@ -3,6 +3,9 @@
 ; on +X and -X (message type 0, value 1.0) and stays. A module that heard it
 ; last tick from +X (-X) passes it on the other way and steps toward it.
 ; Otherwise it spreads out and sweeps the tunnel as tunnel-nocomm.sexp does.
+; Conditions (truth: > 0) all read booleans: (LT 0.1 (Add ...)) is "the object is
+; sensed"; (LT 0.5 (GetMessage d 0.0)) is "a 1.0 arrived from d" (no message
+; reads 0.0); then NormalizeDensity's and Move's success.
 (If (LT 0.1 (Add (ReadSensorObjectDist 0.4) (ReadSensorObjectDist 0.6)))
     (ProgN (SendMessage 0.8 0.0 1.0) (SendMessage 1.0 0.0 1.0))
     (If (LT 0.5 (GetMessage 0.8 0.0))

@@ -85,10 +85,14 @@ pub fn direction(v: f64) -> Dir {
     Dir(index(v, 6) as u8)
 }
 
-/// Truth of a value: true when it is >= 0.5.
+/// Truth of a value: true when it is greater than 0 (so NaN is false).
+///
+/// Not `>= 0.5`: with that rule a sensed value such as `(ReadObjectVal 0.0)`
+/// was the filter's acceptance test by itself, where the paper's GP had to
+/// build `(LT (Add 0.4 0.1) (ReadObjectVal d))` (docs/MODEL.md, "Values").
 #[inline]
 pub fn truth(v: f64) -> bool {
-    v >= 0.5
+    v > 0.0
 }
 
 /// A boolean as a value.
@@ -138,6 +142,16 @@ mod tests {
         assert_eq!(index(0.5, 4), 2);
         assert_eq!(index(1.0, 4), 3);
         assert_eq!(index(0.99, 1), 0);
-        assert!(truth(0.5) && !truth(0.49) && !truth(f64::NAN));
+    }
+
+    #[test]
+    fn a_value_is_true_when_it_is_greater_than_zero() {
+        for v in [1.0, 0.5, 0.49, 0.1, f64::MIN_POSITIVE, 5e-324, 7.0, f64::INFINITY] {
+            assert!(truth(v), "{v} is true");
+        }
+        for v in [0.0, -0.0, -5e-324, -0.1, -1.0, f64::NEG_INFINITY, f64::NAN] {
+            assert!(!truth(v), "{v} is false");
+        }
+        assert!(truth(boolean(true)) && !truth(boolean(false)));
     }
 }

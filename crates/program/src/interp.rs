@@ -428,10 +428,26 @@ mod tests {
         assert_eq!(value("(Add 0.25 (Sub 1.0 0.5))"), 0.75);
         assert_eq!(value("(LT 0.1 0.2)"), 1.0);
         assert_eq!(value("(LT 0.2 0.2)"), 0.0);
-        assert_eq!(value("(Not 0.49)"), 1.0);
-        assert_eq!(value("(Not 0.5)"), 0.0);
+        // A value is true when it is greater than 0.
+        assert_eq!(value("(Not 0.0)"), 1.0);
+        assert_eq!(value("(Not (Sub 0.0 0.1))"), 1.0);
+        assert_eq!(value("(Not 0.1)"), 0.0);
+        assert_eq!(value("(Not 0.49)"), 0.0);
         assert_eq!(value("(And 0.5 0.7)"), 1.0);
-        assert_eq!(value("(And 0.5 0.2)"), 0.0);
+        assert_eq!(value("(And 0.1 0.2)"), 1.0);
+        assert_eq!(value("(And 0.2 0.0)"), 0.0);
+        assert_eq!(value("(And (Sub 0.1 0.2) 1.0)"), 0.0);
+        assert_eq!(value("(If 0.1 0.6 0.8)"), 0.6);
+        assert_eq!(value("(If 0.0 0.6 0.8)"), 0.8);
+        assert_eq!(value("(If (Sub 0.0 1.0) 0.6 0.8)"), 0.8);
+        // NaN is false: (Sub inf inf) is NaN; 1e308 + 1e308 is inf.
+        assert_eq!(value("(If (Sub (Add 1e308 1e308) (Add 1e308 1e308)) 0.6 0.8)"), 0.8);
+        // A sensed value is true whenever something is sensed: the Recorder's
+        // object value is 0.7 up and 0.3 elsewhere, both true; only a comparison
+        // tells them apart (the paper's acceptance subtree).
+        assert_eq!(value("(If (ReadObjectVal 0.2) 0.6 0.8)"), 0.6);
+        assert_eq!(value("(If (LT (Add 0.4 0.1) (ReadObjectVal 0.2)) 0.6 0.8)"), 0.8);
+        assert_eq!(value("(If (LT (Add 0.4 0.1) (ReadObjectVal 0.0)) 0.6 0.8)"), 0.6);
         assert_eq!(value("(ProgN 0.1 0.2 0.3)"), 0.3);
         assert_eq!(value("(OppDir 0.0)"), 0.2);
         assert_eq!(value("(OppDir 0.5)"), 0.4);

@@ -55,7 +55,7 @@ pub enum Op {
 pub enum ArgKind {
     /// Any value.
     Value,
-    /// A truth value (>= 0.5 is true).
+    /// A truth value (greater than 0 is true; NaN is false).
     Bool,
     /// A direction, decoded by [`crate::decode::direction`].
     Direction,
@@ -152,7 +152,7 @@ pub static PRIMITIVES: &[PrimitiveInfo] = &[
         &[Bool, Value, Value],
         Programming,
         "computation",
-        "evaluates the condition, then only the chosen branch",
+        "evaluates the condition (true when > 0), then only the chosen branch",
         false,
     ),
     PrimitiveInfo {
@@ -173,10 +173,10 @@ pub static PRIMITIVES: &[PrimitiveInfo] = &[
         &[Bool, Bool],
         Programming,
         "computation",
-        "1.0 when both are true; b is evaluated only when a is true",
+        "1.0 when both are > 0; b is evaluated only when a is",
         false,
     ),
-    info(Op::Not, "Not", &[Bool], Programming, "computation", "1.0 when a is false", false),
+    info(Op::Not, "Not", &[Bool], Programming, "computation", "1.0 when a is not > 0 (0, negative or NaN), else 0.0", false),
     info(
         Op::ExtendArm,
         "ExtendArm",

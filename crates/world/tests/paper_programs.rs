@@ -7,10 +7,11 @@
 //!   when direction 0 is up (the contract's table); with the old table (0:+Y) it
 //!   scored worse than doing nothing.
 //! - Each task's reference controller costs at most 0.5 of doing nothing over
-//!   40 trials.
+//!   200 trials at each of two seeds (1 and 11, chosen before any tuning: one
+//!   draw of 40 trials at one seed let a controller pass that failed at another).
 //! - The baselines of the tunnel's other two Figure 4 conditions (no
-//!   communication, messages) beat doing nothing by a quarter; they cannot
-//!   halve it (docs/MODEL.md says why).
+//!   communication, messages) beat doing nothing by a quarter at both seeds;
+//!   they cannot halve it (docs/MODEL.md says why).
 //! - The paper's section 5.2 disconnect subtree, "the movement subtree involved
 //!   in disconnecting from the perpendicular neighbours" of a slide along X,
 //!   does exactly that: the latches and arms on the X faces stay.
@@ -72,30 +73,40 @@ fn the_paper_filter_filters() {
     assert!(passed >= 0.8, "the paper filter passed only {:.0}% of accepted objects", passed * 100.0);
 }
 
-#[test]
-fn reference_controllers_halve_the_cost_of_doing_nothing() {
-    for (task_name, reference) in
-        [("tunnel", "tunnel-gradient"), ("filter", "filter-shouldpass"), ("sort", "sort-push")]
-    {
-        let t = task(task_name);
-        let nothing = mean(&run(&t, &program("nothing"), 40, 1));
-        let cost = mean(&run(&t, &program(reference), 40, 1));
-        eprintln!("{task_name}: {reference} {cost:.3} vs doing nothing {nothing:.3}");
+/// The trials and seeds a reference controller is held to, fixed before tuning.
+const REFERENCE_TRIALS: u32 = 200;
+const REFERENCE_SEEDS: [u64; 2] = [1, 11];
+
+/// `program` on `task_name` costs at most `ratio` of doing nothing at every reference seed.
+fn holds_to(task_name: &str, reference: &str, ratio: f64) {
+    let t = task(task_name);
+    for seed in REFERENCE_SEEDS {
+        let nothing = mean(&run(&t, &program("nothing"), REFERENCE_TRIALS, seed));
+        let cost = mean(&run(&t, &program(reference), REFERENCE_TRIALS, seed));
+        eprintln!(
+            "{task_name} seed {seed}: {reference} {cost:.3} vs doing nothing {nothing:.3} ({:.2})",
+            cost / nothing
+        );
         assert!(
-            cost <= 0.5 * nothing,
-            "{reference} costs {cost:.3} on {task_name}, doing nothing {nothing:.3}"
+            cost <= ratio * nothing,
+            "{reference} costs {cost:.3} on {task_name} at seed {seed}, doing nothing {nothing:.3}"
         );
     }
 }
 
 #[test]
+fn reference_controllers_halve_the_cost_of_doing_nothing() {
+    for (task_name, reference) in
+        [("tunnel", "tunnel-gradient"), ("filter", "filter-shouldpass"), ("sort", "sort-push")]
+    {
+        holds_to(task_name, reference, 0.5);
+    }
+}
+
+#[test]
 fn tunnel_baselines_beat_doing_nothing() {
-    let t = task("tunnel");
-    let nothing = mean(&run(&t, &program("nothing"), 40, 1));
     for reference in ["tunnel-nocomm", "tunnel-messaging"] {
-        let cost = mean(&run(&t, &program(reference), 40, 1));
-        eprintln!("tunnel: {reference} {cost:.3} vs doing nothing {nothing:.3}");
-        assert!(cost <= 0.75 * nothing, "{reference} costs {cost:.3}, doing nothing {nothing:.3}");
+        holds_to("tunnel", reference, 0.75);
     }
 }
 
