@@ -1,3 +1,0 @@
-mod basic_types_interface;
-
-pub use basic_types_interface::*;
