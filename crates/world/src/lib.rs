@@ -4,13 +4,19 @@
 //! - [`lattice`]: cells, occupants, objects; outside the bounds is wall.
 //! - [`controller`]: one module's view during a tick ([`Controller`] implements the
 //!   language's `ModuleContext`) and the [`Intent`] it hands the world.
-//! - [`remote`]: a module run elsewhere: the [`Bodies`] it is sent (once for
-//!   all modules), its [`ModuleMind`], the [`Decision`] it answers, and
-//!   [`World::step_decided`].
-//! - [`shared`]: a tick's start as a swarm process indexes it once for all its
-//!   modules ([`SharedStart`], [`Levelled`]).
-//! - [`world`]: the world and its tick (decide, arbitrate, move, latches, messages,
-//!   gradients, gravity).
+//! - [`sensing`]: what a module senses at the start of a tick ([`Sensed`]), the
+//!   one implementation both the world and a swarm process lend their bodies
+//!   to, and the gradient rule ([`Sensed::level_after`]).
+//! - [`start`]: a tick's start as a swarm process holds it: the world's
+//!   [`Bodies`] indexed once for all its modules ([`SharedStart`], [`Levelled`]).
+//! - [`mind`]: a module run elsewhere: its [`ModuleMind`], the [`Decision`] it
+//!   answers, the [`Envelope`]s it sends.
+//! - [`world`]: the world and its whole tick, decided in process
+//!   ([`World::step`]) or elsewhere ([`World::step_decided`]): decide,
+//!   arbitrate, move, latches, messages, gradients, gravity.
+//!
+//! Imports point one way: lattice, neighbourhood <- controller <- sensing <-
+//! start <- mind <- world <- task.
 //! - [`task`]: tunnel, filtering and sorting membranes as YAML, trials and costs.
 //! - [`trace`]: serialisable snapshots of the world for traces and pictures.
 //! - [`seeds`]: seed derivation, so a run is a pure function of its seed.
@@ -20,18 +26,20 @@
 pub mod controller;
 pub mod lattice;
 pub mod limits;
+pub mod mind;
 pub mod neighbourhood;
-pub mod remote;
 pub mod seeds;
-pub mod shared;
+pub mod sensing;
+pub mod start;
 pub mod task;
 pub mod trace;
 pub mod world;
 
 pub use controller::{Controller, Intent, Message, ModuleState, Physics, Surroundings};
 pub use lattice::{Cell, Lattice, Object, Occupant};
-pub use remote::{relayed_level, Bodies, Decision, Envelope, ModuleMind};
-pub use shared::{Levelled, SharedStart};
+pub use mind::{relayed_level, Decision, Envelope, ModuleMind};
+pub use sensing::Sensed;
+pub use start::{Bodies, Levelled, SharedStart};
 pub use task::{Evaluation, Goal, Membrane, TaskError, TaskKind, TaskSpec, Trial};
 pub use trace::{Snapshot, TraceError, TraceLine};
 pub use world::{TickReport, World, WorldError};

@@ -240,13 +240,13 @@ pub struct Census {
 
 impl Census {
     /// Counts the modules at `cells`.
-    pub fn build(&mut self, cells: &[Cell]) {
-        let Some(&first) = cells.first() else {
+    pub fn build(&mut self, cells: impl Iterator<Item = Cell> + Clone) {
+        let Some(first) = cells.clone().next() else {
             self.size = [0; 3];
             return;
         };
         let (mut lo, mut hi) = (first, first);
-        for c in cells {
+        for c in cells.clone() {
             for i in 0..3 {
                 lo[i] = lo[i].min(c[i]);
                 hi[i] = hi[i].max(c[i]);
@@ -415,7 +415,7 @@ mod tests {
                 }
             }
             let mut census = Census::default();
-            census.build(&cells);
+            census.build(cells.iter().copied());
             let r = rng.random_range(1..5);
             for _ in 0..40 {
                 let c = [
@@ -439,7 +439,7 @@ mod tests {
             }
         }
         let mut none = Census::default();
-        none.build(&[]);
+        none.build(std::iter::empty());
         assert_eq!(none.crowding([0; 3], 2), [0; 6]);
     }
 

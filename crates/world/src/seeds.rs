@@ -11,6 +11,12 @@ pub fn mix(seed: u64, label: u64) -> u64 {
     z ^ (z >> 31)
 }
 
+/// A module's random stream: a pure function of the run seed and the module id.
+pub fn module_rng(seed: u64, id: u32) -> rand_pcg::Pcg64Mcg {
+    use rand::SeedableRng;
+    rand_pcg::Pcg64Mcg::seed_from_u64(mix(seed, 0x6d6f_6475_6c65 ^ id as u64))
+}
+
 /// The seed of trial `k` of an evaluation seeded with `seed`.
 pub fn trial_seed(seed: u64, k: u32) -> u64 {
     mix(seed, 0x7472_6961_6c00 | k as u64)

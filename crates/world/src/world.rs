@@ -1,23 +1,24 @@
-//! The world and its synchronous tick.
+//! The world and its synchronous tick, in one file: decided here
+//! ([`World::step`]) or by minds elsewhere ([`World::step_decided`]), then the
+//! same phases.
 //!
 //! A tick: (1) every module, in id order, runs its program against the world as
-//! it was at the start of the tick, producing an [`Intent`]; (2) moves are
-//! arbitrated: two claims on one cell refuse both; (3) granted moves and pushes
-//! apply; (4) latches with nothing in front of them open; (5) messages sent this
-//! tick become next tick's inboxes; (6) gradients spread one hop and decay;
-//! (7) gravity moves every unsupported object one cell down.
+//! it was at the start of the tick (the [`Sensed`] view both paths use),
+//! producing an [`Intent`]; (2) moves are arbitrated: two claims on one cell
+//! refuse both; (3) granted moves and pushes apply; (4) latches with nothing in
+//! front of them open; (5) messages sent this tick become next tick's inboxes;
+//! (6) gradients spread one hop and decay ([`Sensed::level_after`], the rule a mind
+//! uses); (7) gravity moves every unsupported object one cell down.
+//! docs/MODEL.md states each rule; docs/NODES.md the tick over DDS.
 
-use crate::controller::{Controller, Intent, ModuleState, Physics, Surroundings};
+use crate::controller::{Controller, Intent, ModuleState, Physics};
 use crate::lattice::{step, Cell, Lattice, Object, Occupant};
-use crate::neighbourhood::{Census, Field};
-use rand::SeedableRng;
-use rand_pcg::Pcg64Mcg;
-use telecube_program::{Dir, Interpreter, Program};
+use crate::mind::Decision;
+use crate::sensing::{SenseCache, Sensed};
+use crate::start::Bodies;
+use telecube_program::{Dir, Interpreter, ModuleContext, Program};
 
-/// A module's random stream: a pure function of the run seed and the module id.
-pub fn module_rng(seed: u64, id: u32) -> Pcg64Mcg {
-    Pcg64Mcg::seed_from_u64(crate::seeds::mix(seed, 0x6d6f_6475_6c65 ^ id as u64))
-}
+pub use crate::seeds::module_rng;
 
 /// The whole simulated swarm.
 #[derive(Clone, Debug)]
@@ -36,15 +37,16 @@ pub struct World {
     pub(crate) intents: Vec<Intent>,
     next_inbox: Vec<f64>,
     next_gradients: Vec<[f64; 2]>,
-    /// Module cells (small swarms only; empty otherwise), see [`modules_near`].
+    /// Every module's cell by id, refreshed for each [`Sensed`] view (the
+    /// modules themselves are being decided for while the view is asked).
     cells: Vec<Cell>,
-    /// Strongest levels per cube: at the start of the tick (HandleGradient)
-    /// and after the moves (the spread), for dense swarms.
-    start_fields: StartFields,
-    spread_fields: [Field; 2],
-    /// Module cells at the start of the tick, for the start fields (the
-    /// modules themselves are being decided for while the fields are asked).
-    start_cells: Vec<Cell>,
+    /// Embedded objects and every object's value, for the views.
+    embedded: Vec<(Cell, u32)>,
+    object_values: Vec<(u32, f64)>,
+    /// What the views build on demand: at the start of the tick
+    /// (HandleGradient, NormalizeDensity) and after the moves (the spread).
+    start_cache: SenseCache,
+    spread_cache: SenseCache,
     /// Reused each tick by the arbitration.
     claims: Vec<(Cell, u32)>,
     refused: Vec<bool>,
@@ -76,111 +78,7 @@ pub enum WorldError {
     BadSize([i32; 3]),
 }
 
-pub(crate) struct Start<'a> {
-    lattice: &'a Lattice,
-    objects: &'a [Object],
-    gradients: &'a [[f64; 2]],
-    /// Whether any object is embedded in a wall (most worlds have none to look for).
-    any_embedded: bool,
-    /// Module cells at the start of the tick, for small swarms (see [`modules_near`]).
-    cells: &'a [Cell],
-    /// Strongest levels of every cube, built on first demand (dense swarms only).
-    strongest: Option<&'a StartFields>,
-    /// The radius the fields are built for.
-    gradient_range: i32,
-    /// Every module's cell at the start of the tick (when `strongest` is set).
-    start_cells: &'a [Cell],
-}
-
-/// The start-of-tick [`Field`]s of both signs, built the first time a module
-/// asks this tick (most programs never follow gradients).
-#[derive(Clone, Debug, Default)]
-pub(crate) struct StartFields {
-    built: std::cell::Cell<bool>,
-    fields: std::cell::RefCell<[Field; 2]>,
-    /// The modules counted, for NormalizeDensity, on first demand too.
-    counted: std::cell::Cell<bool>,
-    census: std::cell::RefCell<Census>,
-}
-
 pub use crate::limits::{MAX_CELLS, MAX_SIDE};
-
-/// Swarms up to this size find neighbours by checking every module; larger ones
-/// scan the lattice cube around the cell (for radius 2, 125 cells).
-const PAIRWISE_MAX: usize = 64;
-
-/// Calls `f` for every module within Chebyshev distance `r` of `c`: over the
-/// module list when it is short (`cells`), else over the lattice cube, clipped to
-/// the bounds (outside is wall, never a module).
-fn modules_near(lattice: &Lattice, cells: &[Cell], c: Cell, r: i32, mut f: impl FnMut(u32, Cell)) {
-    if !cells.is_empty() {
-        for (id, m) in cells.iter().enumerate() {
-            if (0..3).all(|i| (m[i] - c[i]).abs() <= r) {
-                f(id as u32, *m);
-            }
-        }
-        return;
-    }
-    let size = lattice.size();
-    let lo: [i32; 3] = std::array::from_fn(|i| (c[i] - r).max(0));
-    let hi: [i32; 3] = std::array::from_fn(|i| (c[i] + r).min(size[i] - 1));
-    for z in lo[2]..=hi[2] {
-        for y in lo[1]..=hi[1] {
-            for x in lo[0]..=hi[0] {
-                if let Occupant::Module(m) = lattice.get([x, y, z]) {
-                    f(m, [x, y, z]);
-                }
-            }
-        }
-    }
-}
-
-impl Surroundings for Start<'_> {
-    fn occupant(&self, c: Cell) -> Occupant {
-        self.lattice.get(c)
-    }
-    fn embedded_object(&self, c: Cell) -> Option<u32> {
-        if !self.any_embedded {
-            return None;
-        }
-        self.objects.iter().position(|o| o.embedded && o.cell == c).map(|i| i as u32)
-    }
-    fn object_value(&self, object: u32) -> f64 {
-        self.objects[object as usize].value
-    }
-    fn gradient(&self, module: u32) -> [f64; 2] {
-        self.gradients[module as usize]
-    }
-    fn for_each_module_near<F: FnMut(u32, Cell)>(&self, c: Cell, r: i32, f: F) {
-        modules_near(self.lattice, self.cells, c, r, f)
-    }
-
-    fn strongest_near(&self, module: u32, c: Cell, r: i32) -> [Option<(f64, u32, Cell)>; 2] {
-        let Some(cache) = self.strongest.filter(|_| r == self.gradient_range) else {
-            return crate::controller::strongest_by_visiting(self, module, c, r);
-        };
-        if !cache.built.get() {
-            let mut fields = cache.fields.borrow_mut();
-            for (sign, f) in fields.iter_mut().enumerate() {
-                f.build(self.lattice, self.start_cells.iter().copied(), self.gradients, sign, r);
-            }
-            cache.built.set(true);
-        }
-        let fields = cache.fields.borrow();
-        std::array::from_fn(|sign| fields[sign].strongest_other(c, module).map(|e| (e.level, e.id, e.cell)))
-    }
-
-    fn crowding(&self, module: u32, c: Cell, r: i32) -> [u32; 6] {
-        let Some(cache) = self.strongest else {
-            return crate::controller::crowding_by_visiting(self, module, c, r);
-        };
-        if !cache.counted.get() {
-            cache.census.borrow_mut().build(self.start_cells);
-            cache.counted.set(true);
-        }
-        cache.census.borrow().crowding(c, r)
-    }
-}
 
 impl World {
     /// An empty world of `size` cells.
@@ -211,9 +109,10 @@ impl World {
             next_inbox: Vec::new(),
             next_gradients: Vec::new(),
             cells: Vec::new(),
-            start_fields: StartFields::default(),
-            spread_fields: Default::default(),
-            start_cells: Vec::new(),
+            embedded: Vec::new(),
+            object_values: Vec::new(),
+            start_cache: SenseCache::default(),
+            spread_cache: SenseCache::default(),
             claims: Vec::new(),
             refused: Vec::new(),
             falling: Vec::new(),
@@ -301,26 +200,30 @@ impl World {
         self.tick += 1;
     }
 
-    /// The start-of-tick world as modules sense it (call [`World::small_swarm_cells`] first).
-    pub(crate) fn start_view(&self) -> Start<'_> {
-        Start {
-            lattice: &self.lattice,
-            objects: &self.objects,
-            gradients: &self.gradients,
-            any_embedded: self.objects.iter().any(|o| o.embedded),
-            cells: &self.cells,
-            strongest: None,
-            gradient_range: self.physics.gradient_range,
-            start_cells: &[],
-        }
+    /// Refreshes what the views borrow besides the lattice: every module's
+    /// cell, the objects. Call before each [`World::sensed`].
+    fn refresh_view(&mut self) {
+        self.cells.clear();
+        self.cells.extend(self.modules.iter().map(|m| m.cell));
+        self.embedded.clear();
+        self.embedded.extend(
+            (self.objects.iter().enumerate()).filter(|(_, o)| o.embedded).map(|(i, o)| (o.cell, i as u32)),
+        );
+        self.object_values.clear();
+        self.object_values.extend(self.objects.iter().enumerate().map(|(i, o)| (i as u32, o.value)));
     }
 
-    /// Refreshes the module-cell list that small swarms search instead of the lattice.
-    pub(crate) fn small_swarm_cells(&mut self) {
-        self.cells.clear();
-        if self.modules.len() <= PAIRWISE_MAX {
-            self.cells.extend(self.modules.iter().map(|m| m.cell));
-        }
+    /// The world as modules sense it, with `levels` (after [`World::refresh_view`]).
+    fn sensed<'a>(&'a self, levels: &'a [[f64; 2]], cache: &'a SenseCache) -> Sensed<'a> {
+        Sensed::new(
+            &self.lattice,
+            &self.cells,
+            levels,
+            &self.embedded,
+            &self.object_values,
+            &self.physics,
+            cache,
+        )
     }
 
     /// Phase 1: every module evaluates against the start-of-tick world.
@@ -331,38 +234,36 @@ impl World {
         mut visited: Option<&mut Vec<bool>>,
         report: &mut TickReport,
     ) {
-        self.small_swarm_cells();
-        self.start_fields.built.set(false);
-        self.start_fields.counted.set(false);
-        let dense = self.cells.is_empty()
-            && Field::pays(self.lattice.size(), self.modules.len(), self.physics.gradient_range);
-        self.start_cells.clear();
-        if dense {
-            self.start_cells.extend(self.modules.iter().map(|m| m.cell));
-        }
-        let start = Start {
-            lattice: &self.lattice,
-            objects: &self.objects,
-            gradients: &self.gradients,
-            any_embedded: self.objects.iter().any(|o| o.embedded),
-            cells: &self.cells,
-            strongest: dense.then_some(&self.start_fields),
-            gradient_range: self.physics.gradient_range,
-            start_cells: &self.start_cells,
-        };
-        let r = self.physics.registers;
-        let inbox_len = 6 * self.physics.message_types;
+        self.refresh_view();
+        self.start_cache.clear();
+        let World {
+            physics,
+            lattice,
+            modules,
+            registers,
+            inbox,
+            gradients,
+            intents,
+            cells,
+            embedded,
+            object_values,
+            start_cache,
+            ..
+        } = self;
+        let start = Sensed::new(lattice, cells, gradients, embedded, object_values, physics, start_cache);
+        let r = physics.registers;
+        let inbox_len = 6 * physics.message_types;
         for (id, ((state, intent), registers)) in
-            self.modules.iter_mut().zip(self.intents.iter_mut()).zip(self.registers.chunks_mut(r)).enumerate()
+            modules.iter_mut().zip(intents.iter_mut()).zip(registers.chunks_mut(r)).enumerate()
         {
             intent.clear();
             let mut ctx = Controller {
                 world: &start,
                 id: id as u32,
-                physics: &self.physics,
+                physics,
                 state,
                 registers,
-                inbox: &self.inbox[id * inbox_len..][..inbox_len],
+                inbox: &inbox[id * inbox_len..][..inbox_len],
                 intent,
             };
             let outcome = match visited.as_deref_mut() {
@@ -373,6 +274,82 @@ impl World {
                 report.exhausted += 1;
             }
         }
+    }
+
+    /// Every body of the world now: what the world node sends a swarm once per tick.
+    pub fn bodies(&self) -> Bodies {
+        let mut bodies = Bodies {
+            tick: self.tick,
+            size: self.lattice.size(),
+            cells: self.lattice.cells().filter(|(_, o)| *o != Occupant::Empty).collect(),
+            embedded: (self.objects.iter().enumerate())
+                .filter(|(_, o)| o.embedded)
+                .map(|(i, o)| (o.cell, i as u32))
+                .collect(),
+            object_values: self.objects.iter().enumerate().map(|(i, o)| (i as u32, o.value)).collect(),
+        };
+        bodies.sort();
+        bodies
+    }
+
+    /// Phase 1 decided elsewhere: `decisions[id]` for module `id`, `None`
+    /// (missed, or for another tick) meaning no action. A decision the rules do
+    /// not allow (a slide into an occupied cell, say) loses its slide; the rest
+    /// become the intents phases 2 to 7 apply, as [`World::step`]'s do.
+    pub fn step_decided(&mut self, decisions: &[Option<Decision>]) -> TickReport {
+        let mut report = TickReport::default();
+        self.refresh_view();
+        self.start_cache.clear();
+        for id in 0..self.modules.len() {
+            self.intents[id].clear();
+            let Some(d) = decisions.get(id).and_then(|d| d.as_ref()).filter(|d| d.tick == self.tick) else {
+                continue;
+            };
+            report.exhausted += u32::from(d.exhausted);
+            let (state, intent) = self.checked_intent(id, d);
+            let r = self.physics.registers;
+            if d.registers.len() == r {
+                self.registers[id * r..][..r].copy_from_slice(&d.registers);
+            }
+            self.modules[id] = state;
+            self.intents[id] = intent;
+        }
+        self.finish_tick(&mut report);
+        report
+    }
+
+    /// Module `id`'s state and intent after decision `d`: its arms and latches,
+    /// and its slide if the rules allow it: replayed against the start-of-tick
+    /// world with the rule the module applied, so an honest decision always passes.
+    fn checked_intent(&mut self, id: usize, d: &Decision) -> (ModuleState, Intent) {
+        let mut state = self.modules[id].clone();
+        state.arms = d.arms & 0x3f;
+        state.latches = d.latches & 0x3f;
+        let mut intent = std::mem::take(&mut self.intents[id]);
+        intent.emit = d.emit;
+        let Some((dir, pushed)) = d.moved else { return (state, intent) };
+        state.latches = d.latches_before & 0x3f;
+        let start = self.sensed(&self.gradients, &self.start_cache);
+        let mut check = Intent::default();
+        let mut ctx = Controller {
+            world: &start,
+            id: id as u32,
+            physics: &self.physics,
+            state: &mut state,
+            registers: &mut [],
+            inbox: &[],
+            intent: &mut check,
+        };
+        if ctx.slide(dir) && check.pushed == pushed {
+            state.latches = d.latches & 0x3f;
+            intent.moved_from = check.moved_from;
+            intent.moved_dir = check.moved_dir;
+            intent.pushed = check.pushed;
+            intent.latches_before = d.latches_before & 0x3f;
+        } else {
+            state.cell = self.modules[id].cell;
+        }
+        (state, intent)
     }
 
     /// Phases 2 and 3: refuse every move whose target cell (or pushed object's
@@ -477,46 +454,20 @@ impl World {
 
     /// Phase 6: a module's new level is 1.0 if it emitted, else the strongest level
     /// among the modules of its gradient neighbourhood (the cube of gradient range
-    /// around it, after this tick's moves) minus the decay, never below 0.
+    /// around it, after this tick's moves) minus the decay, never below 0:
+    /// [`Sensed::level_after`] on the bodies after the moves, with this tick's levels.
     fn spread_gradients(&mut self) {
         let emitted = self.intents.iter().any(|i| i.emit[0] || i.emit[1]);
         if !emitted && self.gradients.iter().all(|g| g[0] <= 0.0 && g[1] <= 0.0) {
             return; // No gradient anywhere: nothing to spread (the common case).
         }
-        let decay = self.physics.gradient_decay;
-        let r = self.physics.gradient_range;
-        self.small_swarm_cells();
-        // Dense: every module's strongest neighbour from three passes (the same
-        // answer as the scan below, which small and sparse swarms keep).
-        let dense = self.cells.is_empty() && Field::pays(self.lattice.size(), self.modules.len(), r);
-        if dense {
-            for (sign, f) in self.spread_fields.iter_mut().enumerate() {
-                f.build(&self.lattice, self.modules.iter().map(|m| m.cell), &self.gradients, sign, r);
-            }
-        }
-        for (id, m) in self.modules.iter().enumerate() {
-            let mut level = [0.0f64; 2];
-            if dense {
-                for (sign, l) in level.iter_mut().enumerate() {
-                    if let Some(e) = self.spread_fields[sign].strongest_other(m.cell, id as u32) {
-                        *l = l.max(e.level - decay);
-                    }
-                }
-            } else {
-                let gradients = &self.gradients;
-                modules_near(&self.lattice, &self.cells, m.cell, r, |n, _| {
-                    if n as usize != id {
-                        let g = gradients[n as usize];
-                        level = [level[0].max(g[0] - decay), level[1].max(g[1] - decay)];
-                    }
-                });
-            }
-            for (s, l) in level.iter_mut().enumerate() {
-                if self.intents[id].emit[s] {
-                    *l = 1.0;
-                }
-            }
-            self.next_gradients[id] = level.map(|l| l.max(0.0));
+        self.refresh_view();
+        self.spread_cache.clear();
+        let World { physics, lattice, modules, gradients, intents, cells, embedded, object_values, .. } = self;
+        let (cache, next) = (&self.spread_cache, &mut self.next_gradients);
+        let after_moves = Sensed::new(lattice, cells, gradients, embedded, object_values, physics, cache);
+        for (id, (m, next)) in modules.iter().zip(next.iter_mut()).enumerate() {
+            *next = after_moves.level_after(id as u32, m.cell, intents[id].emit, physics);
         }
         std::mem::swap(&mut self.gradients, &mut self.next_gradients);
     }

@@ -1,31 +1,22 @@
-//! Running a module away from the world: what it is sent, what it keeps, what it
-//! answers.
+//! A module's mind, run away from the world: what it keeps between ticks
+//! ([`ModuleMind`]: registers, random stream, inbox, gradient level), what it
+//! answers ([`Decision`]) and the messages it sends ([`Envelope`]).
 //!
 //! The world owns the physical state (cells, arms, latches, objects) and
-//! arbitrates; a module owns its mind (registers, random stream, inbox, gradient
-//! level). Each tick the world hands the modules its [`Bodies`] (once for all
-//! of them), which a swarm process indexes once for all its modules
-//! ([`SharedStart`](crate::SharedStart)); each module's [`ModuleMind`] runs the
-//! program on that index through the same [`Controller`] the in-process
-//! simulation uses and answers with a [`Decision`]; [`World::step_decided`] applies
-//! the decisions with the same phases as [`World::step`].
-//!
-//! Neighbour messages and gradient levels do not pass through the world: the
-//! mind produces outgoing [`Message`]s and takes incoming ones, and computes its
-//! level from its neighbours' levels of the previous tick, however they travel.
-//! With everything delivered, the result is exactly the in-process tick (tested
-//! below for every task).
+//! arbitrates ([`World::step_decided`](crate::World::step_decided)); a mind
+//! decides on its process's [`Levelled`] start through the same
+//! [`Controller`] and [`Sensed`](crate::Sensed) view the in-process world runs
+//! ([`World::step`](crate::World::step)), and moves its level on by the same
+//! rule ([`Sensed::level_after`](crate::Sensed::level_after)). Neighbour messages and levels do not pass through
+//! the world: however they travel, with everything delivered the result is
+//! exactly the in-process tick (tested below for every task). docs/NODES.md
+//! tells the tick protocol over DDS.
 
-use crate::controller::{Controller, Intent, Message, ModuleState, Physics, Surroundings};
-use crate::lattice::{Cell, Occupant};
-use crate::shared::Levelled;
-use crate::world::{module_rng, TickReport, World};
-use telecube_program::{Dir, Interpreter, ModuleContext, Outcome, Program};
-
-/// Bodies are sorted z, then y, then x (the lattice's scan order).
-fn cell_order(c: Cell) -> [i32; 3] {
-    [c[2], c[1], c[0]]
-}
+use crate::controller::{Controller, Intent, Message, ModuleState, Physics};
+use crate::lattice::Cell;
+use crate::seeds::module_rng;
+use crate::start::Levelled;
+use telecube_program::{Dir, Interpreter, Outcome, Program};
 
 /// A module's answer for one tick.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -78,19 +69,7 @@ pub fn relayed_level(
     if previous.start().tick == 0 {
         return [0.0; 2];
     }
-    // The strongest neighbour less the decay is the strongest of them all
-    // less the decay (rounding is monotone): the same level the scan finds.
-    let strongest = previous.strongest_near(id, cell, physics.gradient_range);
-    let mut level = [0.0f64; 2];
-    for (sign, l) in level.iter_mut().enumerate() {
-        if let Some((g, _, _)) = strongest[sign] {
-            *l = l.max(g - physics.gradient_decay);
-        }
-        if emitted[sign] {
-            *l = 1.0;
-        }
-    }
-    level.map(|l| l.max(0.0))
+    previous.sensed().level_after(id, cell, emitted, physics)
 }
 
 /// A message as it travels: its sender and its place in the sender's sends of the tick.
@@ -114,10 +93,6 @@ impl ModuleMind {
             emitted: [false; 2],
             intent: Intent::default(),
         }
-    }
-
-    pub fn level(&self) -> [f64; 2] {
-        self.level
     }
 
     pub fn registers(&self) -> &[f64] {
@@ -173,8 +148,9 @@ impl ModuleMind {
         self.state.latches = latches;
         self.intent.clear();
         let outcome: Outcome = {
+            let view = now.sensed();
             let mut ctx = Controller {
-                world: now,
+                world: &view,
                 id: self.id,
                 physics: &self.physics,
                 state: &mut self.state,
@@ -205,107 +181,6 @@ impl ModuleMind {
             .map(|(seq, m)| Envelope { from: self.id, seq: seq as u32, message: *m })
             .collect();
         (decision, sent)
-    }
-}
-
-/// Every body of the world at the start of a tick: what a swarm process cuts
-/// its modules' views from, so the world sends the bodies once per tick for
-/// all modules instead of once per module.
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct Bodies {
-    pub tick: u64,
-    pub size: [i32; 3],
-    /// Every non-empty cell inside the bounds, sorted z, then y, then x.
-    pub cells: Vec<(Cell, Occupant)>,
-    /// Objects embedded in walls.
-    pub embedded: Vec<(Cell, u32)>,
-    /// Value of every object, by id.
-    pub object_values: Vec<(u32, f64)>,
-}
-
-impl Bodies {
-    /// Sorts what arrived in any order (z, then y, then x), one body a cell.
-    pub fn sort(&mut self) {
-        self.cells.sort_by_key(|(c, _)| cell_order(*c));
-        self.cells.dedup_by_key(|(c, _)| *c);
-        self.object_values.sort_by_key(|v| v.0);
-    }
-
-    /// The value of an object (0 if it is not known).
-    pub fn value_of(&self, object: u32) -> f64 {
-        self.object_values.binary_search_by_key(&object, |v| v.0).map_or(0.0, |i| self.object_values[i].1)
-    }
-}
-
-impl World {
-    /// Every body of the world now (see [`Bodies`]).
-    pub fn bodies(&self) -> Bodies {
-        let mut bodies = Bodies {
-            tick: self.tick,
-            size: self.lattice.size(),
-            cells: self.lattice.cells().filter(|(_, o)| *o != Occupant::Empty).collect(),
-            embedded: (self.objects.iter().enumerate())
-                .filter(|(_, o)| o.embedded)
-                .map(|(i, o)| (o.cell, i as u32))
-                .collect(),
-            object_values: self.objects.iter().enumerate().map(|(i, o)| (i as u32, o.value)).collect(),
-        };
-        bodies.sort();
-        bodies
-    }
-
-    /// Runs one tick on decisions made elsewhere: `decisions[id]` for module `id`,
-    /// `None` (missed, or for another tick) meaning no action. A decision the
-    /// rules do not allow (a slide into an occupied cell, say) loses its slide;
-    /// everything after that is [`World::step`]'s phases 2 to 7.
-    pub fn step_decided(&mut self, decisions: &[Option<Decision>]) -> TickReport {
-        let mut report = TickReport::default();
-        self.small_swarm_cells();
-        for id in 0..self.modules.len() {
-            self.intents[id].clear();
-            let Some(d) = decisions.get(id).and_then(|d| d.as_ref()).filter(|d| d.tick == self.tick) else {
-                continue;
-            };
-            report.exhausted += u32::from(d.exhausted);
-            let mut state = self.modules[id].clone();
-            state.arms = d.arms & 0x3f;
-            state.latches = d.latches & 0x3f;
-            let mut intent = std::mem::take(&mut self.intents[id]);
-            intent.emit = d.emit;
-            if let Some((dir, pushed)) = d.moved {
-                // Replay the slide against the start-of-tick world: the same rule
-                // the module applied, so an honest decision always passes.
-                state.latches = d.latches_before & 0x3f;
-                let start = self.start_view();
-                let mut check = Intent::default();
-                let mut ctx = Controller {
-                    world: &start,
-                    id: id as u32,
-                    physics: &self.physics,
-                    state: &mut state,
-                    registers: &mut [],
-                    inbox: &[],
-                    intent: &mut check,
-                };
-                if ctx.slide(dir) && check.pushed == pushed {
-                    state.latches = d.latches & 0x3f;
-                    intent.moved_from = check.moved_from;
-                    intent.moved_dir = check.moved_dir;
-                    intent.pushed = check.pushed;
-                    intent.latches_before = d.latches_before & 0x3f;
-                } else {
-                    state.cell = self.modules[id].cell;
-                }
-            }
-            let r = self.physics.registers;
-            if d.registers.len() == r {
-                self.registers[id * r..][..r].copy_from_slice(&d.registers);
-            }
-            self.modules[id] = state;
-            self.intents[id] = intent;
-        }
-        self.finish_tick(&mut report);
-        report
     }
 }
 
