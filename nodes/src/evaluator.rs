@@ -26,7 +26,7 @@ use crate::params::{param, Acts::*, Kind::*, ParamTable, Values};
 use crate::shell::{data_qos, latched_qos, say, shutdown_signal, start_node, NodeShell, Throttle};
 use anyhow::{Context as _, Result};
 use ros2_client::action::{AcceptedGoalHandle, ActionServerQosPolicies, AsyncActionServer, GoalEndStatus};
-use ros2_client::{ros2, ActionTypeName, ServiceMapping};
+use ros2_client::{ros2, ServiceMapping};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -39,10 +39,7 @@ use telecube_world::TaskSpec;
 
 pub const NODE: &str = "evaluator";
 
-/// The action's ROS type, `telecube_msgs/action/Evaluate`.
-pub fn action_type() -> ActionTypeName {
-    ActionTypeName::new("telecube_msgs", "Evaluate")
-}
+pub use telecube_farm::ros::action_type;
 
 /// Most programs one goal may carry.
 pub const MAX_BATCH: usize = 100_000;

@@ -17,7 +17,7 @@
 //! selection trials (`Run::select_winner`), with its validation cost.
 //! Parameters: [`PARAMS`]. Honours ROS_DOMAIN_ID, `--ros-args` and logs to /rosout.
 
-use crate::farm::{Farm, FarmSettings};
+use telecube_farm::{Farm, FarmSettings};
 use crate::params::{param, Acts::*, Kind::*, ParamTable, Values};
 use crate::shell::{data_qos, latched_qos, publisher, say, shutdown_signal, start_node, NodeShell};
 use anyhow::{Context as _, Result};

@@ -10,8 +10,9 @@
 //! - [`swarm`]: `module_swarm`, one task per module.
 //! - [`gp`]: `gp_node`, the GP engine publishing statistics and winners.
 //! - [`evaluator`]: `evaluator`, fitness evaluation as a ROS 2 action.
-//! - [`farm`]: a GP's batches split over its own cores and every evaluator
-//!   it discovers (for `gp_node` and `telecube evolve --evaluators`).
+//! - The farm (a GP's batches over its own cores and every evaluator it
+//!   discovers) is the library `telecube_farm`, which `gp_node` and
+//!   `telecube --evaluators` both use.
 //! - [`ros_args`]: `--ros-args`; [`files`]: files parameters name; [`stamp`]:
 //!   (episode, tick). The world as RViz2 markers is `telecube_msgs::markers`.
 //!
@@ -19,7 +20,6 @@
 //! between their types and messages live in `telecube_msgs::protocol`.
 
 pub mod evaluator;
-pub mod farm;
 pub mod files;
 pub mod gp;
 pub mod params;

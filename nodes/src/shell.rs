@@ -11,9 +11,8 @@ use crate::params::{ParamTable, Values};
 use crate::ros_args::{RosArgs, Value};
 use anyhow::{Context as _, Result};
 use ros2_client::{
-    qos::{Durability, History, WhenFull},
-    ros2, rosout, Context, ContextOptions, MessageTypeName, Name, Node, NodeName, NodeOptions,
-    ParameterValue, Publisher, QosProfile, RosoutRaw, Subscription,
+    ros2, Context, ContextOptions, MessageTypeName, Name, Node, NodeName, NodeOptions, ParameterValue,
+    Publisher, QosProfile, Subscription,
 };
 use std::collections::BTreeMap;
 use std::future::Future;
@@ -96,46 +95,8 @@ impl NodeShell {
     }
 }
 
-/// The DDS domain from `ROS_DOMAIN_ID` (0 when unset), checked as ROS does.
-pub fn domain_id() -> Result<u16> {
-    match std::env::var("ROS_DOMAIN_ID") {
-        Ok(v) if !v.trim().is_empty() => {
-            let id: u16 = v.trim().parse().with_context(|| format!("ROS_DOMAIN_ID={v} is not a number"))?;
-            anyhow::ensure!(id <= 232, "ROS_DOMAIN_ID={id} is out of range (0..=232)");
-            Ok(id)
-        }
-        _ => Ok(0),
-    }
-}
-
-/// rclpy's default for data topics: reliable, volatile, keep-last `depth`.
-pub fn data_qos(depth: usize) -> QosProfile {
-    QosProfile::publisher_default()
-        .reliability_reliable(WhenFull::DEFAULT)
-        .durability(Durability::Volatile)
-        .history(History::KeepLast { depth })
-}
-
-/// For what a late subscriber must still get (winners): reliable,
-/// transient-local, keep-last 1.
-pub fn latched_qos() -> QosProfile {
-    QosProfile::publisher_default()
-        .reliability_reliable(WhenFull::DEFAULT)
-        .durability(Durability::TransientLocal)
-        .history(History::KeepLast { depth: 1 })
-}
-
-/// Says `text` on the console and on /rosout at `level`: info on stdout (the
-/// lines scripts and tests read), warnings and errors on stderr, debug in the
-/// log only.
-pub fn say(node: &impl RosoutRaw, level: ros2::LogLevel, text: &str) {
-    match level {
-        ros2::LogLevel::Debug => log::debug!("{text}"),
-        ros2::LogLevel::Info => println!("{text}"),
-        _ => eprintln!("{text}"),
-    }
-    rosout!(*node, level, "{text}");
-}
+// Shared with the evaluation farm (the CLI uses it without the nodes).
+pub use telecube_farm::ros::{data_qos, domain_id, latched_qos, say};
 
 /// A topic of message type `M`, named relative to the node's namespace (after
 /// remaps): its ROS type comes from `M` itself.

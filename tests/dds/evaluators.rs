@@ -11,7 +11,7 @@ use std::process::{Command, Stdio};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 use telecube_evolve::{Batch, GpConfig, Run, Spec};
-use telecube_nodes::farm::{Farm, FarmSettings};
+use telecube_farm::{Farm, FarmSettings};
 use telecube_program::{parse, PrimitiveSet};
 use telecube_world::TaskSpec;
 

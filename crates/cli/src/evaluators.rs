@@ -1,11 +1,29 @@
 //! `--evaluators`: `telecube evolve` and `telecube experiment` spread their
 //! evaluations over every `evaluator` node on the ROS 2 domain
-//! (`ROS_DOMAIN_ID`), besides this host's cores (telecube_nodes::farm). The
+//! (`ROS_DOMAIN_ID`), besides this host's cores (`telecube_farm`). The
 //! result is the same as without, program for program and cost for cost.
+//!
+//! Behind the `evaluators` feature (on by default): a build without it links
+//! no DDS, and `--evaluators` then says how to get it.
 
 use anyhow::Result;
 use std::sync::Arc;
-use telecube_nodes::farm::{Farm, FarmSettings};
+#[cfg(feature = "evaluators")]
+use telecube_farm::{Farm, FarmSettings};
+
+/// A build without the `evaluators` feature has no farm: this type has no value.
+#[cfg(not(feature = "evaluators"))]
+pub enum Farm {}
+
+#[cfg(not(feature = "evaluators"))]
+impl telecube_evolve::Evaluator for Farm {
+    fn costs(
+        &self,
+        _: &telecube_evolve::Batch<'_>,
+    ) -> std::result::Result<Vec<f64>, telecube_evolve::EvaluationError> {
+        match *self {}
+    }
+}
 
 #[derive(clap::Args, Clone, Debug)]
 pub struct EvaluatorArgs {
@@ -28,6 +46,18 @@ pub struct EvaluatorArgs {
 
 impl EvaluatorArgs {
     /// The farm these arguments ask for, if any.
+    #[cfg(not(feature = "evaluators"))]
+    pub fn farm(&self) -> Result<Option<Arc<Farm>>> {
+        anyhow::ensure!(
+            !self.evaluators,
+            "this telecube was built without the `evaluators` feature (no DDS): \
+             build it with `cargo build --release -p telecube --features evaluators`"
+        );
+        Ok(None)
+    }
+
+    /// The farm these arguments ask for, if any.
+    #[cfg(feature = "evaluators")]
     pub fn farm(&self) -> Result<Option<Arc<Farm>>> {
         if !self.evaluators {
             return Ok(None);
@@ -42,7 +72,7 @@ impl EvaluatorArgs {
             deadline: std::time::Duration::from_secs_f64(self.deadline),
             ..FarmSettings::default()
         };
-        let domain = telecube_nodes::shell::domain_id()?;
+        let domain = telecube_farm::ros::domain_id()?;
         let context =
             ros2_client::Context::with_options(ros2_client::ContextOptions::new().domain_id(domain))?;
         let farm = Farm::start(context, &format!("telecube_{}", std::process::id()), settings)?;
@@ -71,6 +101,11 @@ pub fn evaluator(farm: &Option<Arc<Farm>>) -> Option<Arc<dyn telecube_evolve::Ev
 }
 
 /// What the farm did, on stderr, with the bytes per evaluation sent to evaluators.
+#[cfg(not(feature = "evaluators"))]
+pub fn report(_: &Option<Arc<Farm>>) {}
+
+/// What the farm did, on stderr, with the bytes per evaluation sent to evaluators.
+#[cfg(feature = "evaluators")]
 pub fn report(farm: &Option<Arc<Farm>>) {
     if let Some(f) = farm {
         let r = f.report();

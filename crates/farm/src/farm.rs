@@ -28,8 +28,7 @@
 //! whose goal service is `<namespace>/<name>/evaluate` with the Evaluate
 //! type, found in DDS discovery (as `ros2 action list` finds them).
 
-use crate::evaluator::action_type;
-use crate::shell::{data_qos, latched_qos, say};
+use crate::ros::{action_type, data_qos, latched_qos, say};
 use anyhow::Result;
 use ros2_client::action::{ActionClient, ActionClientQosPolicies};
 use ros2_client::action_msgs::GoalStatusEnum;

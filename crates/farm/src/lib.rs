@@ -1,0 +1,17 @@
+//! Fitness evaluation over the ROS 2 graph: a GP's batches split over this
+//! host's cores and every `evaluator` node (telecube_msgs/action/Evaluate) on
+//! the domain.
+//!
+//! - [`farm`]: [`Farm`], a [`telecube_evolve::Evaluator`] (the DDS shell:
+//!   discovery, goals, answers).
+//! - [`ros`]: the ROS 2 conventions it shares with the nodes: the domain
+//!   from `ROS_DOMAIN_ID`, rclpy's QoS profiles, [`ros::say`], the action type.
+//!
+//! Used by `gp_node` (telecube-nodes) and by `telecube evolve/experiment
+//! --evaluators` (the CLI's `evaluators` feature), so no application depends
+//! on another.
+
+pub mod farm;
+pub mod ros;
+
+pub use farm::{Farm, FarmSettings};

@@ -1,0 +1,54 @@
+//! The ROS 2 conventions the farm and the nodes share: the DDS domain, rclpy's
+//! QoS profiles, the Evaluate action's type, and [`say`].
+
+use anyhow::{Context as _, Result};
+use ros2_client::{
+    qos::{Durability, History, WhenFull},
+    ros2, rosout, ActionTypeName, QosProfile, RosoutRaw,
+};
+
+/// The DDS domain from `ROS_DOMAIN_ID` (0 when unset), checked as ROS does.
+pub fn domain_id() -> Result<u16> {
+    match std::env::var("ROS_DOMAIN_ID") {
+        Ok(v) if !v.trim().is_empty() => {
+            let id: u16 = v.trim().parse().with_context(|| format!("ROS_DOMAIN_ID={v} is not a number"))?;
+            anyhow::ensure!(id <= 232, "ROS_DOMAIN_ID={id} is out of range (0..=232)");
+            Ok(id)
+        }
+        _ => Ok(0),
+    }
+}
+
+/// rclpy's default for data topics: reliable, volatile, keep-last `depth`.
+pub fn data_qos(depth: usize) -> QosProfile {
+    QosProfile::publisher_default()
+        .reliability_reliable(WhenFull::DEFAULT)
+        .durability(Durability::Volatile)
+        .history(History::KeepLast { depth })
+}
+
+/// For what a late subscriber must still get (winners): reliable,
+/// transient-local, keep-last 1.
+pub fn latched_qos() -> QosProfile {
+    QosProfile::publisher_default()
+        .reliability_reliable(WhenFull::DEFAULT)
+        .durability(Durability::TransientLocal)
+        .history(History::KeepLast { depth: 1 })
+}
+
+/// Says `text` on the console and on /rosout at `level`: info on stdout (the
+/// lines scripts and tests read), warnings and errors on stderr, debug in the
+/// log only.
+pub fn say(node: &impl RosoutRaw, level: ros2::LogLevel, text: &str) {
+    match level {
+        ros2::LogLevel::Debug => log::debug!("{text}"),
+        ros2::LogLevel::Info => println!("{text}"),
+        _ => eprintln!("{text}"),
+    }
+    rosout!(*node, level, "{text}");
+}
+
+/// The evaluator's action type, `telecube_msgs/action/Evaluate`.
+pub fn action_type() -> ActionTypeName {
+    ActionTypeName::new("telecube_msgs", "Evaluate")
+}
