@@ -2,8 +2,10 @@
 //! host's cores and every `evaluator` node (telecube_msgs/action/Evaluate) on
 //! the domain.
 //!
-//! - [`farm`]: [`Farm`], a [`telecube_evolve::Evaluator`] (the DDS shell:
-//!   discovery, goals, answers).
+//! - [`schedule`]: every decision of the farm (pieces, deadlines, give-ups,
+//!   late answers), with no DDS; its tuning numbers are named and explained there.
+//! - [`farm`]: [`Farm`], a [`telecube_evolve::Evaluator`]: the DDS shell
+//!   around the schedule (discovery, clients, goals, answers).
 //! - [`ros`]: the ROS 2 conventions it shares with the nodes: the domain
 //!   from `ROS_DOMAIN_ID`, rclpy's QoS profiles, [`ros::say`], the action type.
 //!
@@ -13,5 +15,6 @@
 
 pub mod farm;
 pub mod ros;
+pub mod schedule;
 
 pub use farm::{Farm, FarmSettings};
