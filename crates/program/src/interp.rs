@@ -159,6 +159,23 @@ impl Interpreter {
         self.eval::<CHECKED, COVER, C>(n, i, ctx)
     }
 
+    /// A one-direction action: its direction argument, then the action, unless
+    /// the budget ran out meanwhile (then nothing happens and it yields 0.0).
+    #[inline(always)]
+    fn act<const CHECKED: bool, const COVER: bool, C: ModuleContext + ?Sized>(
+        &mut self,
+        n: &[Node],
+        a: usize,
+        ctx: &mut C,
+        action: fn(&mut C, Dir) -> bool,
+    ) -> f64 {
+        let d = direction(self.arg::<CHECKED, COVER, C>(n, a, ctx));
+        if CHECKED && self.skipped {
+            return 0.0;
+        }
+        boolean(action(ctx, d))
+    }
+
     fn eval<const CHECKED: bool, const COVER: bool, C: ModuleContext + ?Sized>(
         &mut self,
         n: &[Node],
@@ -242,34 +259,10 @@ impl Interpreter {
             Op::GetX => ctx.position()[0] as f64,
             Op::GetY => ctx.position()[1] as f64,
             Op::GetZ => ctx.position()[2] as f64,
-            Op::ExtendArm => {
-                let d = direction(self.arg::<CHECKED, COVER, C>(n, a, ctx));
-                if CHECKED && self.skipped {
-                    return 0.0;
-                }
-                boolean(ctx.extend_arm(d))
-            }
-            Op::RetractArm => {
-                let d = direction(self.arg::<CHECKED, COVER, C>(n, a, ctx));
-                if CHECKED && self.skipped {
-                    return 0.0;
-                }
-                boolean(ctx.retract_arm(d))
-            }
-            Op::Connect => {
-                let d = direction(self.arg::<CHECKED, COVER, C>(n, a, ctx));
-                if CHECKED && self.skipped {
-                    return 0.0;
-                }
-                boolean(ctx.connect(d))
-            }
-            Op::Disconnect => {
-                let d = direction(self.arg::<CHECKED, COVER, C>(n, a, ctx));
-                if CHECKED && self.skipped {
-                    return 0.0;
-                }
-                boolean(ctx.disconnect(d))
-            }
+            Op::ExtendArm => self.act::<CHECKED, COVER, C>(n, a, ctx, C::extend_arm),
+            Op::RetractArm => self.act::<CHECKED, COVER, C>(n, a, ctx, C::retract_arm),
+            Op::Connect => self.act::<CHECKED, COVER, C>(n, a, ctx, C::connect),
+            Op::Disconnect => self.act::<CHECKED, COVER, C>(n, a, ctx, C::disconnect),
             Op::SendMessage => {
                 let d = direction(self.arg::<CHECKED, COVER, C>(n, a, ctx));
                 let b = Self::next(n, a);
@@ -309,13 +302,7 @@ impl Interpreter {
                 let d = direction(self.arg::<CHECKED, COVER, C>(n, a, ctx));
                 boolean(ctx.is_object(d))
             }
-            Op::Move => {
-                let d = direction(self.arg::<CHECKED, COVER, C>(n, a, ctx));
-                if CHECKED && self.skipped {
-                    return 0.0;
-                }
-                boolean(ctx.slide(d))
-            }
+            Op::Move => self.act::<CHECKED, COVER, C>(n, a, ctx, C::slide),
             Op::SendPositiveGradient => boolean(ctx.send_gradient(true)),
             Op::SendNegativeGradient => boolean(ctx.send_gradient(false)),
             Op::HandleGradient => boolean(ctx.handle_gradient()),
