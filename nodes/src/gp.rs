@@ -17,7 +17,6 @@
 //! selection trials (`Run::select_winner`), with its validation cost.
 //! Parameters: [`PARAMS`]. Honours ROS_DOMAIN_ID, `--ros-args` and logs to /rosout.
 
-use telecube_farm::{Farm, FarmSettings};
 use crate::params::{param, Acts::*, Kind::*, ParamTable, Values};
 use crate::shell::{data_qos, latched_qos, publisher, say, shutdown_signal, start_node, NodeShell};
 use anyhow::{Context as _, Result};
@@ -25,6 +24,7 @@ use ros2_client::{ros2, Node, Publisher};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use telecube_evolve::{GpConfig, Run};
+use telecube_farm::{Farm, FarmSettings};
 use telecube_msgs::protocol::gp_stats_message;
 use telecube_msgs::{GpStats, Winner};
 use telecube_program::PrimitiveSet;

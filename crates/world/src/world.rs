@@ -463,7 +463,8 @@ impl World {
         }
         self.refresh_view();
         self.spread_cache.clear();
-        let World { physics, lattice, modules, gradients, intents, cells, embedded, object_values, .. } = self;
+        let World { physics, lattice, modules, gradients, intents, cells, embedded, object_values, .. } =
+            self;
         let (cache, next) = (&self.spread_cache, &mut self.next_gradients);
         let after_moves = Sensed::new(lattice, cells, gradients, embedded, object_values, physics, cache);
         for (id, (m, next)) in modules.iter().zip(next.iter_mut()).enumerate() {
