@@ -4,10 +4,13 @@
 //! `task`), each as its own tokio task owning its mind ([`ModuleTask`]: one
 //! method per phase of a tick). The process's [`Conductor`] takes them
 //! through each tick of `<ns>/world/bodies` (every body and every module's
-//! view, one sample): each module cuts its own view, and the modules exchange
-//! gradient levels and neighbour messages with every module over
-//! `<ns>/swarm/gradients` and `<ns>/swarm/messages` through one [`Board`] per
-//! process; decisions go to `<ns>/swarm/decisions`, states (with
+//! own part, one sample), indexed once for all its modules
+//! (`telecube_world::SharedStart`: they sense through the world's own
+//! `Sensed` view), and the modules exchange gradient levels and neighbour
+//! messages with every module over `<ns>/swarm/gradients` and
+//! `<ns>/swarm/messages` through one [`Board`] per process (one exchange round
+//! per tick: docs/NODES.md tells the protocol); decisions go to
+//! `<ns>/swarm/decisions`, states (with
 //! `module_topics`, at most `state_rate` a second) to `<ns>/mNNN/state`. Each
 //! per-tick topic has one reader and one writer per process and one sample per
 //! process per tick, whose elements say which module each is ([`Exchange`]);

@@ -1,9 +1,9 @@
 //! `lattice_world`: the Telecube world as a ROS 2 node.
 //!
 //! It owns the world (crates/world) and runs the tick loop: each tick it
-//! publishes one sample on `<ns>/world/bodies` (WorldBodies: every body, from
-//! which swarm processes cut their modules' views, and each module's own part
-//! of its view), collects the modules' decisions from `<ns>/swarm/decisions`
+//! publishes one sample on `<ns>/world/bodies` (WorldBodies: every body, which
+//! each swarm process indexes once for all its modules, and each module's own
+//! part of its view; docs/NODES.md tells the tick protocol), collects the modules' decisions from `<ns>/swarm/decisions`
 //! (one ModuleDecisions sample per swarm process) until all are in or the tick
 //! deadline passes ([`Lockstep`]: a module that misses it does nothing that
 //! tick and is reported), applies them ([`Episode::apply`],
