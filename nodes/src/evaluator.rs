@@ -33,7 +33,7 @@ use std::time::{Duration, Instant};
 use telecube_evolve::evaluate::costs_here;
 use telecube_evolve::{Batch, Spec};
 use telecube_msgs::{EvaluateFeedback, EvaluateGoal, EvaluateResult};
-use telecube_program::{parse, ParseLimits, PrimitiveSet, Program};
+use telecube_program::{parse, PrimitiveSet, Program};
 use telecube_world::limits::{MAX_FILE_BYTES, MAX_PROGRAM_BYTES};
 use telecube_world::TaskSpec;
 
@@ -41,12 +41,8 @@ pub const NODE: &str = "evaluator";
 
 pub use telecube_farm::ros::action_type;
 
-/// Most programs one goal may carry.
-pub const MAX_BATCH: usize = 100_000;
-/// Most trials per program one goal may ask for.
-pub const MAX_TRIALS: u32 = 10_000;
-/// How programs from a goal are parsed: deeper and larger than any GP setting makes them.
-pub const PROGRAM_LIMITS: ParseLimits = ParseLimits { max_depth: 256, max_nodes: 100_000 };
+// The goal limits are stated with the others, in telecube_world::limits.
+pub use telecube_world::limits::{MAX_BATCH, MAX_TRIALS, PROGRAM_LIMITS};
 
 #[rustfmt::skip]
 pub const PARAMS: ParamTable = ParamTable {

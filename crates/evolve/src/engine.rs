@@ -338,7 +338,10 @@ impl<'a> Run<'a> {
                 self.config.population
             )));
         }
-        let limits = ParseLimits { max_depth: 64, max_nodes: self.config.max_nodes.max(10_000) };
+        let limits = ParseLimits {
+            max_nodes: self.config.max_nodes.max(ParseLimits::TOOLS.max_nodes),
+            ..ParseLimits::TOOLS
+        };
         let parse_one = |index: usize, text: &str| {
             parse(text, self.set, limits).map_err(|e| RunError::BadProgram { index, message: e.to_string() })
         };

@@ -19,6 +19,13 @@ pub struct ParseLimits {
     pub max_nodes: usize,
 }
 
+impl ParseLimits {
+    /// How tools read programs they did not just write (checkpoints, run
+    /// outcomes, winners, evaluation goals): deeper and larger than any GP
+    /// setting makes them, far below what could exhaust the stack.
+    pub const TOOLS: ParseLimits = ParseLimits { max_depth: 256, max_nodes: 100_000 };
+}
+
 /// The deepest nesting any limit may allow: deeper recursion could overflow the stack.
 pub const HARD_MAX_DEPTH: usize = 10_000;
 

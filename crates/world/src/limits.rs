@@ -1,5 +1,5 @@
 //! The sizes every entry enforces, stated once: task files (CLI and nodes),
-//! world bodies and decisions from DDS, the swarm's board. Input over a limit
+//! world bodies and decisions from DDS, the swarm's board, evaluation goals. Input over a limit
 //! is refused before anything of its size is allocated, with the limit in the
 //! error.
 
@@ -26,3 +26,13 @@ pub const MAX_FILE_BYTES: u64 = 1 << 20;
 
 /// Most worker threads an evaluation pool may be given.
 pub const MAX_THREADS: usize = 1024;
+
+/// How programs from outside are parsed (checkpoints, outcomes, winners,
+/// evaluation goals): [`telecube_program::ParseLimits::TOOLS`].
+pub const PROGRAM_LIMITS: telecube_program::ParseLimits = telecube_program::ParseLimits::TOOLS;
+
+/// Most programs one evaluation goal may carry.
+pub const MAX_BATCH: usize = 100_000;
+
+/// Most trials per program one evaluation goal may ask for.
+pub const MAX_TRIALS: u32 = 10_000;

@@ -72,7 +72,7 @@ fn load(dir: &Path) -> Result<BTreeMap<String, Group>> {
             serde_json::from_str(&std::fs::read_to_string(run.join("outcome.json"))?)
                 .with_context(|| format!("{}/outcome.json", run.display()))?;
         let set = PrimitiveSet::from_file(info.primitives)?;
-        let limits = ParseLimits { max_depth: 64, max_nodes: 100_000 };
+        let limits = ParseLimits::TOOLS;
         let program = parse(&outcome.program, &set, limits)
             .map_err(|e| anyhow::anyhow!("{}: {e}", run.join("outcome.json").display()))?;
         // Group by the whole set, not its name: two sets may share a name.

@@ -107,9 +107,8 @@ static BUILTIN_SET: &str = include_str!("../../../../params/primitives/tunnel-gr
 
 /// Draws the winner's first validation trial as winner.gif.
 fn animate_winner(setup: &RunSetup, program: &str) -> Result<()> {
-    let program =
-        telecube_program::parse(program, &setup.set, ParseLimits { max_depth: 64, max_nodes: 100_000 })
-            .map_err(|e| anyhow::anyhow!("{e}"))?;
+    let program = telecube_program::parse(program, &setup.set, ParseLimits::TOOLS)
+        .map_err(|e| anyhow::anyhow!("{e}"))?;
     let mut frames = Vec::new();
     let every = (setup.task.ticks / 75).max(1) as u64;
     let mut interp = Interpreter::new(setup.gp.budget);
