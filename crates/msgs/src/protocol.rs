@@ -310,30 +310,31 @@ pub fn gp_stats_message(s: &GenerationStats) -> GpStats {
     }
 }
 
-/// Statistics from a `gp/stats` message; `seconds` is derived from the rate
-/// and is 0 when the rate is not positive.
-pub fn gp_stats_from_message(m: &GpStats, population: usize) -> GenerationStats {
-    let seconds =
-        if m.evaluations_per_second > 0.0 { population as f64 / m.evaluations_per_second } else { 0.0 };
-    GenerationStats {
-        generation: m.generation,
-        best: m.best,
-        mean: m.mean,
-        median: m.median,
-        worst: m.worst,
-        best_size: m.best_size as usize,
-        best_depth: m.best_depth as usize,
-        mean_size: m.mean_size,
-        diversity: m.diversity,
-        evaluations_per_second: m.evaluations_per_second,
-        module_ticks_per_second: m.module_ticks_per_second,
-        seconds,
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Statistics from a `gp/stats` message (the inverse the trip is checked by: no
+    /// node reads statistics back); `seconds` is derived from the rate
+    /// and is 0 when the rate is not positive.
+    fn gp_stats_from_message(m: &GpStats, population: usize) -> GenerationStats {
+        let seconds =
+            if m.evaluations_per_second > 0.0 { population as f64 / m.evaluations_per_second } else { 0.0 };
+        GenerationStats {
+            generation: m.generation,
+            best: m.best,
+            mean: m.mean,
+            median: m.median,
+            worst: m.worst,
+            best_size: m.best_size as usize,
+            best_depth: m.best_depth as usize,
+            mean_size: m.mean_size,
+            diversity: m.diversity,
+            evaluations_per_second: m.evaluations_per_second,
+            module_ticks_per_second: m.module_ticks_per_second,
+            seconds,
+        }
+    }
 
     #[test]
     fn states_and_statistics_survive_the_trip() {

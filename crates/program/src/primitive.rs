@@ -425,14 +425,96 @@ pub fn suggest(name: &str, extra: &[&str]) -> Option<String> {
 mod tests {
     use super::*;
 
+    /// Every primitive `Op`. The match below has no wildcard, so a new `Op`
+    /// does not compile until it is listed here, and then the test requires
+    /// its registration.
+    fn every_primitive_op() -> Vec<Op> {
+        let all = vec![
+            Op::Add,
+            Op::Sub,
+            Op::If,
+            Op::ProgN,
+            Op::LT,
+            Op::And,
+            Op::Not,
+            Op::ExtendArm,
+            Op::RetractArm,
+            Op::Connect,
+            Op::Disconnect,
+            Op::SendMessage,
+            Op::GetMessage,
+            Op::HasNeighbor,
+            Op::ReadSensorNeighborDist,
+            Op::ReadSensorObjectDist,
+            Op::ReadObjectVal,
+            Op::ReadReg,
+            Op::SetReg,
+            Op::OppDir,
+            Op::RandDir,
+            Op::GetX,
+            Op::GetY,
+            Op::GetZ,
+            Op::Move,
+            Op::SendPositiveGradient,
+            Op::SendNegativeGradient,
+            Op::HandleGradient,
+            Op::ReadSensorShouldPass,
+            Op::ReadSensorIsObject,
+            Op::Drop,
+            Op::NormalizeDensity,
+        ];
+        for op in &all {
+            match op {
+                Op::Const | Op::Macro => unreachable!("not a primitive"),
+                Op::Add
+                | Op::Sub
+                | Op::If
+                | Op::ProgN
+                | Op::LT
+                | Op::And
+                | Op::Not
+                | Op::ExtendArm
+                | Op::RetractArm
+                | Op::Connect
+                | Op::Disconnect
+                | Op::SendMessage
+                | Op::GetMessage
+                | Op::HasNeighbor
+                | Op::ReadSensorNeighborDist
+                | Op::ReadSensorObjectDist
+                | Op::ReadObjectVal
+                | Op::ReadReg
+                | Op::SetReg
+                | Op::OppDir
+                | Op::RandDir
+                | Op::GetX
+                | Op::GetY
+                | Op::GetZ
+                | Op::Move
+                | Op::SendPositiveGradient
+                | Op::SendNegativeGradient
+                | Op::HandleGradient
+                | Op::ReadSensorShouldPass
+                | Op::ReadSensorIsObject
+                | Op::Drop
+                | Op::NormalizeDensity => {}
+            }
+        }
+        all
+    }
+
     #[test]
     fn every_op_but_const_and_macro_is_registered_once() {
-        for p in PRIMITIVES {
-            assert_eq!(PRIMITIVES.iter().filter(|q| q.op == p.op).count(), 1, "{}", p.name);
+        let ops = every_primitive_op();
+        for op in &ops {
+            let entries: Vec<_> = PRIMITIVES.iter().filter(|p| p.op == *op).collect();
+            assert_eq!(entries.len(), 1, "{op:?} is registered {} times", entries.len());
+            let p = entries[0];
             assert_eq!(Op::from_name(p.name), Some(p.op));
             assert_eq!(Op::from_name(&p.name.to_uppercase()), Some(p.op));
         }
-        assert_eq!(PRIMITIVES.len(), 32);
+        assert_eq!(PRIMITIVES.len(), ops.len(), "a registry entry for an op that is not a primitive");
+        assert!(PRIMITIVES.iter().all(|p| !matches!(p.op, Op::Const | Op::Macro)));
     }
 
     #[test]
