@@ -36,6 +36,18 @@ use telecube_program::Program;
 use telecube_world::{relayed_level, Envelope, Levelled, SharedStart};
 use tokio::sync::{mpsc, watch};
 
+/// What a tick asks of a process, worked out once at its start.
+struct TickPlan {
+    /// This process's modules that the world sent a view, with it.
+    mine: BTreeMap<u32, ModuleView>,
+    /// Other processes' modules whose levels ours sense this tick (relayed here).
+    sensed: Vec<u32>,
+    /// Other processes' modules whose last-tick levels the relays need (not silent).
+    awaited: Vec<u32>,
+    /// Last tick's mail each of ours expects, by sender and count.
+    expected: BTreeMap<u32, BTreeMap<u32, usize>>,
+}
+
 pub struct Conductor {
     /// The process's modules, by id.
     modules: BTreeMap<u32, mpsc::UnboundedSender<Ask>>,
@@ -122,16 +134,8 @@ impl Conductor {
         }
     }
 
-    async fn run_tick(
-        &mut self,
-        stamp: Stamp,
-        tick: &Arc<TickBodies>,
-        views: Vec<ModuleView>,
-        follows: bool,
-    ) -> Answer {
-        let until = tokio::time::Instant::now() + self.exchange.wait;
-        let previous = stamp.previous().filter(|_| follows);
-        let program = self.programs.borrow().clone();
+    /// Who this process serves in a tick and what it needs from others.
+    fn plan(&self, tick: &TickBodies, views: Vec<ModuleView>) -> TickPlan {
         // This process's modules in this tick: those the world sent a view (the first, if more).
         let mut mine: BTreeMap<u32, ModuleView> = BTreeMap::new();
         for v in views {
@@ -169,29 +173,59 @@ impl Conductor {
             })
             .filter(|(_, from)| !from.is_empty())
             .collect();
-        if let Some(p) = previous {
-            let complete = self
-                .exchange
-                .wait_until(until, |b| {
-                    awaited.iter().all(|&m| b.heard(p, m).is_some())
-                        && expected.iter().all(|(&id, from)| {
-                            let mailbox = b.mail((p, id));
-                            from.iter().all(|(&s, &n)| {
-                                mailbox.is_some_and(|m| m.range((s, 0)..=(s, u32::MAX)).count() >= n)
-                            })
+        TickPlan { mine, sensed, awaited, expected }
+    }
+
+    /// Waits (until `until`) for the levels of last tick `p` that this tick's
+    /// relays need and the mail its modules expect; says once when a wait
+    /// times out (and once when they arrive in time again).
+    async fn wait_for_last_tick(
+        &mut self,
+        stamp: Stamp,
+        p: Stamp,
+        awaited: &[u32],
+        expected: &BTreeMap<u32, BTreeMap<u32, usize>>,
+        until: tokio::time::Instant,
+    ) {
+        let complete = self
+            .exchange
+            .wait_until(until, |b| {
+                awaited.iter().all(|&m| b.heard(p, m).is_some())
+                    && expected.iter().all(|(&id, from)| {
+                        let mailbox = b.mail((p, id));
+                        from.iter().all(|(&s, &n)| {
+                            mailbox.is_some_and(|m| m.range((s, 0)..=(s, u32::MAX)).count() >= n)
                         })
-                })
-                .await;
-            if complete == self.waits_timed_out {
-                self.waits_timed_out = !complete;
-                if self.waits_timed_out {
-                    log::warn!(
-                        "tick {}: neighbours' levels or messages of the last tick missing; its modules decide \
-                         without them",
-                        stamp.tick
-                    );
-                }
+                    })
+            })
+            .await;
+        if complete == self.waits_timed_out {
+            self.waits_timed_out = !complete;
+            if self.waits_timed_out {
+                log::warn!(
+                    "tick {}: neighbours' levels or messages of the last tick missing; its modules decide \
+                     without them",
+                    stamp.tick
+                );
             }
+        }
+    }
+
+    async fn run_tick(
+        &mut self,
+        stamp: Stamp,
+        tick: &Arc<TickBodies>,
+        views: Vec<ModuleView>,
+        follows: bool,
+    ) -> Answer {
+        let until = tokio::time::Instant::now() + self.exchange.wait;
+        let previous = stamp.previous().filter(|_| follows);
+        let program = self.programs.borrow().clone();
+        let TickPlan { mine, sensed, awaited, expected } = self.plan(tick, views);
+        let start = &tick.start;
+        let n = start.modules() as u32;
+        if let Some(p) = previous {
+            self.wait_for_last_tick(stamp, p, &awaited, &expected, until).await;
         }
         let heard: Vec<Option<Heard>> =
             previous.map_or_else(Vec::new, |p| self.exchange.board().levels(p).to_vec());

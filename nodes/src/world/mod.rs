@@ -291,6 +291,128 @@ fn other_bodies_writers(node: &Node, bodies: &str) -> usize {
     node.publisher_count(bodies).saturating_sub(1)
 }
 
+/// What the world has already said about decisions, so it says each once (or
+/// once a second).
+#[derive(Default)]
+struct Heard {
+    /// Modules reported for answering twice, differently.
+    conflicts: std::collections::HashSet<u32>,
+    refusals: Refusals,
+}
+
+/// Sends the tick's bodies and collects the modules' decisions until every
+/// module has answered, the tick's deadline passes or the node stops. The
+/// bodies are sent again, with doubling back-off, while decisions are missing
+/// (samples right after a DDS match can be lost).
+async fn collect_decisions(
+    node: &Node,
+    io: &Endpoints,
+    w: &Loop,
+    stopping: &AtomicBool,
+    heard: &mut Heard,
+) -> Lockstep {
+    let stamp = w.episode.stamp();
+    let bodies = w.episode.views();
+    io.send_views(&bodies).await;
+    let wait = if w.episode.first { w.s.wait_for_swarm.max(w.s.deadline) } else { w.s.deadline };
+    let deadline = Instant::now() + wait;
+    let mut resend_every = w.s.resend_after;
+    let mut resend_at = Instant::now() + resend_every;
+    let mut lockstep = Lockstep::new(stamp, bodies.views.len());
+    // A long first wait says within a second whom it waits for (a reset to
+    // a bigger task than the swarm serves, a swarm not started yet).
+    let mut tell_at =
+        (w.episode.first && wait > Duration::from_secs(1)).then(|| Instant::now() + Duration::from_secs(1));
+    while !lockstep.complete() && !stopping.load(Ordering::Relaxed) {
+        if tell_at.is_some_and(|t| Instant::now() >= t) {
+            tell_at = None;
+            let missing = lockstep.missing();
+            say(
+                node,
+                ros2::LogLevel::Warn,
+                &format!(
+                    "tick {}: waiting up to {:.0} s for modules {} ({} of {}): is a swarm running them?",
+                    stamp.tick,
+                    wait.as_secs_f64(),
+                    episode::module_ranges(&missing),
+                    missing.len(),
+                    bodies.views.len()
+                ),
+            );
+        }
+        let wake = tell_at.map_or(deadline.min(resend_at), |t| deadline.min(resend_at).min(t));
+        match tokio::time::timeout_at(wake.into(), io.decisions.async_take()).await {
+            Ok(Ok((batch, _))) => {
+                for m in &batch.decisions {
+                    match lockstep.offer(m) {
+                        Offer::Conflict(id) if heard.conflicts.insert(id) => say(
+                            node,
+                            ros2::LogLevel::Warn,
+                            &format!(
+                                "module {id} answered twice, differently: is it running in two swarm processes?"
+                            ),
+                        ),
+                        Offer::Refused(e) => heard.refusals.refused(node, &e.to_string()),
+                        _ => {}
+                    }
+                }
+            }
+            Ok(Err(e)) => log::warn!("reading decisions: {e:?}"),
+            Err(_) if Instant::now() >= deadline => break,
+            Err(_) if Instant::now() < resend_at => {} // time to tell whom it waits for
+            Err(_) => {
+                // Doubling: re-sends recover lost samples, but must not
+                // become the load of a slow tick.
+                resend_every = (resend_every * 2).min(Duration::from_secs(2));
+                resend_at = Instant::now() + resend_every;
+                io.send_views(&bodies).await;
+            }
+        }
+    }
+    lockstep
+}
+
+/// Waits for the next tick's slot at `tick_rate` ticks a second (0: no
+/// waiting); a world late by more than a second does not race to catch up.
+async fn pace(next_tick_at: &mut Instant, tick_rate: f64, stopping: &AtomicBool) {
+    if tick_rate <= 0.0 {
+        return;
+    }
+    while Instant::now() < *next_tick_at && !stopping.load(Ordering::Relaxed) {
+        tokio::time::sleep_until((*next_tick_at).min(Instant::now() + Duration::from_millis(100)).into())
+            .await;
+    }
+    *next_tick_at = (*next_tick_at).max(Instant::now() - Duration::from_secs(1))
+        + Duration::from_secs_f64(1.0 / tick_rate);
+}
+
+/// Every two seconds, whether another world writes this namespace's bodies
+/// (said once, while it lasts).
+struct OtherWorlds {
+    checked: Instant,
+    told: bool,
+}
+
+impl OtherWorlds {
+    fn check(&mut self, node: &Node, bodies_topic: &str) {
+        if self.checked.elapsed() < Duration::from_secs(2) {
+            return;
+        }
+        self.checked = Instant::now();
+        let others = other_bodies_writers(node, bodies_topic);
+        if others > 0 && !self.told {
+            say(
+                node,
+                ros2::LogLevel::Warn,
+                &format!(
+                    "{others} other writer(s) of {bodies_topic}: another lattice_world on this namespace?"
+                ),
+            );
+        }
+        self.told = others > 0;
+    }
+}
+
 pub async fn run(shell: NodeShell) -> Result<()> {
     let values = PARAMS.read(&shell.args.params)?;
     crate::files::set_roots(&values.text("file_roots")?)?;
@@ -351,10 +473,9 @@ pub async fn run(shell: NodeShell) -> Result<()> {
     io.publish_clock(0, w.s.tick_period).await;
     let mut next_tick_at = Instant::now();
     let mut episodes_done = 0u32;
-    let mut told_conflict = std::collections::HashSet::new();
-    let mut refusals = Refusals::default();
+    let mut heard = Heard::default();
     let mut state_rate = Rate::new(w.s.state_rate);
-    let (mut others_checked, mut told_others) = (Instant::now(), false);
+    let mut others = OtherWorlds { checked: Instant::now(), told: false };
     while !stopping.load(Ordering::Relaxed) {
         if std::mem::take(&mut w.fresh) {
             w.show_start(&node, &io).await;
@@ -385,77 +506,10 @@ pub async fn run(shell: NodeShell) -> Result<()> {
         if w.fresh {
             continue;
         }
-        if w.s.tick_rate > 0.0 {
-            while Instant::now() < next_tick_at && !stopping.load(Ordering::Relaxed) {
-                tokio::time::sleep_until(
-                    next_tick_at.min(Instant::now() + Duration::from_millis(100)).into(),
-                )
-                .await;
-            }
-            next_tick_at = next_tick_at.max(Instant::now() - Duration::from_secs(1))
-                + Duration::from_secs_f64(1.0 / w.s.tick_rate);
-        }
+        pace(&mut next_tick_at, w.s.tick_rate, &stopping).await;
 
         // One tick: views out, decisions in, arbitration.
-        let stamp = w.episode.stamp();
-        let bodies = w.episode.views();
-        io.send_views(&bodies).await;
-        let wait = if w.episode.first { w.s.wait_for_swarm.max(w.s.deadline) } else { w.s.deadline };
-        let deadline = Instant::now() + wait;
-        let mut resend_every = w.s.resend_after;
-        let mut resend_at = Instant::now() + resend_every;
-        let mut lockstep = Lockstep::new(stamp, bodies.views.len());
-        // A long first wait says within a second whom it waits for (a reset to
-        // a bigger task than the swarm serves, a swarm not started yet).
-        let mut tell_at = (w.episode.first && wait > Duration::from_secs(1))
-            .then(|| Instant::now() + Duration::from_secs(1));
-        while !lockstep.complete() && !stopping.load(Ordering::Relaxed) {
-            if tell_at.is_some_and(|t| Instant::now() >= t) {
-                tell_at = None;
-                let missing = lockstep.missing();
-                say(
-                    &node,
-                    ros2::LogLevel::Warn,
-                    &format!(
-                        "tick {}: waiting up to {:.0} s for modules {} ({} of {}): is a swarm running them?",
-                        stamp.tick,
-                        wait.as_secs_f64(),
-                        episode::module_ranges(&missing),
-                        missing.len(),
-                        bodies.views.len()
-                    ),
-                );
-            }
-            let wake = tell_at.map_or(deadline.min(resend_at), |t| deadline.min(resend_at).min(t));
-            match tokio::time::timeout_at(wake.into(), io.decisions.async_take()).await {
-                Ok(Ok((batch, _))) => {
-                    for m in &batch.decisions {
-                        match lockstep.offer(m) {
-                            Offer::Conflict(id) if told_conflict.insert(id) => say(
-                                &node,
-                                ros2::LogLevel::Warn,
-                                &format!(
-                                    "module {id} answered twice, differently: is it running in two swarm \
-                                     processes?"
-                                ),
-                            ),
-                            Offer::Refused(e) => refusals.refused(&node, &e.to_string()),
-                            _ => {}
-                        }
-                    }
-                }
-                Ok(Err(e)) => log::warn!("reading decisions: {e:?}"),
-                Err(_) if Instant::now() >= deadline => break,
-                Err(_) if Instant::now() < resend_at => {} // time to tell whom it waits for
-                Err(_) => {
-                    // Doubling: re-sends recover lost samples, but must not
-                    // become the load of a slow tick.
-                    resend_every = (resend_every * 2).min(Duration::from_secs(2));
-                    resend_at = Instant::now() + resend_every;
-                    io.send_views(&bodies).await;
-                }
-            }
-        }
+        let lockstep = collect_decisions(&node, &io, &w, &stopping, &mut heard).await;
         if stopping.load(Ordering::Relaxed) {
             break; // Shutting down mid-tick: the tick is not applied.
         }
@@ -485,20 +539,7 @@ pub async fn run(shell: NodeShell) -> Result<()> {
         io.publish_cost(w.episode.cost()).await;
         clock_ticks += 1;
         io.publish_clock(clock_ticks, w.s.tick_period).await;
-        if others_checked.elapsed() >= Duration::from_secs(2) {
-            others_checked = Instant::now();
-            let others = other_bodies_writers(&node, &bodies_topic);
-            if others > 0 && !told_others {
-                say(
-                    &node,
-                    ros2::LogLevel::Warn,
-                    &format!(
-                        "{others} other writer(s) of {bodies_topic}: another lattice_world on this namespace?"
-                    ),
-                );
-            }
-            told_others = others > 0;
-        }
+        others.check(&node, &bodies_topic);
         w.stepped();
 
         if w.episode.finished() {
