@@ -16,7 +16,8 @@ init_depth: [2, 6]
 max_depth: 12              # tighter than Koza's 17: evolved tunnel programs bloat
 max_nodes: 100             # keeps bloat (and evaluation time) in check
 mutation_depth: 4
-parsimony: lexicographic
+parsimony: none             # see params/gp/fig2.yaml: with truth at > 0, ties broken by size
+                            # pushed runs toward small programs; max_nodes bounds bloat
 trials: 3                  # trials per evaluation, shared by the whole generation
 validation_trials: 40
 finalists: 10              # the last generation's best 10 re-evaluated to pick the winner
