@@ -75,8 +75,12 @@ impl Clone for SenseCache {
 #[derive(Clone, Copy, Debug)]
 pub struct Sensed<'a> {
     pub lattice: &'a Lattice,
-    /// Each module's cell, by id ([`ABSENT`]: a module this view does not hold).
+    /// Each module's cell, by id ([`ABSENT`]: a module this view does not
+    /// hold). May be empty where the view never asks for it: a swarm above
+    /// [`PAIRWISE_MAX`] that is not dense finds its modules in the lattice.
     pub cells: &'a [Cell],
+    /// One past the largest module id.
+    pub modules: usize,
     /// Each module's levels, by id: [positive, negative] (missing: 0).
     pub levels: &'a [[f64; 2]],
     /// Objects embedded in walls: (wall cell, object id).
@@ -91,26 +95,40 @@ pub struct Sensed<'a> {
 }
 
 impl<'a> Sensed<'a> {
-    /// A view of `lattice` with `cells` and `levels`, dense as [`dense`] says.
+    /// A view of `lattice` with `modules` modules (their `cells`, where
+    /// [`Sensed::needs_cells`]) and their `levels`, dense as [`dense`] says.
+    #[allow(clippy::too_many_arguments)] // each is one part of a tick's start
     pub fn new(
         lattice: &'a Lattice,
         cells: &'a [Cell],
+        modules: usize,
         levels: &'a [[f64; 2]],
         embedded: &'a [(Cell, u32)],
         object_values: &'a [(u32, f64)],
         physics: &Physics,
         cache: &'a SenseCache,
     ) -> Sensed<'a> {
+        debug_assert!(
+            cells.len() == modules
+                || (cells.is_empty() && !Sensed::needs_cells(lattice.size(), modules, physics))
+        );
         Sensed {
             lattice,
             cells,
+            modules,
             levels,
             embedded,
             object_values,
-            dense: dense(lattice.size(), cells.len(), physics.gradient_range),
+            dense: dense(lattice.size(), modules, physics.gradient_range),
             gradient_range: physics.gradient_range,
             cache,
         }
+    }
+
+    /// Whether a view of `modules` modules in a world of `size` asks for their
+    /// cells (pairwise search or fields); else it scans the lattice only.
+    pub fn needs_cells(size: [i32; 3], modules: usize, physics: &Physics) -> bool {
+        modules <= PAIRWISE_MAX || dense(size, modules, physics.gradient_range)
     }
 
     fn fields(&self) -> &'a [Field; 2] {
@@ -203,7 +221,7 @@ impl Surroundings for Sensed<'_> {
     }
 
     fn for_each_module_near<F: FnMut(u32, Cell)>(&self, c: Cell, r: i32, mut f: F) {
-        if self.cells.len() <= PAIRWISE_MAX {
+        if self.modules <= PAIRWISE_MAX {
             for (id, m) in self.cells.iter().enumerate() {
                 if (0..3).all(|i| (m[i] - c[i]).abs() <= r) {
                     f(id as u32, *m);

@@ -150,6 +150,7 @@ impl Levelled {
         Sensed {
             lattice: &s.lattice,
             cells: &s.cells,
+            modules: s.cells.len(),
             levels: &self.levels,
             embedded: &s.embedded,
             object_values: &s.object_values,

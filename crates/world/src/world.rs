@@ -37,8 +37,9 @@ pub struct World {
     pub(crate) intents: Vec<Intent>,
     next_inbox: Vec<f64>,
     next_gradients: Vec<[f64; 2]>,
-    /// Every module's cell by id, refreshed for each [`Sensed`] view (the
-    /// modules themselves are being decided for while the view is asked).
+    /// Every module's cell by id, refreshed for each [`Sensed`] view that asks
+    /// for them (the modules themselves are being decided for while the view
+    /// is asked); empty for a large sparse swarm.
     cells: Vec<Cell>,
     /// Embedded objects and every object's value, for the views.
     embedded: Vec<(Cell, u32)>,
@@ -204,7 +205,10 @@ impl World {
     /// cell, the objects. Call before each [`World::sensed`].
     fn refresh_view(&mut self) {
         self.cells.clear();
-        self.cells.extend(self.modules.iter().map(|m| m.cell));
+        // A large sparse swarm finds its modules in the lattice: no copy of a million cells a tick.
+        if Sensed::needs_cells(self.lattice.size(), self.modules.len(), &self.physics) {
+            self.cells.extend(self.modules.iter().map(|m| m.cell));
+        }
         self.embedded.clear();
         self.embedded.extend(
             (self.objects.iter().enumerate()).filter(|(_, o)| o.embedded).map(|(i, o)| (o.cell, i as u32)),
@@ -218,6 +222,7 @@ impl World {
         Sensed::new(
             &self.lattice,
             &self.cells,
+            self.modules.len(),
             levels,
             &self.embedded,
             &self.object_values,
@@ -250,7 +255,8 @@ impl World {
             start_cache,
             ..
         } = self;
-        let start = Sensed::new(lattice, cells, gradients, embedded, object_values, physics, start_cache);
+        let n = modules.len();
+        let start = Sensed::new(lattice, cells, n, gradients, embedded, object_values, physics, start_cache);
         let r = physics.registers;
         let inbox_len = 6 * physics.message_types;
         for (id, ((state, intent), registers)) in
@@ -466,7 +472,8 @@ impl World {
         let World { physics, lattice, modules, gradients, intents, cells, embedded, object_values, .. } =
             self;
         let (cache, next) = (&self.spread_cache, &mut self.next_gradients);
-        let after_moves = Sensed::new(lattice, cells, gradients, embedded, object_values, physics, cache);
+        let after_moves =
+            Sensed::new(lattice, cells, modules.len(), gradients, embedded, object_values, physics, cache);
         for (id, (m, next)) in modules.iter().zip(next.iter_mut()).enumerate() {
             *next = after_moves.level_after(id as u32, m.cell, intents[id].emit, physics);
         }
