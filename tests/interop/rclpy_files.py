@@ -36,6 +36,10 @@ def main():
             rclpy.spin_once(node, timeout_sec=0.02)
         return future.result(), time.monotonic() - started
 
+    # An empty SetParameters first: the first request right after discovery
+    # can wait a heartbeat for reliable delivery (3 s seen on a loaded CI
+    # machine), which is DDS matching, not the file check the times measure.
+    call(setter, SetParameters.Request(parameters=[]))
     got = {}
     for path in paths:
         value = ParameterValue(type=ParameterType.PARAMETER_STRING, string_value=path)
