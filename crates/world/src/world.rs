@@ -81,6 +81,16 @@ pub enum WorldError {
 
 pub use crate::limits::{MAX_CELLS, MAX_SIDE};
 
+/// Objects embedded in walls, as (wall cell, object id): what views and bodies hold.
+fn embedded_objects(objects: &[Object]) -> impl Iterator<Item = (Cell, u32)> + '_ {
+    (objects.iter().enumerate()).filter(|(_, o)| o.embedded).map(|(i, o)| (o.cell, i as u32))
+}
+
+/// Every object's value, as (object id, value).
+fn values_by_id(objects: &[Object]) -> impl Iterator<Item = (u32, f64)> + '_ {
+    objects.iter().enumerate().map(|(i, o)| (i as u32, o.value))
+}
+
 impl World {
     /// An empty world of `size` cells.
     pub fn new(size: [i32; 3], physics: Physics) -> Result<World, WorldError> {
@@ -201,23 +211,28 @@ impl World {
         self.tick += 1;
     }
 
-    /// Refreshes what the views borrow besides the lattice: every module's
-    /// cell, the objects. Call before each [`World::sensed`].
-    fn refresh_view(&mut self) {
+    /// Refreshes the objects the views borrow, once a tick (moves and gravity
+    /// change neither the embedded objects nor any value).
+    fn refresh_objects(&mut self) {
+        let World { objects, embedded, object_values, .. } = self;
+        embedded.clear();
+        embedded.extend(embedded_objects(objects));
+        object_values.clear();
+        object_values.extend(values_by_id(objects));
+    }
+
+    /// Refreshes the module cells the views borrow: at the start of a tick and
+    /// after its moves. A large sparse swarm finds its modules in the lattice:
+    /// no copy of a million cells a tick.
+    fn refresh_cells(&mut self) {
         self.cells.clear();
-        // A large sparse swarm finds its modules in the lattice: no copy of a million cells a tick.
         if Sensed::needs_cells(self.lattice.size(), self.modules.len(), &self.physics) {
             self.cells.extend(self.modules.iter().map(|m| m.cell));
         }
-        self.embedded.clear();
-        self.embedded.extend(
-            (self.objects.iter().enumerate()).filter(|(_, o)| o.embedded).map(|(i, o)| (o.cell, i as u32)),
-        );
-        self.object_values.clear();
-        self.object_values.extend(self.objects.iter().enumerate().map(|(i, o)| (i as u32, o.value)));
     }
 
-    /// The world as modules sense it, with `levels` (after [`World::refresh_view`]).
+    /// The world as modules sense it, with `levels` (after [`World::refresh_cells`]
+    /// and [`World::refresh_objects`]).
     fn sensed<'a>(&'a self, levels: &'a [[f64; 2]], cache: &'a SenseCache) -> Sensed<'a> {
         Sensed::new(
             &self.lattice,
@@ -239,7 +254,8 @@ impl World {
         mut visited: Option<&mut Vec<bool>>,
         report: &mut TickReport,
     ) {
-        self.refresh_view();
+        self.refresh_cells();
+        self.refresh_objects();
         self.start_cache.clear();
         let World {
             physics,
@@ -288,11 +304,8 @@ impl World {
             tick: self.tick,
             size: self.lattice.size(),
             cells: self.lattice.cells().filter(|(_, o)| *o != Occupant::Empty).collect(),
-            embedded: (self.objects.iter().enumerate())
-                .filter(|(_, o)| o.embedded)
-                .map(|(i, o)| (o.cell, i as u32))
-                .collect(),
-            object_values: self.objects.iter().enumerate().map(|(i, o)| (i as u32, o.value)).collect(),
+            embedded: embedded_objects(&self.objects).collect(),
+            object_values: values_by_id(&self.objects).collect(),
         };
         bodies.sort();
         bodies
@@ -304,7 +317,8 @@ impl World {
     /// become the intents phases 2 to 7 apply, as [`World::step`]'s do.
     pub fn step_decided(&mut self, decisions: &[Option<Decision>]) -> TickReport {
         let mut report = TickReport::default();
-        self.refresh_view();
+        self.refresh_cells();
+        self.refresh_objects();
         self.start_cache.clear();
         for id in 0..self.modules.len() {
             self.intents[id].clear();
@@ -467,7 +481,7 @@ impl World {
         if !emitted && self.gradients.iter().all(|g| g[0] <= 0.0 && g[1] <= 0.0) {
             return; // No gradient anywhere: nothing to spread (the common case).
         }
-        self.refresh_view();
+        self.refresh_cells();
         self.spread_cache.clear();
         let World { physics, lattice, modules, gradients, intents, cells, embedded, object_values, .. } =
             self;
