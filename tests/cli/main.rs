@@ -1,5 +1,6 @@
 //! End-to-end tests of the `telecube` binary: real processes, real files from `params/`.
 
+mod cluster;
 mod evolve;
 mod program;
 mod world;

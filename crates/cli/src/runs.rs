@@ -99,11 +99,28 @@ impl RunSetup {
             .with_context(|| format!("cannot create {}", self.dir.display()))?;
         let cp_path = self.checkpoint_path();
         let run = self.run();
-        if resume && !cp_path.exists() && self.dir.join("run.json").exists() {
-            bail!(
-                "{} holds a run but no checkpoint.json to resume it from: remove the directory to start afresh, or choose another --out",
-                self.dir.display()
-            );
+        let info = RunInfo {
+            task_file: self.task_file.clone(),
+            primitives_file: self.primitives_file.clone(),
+            seed: self.seed,
+            task: self.task.clone(),
+            gp: self.gp.clone(),
+            primitives: self.set.to_file(),
+        };
+        let info_text = serde_json::to_string_pretty(&info)?;
+        let info_path = self.dir.join("run.json");
+        if resume && !cp_path.exists() && info_path.exists() {
+            // Killed after run.json but before its first generation was saved: nothing
+            // to lose, so this very run starts again. Anything else is refused.
+            let results = ["stats.jsonl", "stats.csv", "outcome.json", "best.sexp"];
+            let started_only = !results.iter().any(|f| self.dir.join(f).exists())
+                && std::fs::read_to_string(&info_path).is_ok_and(|t| t == info_text);
+            if !started_only {
+                bail!(
+                    "{} holds a run but no checkpoint.json to resume it from: remove the directory to start afresh, or choose another --out",
+                    self.dir.display()
+                );
+            }
         }
         if cp_path.exists() {
             if !resume {
@@ -118,15 +135,7 @@ impl RunSetup {
                 .with_context(|| format!("{} is not a checkpoint", cp_path.display()))?;
             return run.restore(&cp).with_context(|| cp_path.display().to_string());
         }
-        let info = RunInfo {
-            task_file: self.task_file.clone(),
-            primitives_file: self.primitives_file.clone(),
-            seed: self.seed,
-            task: self.task.clone(),
-            gp: self.gp.clone(),
-            primitives: self.set.to_file(),
-        };
-        write_atomic(&self.dir.join("run.json"), &serde_json::to_string_pretty(&info)?)?;
+        write_atomic(&info_path, &info_text)?;
         Ok(run.initial())
     }
 

@@ -141,7 +141,28 @@ impl<'a> Run<'a> {
 
     /// Mean cost of each program on the trials of generation `g`.
     pub fn evaluate(&self, population: &[Program], g: u32) -> Result<Vec<f64>, RunError> {
-        self.costs(&self.trials(), self.evaluation_seed(g), population)
+        Ok(self.evaluate_distinct(population, g)?.0)
+    }
+
+    /// Like [`Run::evaluate`], each distinct program evaluated once: every
+    /// individual of a generation faces the same trials, so equal programs
+    /// (equal canonical text, which parses back to the same tree) have equal
+    /// costs. Also answers how many evaluations that saved (cache hits).
+    fn evaluate_distinct(&self, population: &[Program], g: u32) -> Result<(Vec<f64>, u64), RunError> {
+        let mut first_of: std::collections::HashMap<String, usize> = std::collections::HashMap::new();
+        let mut distinct: Vec<Program> = Vec::new();
+        let slots: Vec<usize> = population
+            .iter()
+            .map(|p| {
+                *first_of.entry(p.to_string()).or_insert_with(|| {
+                    distinct.push(p.clone());
+                    distinct.len() - 1
+                })
+            })
+            .collect();
+        let costs = self.costs(&self.trials(), self.evaluation_seed(g), &distinct)?;
+        let hits = (population.len() - distinct.len()) as u64;
+        Ok((slots.iter().map(|&k| costs[k]).collect(), hits))
     }
 
     /// Whether the run has done all its generations.
@@ -153,7 +174,7 @@ impl<'a> Run<'a> {
     pub fn step(&self, state: &mut State) -> Result<GenerationStats, RunError> {
         let started = Instant::now();
         let g = state.generation;
-        let costs = self.evaluate(&state.population, g)?;
+        let (costs, cache_hits) = self.evaluate_distinct(&state.population, g)?;
         let seconds = started.elapsed().as_secs_f64();
         let sizes: Vec<usize> = state.population.iter().map(|p| p.visible_size()).collect();
         let best = (0..costs.len())
@@ -166,10 +187,8 @@ impl<'a> Run<'a> {
             })
             .expect("population is never empty");
         let task = self.trials();
-        let evaluations = costs.len() as u64;
+        let evaluations = costs.len() as u64 - cache_hits;
         let module_ticks = evaluations * task.module_ticks();
-        let distinct: std::collections::HashSet<String> =
-            state.population.iter().map(|p| p.to_string()).collect();
         let stats = GenerationStats {
             generation: g,
             best: costs[best],
@@ -179,7 +198,8 @@ impl<'a> Run<'a> {
             best_size: sizes[best],
             best_depth: state.population[best].depth(),
             mean_size: sizes.iter().sum::<usize>() as f64 / sizes.len() as f64,
-            diversity: distinct.len() as f64 / costs.len() as f64,
+            diversity: evaluations as f64 / costs.len() as f64,
+            cache_hits,
             evaluations_per_second: evaluations as f64 / seconds.max(1e-9),
             module_ticks_per_second: module_ticks as f64 / seconds.max(1e-9),
             seconds,

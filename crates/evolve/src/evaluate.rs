@@ -13,7 +13,7 @@
 //! an evaluator pinned to one task and set refuses the others.
 
 use rayon::prelude::*;
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
 use telecube_program::{Interpreter, PrimitiveSet, Program};
 use telecube_world::{TaskError, TaskSpec};
 
@@ -52,6 +52,17 @@ impl Evaluator for OnThisHost {
     }
 }
 
+/// Ticks simulated on this host since the process started, and ticks the
+/// evaluated trials have (they differ by the ticks of worlds that came to
+/// rest, [`telecube_world::RestState`]). For throughput reports only.
+static SIMULATED: AtomicU64 = AtomicU64::new(0);
+static NOMINAL: AtomicU64 = AtomicU64::new(0);
+
+/// (ticks simulated, ticks of the trials) by [`costs_here`] in this process so far.
+pub fn ticks_here() -> (u64, u64) {
+    (SIMULATED.load(Ordering::Relaxed), NOMINAL.load(Ordering::Relaxed))
+}
+
 /// The batch's costs on this host's cores; `done` (if given) counts finished programs.
 pub fn costs_here(batch: &Batch<'_>, done: Option<&AtomicUsize>) -> Result<Vec<f64>, TaskError> {
     batch
@@ -60,11 +71,14 @@ pub fn costs_here(batch: &Batch<'_>, done: Option<&AtomicUsize>) -> Result<Vec<f
         .map_init(
             || Interpreter::new(batch.budget),
             |interp, p| {
-                let cost = batch.task.evaluate(p, batch.seed, interp)?.mean;
+                let evaluation = batch.task.evaluate(p, batch.seed, interp)?;
+                SIMULATED.fetch_add(evaluation.ticks, Ordering::Relaxed);
+                NOMINAL
+                    .fetch_add(u64::from(batch.task.trials) * u64::from(batch.task.ticks), Ordering::Relaxed);
                 if let Some(done) = done {
                     done.fetch_add(1, Ordering::Relaxed);
                 }
-                Ok(cost)
+                Ok(evaluation.mean)
             },
         )
         .collect()

@@ -12,6 +12,11 @@
 //!   - name: no communication
 //!     primitives: ../primitives/tunnel-nocomm.yaml
 //! ```
+//!
+//! An experiment is a list of (condition, run) pairs, condition-major
+//! ([`ExperimentSpec::pairs`]). A cluster runs it in shards: shard K of N
+//! ([`Shard`]) takes the pairs whose index is K modulo N, so every shard gets
+//! its share of each condition and the shards together take each pair once.
 
 use serde::{Deserialize, Serialize};
 use telecube_world::seeds::mix;
@@ -79,6 +84,11 @@ impl ExperimentSpec {
         mix(mix(self.seed, c as u64 + 1), r as u64 + 1)
     }
 
+    /// Every (condition, run) pair of the experiment, condition-major.
+    pub fn pairs(&self) -> Vec<(usize, u32)> {
+        (0..self.conditions.len()).flat_map(|c| (0..self.runs).map(move |r| (c, r))).collect()
+    }
+
     /// A file-system friendly form of a condition name.
     pub fn slug(name: &str) -> String {
         let s: String = name
@@ -89,9 +99,90 @@ impl ExperimentSpec {
     }
 }
 
+/// One share of an experiment: shard `index` of `count` (0-based, as a Slurm
+/// job array's `SLURM_ARRAY_TASK_ID` counts).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Shard {
+    pub index: u32,
+    pub count: u32,
+}
+
+impl Shard {
+    /// The pairs of `spec` this shard runs: those whose index is `index` modulo `count`.
+    pub fn pairs(&self, spec: &ExperimentSpec) -> Vec<(usize, u32)> {
+        let all = spec.pairs();
+        all.into_iter()
+            .enumerate()
+            .filter(|(i, _)| *i as u32 % self.count == self.index)
+            .map(|(_, p)| p)
+            .collect()
+    }
+
+    /// `K/N` as the folder name of its output, `shard-K-of-N`.
+    pub fn folder(&self) -> String {
+        format!("shard-{}-of-{}", self.index, self.count)
+    }
+}
+
+impl std::fmt::Display for Shard {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}/{}", self.index, self.count)
+    }
+}
+
+impl std::str::FromStr for Shard {
+    type Err = String;
+
+    /// `K/N` with 0 <= K < N.
+    fn from_str(s: &str) -> Result<Shard, String> {
+        let bad = || {
+            format!(
+                "--shard takes K/N with 0 <= K < N (K counts from 0, as SLURM_ARRAY_TASK_ID does), got {s:?}"
+            )
+        };
+        let (k, n) = s.split_once('/').ok_or_else(bad)?;
+        let digits = |t: &str| !t.is_empty() && t.len() <= 6 && t.bytes().all(|b| b.is_ascii_digit());
+        if !digits(k) || !digits(n) {
+            return Err(bad());
+        }
+        let (index, count): (u32, u32) = (k.parse().map_err(|_| bad())?, n.parse().map_err(|_| bad())?);
+        if count == 0 || index >= count {
+            return Err(bad());
+        }
+        Ok(Shard { index, count })
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn shards_take_every_pair_once_and_share_the_conditions() {
+        let e = ExperimentSpec::from_yaml(
+            "name: e\ntask: t.yaml\nruns: 5\nseed: 1\nconditions: [{name: a, primitives: a.yaml}, {name: b, primitives: b.yaml}, {name: c, primitives: c.yaml}]\n",
+        )
+        .unwrap();
+        for count in [1, 2, 4, 7, 15, 20] {
+            let mut taken: Vec<(usize, u32)> =
+                (0..count).flat_map(|index| Shard { index, count }.pairs(&e)).collect();
+            taken.sort();
+            assert_eq!(taken, e.pairs(), "{count} shards");
+        }
+        // Four shards of 15 pairs: 4, 4, 4 and 3, each with runs of every condition.
+        for index in 0..4 {
+            let mine = Shard { index, count: 4 }.pairs(&e);
+            assert!(mine.len() == 4 || mine.len() == 3);
+            assert_eq!(mine.iter().map(|p| p.0).collect::<HashSet<_>>().len(), 3, "{mine:?}");
+        }
+        assert_eq!(
+            Shard { index: 2, count: 4 }.to_string().parse::<Shard>(),
+            Ok(Shard { index: 2, count: 4 })
+        );
+        for bad in ["4/4", "1", "-1/3", "1/0", "a/2", "1/2/3", " 1/2", "1/9999999", "+1/2"] {
+            assert!(bad.parse::<Shard>().is_err(), "{bad}");
+        }
+    }
 
     #[test]
     fn seeds_differ_per_condition_and_run() {

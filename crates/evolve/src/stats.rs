@@ -16,17 +16,22 @@ pub struct GenerationStats {
     pub mean_size: f64,
     /// Distinct programs / population size.
     pub diversity: f64,
+    /// Individuals whose cost came from an equal program of the same
+    /// generation instead of an evaluation of their own (absent before: 0).
+    #[serde(default)]
+    pub cache_hits: u64,
+    /// Evaluations (distinct programs) per second of the generation.
     pub evaluations_per_second: f64,
     pub module_ticks_per_second: f64,
     pub seconds: f64,
 }
 
 impl GenerationStats {
-    pub const CSV_HEADER: &'static str = "generation,best,mean,median,worst,best_size,best_depth,mean_size,diversity,evaluations_per_second,module_ticks_per_second,seconds";
+    pub const CSV_HEADER: &'static str = "generation,best,mean,median,worst,best_size,best_depth,mean_size,diversity,cache_hits,evaluations_per_second,module_ticks_per_second,seconds";
 
     pub fn csv_row(&self) -> String {
         format!(
-            "{},{},{},{},{},{},{},{},{},{:.1},{:.0},{:.4}",
+            "{},{},{},{},{},{},{},{},{},{},{:.1},{:.0},{:.4}",
             self.generation,
             self.best,
             self.mean,
@@ -36,6 +41,7 @@ impl GenerationStats {
             self.best_depth,
             self.mean_size,
             self.diversity,
+            self.cache_hits,
             self.evaluations_per_second,
             self.module_ticks_per_second,
             self.seconds

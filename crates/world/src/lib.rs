@@ -42,7 +42,7 @@ pub use sensing::Sensed;
 pub use start::{Bodies, Levelled, SharedStart};
 pub use task::{Evaluation, Goal, Membrane, TaskError, TaskKind, TaskSpec, Trial};
 pub use trace::{Snapshot, TraceError, TraceLine};
-pub use world::{TickReport, World, WorldError};
+pub use world::{RestState, TickReport, World, WorldError};
 
 #[cfg(test)]
 mod rules_tests;

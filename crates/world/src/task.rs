@@ -19,7 +19,7 @@
 use crate::controller::Physics;
 use crate::lattice::{distance, Cell};
 use crate::seeds::{mix, trial_seed};
-use crate::world::{TickReport, World, WorldError};
+use crate::world::{RestState, TickReport, World, WorldError};
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64Mcg;
 use serde::{Deserialize, Serialize};
@@ -220,17 +220,35 @@ impl TaskSpec {
     }
 
     /// The fitness of `program`: the cost of each of the task's trials and their mean.
+    ///
+    /// A trial stops being simulated once a tick leaves its world unchanged
+    /// (it rests: [`RestState`]); every later tick would be the same, and a
+    /// cost depends on the final world only, so the cost is exact.
+    /// `Evaluation::ticks` counts the ticks simulated.
     pub fn evaluate(
         &self,
         program: &Program,
         seed: u64,
         interp: &mut Interpreter,
     ) -> Result<Evaluation, TaskError> {
+        let mut rest = RestState::default();
+        let mut ticks = 0u64;
         let costs = (0..self.trials)
-            .map(|k| self.run_trial(program, k, seed, interp, |_, _| {}))
-            .collect::<Result<Vec<f64>, _>>()?;
+            .map(|k| {
+                let mut trial = self.trial(k, trial_seed(seed, k))?;
+                for _ in 0..self.ticks {
+                    trial.world.capture(&mut rest);
+                    trial.world.step(program, interp);
+                    ticks += 1;
+                    if trial.world.rests_as(&rest) {
+                        break;
+                    }
+                }
+                Ok(trial.goal.cost(&trial.world))
+            })
+            .collect::<Result<Vec<f64>, TaskError>>()?;
         let mean = costs.iter().sum::<f64>() / costs.len().max(1) as f64;
-        Ok(Evaluation { costs, mean })
+        Ok(Evaluation { costs, mean, ticks })
     }
 
     /// Which nodes of `program` any module evaluates in any of the evaluation's
@@ -279,6 +297,9 @@ impl TaskSpec {
 pub struct Evaluation {
     pub costs: Vec<f64>,
     pub mean: f64,
+    /// Ticks simulated over all trials (fewer than trials x ticks when worlds came to rest).
+    #[serde(default)]
+    pub ticks: u64,
 }
 
 impl Goal {

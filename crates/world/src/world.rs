@@ -54,6 +54,22 @@ pub struct World {
     falling: Vec<u32>,
 }
 
+/// Everything the next tick depends on, copied (the lattice follows from the
+/// modules and objects; the rest of a [`World`] is scratch or derived).
+///
+/// A tick is a pure function of this state: no rule reads the tick count, and
+/// randomness lives in each module's stream, which is part of it. So a tick
+/// that leaves it unchanged bit for bit ([`World::rests_as`]) is followed by
+/// identical ticks for ever, and a run may stop simulating: the world "rests".
+#[derive(Clone, Debug, Default)]
+pub struct RestState {
+    modules: Vec<ModuleState>,
+    objects: Vec<Object>,
+    registers: Vec<u64>,
+    inbox: Vec<u64>,
+    gradients: Vec<[u64; 2]>,
+}
+
 /// What happened in one tick.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct TickReport {
@@ -172,6 +188,41 @@ impl World {
     pub fn registers_of(&self, id: u32) -> &[f64] {
         let r = self.physics.registers;
         &self.registers[id as usize * r..][..r]
+    }
+
+    /// Copies the state the next tick depends on into `into` (its buffers are reused).
+    pub fn capture(&self, into: &mut RestState) {
+        fn bits(into: &mut Vec<u64>, from: &[f64]) {
+            into.clear();
+            into.extend(from.iter().map(|v| v.to_bits()));
+        }
+        into.modules.clone_from(&self.modules);
+        into.objects.clone_from(&self.objects);
+        bits(&mut into.registers, &self.registers);
+        bits(&mut into.inbox, &self.inbox);
+        into.gradients.clear();
+        into.gradients.extend(self.gradients.iter().map(|g| g.map(f64::to_bits)));
+    }
+
+    /// Whether this world is, bit for bit, in the state `before` captured
+    /// (values compared by their bits: 0.0 and -0.0 differ, a NaN equals itself).
+    pub fn rests_as(&self, before: &RestState) -> bool {
+        let same_values =
+            |a: &[u64], b: &[f64]| a.len() == b.len() && a.iter().zip(b).all(|(x, y)| *x == y.to_bits());
+        let same_modules = before.modules.len() == self.modules.len()
+            && before.modules.iter().zip(&self.modules).all(|(a, b)| {
+                a.cell == b.cell && a.arms == b.arms && a.latches == b.latches && a.rng == b.rng
+            });
+        let same_objects = before.objects.len() == self.objects.len()
+            && before.objects.iter().zip(&self.objects).all(|(a, b)| {
+                a.cell == b.cell && a.embedded == b.embedded && a.value.to_bits() == b.value.to_bits()
+            });
+        same_modules
+            && same_objects
+            && same_values(&before.registers, &self.registers)
+            && same_values(&before.inbox, &self.inbox)
+            && before.gradients.len() == self.gradients.len()
+            && before.gradients.iter().zip(&self.gradients).all(|(a, b)| *a == b.map(f64::to_bits))
     }
 
     /// Runs one tick with every module executing `program`.

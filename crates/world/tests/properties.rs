@@ -180,3 +180,83 @@ proptest! {
         }
     }
 }
+
+/// Full simulation of every tick of every trial: the cost without stopping at rest.
+fn cost_of_every_tick(spec: &TaskSpec, program: &Program, seed: u64) -> f64 {
+    let mut interp = Interpreter::default();
+    let costs: Vec<f64> =
+        (0..spec.trials).map(|k| spec.run_trial(program, k, seed, &mut interp, |_, _| {}).unwrap()).collect();
+    costs.iter().sum::<f64>() / costs.len() as f64
+}
+
+/// A world that a tick left unchanged (`World::rests_as`) stays unchanged for
+/// every later tick, and an evaluation that stops there costs what the whole
+/// run costs, bit for bit: over random programs on every task, of which many
+/// come to rest (the test fails if too few do to say anything).
+#[test]
+fn worlds_at_rest_stay_at_rest_and_stopping_there_is_exact() {
+    let mut rested = 0;
+    for seed in 0..240u64 {
+        let spec = {
+            let mut s = task(["tunnel", "filter", "sort"][seed as usize % 3]);
+            s.trials = 2;
+            s.ticks = s.ticks.min(120);
+            s
+        };
+        let program = random_program(seed);
+        let mut interp = Interpreter::default();
+        let evaluation = spec.evaluate(&program, seed, &mut interp).unwrap();
+        let full = cost_of_every_tick(&spec, &program, seed);
+        assert_eq!(evaluation.mean.to_bits(), full.to_bits(), "seed {seed}: {program}");
+        if evaluation.ticks < u64::from(spec.trials * spec.ticks) {
+            rested += 1;
+            // Step a resting world on: it stays exactly where it is.
+            let mut trial = spec.trial(0, telecube_world::seeds::trial_seed(seed, 0)).unwrap();
+            let mut rest = telecube_world::RestState::default();
+            let mut at_rest = None;
+            for t in 0..spec.ticks {
+                trial.world.capture(&mut rest);
+                trial.world.step(&program, &mut interp);
+                if at_rest.is_none() && trial.world.rests_as(&rest) {
+                    at_rest = Some((t, Snapshot::of(&trial.world)));
+                }
+                if let Some((_, snap)) = &at_rest {
+                    assert!(trial.world.rests_as(&rest), "seed {seed}: left rest at tick {t}");
+                    let mut now = Snapshot::of(&trial.world);
+                    now.tick = snap.tick;
+                    assert_eq!(&now, snap, "seed {seed}");
+                }
+            }
+        }
+    }
+    assert!(rested >= 120, "only {rested} of 240 programs came to rest: the test says little");
+}
+
+/// State a still world changes without moving anything keeps it from
+/// resting: a register that counts ticks, a random stream that decides,
+/// messages that grow as they pass back and forth. Each program holds every
+/// body still for a few ticks, then moves: stopping at the first still tick
+/// would cost what doing nothing costs.
+#[test]
+fn state_that_changes_while_bodies_stand_still_keeps_a_world_from_resting() {
+    let mut spec = task("tunnel");
+    spec.trials = 3;
+    spec.ticks = 40;
+    let nothing = cost_of_every_tick(&spec, &telecube_program::parse_any("0.0").unwrap(), 4);
+    for (what, text) in [
+        ("registers", "(If (LT (ReadReg 0.0) 3.5) (SetReg 0.0 (Add (ReadReg 0.0) 1.0)) (Move 0.8))"),
+        ("random stream", "(If (LT (RandDir) 0.1) (Move 0.8) 0.0)"),
+        (
+            "inbox",
+            "(If (LT (Add (GetMessage 0.8 0.0) (GetMessage 1.0 0.0)) 0.45) \
+             (ProgN (SendMessage 0.8 0.0 (Add (GetMessage 0.8 0.0) 0.1)) (SendMessage 1.0 0.0 (Add (GetMessage 1.0 0.0) 0.1))) \
+             (Move 0.4))",
+        ),
+    ] {
+        let program = telecube_program::parse_any(text).unwrap();
+        let full = cost_of_every_tick(&spec, &program, 4);
+        let evaluation = spec.evaluate(&program, 4, &mut Interpreter::default()).unwrap();
+        assert_eq!(evaluation.mean.to_bits(), full.to_bits(), "{what}: {text}");
+        assert_ne!(full, nothing, "{what}: the program never moves, so the test says nothing");
+    }
+}

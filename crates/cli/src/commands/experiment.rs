@@ -6,32 +6,70 @@
 //! Output, under `--out` (default `out/<experiment name>`):
 //! `<condition>/run-NN/` (as `telecube evolve` writes), `curves.csv`,
 //! `summary.md`, `summary.json`, `<name>.png`, `<name>.svg`.
+//!
+//! On a cluster: `--shard K/N` runs shard K of N (the (condition, run) pairs
+//! whose index is K modulo N, `telecube_evolve::experiment::Shard`) into its
+//! own folder (default `out/<name>/shard-K-of-N`), with `shard.json` saying
+//! what it is; `telecube experiment merge SHARD...` checks that the shards are
+//! of one experiment, each present once and finished, and writes the same
+//! summary, curves and plots as the unsharded run.
 
 use crate::runs::{gp_config, write_atomic, Outcome, RunSetup};
-use anyhow::{bail, Context, Result};
+use anyhow::{bail, ensure, Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
-use std::sync::Mutex;
-use telecube_evolve::experiment::ExperimentSpec;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::time::Instant;
+use telecube_evolve::experiment::{ExperimentSpec, Shard};
 use telecube_evolve::stats::{ci95, mann_whitney, mean_sd};
-use telecube_evolve::GenerationStats;
+use telecube_evolve::{GenerationStats, GpConfig};
 use telecube_render::plot::{line_plot, Series};
 use telecube_world::seeds::mix;
 
 #[derive(clap::Args)]
+#[command(args_conflicts_with_subcommands = true, subcommand_negates_reqs = true)]
 pub struct Args {
+    #[command(subcommand)]
+    merge: Option<Merge>,
+    #[command(flatten)]
+    run: RunArgs,
+}
+
+#[derive(clap::Subcommand)]
+enum Merge {
+    /// Build the summary, curves, plots and tests of an experiment from its shards' folders.
+    Merge(MergeArgs),
+}
+
+#[derive(clap::Args)]
+struct MergeArgs {
+    /// The shards' output folders (each holds a shard.json), every shard once.
+    #[arg(value_name = "SHARD", required = true)]
+    shards: Vec<PathBuf>,
+    /// Output directory of the merged summary (default: out/<experiment name>).
+    #[arg(long, value_name = "DIR")]
+    out: Option<PathBuf>,
+}
+
+#[derive(clap::Args)]
+struct RunArgs {
     /// Experiment YAML file (params/experiments/*.yaml).
-    #[arg(value_name = "FILE")]
-    file: PathBuf,
-    /// Output directory (default: out/<experiment name>).
+    #[arg(value_name = "FILE", required = true)]
+    file: Option<PathBuf>,
+    /// Output directory (default: out/<experiment name>, or out/<name>/shard-K-of-N with --shard).
     #[arg(long, value_name = "DIR")]
     out: Option<PathBuf>,
     /// Continue runs that have checkpoints; start the others.
     #[arg(long)]
     resume: bool,
+    /// Run shard K of N only (K from 0): the pairs (condition, run) whose index is K modulo N.
+    /// `telecube experiment merge` joins the shards' folders.
+    #[arg(long, value_name = "K/N")]
+    shard: Option<Shard>,
     /// Override the runs per condition (for a quick look).
     #[arg(long)]
     runs: Option<u32>,
@@ -52,20 +90,53 @@ struct Finished {
     history: Vec<GenerationStats>,
 }
 
+/// What a shard's folder holds, as `shard.json`: the experiment it is a share
+/// of (its fingerprint covers everything the results depend on), which share,
+/// and whether it finished.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+struct ShardManifest {
+    format: u32,
+    /// The experiment as run (overrides of runs applied).
+    experiment: ExperimentSpec,
+    generations: u32,
+    population: usize,
+    /// SHA-256 over the experiment, the GP settings, and each condition's task and primitive set.
+    fingerprint: String,
+    shard: Shard,
+    pairs: Vec<(usize, u32)>,
+    finished: bool,
+    /// Wall-clock seconds of the shard's last (possibly resumed) process.
+    seconds: f64,
+}
+
+const SHARD_FORMAT: u32 = 1;
+const MANIFEST: &str = "shard.json";
+
 fn relative(base: &Path, p: &str) -> PathBuf {
     base.parent().unwrap_or(Path::new(".")).join(p)
 }
 
 pub fn run(a: Args) -> Result<ExitCode> {
-    let text = crate::input::read_file(&a.file)?;
+    match a.merge {
+        Some(Merge::Merge(m)) => merge(m),
+        None => run_experiment(a.run),
+    }
+}
+
+/// The run directory of pair (c, r) under an experiment's (or shard's) folder.
+fn run_dir(out: &Path, spec: &ExperimentSpec, c: usize, r: u32) -> PathBuf {
+    out.join(ExperimentSpec::slug(&spec.conditions[c].name)).join(format!("run-{r:02}"))
+}
+
+fn run_experiment(a: RunArgs) -> Result<ExitCode> {
+    let file = a.file.expect("clap requires FILE without a subcommand");
+    let text = crate::input::read_file(&file)?;
     let mut spec =
-        ExperimentSpec::from_yaml(&text).map_err(anyhow::Error::msg).context(a.file.display().to_string())?;
+        ExperimentSpec::from_yaml(&text).map_err(anyhow::Error::msg).context(file.display().to_string())?;
     if let Some(r) = a.runs {
         spec.runs = r.max(1);
     }
-    // Names become file names only through their slugs: `name: /elsewhere/x` stays under out/.
-    let out = a.out.clone().unwrap_or_else(|| PathBuf::from("out").join(ExperimentSpec::slug(&spec.name)));
-    let mut gp = gp_config(spec.gp.as_ref().map(|g| relative(&a.file, g)).as_deref())?;
+    let mut gp = gp_config(spec.gp.as_ref().map(|g| relative(&file, g)).as_deref())?;
     if let Some(g) = a.generations.or(spec.generations) {
         gp.generations = g;
     }
@@ -73,81 +144,385 @@ pub fn run(a: Args) -> Result<ExitCode> {
         gp.population = p;
     }
     gp.validate()?;
+    // Names become file names only through their slugs: `name: /elsewhere/x` stays under out/.
+    let home = PathBuf::from("out").join(ExperimentSpec::slug(&spec.name));
+    let out = a.out.clone().unwrap_or_else(|| match a.shard {
+        Some(s) => home.join(s.folder()),
+        None => home.clone(),
+    });
+    // Load and check everything before starting any run.
+    let mut tasks = Vec::new();
+    let mut sets = Vec::new();
+    let mut files = Vec::new();
+    for cond in &spec.conditions {
+        let task_file = relative(&file, cond.task.as_deref().unwrap_or(&spec.task));
+        let set_file = relative(&file, &cond.primitives);
+        tasks.push(super::run::task(&task_file)?);
+        sets.push(crate::input::primitive_set(Some(&set_file))?);
+        files.push((task_file.display().to_string(), set_file.display().to_string()));
+    }
+    let pairs = match a.shard {
+        Some(s) => s.pairs(&spec),
+        None => spec.pairs(),
+    };
+    let mut manifest = a.shard.map(|shard| ShardManifest {
+        format: SHARD_FORMAT,
+        experiment: spec.clone(),
+        generations: gp.generations,
+        population: gp.population,
+        fingerprint: fingerprint(&spec, &gp, &tasks, &sets),
+        shard,
+        pairs: pairs.clone(),
+        finished: false,
+        seconds: 0.0,
+    });
+    if let Some(m) = &manifest {
+        claim_shard_folder(&out, m, a.resume)?;
+    }
     let farm = a.evaluators.farm()?;
     let evaluator = crate::evaluators::evaluator(&farm);
-    // Load and check everything before starting any run.
-    let mut setups = Vec::new();
-    for (c, cond) in spec.conditions.iter().enumerate() {
-        let task_file = relative(&a.file, cond.task.as_deref().unwrap_or(&spec.task));
-        let set_file = relative(&a.file, &cond.primitives);
-        let task = super::run::task(&task_file)?;
-        let set = crate::input::primitive_set(Some(&set_file))?;
-        for r in 0..spec.runs {
-            setups.push((
-                c,
-                RunSetup {
-                    dir: out.join(ExperimentSpec::slug(&cond.name)).join(format!("run-{r:02}")),
-                    task: task.clone(),
-                    set: set.clone(),
-                    gp: gp.clone(),
-                    seed: spec.run_seed(c, r),
-                    task_file: task_file.display().to_string(),
-                    primitives_file: set_file.display().to_string(),
-                    evaluator: evaluator.clone(),
-                },
-            ));
-        }
-    }
-    let total = setups.len() as u64 * gp.generations as u64;
+    let setups: Vec<(usize, RunSetup)> = pairs
+        .iter()
+        .map(|&(c, r)| {
+            let setup = RunSetup {
+                dir: run_dir(&out, &spec, c, r),
+                task: tasks[c].clone(),
+                set: sets[c].clone(),
+                gp: gp.clone(),
+                seed: spec.run_seed(c, r),
+                task_file: files[c].0.clone(),
+                primitives_file: files[c].1.clone(),
+                evaluator: evaluator.clone(),
+            };
+            (c, setup)
+        })
+        .collect();
+    let share = a.shard.map(|s| format!(", shard {s}: {} of its {} runs", pairs.len(), spec.pairs().len()));
     eprintln!(
-        "experiment \"{}\": {} conditions x {} runs x {} generations (population {}), output in {}",
+        "experiment \"{}\": {} conditions x {} runs x {} generations (population {}){}, output in {}",
         spec.name,
         spec.conditions.len(),
         spec.runs,
         gp.generations,
         gp.population,
+        share.unwrap_or_default(),
         out.display()
     );
-    let bar = ProgressBar::new(total);
-    if std::io::stderr().is_terminal() {
-        bar.set_style(
-            ProgressStyle::with_template(
-                "{elapsed_precise} [{bar:30}] {pos}/{len} generations, eta {eta}  {msg}",
-            )
-            .expect("valid template")
-            .progress_chars("=> "),
-        );
-    } else {
-        bar.set_draw_target(indicatif::ProgressDrawTarget::hidden());
-    }
+    let progress = Progress::new(setups.len() as u64, gp.generations);
     let validation_seed = mix(spec.seed, 0x7661_6c69_6461_7465);
-    let done = Mutex::new(0u64);
-    let started = std::time::Instant::now();
+    let started = Instant::now();
+    let ticks_before = telecube_evolve::evaluate::ticks_here();
     let finished: Vec<Finished> = setups
         .par_iter()
         .map(|(c, setup)| {
             let run = setup.run();
             let mut state = setup.start(a.resume)?;
-            *done.lock().expect("counter") += state.generation as u64;
-            bar.inc(state.generation as u64);
+            progress.resumed(state.generation as u64);
             while !run.finished(&state) {
                 run.step(&mut state)?;
                 setup.save(&state)?;
-                bar.inc(1);
-                let mut d = done.lock().expect("counter");
-                *d += 1;
-                if bar.is_hidden() && ((*d).is_multiple_of((total / 20).max(1)) || *d == total) {
-                    eprintln!("{}/{} generations done ({:.0} s)", *d, total, started.elapsed().as_secs_f64());
-                }
+                progress.generation();
             }
             let outcome = setup.finish(&state, validation_seed)?;
+            progress.run_done();
             Ok(Finished { condition: *c, outcome, history: state.history })
         })
         .collect::<Result<_>>()?;
-    bar.finish_and_clear();
+    progress.finish();
+    let seconds = started.elapsed().as_secs_f64();
     crate::evaluators::report(&farm);
-    report(&spec, &out, &finished, gp.generations, started.elapsed().as_secs_f64())?;
+    let throughput = Throughput::of(&finished, gp.population, seconds, ticks_before);
+    eprintln!("{}", throughput.line());
+    match &mut manifest {
+        Some(m) => {
+            m.finished = true;
+            m.seconds = seconds;
+            write_atomic(&out.join(MANIFEST), &serde_json::to_string_pretty(m)?)?;
+            let shards = match a.out {
+                None => format!("{}/shard-*-of-{}", home.display(), m.shard.count),
+                Some(_) => "SHARD_FOLDER...".into(),
+            };
+            eprintln!(
+                "shard {} done: {} runs in {}; when all {} are, `telecube experiment merge {shards}`",
+                m.shard,
+                finished.len(),
+                out.display(),
+                m.shard.count
+            );
+        }
+        None => report(&spec, &out, &finished, gp.generations, seconds, Some(&throughput))?,
+    }
     Ok(ExitCode::SUCCESS)
+}
+
+/// SHA-256 (hex) over everything an experiment's results depend on.
+fn fingerprint(
+    spec: &ExperimentSpec,
+    gp: &GpConfig,
+    tasks: &[telecube_world::TaskSpec],
+    sets: &[telecube_program::PrimitiveSet],
+) -> String {
+    use sha2::Digest as _;
+    let sets: Vec<_> = sets.iter().map(|s| s.to_file()).collect();
+    let canonical = serde_json::json!({ "experiment": spec, "gp": gp, "tasks": tasks, "sets": sets });
+    let hash = sha2::Sha256::digest(canonical.to_string().as_bytes());
+    hash.iter().map(|b| format!("{b:02x}")).collect()
+}
+
+/// Writes a shard's manifest before its first run, after checking that the
+/// folder holds no other shard or experiment (a resumed shard finds its own).
+fn claim_shard_folder(out: &Path, m: &ShardManifest, resume: bool) -> Result<()> {
+    let path = out.join(MANIFEST);
+    if path.exists() {
+        let theirs = read_manifest(out)?;
+        ensure!(
+            theirs.fingerprint == m.fingerprint && theirs.shard == m.shard,
+            "{} holds shard {} of experiment \"{}\" (fingerprint {}), not shard {} of this one ({}): choose another --out",
+            out.display(),
+            theirs.shard,
+            theirs.experiment.name,
+            &theirs.fingerprint[..12],
+            m.shard,
+            &m.fingerprint[..12]
+        );
+        ensure!(resume, "{} already holds shard {}: pass --resume to continue it", out.display(), m.shard);
+    }
+    std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
+    write_atomic(&path, &serde_json::to_string_pretty(m)?)
+}
+
+fn read_manifest(dir: &Path) -> Result<ShardManifest> {
+    let path = dir.join(MANIFEST);
+    let text = crate::input::read_file(&path)
+        .with_context(|| format!("{} is not a shard's folder (no readable {MANIFEST})", dir.display()))?;
+    let m: ShardManifest =
+        serde_json::from_str(&text).with_context(|| format!("{} is not a shard manifest", path.display()))?;
+    ensure!(m.format == SHARD_FORMAT, "{}: format {} (expected {SHARD_FORMAT})", path.display(), m.format);
+    Ok(m)
+}
+
+/// `telecube experiment merge`: the shards' runs read back, then the report
+/// the unsharded experiment writes.
+fn merge(a: MergeArgs) -> Result<ExitCode> {
+    let manifests: Vec<ShardManifest> = a.shards.iter().map(|d| read_manifest(d)).collect::<Result<_>>()?;
+    let first = &manifests[0];
+    for (m, dir) in manifests.iter().zip(&a.shards) {
+        ensure!(
+            m.fingerprint == first.fingerprint,
+            "{} is shard {} of experiment \"{}\" (fingerprint {}), {} one of \"{}\" ({}): shards of different experiments or settings",
+            dir.display(),
+            m.shard,
+            m.experiment.name,
+            &m.fingerprint[..12],
+            a.shards[0].display(),
+            first.experiment.name,
+            &first.fingerprint[..12]
+        );
+        ensure!(
+            m.shard.count == first.shard.count,
+            "{} is shard {}, {} is shard {}: shards of different splits",
+            dir.display(),
+            m.shard,
+            a.shards[0].display(),
+            first.shard
+        );
+    }
+    let count = first.shard.count;
+    let mut by_index: Vec<Option<&Path>> = vec![None; count as usize];
+    for (m, dir) in manifests.iter().zip(&a.shards) {
+        if let Some(other) = by_index[m.shard.index as usize] {
+            bail!("shard {} is given twice: {} and {}", m.shard, other.display(), dir.display());
+        }
+        by_index[m.shard.index as usize] = Some(dir);
+    }
+    let missing: Vec<String> = (0..count)
+        .filter(|&k| by_index[k as usize].is_none())
+        .map(|index| Shard { index, count }.to_string())
+        .collect();
+    ensure!(
+        missing.is_empty(),
+        "shard {} missing (each of the {count} shards must be given once)",
+        missing.join(", ")
+    );
+    for (m, dir) in manifests.iter().zip(&a.shards) {
+        ensure!(
+            m.finished,
+            "shard {} in {} has not finished: run it again with --resume (`telecube experiment FILE --shard {} --out {} --resume`)",
+            m.shard,
+            dir.display(),
+            m.shard,
+            dir.display()
+        );
+        ensure!(
+            m.pairs == m.shard.pairs(&m.experiment),
+            "{}: its runs are not those of shard {}",
+            dir.display(),
+            m.shard
+        );
+    }
+    let spec = &first.experiment;
+    // Read back in the order the unsharded run holds them: condition-major.
+    let mut runs: Vec<(usize, u32, Finished)> = Vec::new();
+    for (m, dir) in manifests.iter().zip(&a.shards) {
+        for &(c, r) in &m.pairs {
+            runs.push((c, r, load_finished(&run_dir(dir, spec, c, r), c)?));
+        }
+    }
+    runs.sort_by_key(|(c, r, _)| (*c, *r));
+    let finished: Vec<Finished> = runs.into_iter().map(|(_, _, f)| f).collect();
+    let seconds = manifests.iter().map(|m| m.seconds).sum::<f64>();
+    let out = a.out.unwrap_or_else(|| PathBuf::from("out").join(ExperimentSpec::slug(&spec.name)));
+    std::fs::create_dir_all(&out).with_context(|| format!("cannot create {}", out.display()))?;
+    eprintln!(
+        "experiment \"{}\": {count} shards, {} runs, {:.0} s of shard processes in all",
+        spec.name,
+        finished.len(),
+        seconds
+    );
+    report(spec, &out, &finished, first.generations, seconds, None)?;
+    Ok(ExitCode::SUCCESS)
+}
+
+/// A finished run as its folder holds it: outcome.json and stats.jsonl.
+fn load_finished(dir: &Path, condition: usize) -> Result<Finished> {
+    let read = |name: &str| {
+        crate::input::read_file(&dir.join(name))
+            .with_context(|| format!("{}: the run has not finished (no readable {name})", dir.display()))
+    };
+    let outcome: Outcome = serde_json::from_str(&read("outcome.json")?)
+        .with_context(|| format!("{}/outcome.json", dir.display()))?;
+    let history = read("stats.jsonl")?
+        .lines()
+        .map(|l| serde_json::from_str(l).with_context(|| format!("{}/stats.jsonl", dir.display())))
+        .collect::<Result<Vec<GenerationStats>>>()?;
+    ensure!(
+        history.len() == outcome.generations as usize,
+        "{}: {} generations of statistics, the outcome says {}",
+        dir.display(),
+        history.len(),
+        outcome.generations
+    );
+    Ok(Finished { condition, outcome, history })
+}
+
+/// The progress of every run of an experiment: generations done of all, runs
+/// done, and the time left; a bar on a terminal, a line each 5% elsewhere.
+struct Progress {
+    bar: ProgressBar,
+    runs: u64,
+    runs_done: AtomicU64,
+    total: u64,
+    done: AtomicU64,
+    started: Instant,
+}
+
+impl Progress {
+    fn new(runs: u64, generations: u32) -> Progress {
+        let total = runs * generations as u64;
+        let bar = ProgressBar::new(total);
+        if std::io::stderr().is_terminal() {
+            bar.set_style(
+                ProgressStyle::with_template(
+                    "{elapsed_precise} [{bar:30}] {pos}/{len} generations, {msg}, eta {eta}",
+                )
+                .expect("valid template")
+                .progress_chars("=> "),
+            );
+        } else {
+            bar.set_draw_target(indicatif::ProgressDrawTarget::hidden());
+        }
+        bar.set_message(format!("runs 0/{runs} done"));
+        Progress {
+            bar,
+            runs,
+            runs_done: AtomicU64::new(0),
+            total,
+            done: AtomicU64::new(0),
+            started: Instant::now(),
+        }
+    }
+
+    /// Generations a resumed run had done before.
+    fn resumed(&self, generations: u64) {
+        self.done.fetch_add(generations, Ordering::Relaxed);
+        self.bar.inc(generations);
+    }
+
+    fn generation(&self) {
+        self.bar.inc(1);
+        let d = self.done.fetch_add(1, Ordering::Relaxed) + 1;
+        if self.bar.is_hidden() && (d.is_multiple_of((self.total / 20).max(1)) || d == self.total) {
+            let elapsed = self.started.elapsed().as_secs_f64();
+            let eta = elapsed / d as f64 * (self.total - d) as f64;
+            eprintln!(
+                "{d}/{} generations, runs {}/{} done ({elapsed:.0} s, eta {eta:.0} s)",
+                self.total,
+                self.runs_done.load(Ordering::Relaxed),
+                self.runs
+            );
+        }
+    }
+
+    fn run_done(&self) {
+        let r = self.runs_done.fetch_add(1, Ordering::Relaxed) + 1;
+        self.bar.set_message(format!("runs {r}/{} done", self.runs));
+    }
+
+    fn finish(&self) {
+        self.bar.finish_and_clear();
+    }
+}
+
+/// What an experiment's generations cost: evaluations (distinct programs),
+/// cache hits (programs equal to another of their generation), module-ticks
+/// of their trials, and the share of those ticks simulated on this host
+/// (worlds that come to rest stop early). Winner selection and validation are
+/// not counted.
+#[derive(Clone, Debug, Serialize)]
+struct Throughput {
+    seconds: f64,
+    evaluations: u64,
+    cache_hits: u64,
+    evaluations_per_second: f64,
+    module_ticks_per_second: f64,
+    /// Ticks simulated on this host / ticks of the trials it evaluated.
+    simulated: f64,
+}
+
+impl Throughput {
+    fn of(runs: &[Finished], population: usize, seconds: f64, ticks_before: (u64, u64)) -> Throughput {
+        let generations = runs.iter().flat_map(|r| &r.history);
+        let (mut evaluations, mut cache_hits, mut module_ticks) = (0u64, 0u64, 0.0f64);
+        for s in generations {
+            cache_hits += s.cache_hits;
+            evaluations += (population as u64).saturating_sub(s.cache_hits);
+            module_ticks += s.module_ticks_per_second * s.seconds;
+        }
+        let (simulated, nominal) = telecube_evolve::evaluate::ticks_here();
+        let (simulated, nominal) = (simulated - ticks_before.0, nominal - ticks_before.1);
+        let per_second = |x: f64| x / seconds.max(1e-9);
+        Throughput {
+            seconds,
+            evaluations,
+            cache_hits,
+            evaluations_per_second: per_second(evaluations as f64),
+            module_ticks_per_second: per_second(module_ticks),
+            simulated: if nominal > 0 { simulated as f64 / nominal as f64 } else { 1.0 },
+        }
+    }
+
+    fn line(&self) -> String {
+        format!(
+            "throughput: {} evaluations in {:.0} s, {:.0} evaluations/s, {:.2}M module-ticks/s of trials ({:.0}% simulated: worlds at rest stop early), {} cache hits ({:.1}%)",
+            self.evaluations,
+            self.seconds,
+            self.evaluations_per_second,
+            self.module_ticks_per_second / 1e6,
+            100.0 * self.simulated,
+            self.cache_hits,
+            100.0 * self.cache_hits as f64 / (self.evaluations + self.cache_hits).max(1) as f64
+        )
+    }
 }
 
 /// Per condition: how the re-evaluated winners compare with the generations' bests.
@@ -162,12 +537,15 @@ struct SelectionRow {
     runs: usize,
 }
 
+/// The experiment's curves, plots, summary.md and summary.json from its
+/// finished runs (`seconds` and `throughput` are its only wall-clock parts).
 fn report(
     spec: &ExperimentSpec,
     out: &Path,
     runs: &[Finished],
     generations: u32,
     seconds: f64,
+    throughput: Option<&Throughput>,
 ) -> Result<()> {
     if runs.is_empty() {
         bail!("no run finished");
@@ -267,8 +645,11 @@ fn report(
         ExperimentSpec::slug(&spec.name)
     ));
     write_atomic(&out.join("summary.md"), &md)?;
-    let summary = serde_json::json!({"name": spec.name, "seconds": seconds, "conditions": json_rows,
+    let mut summary = serde_json::json!({"name": spec.name, "seconds": seconds, "conditions": json_rows,
         "tests": tests, "selection": selection});
+    if let Some(t) = throughput {
+        summary["throughput"] = serde_json::to_value(t)?;
+    }
     write_atomic(&out.join("summary.json"), &serde_json::to_string_pretty(&summary)?)?;
     println!("{md}");
     println!("wrote {}", out.display());
