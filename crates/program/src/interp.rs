@@ -89,6 +89,11 @@ impl Interpreter {
         Interpreter { budget, remaining: budget, skipped: false, untaken: 0, visited: Vec::new() }
     }
 
+    /// The nodes it evaluates at most per tick.
+    pub fn budget(&self) -> u32 {
+        self.budget
+    }
+
     /// Evaluates `program` once.
     pub fn run<C: ModuleContext + ?Sized>(&mut self, program: &Program, ctx: &mut C) -> Outcome {
         self.run_nodes(program.nodes(), ctx)

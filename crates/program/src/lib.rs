@@ -10,6 +10,7 @@
 //! - [`setfile`]: primitive sets as YAML, checked, macro bodies parsed.
 //! - [`tree`]: flat prefix trees; a subtree is a slice, crossover is a splice.
 //! - [`parse`] / [`print`]: text in and out, with line:column errors.
+//! - [`fold`]: exact simplification of a program about to run many times.
 //! - [`interp`]: the allocation-free interpreter with a per-tick budget.
 //! - [`decode`]: values to directions, registers and message types.
 //! - [`lone`]: a module alone in space, for trying programs out.
@@ -17,6 +18,7 @@
 //! The crate is pure: no I/O, no threads, no DDS.
 
 pub mod decode;
+pub mod fold;
 pub mod gen;
 pub mod interp;
 pub mod lone;
@@ -28,6 +30,7 @@ pub mod setfile;
 pub mod tree;
 
 pub use decode::Dir;
+pub use fold::{fold, fold_within};
 pub use gen::{Generator, Method};
 pub use interp::{Interpreter, ModuleContext, Outcome, DEFAULT_BUDGET};
 pub use lone::LoneModule;

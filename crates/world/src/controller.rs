@@ -173,12 +173,42 @@ pub struct Controller<'a, S: Surroundings> {
     /// Messages received last tick: `inbox[face * message_types + kind]`.
     pub inbox: &'a [f64],
     pub intent: &'a mut Intent,
+    memo: Memo,
 }
 
 /// The first body along a face within range.
+#[derive(Clone, Copy)]
 enum Body {
     Module(u32),
     Object(u32),
+}
+
+/// What the module sensed so far this tick, from the cell it is in. Every
+/// answer reads the start-of-tick world, so asking again gives the same
+/// answer until the module moves (the only thing that changes the question):
+/// a move forgets them. Evolved programs ask the same thing many times a tick.
+#[derive(Default)]
+struct Memo {
+    /// Per face: the first body within sensor range.
+    rays: [Option<Option<(i32, Body)>>; 6],
+    crowding: Option<[u32; 6]>,
+    strongest: Option<[Option<(f64, u32, Cell)>; 2]>,
+}
+
+impl<'a, S: Surroundings> Controller<'a, S> {
+    /// Module `id` deciding its tick in `world`: its state, registers and
+    /// inbox, and the intent it fills.
+    pub fn new(
+        world: &'a S,
+        id: u32,
+        physics: &'a Physics,
+        state: &'a mut ModuleState,
+        registers: &'a mut [f64],
+        inbox: &'a [f64],
+        intent: &'a mut Intent,
+    ) -> Self {
+        Controller { world, id, physics, state, registers, inbox, intent, memo: Memo::default() }
+    }
 }
 
 impl<S: Surroundings> Controller<'_, S> {
@@ -195,7 +225,16 @@ impl<S: Surroundings> Controller<'_, S> {
     }
 
     /// The first body along face `d` within sensor range, and its distance.
-    fn ray(&self, d: Dir) -> Option<(i32, Body)> {
+    fn ray(&mut self, d: Dir) -> Option<(i32, Body)> {
+        if let Some(seen) = self.memo.rays[d.index()] {
+            return seen;
+        }
+        let seen = self.cast(d);
+        self.memo.rays[d.index()] = Some(seen);
+        seen
+    }
+
+    fn cast(&self, d: Dir) -> Option<(i32, Body)> {
         for k in 1..=self.physics.sensor_range {
             let c = step(self.state.cell, d, k);
             match self.occupant(c) {
@@ -215,7 +254,7 @@ impl<S: Surroundings> Controller<'_, S> {
         (r - k as f64 + 1.0) / r
     }
 
-    fn neighbour(&self, d: Dir) -> Option<u32> {
+    fn neighbour(&mut self, d: Dir) -> Option<u32> {
         match self.ray(d) {
             Some((_, Body::Module(m))) => Some(m),
             _ => None,
@@ -250,6 +289,7 @@ impl<S: Surroundings> Controller<'_, S> {
         self.intent.pushed = pushed;
         self.intent.latches_before = self.state.latches;
         self.state.cell = to;
+        self.memo = Memo::default();
         // Sliding releases every latch; the world re-checks them after the tick.
         self.state.latches = 0;
         true
@@ -260,9 +300,16 @@ impl<S: Surroundings> Controller<'_, S> {
     }
 
     /// Horizontal direction toward the clearly less crowded side, if any.
-    fn sparser_side(&self) -> Option<Dir> {
+    fn sparser_side(&mut self) -> Option<Dir> {
         // counts[d] = modules in the half of the neighbourhood beyond face d.
-        let counts = self.world.crowding(self.id, self.state.cell, self.physics.sensor_range);
+        let counts = match self.memo.crowding {
+            Some(c) => c,
+            None => *self.memo.crowding.insert(self.world.crowding(
+                self.id,
+                self.state.cell,
+                self.physics.sensor_range,
+            )),
+        };
         Dir::HORIZONTAL
             .into_iter()
             .filter(|d| counts[d.opposite().index()] >= counts[d.index()] + 2)
@@ -393,11 +440,21 @@ impl<S: Surroundings> ModuleContext for Controller<'_, S> {
     /// away from the strongest negative one. It tries the face directions that bring it closer (or farther), larger
     /// offset first; true when it moved.
     fn handle_gradient(&mut self) -> bool {
+        if self.intent.moved_from.is_some() {
+            return false; // it could only answer by moving again
+        }
         let own = self.world.gradient(self.id);
         let here = self.state.cell;
         // Per sign, the strongest other module (ties go to the lower id, so the
         // order the neighbourhood is visited in never matters), if above our own.
-        let strongest = self.world.strongest_near(self.id, here, self.physics.gradient_range);
+        let strongest = match self.memo.strongest {
+            Some(s) => s,
+            None => *self.memo.strongest.insert(self.world.strongest_near(
+                self.id,
+                here,
+                self.physics.gradient_range,
+            )),
+        };
         let best: [Option<(f64, u32, [i32; 3])>; 2] = std::array::from_fn(|sign| {
             strongest[sign]
                 .filter(|&(g, _, _)| g > own[sign])
@@ -436,6 +493,9 @@ impl<S: Surroundings> ModuleContext for Controller<'_, S> {
     /// program with ReadSensorShouldPass replaced by ReadSensorIsObject; this is
     /// a hand-coded primitive in that spirit, not a transcription of it.
     fn drop_object(&mut self) -> bool {
+        if self.intent.moved_from.is_some() {
+            return false; // it could only answer by moving again
+        }
         if self.is_object(Dir::PZ) {
             [Dir::NX, Dir::PX, Dir::NY, Dir::PY].into_iter().any(|d| self.try_move(d))
         } else {
@@ -447,6 +507,9 @@ impl<S: Surroundings> ModuleContext for Controller<'_, S> {
     /// module) on each horizontal side and moves toward the side with the fewest,
     /// when it has at least two fewer than the opposite side.
     fn normalize_density(&mut self) -> bool {
+        if self.intent.moved_from.is_some() {
+            return false; // it could only answer by moving again
+        }
         match self.sparser_side() {
             Some(d) => self.try_move(d),
             None => false,

@@ -58,8 +58,12 @@ impl Lattice {
         self.size
     }
 
+    #[inline]
     pub fn contains(&self, c: Cell) -> bool {
-        (0..3).all(|i| c[i] >= 0 && c[i] < self.size[i])
+        // One unsigned comparison per axis: a negative coordinate wraps past every size.
+        (c[0] as u32) < self.size[0] as u32
+            && (c[1] as u32) < self.size[1] as u32
+            && (c[2] as u32) < self.size[2] as u32
     }
 
     #[inline]

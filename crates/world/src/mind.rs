@@ -149,15 +149,15 @@ impl ModuleMind {
         self.intent.clear();
         let outcome: Outcome = {
             let view = now.sensed();
-            let mut ctx = Controller {
-                world: &view,
-                id: self.id,
-                physics: &self.physics,
-                state: &mut self.state,
-                registers: &mut self.registers,
-                inbox: &self.inbox,
-                intent: &mut self.intent,
-            };
+            let mut ctx = Controller::new(
+                &view,
+                self.id,
+                &self.physics,
+                &mut self.state,
+                &mut self.registers,
+                &self.inbox,
+                &mut self.intent,
+            );
             interp.run(program, &mut ctx)
         };
         self.emitted = self.intent.emit;

@@ -221,7 +221,8 @@ impl TaskSpec {
 
     /// The fitness of `program`: the cost of each of the task's trials and their mean.
     ///
-    /// A trial stops being simulated once a tick leaves its world unchanged
+    /// The program runs folded (`telecube_program::fold`: exact). A trial
+    /// stops being simulated once a tick leaves its world unchanged
     /// (it rests: [`RestState`]); every later tick would be the same, and a
     /// cost depends on the final world only, so the cost is exact.
     /// `Evaluation::ticks` counts the ticks simulated.
@@ -231,18 +232,29 @@ impl TaskSpec {
         seed: u64,
         interp: &mut Interpreter,
     ) -> Result<Evaluation, TaskError> {
+        // Run thousands of times (modules x ticks x trials): fold it once.
+        let folded = telecube_program::fold_within(program, interp.budget());
+        let program = folded.as_ref().unwrap_or(program);
         let mut rest = RestState::default();
         let mut ticks = 0u64;
         let costs = (0..self.trials)
             .map(|k| {
                 let mut trial = self.trial(k, trial_seed(seed, k))?;
+                // A tick that leaves the world as it was moves nothing, so a world
+                // is captured only after a tick without moves or falls (most
+                // ticks of an evolved swarm move): rest is then seen one tick
+                // late at most, and the copy is rarely made.
+                let mut still = true;
                 for _ in 0..self.ticks {
-                    trial.world.capture(&mut rest);
-                    trial.world.step(program, interp);
+                    if still {
+                        trial.world.capture(&mut rest);
+                    }
+                    let report = trial.world.step(program, interp);
                     ticks += 1;
-                    if trial.world.rests_as(&rest) {
+                    if still && trial.world.rests_as(&rest) {
                         break;
                     }
+                    still = report.moves == 0 && report.falls == 0;
                 }
                 Ok(trial.goal.cost(&trial.world))
             })

@@ -330,15 +330,8 @@ impl World {
             modules.iter_mut().zip(intents.iter_mut()).zip(registers.chunks_mut(r)).enumerate()
         {
             intent.clear();
-            let mut ctx = Controller {
-                world: &start,
-                id: id as u32,
-                physics,
-                state,
-                registers,
-                inbox: &inbox[id * inbox_len..][..inbox_len],
-                intent,
-            };
+            let inbox = &inbox[id * inbox_len..][..inbox_len];
+            let mut ctx = Controller::new(&start, id as u32, physics, state, registers, inbox, intent);
             let outcome = match visited.as_deref_mut() {
                 Some(v) => interp.run_covered(program, &mut ctx, v),
                 None => interp.run(program, &mut ctx),
@@ -402,15 +395,7 @@ impl World {
         state.latches = d.latches_before & 0x3f;
         let start = self.sensed(&self.gradients, &self.start_cache);
         let mut check = Intent::default();
-        let mut ctx = Controller {
-            world: &start,
-            id: id as u32,
-            physics: &self.physics,
-            state: &mut state,
-            registers: &mut [],
-            inbox: &[],
-            intent: &mut check,
-        };
+        let mut ctx = Controller::new(&start, id as u32, &self.physics, &mut state, &mut [], &[], &mut check);
         if ctx.slide(dir) && check.pushed == pushed {
             state.latches = d.latches & 0x3f;
             intent.moved_from = check.moved_from;
