@@ -226,7 +226,7 @@ mod tests {
         fn effect(&mut self, what: u8, d: Dir) -> bool {
             self.log.push((what, d.index() as u8, 0));
             self.moved += 1;
-            (self.log.len() + d.index()) % 3 != 0
+            !(self.log.len() + d.index()).is_multiple_of(3)
         }
         fn sense(&self, what: u32, d: Dir) -> f64 {
             let x = (what * 7 + d.index() as u32 * 3 + self.moved) % 5;
@@ -309,7 +309,7 @@ mod tests {
             use rand::SeedableRng;
             let generator = crate::Generator::new(&crate::PrimitiveSet::full());
             let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(seed);
-            let method = if seed % 2 == 0 { crate::Method::Grow } else { crate::Method::Full };
+            let method = if seed.is_multiple_of(2) { crate::Method::Grow } else { crate::Method::Full };
             let program = generator.tree(&mut rng, depth, method);
             let folded = fold(&program);
             proptest::prop_assert!(folded.len() <= program.len());
