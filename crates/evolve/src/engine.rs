@@ -146,15 +146,15 @@ impl<'a> Run<'a> {
 
     /// Like [`Run::evaluate`], each distinct program evaluated once: every
     /// individual of a generation faces the same trials, so equal programs
-    /// (equal canonical text, which parses back to the same tree) have equal
-    /// costs. Also answers how many evaluations that saved (cache hits).
+    /// (equal nodes, constants compared by their bits) have equal costs.
+    /// Also answers how many evaluations that saved (cache hits).
     fn evaluate_distinct(&self, population: &[Program], g: u32) -> Result<(Vec<f64>, u64), RunError> {
-        let mut first_of: std::collections::HashMap<String, usize> = std::collections::HashMap::new();
+        let mut first_of: std::collections::HashMap<Vec<u64>, usize> = std::collections::HashMap::new();
         let mut distinct: Vec<Program> = Vec::new();
         let slots: Vec<usize> = population
             .iter()
             .map(|p| {
-                *first_of.entry(p.to_string()).or_insert_with(|| {
+                *first_of.entry(canonical_key(p)).or_insert_with(|| {
                     distinct.push(p.clone());
                     distinct.len() - 1
                 })
@@ -379,6 +379,20 @@ impl<'a> Run<'a> {
             .collect::<Result<_, RunError>>()?;
         Ok(State { generation: cp.generation, population, history: cp.history.clone(), best, finalists })
     }
+}
+
+/// A program's nodes as words (operation, arity, macro and subtree length;
+/// the constant's bits): equal keys are equal trees to evaluate (a macro's
+/// body follows it inline, so it is compared too), and 0.0 differs from -0.0.
+fn canonical_key(p: &Program) -> Vec<u64> {
+    p.nodes()
+        .iter()
+        .flat_map(|n| {
+            let shape =
+                n.op as u64 | (n.arity as u64) << 8 | (n.macro_id as u64) << 16 | (n.len as u64) << 32;
+            [shape, n.value.to_bits()]
+        })
+        .collect()
 }
 
 /// Indices of a generation from best to worst: cost, then size, then index.

@@ -39,15 +39,10 @@ impl Dir {
     }
 
     /// Unit lattice offset (x, y, z).
+    #[inline]
     pub fn offset(self) -> [i32; 3] {
-        match self.0 {
-            0 => [0, 0, 1],
-            1 => [0, 0, -1],
-            2 => [0, 1, 0],
-            3 => [0, -1, 0],
-            4 => [1, 0, 0],
-            _ => [-1, 0, 0],
-        }
+        const OFFSETS: [[i32; 3]; 6] = [[0, 0, 1], [0, 0, -1], [0, 1, 0], [0, -1, 0], [1, 0, 0], [-1, 0, 0]];
+        OFFSETS[self.index()]
     }
 
     /// Axis of this direction: 0 = X, 1 = Y, 2 = Z.
@@ -59,10 +54,13 @@ impl Dir {
         }
     }
 
-    /// The four directions perpendicular to this one.
+    /// The four directions perpendicular to this one, in index order.
+    #[inline]
     pub fn perpendicular(self) -> impl Iterator<Item = Dir> {
-        let axis = self.axis();
-        Dir::ALL.into_iter().filter(move |d| d.axis() != axis)
+        const Z: [Dir; 4] = [Dir::PY, Dir::NY, Dir::PX, Dir::NX];
+        const Y: [Dir; 4] = [Dir::PZ, Dir::NZ, Dir::PX, Dir::NX];
+        const X: [Dir; 4] = [Dir::PZ, Dir::NZ, Dir::PY, Dir::NY];
+        [Z, Y, X][self.index() / 2].into_iter()
     }
 
     /// Short label such as `+Z`.
@@ -74,8 +72,21 @@ impl Dir {
 /// `min(n-1, floor(clamp(v, 0, 1) * n))`; NaN decodes to 0. `n` must be at least 1.
 #[inline]
 pub fn index(v: f64, n: usize) -> usize {
+    // The same as clamping first (tested against that form): v * n equals
+    // clamp(v) * n on [0, 1], is below 0 below it and at least n above it,
+    // and a saturating cast to i32 (NaN to 0) then a clamp to 0..n-1 floors
+    // what is left. Cheaper than a cast to usize; directions and registers
+    // are decoded on nearly every node a program runs.
+    if n > i32::MAX as usize {
+        return ((v.clamp(0.0, 1.0) * n as f64) as usize).min(n - 1);
+    }
+    ((v * n as f64) as i32).clamp(0, n.saturating_sub(1) as i32) as usize
+}
+
+/// [`index`] as the contract states it: the reference the fast form is tested against.
+#[cfg(test)]
+fn index_as_stated(v: f64, n: usize) -> usize {
     let c = v.clamp(0.0, 1.0);
-    // `as` saturates and maps NaN to 0, so no input can index out of range.
     ((c * n as f64) as usize).min(n.saturating_sub(1))
 }
 
@@ -108,6 +119,43 @@ pub fn boolean(b: bool) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(20_000))]
+
+        /// The fast decoding is the stated one for every value, NaNs and infinities included.
+        #[test]
+        fn index_is_the_stated_decoding(bits in proptest::prelude::any::<u64>(), v in -3.0f64..3.0, n in 1usize..300) {
+            for x in [f64::from_bits(bits), v, v.fract(), v / 1e300] {
+                proptest::prop_assert_eq!(index(x, n), index_as_stated(x, n), "{} over {}", x, n);
+            }
+        }
+    }
+
+    #[test]
+    fn index_edges_and_perpendiculars() {
+        for x in [
+            0.0,
+            -0.0,
+            1.0,
+            f64::NAN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::MIN_POSITIVE,
+            1.0 - f64::EPSILON,
+            0.5,
+            1.0 / 6.0,
+            f64::MAX,
+        ] {
+            for n in [1, 2, 4, 6, 255, 256, usize::MAX >> 1] {
+                assert_eq!(index(x, n), index_as_stated(x, n), "{x} over {n}");
+            }
+        }
+        for d in Dir::ALL {
+            let filtered: Vec<Dir> = Dir::ALL.into_iter().filter(|p| p.axis() != d.axis()).collect();
+            assert_eq!(d.perpendicular().collect::<Vec<_>>(), filtered);
+        }
+    }
 
     #[test]
     fn paper_constants_decode_to_indices() {

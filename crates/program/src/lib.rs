@@ -11,12 +11,14 @@
 //! - [`tree`]: flat prefix trees; a subtree is a slice, crossover is a splice.
 //! - [`parse`] / [`print`]: text in and out, with line:column errors.
 //! - [`fold`]: exact simplification of a program about to run many times.
+//! - [`compiled`]: a program as flat postfix code with jumps, run without recursion.
 //! - [`interp`]: the allocation-free interpreter with a per-tick budget.
 //! - [`decode`]: values to directions, registers and message types.
 //! - [`lone`]: a module alone in space, for trying programs out.
 //!
 //! The crate is pure: no I/O, no threads, no DDS.
 
+pub mod compiled;
 pub mod decode;
 pub mod fold;
 pub mod gen;
@@ -29,6 +31,10 @@ pub mod print;
 pub mod setfile;
 pub mod tree;
 
+#[cfg(test)]
+mod testing;
+
+pub use compiled::Compiled;
 pub use decode::Dir;
 pub use fold::{fold, fold_within};
 pub use gen::{Generator, Method};

@@ -23,7 +23,7 @@ use crate::world::{RestState, TickReport, World, WorldError};
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64Mcg;
 use serde::{Deserialize, Serialize};
-use telecube_program::{Interpreter, Program};
+use telecube_program::{Compiled, Interpreter, Program};
 
 /// A task file (`params/tasks/*.yaml`).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -221,7 +221,8 @@ impl TaskSpec {
 
     /// The fitness of `program`: the cost of each of the task's trials and their mean.
     ///
-    /// The program runs folded (`telecube_program::fold`: exact). A trial
+    /// The program runs compiled (`telecube_program::Compiled`: folded, then
+    /// flat code; exact) when the budget cannot stop it. A trial
     /// stops being simulated once a tick leaves its world unchanged
     /// (it rests: [`RestState`]); every later tick would be the same, and a
     /// cost depends on the final world only, so the cost is exact.
@@ -232,9 +233,9 @@ impl TaskSpec {
         seed: u64,
         interp: &mut Interpreter,
     ) -> Result<Evaluation, TaskError> {
-        // Run thousands of times (modules x ticks x trials): fold it once.
-        let folded = telecube_program::fold_within(program, interp.budget());
-        let program = folded.as_ref().unwrap_or(program);
+        // Run thousands of times (modules x ticks x trials): compile it once
+        // (folded, then flat code), unless the budget could stop it.
+        let compiled = Compiled::within(program, interp.budget());
         let mut rest = RestState::default();
         let mut ticks = 0u64;
         let costs = (0..self.trials)
@@ -249,7 +250,10 @@ impl TaskSpec {
                     if still {
                         trial.world.capture(&mut rest);
                     }
-                    let report = trial.world.step(program, interp);
+                    let report = match &compiled {
+                        Some(code) => trial.world.step_compiled(code),
+                        None => trial.world.step(program, interp),
+                    };
                     ticks += 1;
                     if still && trial.world.rests_as(&rest) {
                         break;

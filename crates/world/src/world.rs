@@ -16,7 +16,7 @@ use crate::lattice::{step, Cell, Lattice, Object, Occupant};
 use crate::mind::Decision;
 use crate::sensing::{SenseCache, Sensed};
 use crate::start::Bodies;
-use telecube_program::{Dir, Interpreter, ModuleContext, Program};
+use telecube_program::{Compiled, Dir, Interpreter, ModuleContext, Program};
 
 pub use crate::seeds::module_rng;
 
@@ -240,14 +240,29 @@ impl World {
         self.step_inner(program, interp, Some(visited))
     }
 
+    /// Like [`World::step`], with the program compiled
+    /// ([`Compiled::within`]: the same tick, faster; the budget cannot stop it).
+    pub fn step_compiled(&mut self, program: &Compiled) -> TickReport {
+        let mut report = TickReport::default();
+        self.decide(&mut report, |ctx| {
+            program.run(ctx);
+            false
+        });
+        self.finish_tick(&mut report);
+        report
+    }
+
     fn step_inner(
         &mut self,
         program: &Program,
         interp: &mut Interpreter,
-        visited: Option<&mut Vec<bool>>,
+        mut visited: Option<&mut Vec<bool>>,
     ) -> TickReport {
         let mut report = TickReport::default();
-        self.decide(program, interp, visited, &mut report);
+        self.decide(&mut report, |ctx| match visited.as_deref_mut() {
+            Some(v) => interp.run_covered(program, ctx, v).exhausted,
+            None => interp.run(program, ctx).exhausted,
+        });
         self.finish_tick(&mut report);
         report
     }
@@ -297,13 +312,12 @@ impl World {
         )
     }
 
-    /// Phase 1: every module evaluates against the start-of-tick world.
+    /// Phase 1: every module evaluates against the start-of-tick world;
+    /// `run` runs the program for one module and says whether its budget ran out.
     fn decide(
         &mut self,
-        program: &Program,
-        interp: &mut Interpreter,
-        mut visited: Option<&mut Vec<bool>>,
         report: &mut TickReport,
+        mut run: impl FnMut(&mut Controller<'_, Sensed<'_>>) -> bool,
     ) {
         self.refresh_cells();
         self.refresh_objects();
@@ -332,11 +346,7 @@ impl World {
             intent.clear();
             let inbox = &inbox[id * inbox_len..][..inbox_len];
             let mut ctx = Controller::new(&start, id as u32, physics, state, registers, inbox, intent);
-            let outcome = match visited.as_deref_mut() {
-                Some(v) => interp.run_covered(program, &mut ctx, v),
-                None => interp.run(program, &mut ctx),
-            };
-            if outcome.exhausted {
+            if run(&mut ctx) {
                 report.exhausted += 1;
             }
         }
