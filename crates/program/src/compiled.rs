@@ -13,7 +13,7 @@
 //! the code does not count nodes, so it cannot stop where the interpreter
 //! would. Nor does it count nodes evaluated (the interpreter's `Outcome`).
 
-use crate::decode::{boolean, direction, index, truth};
+use crate::decode::{boolean, direction, index, truth, Dir};
 use crate::fold::fold;
 use crate::interp::ModuleContext;
 use crate::primitive::Op;
@@ -108,13 +108,47 @@ impl Code {
     }
 }
 
+/// Where a one-direction primitive takes its direction from: popped and
+/// decoded, known when compiling (a constant argument), or drawn from the
+/// module's random stream (a `RandDir` argument: the same draw at the same
+/// point, and decoding a drawn direction's value gives it back).
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Arg {
+    Stack,
+    Fixed(Dir),
+    Random,
+}
+
 #[derive(Clone, Copy, Debug)]
 struct Instr {
     code: Code,
+    /// The direction of a one-direction primitive.
+    arg: Arg,
     /// The jump target, for jumps.
     target: u32,
     /// The value, for `Push`.
     value: f64,
+}
+
+impl Code {
+    /// Whether the primitive takes one argument, a direction.
+    fn takes_one_direction(self) -> bool {
+        matches!(
+            self,
+            Code::OppDir
+                | Code::ExtendArm
+                | Code::RetractArm
+                | Code::Connect
+                | Code::Disconnect
+                | Code::HasNeighbor
+                | Code::ReadSensorNeighborDist
+                | Code::ReadSensorObjectDist
+                | Code::ReadObjectVal
+                | Code::ReadSensorShouldPass
+                | Code::ReadSensorIsObject
+                | Code::Move
+        )
+    }
 }
 
 /// A program as flat code; run it with [`Compiled::run`].
@@ -169,6 +203,15 @@ impl Compiled {
                 sp += 1;
             }};
         }
+        macro_rules! dir {
+            ($ins:expr) => {
+                match $ins.arg {
+                    Arg::Stack => direction(pop!()),
+                    Arg::Fixed(d) => d,
+                    Arg::Random => ctx.random_direction(),
+                }
+            };
+        }
         while let Some(ins) = code.get(pc) {
             pc += 1;
             let v = match ins.code {
@@ -208,7 +251,7 @@ impl Compiled {
                     boolean(pop!() < b)
                 }
                 Code::Not => boolean(!truth(pop!())),
-                Code::OppDir => direction(pop!()).opposite().value(),
+                Code::OppDir => dir!(ins).opposite().value(),
                 Code::RandDir => ctx.random_direction().value(),
                 Code::ReadReg => {
                     let r = pop!();
@@ -225,10 +268,22 @@ impl Compiled {
                 Code::GetX => ctx.position()[0] as f64,
                 Code::GetY => ctx.position()[1] as f64,
                 Code::GetZ => ctx.position()[2] as f64,
-                Code::ExtendArm => boolean(ctx.extend_arm(direction(pop!()))),
-                Code::RetractArm => boolean(ctx.retract_arm(direction(pop!()))),
-                Code::Connect => boolean(ctx.connect(direction(pop!()))),
-                Code::Disconnect => boolean(ctx.disconnect(direction(pop!()))),
+                Code::ExtendArm => {
+                    let d = dir!(ins);
+                    boolean(ctx.extend_arm(d))
+                }
+                Code::RetractArm => {
+                    let d = dir!(ins);
+                    boolean(ctx.retract_arm(d))
+                }
+                Code::Connect => {
+                    let d = dir!(ins);
+                    boolean(ctx.connect(d))
+                }
+                Code::Disconnect => {
+                    let d = dir!(ins);
+                    boolean(ctx.disconnect(d))
+                }
                 Code::SendMessage => {
                     let v = pop!();
                     let t = pop!();
@@ -242,16 +297,34 @@ impl Compiled {
                     let t = index(t, ctx.message_types());
                     ctx.get_message(d, t)
                 }
-                Code::HasNeighbor => boolean(ctx.has_neighbor(direction(pop!()))),
-                Code::ReadSensorNeighborDist => ctx.neighbor_nearness(direction(pop!())),
-                Code::ReadSensorObjectDist => ctx.object_nearness(direction(pop!())),
-                Code::ReadObjectVal => ctx.object_value(direction(pop!())),
+                Code::HasNeighbor => {
+                    let d = dir!(ins);
+                    boolean(ctx.has_neighbor(d))
+                }
+                Code::ReadSensorNeighborDist => {
+                    let d = dir!(ins);
+                    ctx.neighbor_nearness(d)
+                }
+                Code::ReadSensorObjectDist => {
+                    let d = dir!(ins);
+                    ctx.object_nearness(d)
+                }
+                Code::ReadObjectVal => {
+                    let d = dir!(ins);
+                    ctx.object_value(d)
+                }
                 Code::ReadSensorShouldPass => {
-                    let d = direction(pop!());
+                    let d = dir!(ins);
                     boolean(ctx.object_nearness(d) > 0.0 && ctx.object_value(d) > 0.5)
                 }
-                Code::ReadSensorIsObject => boolean(ctx.is_object(direction(pop!()))),
-                Code::Move => boolean(ctx.slide(direction(pop!()))),
+                Code::ReadSensorIsObject => {
+                    let d = dir!(ins);
+                    boolean(ctx.is_object(d))
+                }
+                Code::Move => {
+                    let d = dir!(ins);
+                    boolean(ctx.slide(d))
+                }
                 Code::SendPositiveGradient => boolean(ctx.send_gradient(true)),
                 Code::SendNegativeGradient => boolean(ctx.send_gradient(false)),
                 Code::HandleGradient => boolean(ctx.handle_gradient()),
@@ -277,7 +350,7 @@ struct Compiler {
 
 impl Compiler {
     fn push(&mut self, code: Code, value: f64) -> usize {
-        self.code.push(Instr { code, target: 0, value });
+        self.code.push(Instr { code, arg: Arg::Stack, target: 0, value });
         self.code.len() - 1
     }
 
@@ -338,10 +411,23 @@ impl Compiler {
                 }
             }
             op => {
+                let code = Code::of(op).expect("every primitive has an instruction");
+                if code.takes_one_direction() && kids.len() == 1 {
+                    let arg = match n[kids[0]] {
+                        k if k.op == Op::Const => Some(Arg::Fixed(direction(k.value))),
+                        k if k.op == Op::RandDir => Some(Arg::Random),
+                        _ => None,
+                    };
+                    if let Some(arg) = arg {
+                        self.code.push(Instr { code, arg, target: 0, value: 0.0 });
+                        self.grow(1);
+                        return;
+                    }
+                }
                 for &c in &kids {
                     self.emit(n, c);
                 }
-                self.push(Code::of(op).expect("every primitive has an instruction"), 0.0);
+                self.push(code, 0.0);
                 self.grow(1 - kids.len() as isize);
             }
         }

@@ -193,6 +193,8 @@ struct Memo {
     rays: [Option<Option<(i32, Body)>>; 6],
     crowding: Option<[u32; 6]>,
     strongest: Option<[Option<(f64, u32, Cell)>; 2]>,
+    /// Bit `d`: a move along `d` was refused (the rules read the start of the tick).
+    refused: u8,
 }
 
 impl<'a, S: Surroundings> Controller<'a, S> {
@@ -271,7 +273,7 @@ impl<S: Surroundings> Controller<'_, S> {
     /// Moves one cell along `d` if the rules allow; pushes an object ahead when
     /// the cell beyond it is free. At most one move per tick.
     fn try_move(&mut self, d: Dir) -> bool {
-        if self.intent.moved_from.is_some() {
+        if self.intent.moved_from.is_some() || self.memo.refused & Self::bit(d) != 0 {
             return false;
         }
         let from = self.state.cell;
@@ -279,9 +281,13 @@ impl<S: Surroundings> Controller<'_, S> {
         let pushed = match self.occupant(to) {
             Occupant::Empty => None,
             Occupant::Object(o) if self.occupant(step(to, d, 1)) == Occupant::Empty => Some(o),
-            _ => return false,
+            _ => {
+                self.memo.refused |= Self::bit(d);
+                return false;
+            }
         };
         if !self.can_slide(from, d) {
+            self.memo.refused |= Self::bit(d);
             return false;
         }
         self.intent.moved_from = Some(from);

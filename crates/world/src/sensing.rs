@@ -175,6 +175,15 @@ impl<'a> Sensed<'a> {
         let strongest: [f64; 2] = if self.dense && r == self.gradient_range {
             let fields = self.fields();
             std::array::from_fn(|sign| fields[sign].strongest_other(cell, id).map_or(0.0, |e| e.level))
+        } else if self.modules <= PAIRWISE_MAX && self.levels.len() >= self.cells.len() {
+            // The pairwise visit of `for_each_module_near`, with each module's level beside its cell.
+            let mut best = [0.0f64; 2];
+            for (m, (c, g)) in self.cells.iter().zip(self.levels).enumerate() {
+                if m as u32 != id && (0..3).all(|i| (c[i] - cell[i]).abs() <= r) {
+                    best = [best[0].max(g[0]), best[1].max(g[1])];
+                }
+            }
+            best
         } else {
             let mut best = [0.0f64; 2];
             self.for_each_module_near(cell, r, |m, _| {
