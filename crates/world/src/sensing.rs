@@ -194,6 +194,50 @@ impl<'a> Sensed<'a> {
             });
             best
         };
+        Self::level_from(strongest, emitted, physics)
+    }
+
+    /// [`Sensed::level_after`] for every module of a view that holds every
+    /// module's cell and level, at once: `cells[id]` is where module `id` is,
+    /// `emitted(id)` what it emitted. The same rule and the same values
+    /// (tested against `level_after`), a pair of modules compared once
+    /// rather than twice where the swarm is checked pairwise.
+    pub fn levels_after(
+        &self,
+        cells: &[Cell],
+        emitted: impl Fn(usize) -> [bool; 2],
+        physics: &Physics,
+        out: &mut [[f64; 2]],
+    ) {
+        let r = physics.gradient_range;
+        let pairwise = self.modules <= PAIRWISE_MAX && !self.dense && self.levels.len() >= cells.len();
+        if !pairwise || out.len() != cells.len() {
+            for (id, (cell, out)) in cells.iter().zip(out.iter_mut()).enumerate() {
+                *out = self.level_after(id as u32, *cell, emitted(id), physics);
+            }
+            return;
+        }
+        // The strongest other level within range of each module: the range is
+        // symmetric, and which of equal maxima is taken does not matter.
+        out.fill([0.0; 2]);
+        for i in 0..cells.len() {
+            for j in i + 1..cells.len() {
+                if (0..3).all(|a| (cells[i][a] - cells[j][a]).abs() <= r) {
+                    let (gi, gj) = (self.levels[i], self.levels[j]);
+                    out[i] = [out[i][0].max(gj[0]), out[i][1].max(gj[1])];
+                    out[j] = [out[j][0].max(gi[0]), out[j][1].max(gi[1])];
+                }
+            }
+        }
+        for (id, level) in out.iter_mut().enumerate() {
+            *level = Self::level_from(*level, emitted(id), physics);
+        }
+    }
+
+    /// A module's next level from the strongest other level in its range and
+    /// what it emitted: the strongest less the decay (when above 0), 1.0
+    /// where it emitted, never below 0.
+    fn level_from(strongest: [f64; 2], emitted: [bool; 2], physics: &Physics) -> [f64; 2] {
         let mut level = [0.0f64; 2];
         for (sign, l) in level.iter_mut().enumerate() {
             if strongest[sign] > 0.0 {
@@ -265,5 +309,42 @@ impl Surroundings for Sensed<'_> {
             return crowding_by_visiting(self, module, c, r);
         }
         self.census().crowding(c, r)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(500))]
+
+        /// The gradient rule for all modules at once is the rule for each, bit for bit.
+        #[test]
+        fn levels_after_all_is_level_after_each(
+            spots in proptest::collection::btree_set((0i32..12, 0i32..12, 0i32..4), 1..64),
+            picks in proptest::collection::vec((0usize..6, any::<bool>(), any::<bool>()), 64),
+            range in 1i32..7,
+        ) {
+            let mut lattice = Lattice::new([12, 12, 4]);
+            let cells: Vec<Cell> = spots.iter().map(|&(x, y, z)| [x, y, z]).collect();
+            for (id, &c) in cells.iter().enumerate() {
+                lattice.set(c, Occupant::Module(id as u32));
+            }
+            let choice = [0.0, -0.0, 0.3, 0.9, 1.0, 0.55];
+            let levels: Vec<[f64; 2]> =
+                (0..cells.len()).map(|i| [choice[picks[i].0], choice[(picks[i].0 + i) % 6]]).collect();
+            let physics = Physics { gradient_range: range, ..Physics::default() };
+            let cache = SenseCache::default();
+            let view = Sensed::new(&lattice, &cells, cells.len(), &levels, &[], &[], &physics, &cache);
+            let emitted = |id: usize| [picks[id].1, picks[id].2];
+            let mut all = vec![[0.0; 2]; cells.len()];
+            view.levels_after(&cells, emitted, &physics, &mut all);
+            for (id, got) in all.iter().enumerate() {
+                let one = view.level_after(id as u32, cells[id], emitted(id), &physics);
+                prop_assert_eq!(got.map(f64::to_bits), one.map(f64::to_bits), "module {}", id);
+            }
+        }
     }
 }

@@ -534,8 +534,12 @@ impl World {
         let (cache, next) = (&self.spread_cache, &mut self.next_gradients);
         let after_moves =
             Sensed::new(lattice, cells, modules.len(), gradients, embedded, object_values, physics, cache);
-        for (id, (m, next)) in modules.iter().zip(next.iter_mut()).enumerate() {
-            *next = after_moves.level_after(id as u32, m.cell, intents[id].emit, physics);
+        if cells.len() == modules.len() {
+            after_moves.levels_after(cells, |id| intents[id].emit, physics, next);
+        } else {
+            for (id, (m, next)) in modules.iter().zip(next.iter_mut()).enumerate() {
+                *next = after_moves.level_after(id as u32, m.cell, intents[id].emit, physics);
+            }
         }
         std::mem::swap(&mut self.gradients, &mut self.next_gradients);
     }
