@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # Experiment throughput against a baseline build, in one run on one machine:
-# the same `telecube evolve` of one Figure 4 condition (positive gradients,
-# 150 generations, params/gp/fig4.yaml) and of one Figure 2 run (with
-# ReadSensorShouldPass, 50 generations, params/gp/fig2.yaml),
+# the same `telecube evolve` of each Figure 4 condition (150 generations,
+# params/gp/fig4.yaml) and of one Figure 2 run (with ReadSensorShouldPass,
+# 50 generations, params/gp/fig2.yaml),
 # each by the baseline and by this checkout, in turn, ROUNDS times
 # (interleaved, so the machine's load falls on both). Each pair must give the
 # same result to the last digit (stats.csv's cost columns and best.sexp).
@@ -22,6 +22,8 @@ seed=${SEED:-5}
 dir=target/bench-experiments
 rm -rf "$dir" && mkdir -p "$dir"
 cases=(
+  "fig4-nocomm|params/tasks/tunnel.yaml|params/primitives/tunnel-nocomm.yaml|params/gp/fig4.yaml|150"
+  "fig4-messaging|params/tasks/tunnel.yaml|params/primitives/tunnel-messaging.yaml|params/gp/fig4.yaml|150"
   "fig4-gradients|params/tasks/tunnel.yaml|params/primitives/tunnel-gradient.yaml|params/gp/fig4.yaml|150"
   "fig2-with|params/tasks/filter.yaml|params/primitives/membrane-shouldpass.yaml|params/gp/fig2.yaml|50"
 )
