@@ -1,9 +1,8 @@
 # GP settings of our Figure 4 reproduction (tunnel, three communication conditions).
-# The paper does not give its population or trial count; these are chosen so the
-# whole experiment (3 x 24 runs x 150 generations) fits in 15 minutes on 2 cores
-# (population 160 did once; on the same machine later it took about 20 minutes,
-# with the code of that time as with today's, so 120).
-population: 120
+# The paper does not give its population or trial count. Population 160 (it was
+# cut to 120 to fit 15 minutes on 2 cores; since compiled evaluation and worlds
+# that stop at rest, 160 takes less time than 120 did: docs/PERFORMANCE.md).
+population: 160
 generations: 150
 tournament: 4
 elitism: 2

@@ -1,12 +1,15 @@
 //! Interpreter throughput: node evaluations per second on one core over 10,000
 //! random programs of 20 to 200 nodes drawn from the pure primitives, beside a
-//! naive recursive pointer-tree interpreter of the same programs as the baseline.
+//! naive recursive pointer-tree interpreter of the same programs as the baseline,
+//! and the same programs compiled (`Compiled`: folded, flat code), counted in
+//! the interpreter's node evaluations of the unfolded programs (so the
+//! rates compare the time a tick takes).
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion, Throughput};
 use rand::SeedableRng;
 use telecube_program::decode::{boolean, direction, index, truth};
 use telecube_program::{
-    Generator, Interpreter, LoneModule, Method, ModuleContext, Op, PrimitiveSet, Program,
+    Compiled, Generator, Interpreter, LoneModule, Method, ModuleContext, Op, PrimitiveSet, Program,
 };
 
 const PURE: &str =
@@ -106,6 +109,19 @@ fn bench(c: &mut Criterion) {
             for p in &progs[..500] {
                 for _ in 0..20 {
                     s += interp.run(black_box(p), &mut ctx).value;
+                }
+            }
+            s
+        })
+    });
+    let compiled: Vec<Compiled> =
+        progs[..500].iter().map(|p| Compiled::within(p, u32::MAX).expect("shallow enough")).collect();
+    g.bench_function("compiled_20_ticks_each", |b| {
+        b.iter(|| {
+            let mut s = 0.0;
+            for p in &compiled {
+                for _ in 0..20 {
+                    s += black_box(p).run(&mut ctx);
                 }
             }
             s

@@ -1,12 +1,13 @@
 //! World throughput: module-ticks per second on one core for the tunnel (a
-//! reference controller and random 50-node programs), the cost per
+//! reference controller and random 50-node programs, interpreted and compiled), the cost per
 //! module-tick of membranes of 10^2, 10^4 and 10^6 modules, and of dense
 //! blocks of 10^3, 10^4 and 10^5 modules following gradients (the tunnel's
 //! reference controller, gradients reaching 5 cells).
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use rand::SeedableRng;
-use telecube_program::{parse_any, Generator, Interpreter, Method, PrimitiveSet, Program};
+use telecube_program::{parse_any, Compiled, Generator, Interpreter, Method, PrimitiveSet, Program};
+use telecube_world::seeds::trial_seed;
 use telecube_world::{Membrane, TaskKind, TaskSpec};
 
 fn params(path: &str) -> String {
@@ -45,6 +46,23 @@ fn tunnel(c: &mut Criterion) {
             randoms
                 .iter()
                 .map(|p| spec.run_trial(p, 0, 1, &mut interp, |_, _| {}).expect("runs"))
+                .sum::<f64>()
+        })
+    });
+    // The same trials, every tick, with the programs compiled (as an evaluation runs them).
+    let compiled: Vec<Compiled> =
+        randoms.iter().map(|p| Compiled::within(p, 10_000).expect("compiles")).collect();
+    g.bench_function("random_50_node_trials_compiled", |b| {
+        b.iter(|| {
+            compiled
+                .iter()
+                .map(|p| {
+                    let mut trial = spec.trial(0, trial_seed(1, 0)).expect("lays out");
+                    for _ in 0..spec.ticks {
+                        trial.world.step_compiled(p);
+                    }
+                    trial.goal.cost(&trial.world)
+                })
                 .sum::<f64>()
         })
     });
