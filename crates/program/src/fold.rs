@@ -11,20 +11,13 @@
 //! and random draws (`RandDir`) count as side effects.
 //!
 //! The folded program evaluates fewer nodes, so it is used only where the
-//! budget could not run out for the original ([`fold_within`]): past the
-//! budget, which nodes are skipped depends on the count. It prints
-//! differently; it is for running, not for showing or breeding.
+//! budget could not run out for the original ([`crate::Compiled::within`]
+//! checks): past the budget, which nodes are skipped depends on the count.
+//! It prints differently; it is for running, not for showing or breeding.
 
 use crate::decode::{boolean, direction, truth};
 use crate::primitive::Op;
 use crate::tree::{Node, Program};
-
-/// `program` folded, when no tick can exhaust a `budget` of node evaluations
-/// for it (it has no more nodes than the budget); otherwise `None`: run the
-/// original.
-pub fn fold_within(program: &Program, budget: u32) -> Option<Program> {
-    (!program.is_empty() && program.len() <= budget as usize).then(|| fold(program))
-}
 
 /// The program with every exact simplification applied (see the module doc).
 pub fn fold(program: &Program) -> Program {
@@ -228,12 +221,5 @@ mod tests {
                 proptest::prop_assert_eq!(&a.log, &b.log, "{} folded to {}", program, folded);
             }
         }
-    }
-
-    #[test]
-    fn a_program_past_the_budget_is_not_folded() {
-        let p = parse_any("(ProgN 0.1 0.2 0.3)").unwrap();
-        assert!(fold_within(&p, 3).is_none());
-        assert_eq!(fold_within(&p, 4).unwrap().to_string(), "0.3");
     }
 }

@@ -36,7 +36,7 @@ mod testing;
 
 pub use compiled::Compiled;
 pub use decode::Dir;
-pub use fold::{fold, fold_within};
+pub use fold::fold;
 pub use gen::{Generator, Method};
 pub use interp::{Interpreter, ModuleContext, Outcome, DEFAULT_BUDGET};
 pub use lone::LoneModule;
