@@ -37,6 +37,8 @@ struct Outcome {
     costs: Vec<[u64; 4]>,
     population: Vec<String>,
     winner: (String, u64, u64),
+    /// The evaluations the generations need: their distinct programs.
+    evaluations: u64,
 }
 
 fn bits(xs: [f64; 4]) -> [u64; 4] {
@@ -52,6 +54,7 @@ fn outcome(run: &Run<'_>) -> Outcome {
         costs: state.history.iter().map(|s| bits([s.best, s.mean, s.median, s.worst])).collect(),
         population: state.population.iter().map(|p| p.to_string()).collect(),
         winner: (w.program.to_string(), w.generation_cost.to_bits(), validation.to_bits()),
+        evaluations: state.history.iter().map(|s| run.config.population as u64 - s.cache_hits).sum(),
     }
 }
 
@@ -215,7 +218,7 @@ fn gp_node_on_one_host_and_evaluators_on_another_give_the_local_result() {
     // Every evaluation was done on host B, by both evaluators.
     let (n1, n2) = (served(e1), served(e2));
     assert!(n1 > 0 && n2 > 0, "evaluators served {n1} and {n2}");
-    let evaluations = (population * generations as usize) as u64;
+    let evaluations = local_outcome(population, generations, seed).evaluations;
     assert!(n1 + n2 >= evaluations, "{n1} + {n2} programs served, the generations alone need {evaluations}");
 }
 
@@ -407,7 +410,9 @@ fn an_experiment_over_evaluators_gives_the_same_summary() {
         let mut summary: serde_json::Value =
             serde_json::from_str(&std::fs::read_to_string(dir.join(out).join("summary.json")).unwrap())
                 .unwrap();
+        // Wall-clock fields: the time, and the throughput (with the ticks simulated on this host).
         summary.as_object_mut().unwrap().remove("seconds");
+        summary.as_object_mut().unwrap().remove("throughput");
         (summary, std::fs::read_to_string(dir.join(out).join("curves.csv")).unwrap())
     };
     let here = experiment("here", &[]);

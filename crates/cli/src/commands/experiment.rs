@@ -485,8 +485,9 @@ struct Throughput {
     cache_hits: u64,
     evaluations_per_second: f64,
     module_ticks_per_second: f64,
-    /// Ticks simulated on this host / ticks of the trials it evaluated.
-    simulated: f64,
+    /// Ticks simulated on this host / ticks of the trials it evaluated (none
+    /// when every evaluation was elsewhere).
+    simulated: Option<f64>,
 }
 
 impl Throughput {
@@ -507,18 +508,21 @@ impl Throughput {
             cache_hits,
             evaluations_per_second: per_second(evaluations as f64),
             module_ticks_per_second: per_second(module_ticks),
-            simulated: if nominal > 0 { simulated as f64 / nominal as f64 } else { 1.0 },
+            simulated: (nominal > 0).then(|| simulated as f64 / nominal as f64),
         }
     }
 
     fn line(&self) -> String {
+        let simulated = match self.simulated {
+            Some(share) => format!("{:.0}% simulated here: worlds at rest stop early", 100.0 * share),
+            None => "none evaluated here".into(),
+        };
         format!(
-            "throughput: {} evaluations in {:.0} s, {:.0} evaluations/s, {:.2}M module-ticks/s of trials ({:.0}% simulated: worlds at rest stop early), {} cache hits ({:.1}%)",
+            "throughput: {} evaluations in {:.0} s, {:.0} evaluations/s, {:.2}M module-ticks/s of trials ({simulated}), {} cache hits ({:.1}%)",
             self.evaluations,
             self.seconds,
             self.evaluations_per_second,
             self.module_ticks_per_second / 1e6,
-            100.0 * self.simulated,
             self.cache_hits,
             100.0 * self.cache_hits as f64 / (self.evaluations + self.cache_hits).max(1) as f64
         )
