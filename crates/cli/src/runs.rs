@@ -12,6 +12,7 @@
 use anyhow::{bail, Context, Result};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
+use telecube_evolve::stats::any_f64;
 use telecube_evolve::{Checkpoint, GenerationStats, GpConfig, Run, State};
 use telecube_program::PrimitiveSet;
 use telecube_render::plot::{line_plot, Series};
@@ -29,27 +30,30 @@ pub struct RunInfo {
 }
 
 /// The winner of a finished run, beside the last generation's best. Fields
-/// after `validation` default, so runs written before re-evaluation still load.
+/// after `validation` default, so runs written before re-evaluation still load;
+/// costs that are not finite are written so they read back (`any_f64`).
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Outcome {
     pub program: String,
     /// Cost on the last generation's trials.
+    #[serde(with = "any_f64")]
     pub cost: f64,
     /// Cost on the selection trials that picked it among the finalists.
-    #[serde(default)]
+    #[serde(default, with = "any_f64")]
     pub selection: f64,
     /// Its place among the finalists (0: it was also the generation's best).
     #[serde(default)]
     pub rank: usize,
     /// Cost on fresh validation trials.
+    #[serde(with = "any_f64")]
     pub validation: f64,
     /// The last generation's best, its cost there and on the validation trials:
     /// what the winner would have been without re-evaluation.
     #[serde(default)]
     pub generation_best: String,
-    #[serde(default)]
+    #[serde(default, with = "any_f64")]
     pub generation_best_cost: f64,
-    #[serde(default)]
+    #[serde(default, with = "any_f64")]
     pub generation_best_validation: f64,
     pub generations: u32,
 }

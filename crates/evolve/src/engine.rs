@@ -73,9 +73,11 @@ pub struct Checkpoint {
     pub generation: u32,
     pub population: Vec<String>,
     pub history: Vec<GenerationStats>,
+    /// Costs that are not finite are written so they read back (`stats::any_f64`).
+    #[serde(with = "crate::stats::any_f64::costed_option")]
     pub best: Option<(String, f64)>,
     /// Absent before format 3: such a checkpoint then fails the format check, with its reason.
-    #[serde(default)]
+    #[serde(default, with = "crate::stats::any_f64::costed")]
     pub finalists: Vec<(String, f64)>,
 }
 

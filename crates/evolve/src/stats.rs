@@ -3,26 +3,121 @@
 
 use serde::{Deserialize, Serialize};
 
+/// Serde for a number that may not be finite (a cost from a faulty or hostile
+/// evaluator, a rate over no time). JSON has no NaN or infinity, and
+/// serde_json writes them as `null`, which does not read back as a number: a
+/// file holding one could not be resumed from. Finite values are written as
+/// numbers, as before; NaN, infinity and -infinity as the strings "NaN",
+/// "inf" and "-inf"; all of these read back, and `null` reads as NaN (what
+/// such files held before).
+pub mod any_f64 {
+    use serde::{de, Deserializer, Serializer};
+
+    pub fn serialize<S: Serializer>(v: &f64, s: S) -> Result<S::Ok, S::Error> {
+        match *v {
+            v if v.is_finite() => s.serialize_f64(v),
+            v if v.is_nan() => s.serialize_str("NaN"),
+            v if v > 0.0 => s.serialize_str("inf"),
+            _ => s.serialize_str("-inf"),
+        }
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+        struct Any;
+        impl de::Visitor<'_> for Any {
+            type Value = f64;
+            fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.write_str("a number, \"NaN\", \"inf\", \"-inf\" or null")
+            }
+            fn visit_f64<E: de::Error>(self, v: f64) -> Result<f64, E> {
+                Ok(v)
+            }
+            fn visit_i64<E: de::Error>(self, v: i64) -> Result<f64, E> {
+                Ok(v as f64)
+            }
+            fn visit_u64<E: de::Error>(self, v: u64) -> Result<f64, E> {
+                Ok(v as f64)
+            }
+            fn visit_str<E: de::Error>(self, v: &str) -> Result<f64, E> {
+                match v {
+                    "NaN" => Ok(f64::NAN),
+                    "inf" => Ok(f64::INFINITY),
+                    "-inf" => Ok(f64::NEG_INFINITY),
+                    _ => Err(E::invalid_value(de::Unexpected::Str(v), &self)),
+                }
+            }
+            fn visit_unit<E: de::Error>(self) -> Result<f64, E> {
+                Ok(f64::NAN)
+            }
+            fn visit_none<E: de::Error>(self) -> Result<f64, E> {
+                Ok(f64::NAN)
+            }
+        }
+        d.deserialize_any(Any)
+    }
+
+    /// A program's text with its cost, as checkpoints hold the best and the finalists.
+    #[derive(serde::Serialize, serde::Deserialize)]
+    struct Costed(String, #[serde(with = "super::any_f64")] f64);
+
+    /// [`any_f64`](self) for `Vec<(String, f64)>`.
+    pub mod costed {
+        use super::Costed;
+        use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+        pub fn serialize<S: Serializer>(v: &[(String, f64)], s: S) -> Result<S::Ok, S::Error> {
+            v.iter().map(|(p, c)| Costed(p.clone(), *c)).collect::<Vec<_>>().serialize(s)
+        }
+
+        pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<(String, f64)>, D::Error> {
+            Ok(Vec::<Costed>::deserialize(d)?.into_iter().map(|Costed(p, c)| (p, c)).collect())
+        }
+    }
+
+    /// [`any_f64`](self) for `Option<(String, f64)>`.
+    pub mod costed_option {
+        use super::Costed;
+        use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+        pub fn serialize<S: Serializer>(v: &Option<(String, f64)>, s: S) -> Result<S::Ok, S::Error> {
+            v.as_ref().map(|(p, c)| Costed(p.clone(), *c)).serialize(s)
+        }
+
+        pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Option<(String, f64)>, D::Error> {
+            Ok(Option::<Costed>::deserialize(d)?.map(|Costed(p, c)| (p, c)))
+        }
+    }
+}
+
 /// One generation of one run (a line of stats.jsonl / a row of stats.csv).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct GenerationStats {
     pub generation: u32,
+    #[serde(with = "any_f64")]
     pub best: f64,
+    #[serde(with = "any_f64")]
     pub mean: f64,
+    #[serde(with = "any_f64")]
     pub median: f64,
+    #[serde(with = "any_f64")]
     pub worst: f64,
     pub best_size: usize,
     pub best_depth: usize,
+    #[serde(with = "any_f64")]
     pub mean_size: f64,
     /// Distinct programs / population size.
+    #[serde(with = "any_f64")]
     pub diversity: f64,
     /// Individuals whose cost came from an equal program of the same
     /// generation instead of an evaluation of their own (absent before: 0).
     #[serde(default)]
     pub cache_hits: u64,
     /// Evaluations (distinct programs) per second of the generation.
+    #[serde(with = "any_f64")]
     pub evaluations_per_second: f64,
+    #[serde(with = "any_f64")]
     pub module_ticks_per_second: f64,
+    #[serde(with = "any_f64")]
     pub seconds: f64,
 }
 
@@ -147,6 +242,46 @@ fn normal_cdf(x: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn statistics_that_are_not_finite_read_back() {
+        let mut s = GenerationStats {
+            generation: 3,
+            best: f64::NEG_INFINITY,
+            mean: f64::NAN,
+            median: f64::INFINITY,
+            worst: 7.25,
+            best_size: 4,
+            best_depth: 2,
+            mean_size: 5.5,
+            diversity: 1.0,
+            cache_hits: 2,
+            evaluations_per_second: 0.1 + 0.2,
+            module_ticks_per_second: 1e300,
+            seconds: -0.0,
+        };
+        let text = serde_json::to_string(&s).unwrap();
+        assert!(
+            text.contains("\"best\":\"-inf\"") && text.contains("\"mean\":\"NaN\"") && !text.contains("null"),
+            "{text}"
+        );
+        // Finite values are plain numbers, as before.
+        assert!(
+            text.contains("\"worst\":7.25")
+                && text.contains("\"evaluations_per_second\":0.30000000000000004"),
+            "{text}"
+        );
+        let back: GenerationStats = serde_json::from_str(&text).unwrap();
+        assert!(back.mean.is_nan());
+        s.mean = 0.0;
+        let back = GenerationStats { mean: 0.0, ..back };
+        assert_eq!(serde_json::to_string(&back).unwrap(), serde_json::to_string(&s).unwrap());
+        assert_eq!(back.seconds.to_bits(), (-0.0f64).to_bits());
+        // What a NaN was written as before this fix: null, now read as NaN.
+        let old = text.replace("\"NaN\"", "null");
+        assert!(serde_json::from_str::<GenerationStats>(&old).unwrap().mean.is_nan());
+        assert!(serde_json::from_str::<GenerationStats>(&text.replace("\"-inf\"", "\"minus\"")).is_err());
+    }
 
     #[test]
     fn medians_and_spread() {

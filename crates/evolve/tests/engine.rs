@@ -125,6 +125,29 @@ fn resuming_from_a_checkpoint_gives_the_same_run() {
     assert_eq!(resumed.best, straight.best);
 }
 
+/// A checkpoint whose costs are not finite (what a faulty evaluator could
+/// answer) is written so it reads back: JSON has no NaN, and a `null` would
+/// not resume (issue: faults, round three).
+#[test]
+fn a_checkpoint_with_costs_that_are_not_finite_resumes() {
+    let (task, set, config) = fixture();
+    let run = Run::new(&task, &set, &config, 42);
+    let mut state = run.initial();
+    run.step(&mut state).unwrap();
+    let p = state.finalists[0].0.clone();
+    state.best = Some((p.clone(), f64::NAN));
+    state.finalists = vec![(p.clone(), f64::INFINITY), (state.finalists[1].0.clone(), f64::NEG_INFINITY)];
+    state.history[0].best = f64::NAN;
+    state.history[0].worst = f64::INFINITY;
+    let text = serde_json::to_string(&run.checkpoint(&state)).unwrap();
+    assert!(!text.contains("null"), "{text}");
+    let back = run.restore(&serde_json::from_str(&text).unwrap()).unwrap();
+    assert!(back.best.as_ref().unwrap().1.is_nan() && back.history[0].best.is_nan());
+    assert_eq!(back.finalists.iter().map(|f| f.1).collect::<Vec<_>>(), [f64::INFINITY, f64::NEG_INFINITY]);
+    assert_eq!(back.history[0].worst, f64::INFINITY);
+    assert_eq!(back.population, state.population);
+}
+
 #[test]
 fn a_finished_run_extended_with_more_generations_equals_a_longer_run() {
     let (task, set, config) = fixture();
