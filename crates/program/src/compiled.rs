@@ -17,7 +17,7 @@ use crate::decode::{boolean, direction, index, truth, Dir};
 use crate::fold::fold;
 use crate::interp::ModuleContext;
 use crate::primitive::Op;
-use crate::tree::{Node, Program};
+use crate::tree::{children, Node, Program};
 
 /// The deepest stack a compiled program may need; deeper ones are not compiled.
 const STACK: usize = 64;
@@ -212,6 +212,20 @@ impl Compiled {
                 }
             };
         }
+        // A one-direction primitive: its direction first (it may draw from the
+        // module's stream), then the call.
+        macro_rules! act {
+            ($ins:expr, $method:ident) => {{
+                let d = dir!($ins);
+                boolean(ctx.$method(d))
+            }};
+        }
+        macro_rules! sense {
+            ($ins:expr, $method:ident) => {{
+                let d = dir!($ins);
+                ctx.$method(d)
+            }};
+        }
         while let Some(ins) = code.get(pc) {
             pc += 1;
             let v = match ins.code {
@@ -268,22 +282,10 @@ impl Compiled {
                 Code::GetX => ctx.position()[0] as f64,
                 Code::GetY => ctx.position()[1] as f64,
                 Code::GetZ => ctx.position()[2] as f64,
-                Code::ExtendArm => {
-                    let d = dir!(ins);
-                    boolean(ctx.extend_arm(d))
-                }
-                Code::RetractArm => {
-                    let d = dir!(ins);
-                    boolean(ctx.retract_arm(d))
-                }
-                Code::Connect => {
-                    let d = dir!(ins);
-                    boolean(ctx.connect(d))
-                }
-                Code::Disconnect => {
-                    let d = dir!(ins);
-                    boolean(ctx.disconnect(d))
-                }
+                Code::ExtendArm => act!(ins, extend_arm),
+                Code::RetractArm => act!(ins, retract_arm),
+                Code::Connect => act!(ins, connect),
+                Code::Disconnect => act!(ins, disconnect),
                 Code::SendMessage => {
                     let v = pop!();
                     let t = pop!();
@@ -297,34 +299,16 @@ impl Compiled {
                     let t = index(t, ctx.message_types());
                     ctx.get_message(d, t)
                 }
-                Code::HasNeighbor => {
-                    let d = dir!(ins);
-                    boolean(ctx.has_neighbor(d))
-                }
-                Code::ReadSensorNeighborDist => {
-                    let d = dir!(ins);
-                    ctx.neighbor_nearness(d)
-                }
-                Code::ReadSensorObjectDist => {
-                    let d = dir!(ins);
-                    ctx.object_nearness(d)
-                }
-                Code::ReadObjectVal => {
-                    let d = dir!(ins);
-                    ctx.object_value(d)
-                }
+                Code::HasNeighbor => act!(ins, has_neighbor),
+                Code::ReadSensorNeighborDist => sense!(ins, neighbor_nearness),
+                Code::ReadSensorObjectDist => sense!(ins, object_nearness),
+                Code::ReadObjectVal => sense!(ins, object_value),
                 Code::ReadSensorShouldPass => {
                     let d = dir!(ins);
                     boolean(ctx.object_nearness(d) > 0.0 && ctx.object_value(d) > 0.5)
                 }
-                Code::ReadSensorIsObject => {
-                    let d = dir!(ins);
-                    boolean(ctx.is_object(d))
-                }
-                Code::Move => {
-                    let d = dir!(ins);
-                    boolean(ctx.slide(d))
-                }
+                Code::ReadSensorIsObject => act!(ins, is_object),
+                Code::Move => act!(ins, slide),
                 Code::SendPositiveGradient => boolean(ctx.send_gradient(true)),
                 Code::SendNegativeGradient => boolean(ctx.send_gradient(false)),
                 Code::HandleGradient => boolean(ctx.handle_gradient()),
@@ -366,16 +350,7 @@ impl Compiler {
     /// Code for the subtree at `i`: when it has run, its value is on the stack.
     fn emit(&mut self, n: &[Node], i: usize) {
         let node = n[i];
-        let kids: Vec<usize> = {
-            let mut c = i + 1;
-            (0..node.arity as usize)
-                .map(|_| {
-                    let here = c;
-                    c += n[here].len as usize;
-                    here
-                })
-                .collect()
-        };
+        let kids: Vec<usize> = children(n, i).collect();
         match node.op {
             Op::Const => {
                 self.push(Code::Push, node.value);

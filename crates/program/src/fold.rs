@@ -17,7 +17,7 @@
 
 use crate::decode::{boolean, direction, truth};
 use crate::primitive::Op;
-use crate::tree::{Node, Program};
+use crate::tree::{children, Node, Program};
 
 /// The program with every exact simplification applied (see the module doc).
 pub fn fold(program: &Program) -> Program {
@@ -42,16 +42,6 @@ impl Folded {
     fn has_effects(self) -> bool {
         self == Folded::Effects
     }
-}
-
-fn children(n: &[Node], i: usize) -> impl Iterator<Item = usize> + '_ {
-    let arity = n[i].arity as usize;
-    let mut c = i + 1;
-    (0..arity).map(move |_| {
-        let here = c;
-        c += n[here].len as usize;
-        here
-    })
 }
 
 /// Appends the folded subtree at `i` of `n` to `out` (lengths are fixed up by
