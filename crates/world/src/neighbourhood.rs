@@ -6,10 +6,14 @@
 //! Asked module by module, each question scans the (2r+1)^3 cube around it:
 //! in a dense swarm that is every module times a thousand cells and more
 //! (r = 5: 1,331). The cube is a product of three windows, so the answer is
-//! three sliding-window passes over the lattice, one per axis, each keeping
-//! the best two modules (by level, then lowest id; two, so that a module can
-//! leave itself out). Every module sits in one cell, so no pass sees one twice.
-//! The result is exactly the scan's: `tests` compare both on random swarms.
+//! three window passes, one per axis, each keeping the best two modules (by
+//! level, then lowest id; two, so that a module can leave itself out). Every
+//! module sits in one cell, so no pass sees one twice. The first pass (along
+//! X) is written from the modules themselves, each into the 2r+1 cells of its
+//! row it reaches; the other two slide over whole rows and planes at once,
+//! cell by cell the same few max/min operations, which the compiler turns
+//! into vector code. The result is exactly the scan's: `tests` compare both
+//! on random swarms.
 
 use crate::lattice::{Cell, Lattice, Occupant};
 
@@ -21,37 +25,55 @@ pub struct Strongest {
     pub cell: Cell,
 }
 
-/// A module as the passes compare it: the rank of its level among this
-/// build's distinct levels (1 for the lowest) above, `u32::MAX - id` below,
-/// so a larger key is a higher level or the same level and a lower id; 0 is
-/// no module. Every module has its own key, so merges are max and min, no
-/// branches and no lookups.
-type Key = u64;
-
-/// No module.
-const NONE: Key = 0;
-
-fn id_of(k: Key) -> u32 {
-    u32::MAX - k as u32
+/// A module as the passes compare it: the rank of its level among the build's
+/// distinct levels (1 for the lowest) in the high bits, `mask - id` in the
+/// low `id_bits`, so a larger key is a higher level or the same level and a
+/// lower id; 0 is no module. Every module has its own key, so merges are max
+/// and min, no branches and no lookups. Keys are 32 bits where the ranks fit
+/// (vector lanes twice as many as 64 bits), else 64.
+trait Key: Copy + Ord + Default + std::fmt::Debug {
+    /// Bits a key may use (the sign bit stays clear: signed max and min are
+    /// the vector instructions every x86-64 has).
+    const BITS: u32;
+    fn from_u64(v: u64) -> Self;
+    fn to_u64(self) -> u64;
 }
 
-/// The best two modules of a set of cells (`a >= b`), `NONE` where there are fewer.
-#[derive(Clone, Copy, Debug)]
-struct Top2 {
-    a: Key,
-    b: Key,
-}
-
-impl Top2 {
-    const EMPTY: Top2 = Top2 { a: NONE, b: NONE };
-
-    /// The best two of both (each module is in one of them at most).
-    #[inline]
-    fn merge(&mut self, o: Top2) {
-        let (hi, lo) = (self.a.max(o.a), self.a.min(o.a));
-        self.b = lo.max(self.b.max(o.b));
-        self.a = hi;
+impl Key for i32 {
+    const BITS: u32 = 31;
+    fn from_u64(v: u64) -> Self {
+        v as i32
     }
+    fn to_u64(self) -> u64 {
+        self as u64
+    }
+}
+
+impl Key for i64 {
+    const BITS: u32 = 63;
+    fn from_u64(v: u64) -> Self {
+        v as i64
+    }
+    fn to_u64(self) -> u64 {
+        self as u64
+    }
+}
+
+/// Lanes one window pass slides at a time (its buffers hold this many per element).
+const CHUNK: usize = 512;
+
+/// The best two keys of every cell of a box (`a >= b`; 0 where there are
+/// fewer), with the buffers the passes use.
+#[derive(Clone, Debug, Default)]
+struct Planes<K> {
+    a: Vec<K>,
+    b: Vec<K>,
+    /// The pass before the last's output.
+    sa: Vec<K>,
+    sb: Vec<K>,
+    /// One chunk of lines' block prefixes and suffixes.
+    pre: (Vec<K>, Vec<K>),
+    suf: (Vec<K>, Vec<K>),
 }
 
 /// For one sign of level, the best two modules of every cell's cube, over the
@@ -62,15 +84,16 @@ pub struct Field {
     size: [i32; 3],
     /// No module has a positive level: every answer is none.
     empty: bool,
-    /// Each module's level of this sign, its key, and its cell.
+    /// Each module's level of this sign, and its cell.
     level: Vec<f64>,
-    key: Vec<Key>,
     cells: Vec<Cell>,
-    top: Vec<Top2>,
-    scratch: Vec<Top2>,
-    /// One line's block prefixes and suffixes.
-    prefix: Vec<Top2>,
-    suffix: Vec<Top2>,
+    /// Bits of a key that hold the module (the rest hold the level's rank).
+    id_bits: u32,
+    /// Which keys this build uses: 32 bits where the ranks fit, else 64.
+    wide: bool,
+    narrow_keys: Planes<i32>,
+    wide_keys: Planes<i64>,
+    ranks: Vec<u64>,
 }
 
 impl Field {
@@ -95,6 +118,19 @@ impl Field {
         sign: usize,
         r: i32,
     ) {
+        self.build_keyed(lattice, cells, levels, sign, r, false);
+    }
+
+    /// [`Field::build`], with 64-bit keys if `wide` even where 32 would do.
+    fn build_keyed(
+        &mut self,
+        lattice: &Lattice,
+        cells: impl Iterator<Item = Cell>,
+        levels: &[[f64; 2]],
+        sign: usize,
+        r: i32,
+        wide: bool,
+    ) {
         self.empty = !levels.iter().any(|l| l[sign] > 0.0);
         if self.empty {
             return;
@@ -103,11 +139,11 @@ impl Field {
         self.level.extend(levels.iter().map(|l| l[sign]));
         self.cells.clear();
         self.cells.extend(cells);
-        self.fill(lattice, r);
+        self.fill(lattice, r, wide);
     }
 
     /// [`Field::build`] once `level` and `cells` hold this build's modules.
-    fn fill(&mut self, lattice: &Lattice, r: i32) {
+    fn fill(&mut self, lattice: &Lattice, r: i32, wide: bool) {
         let cells = &self.cells;
         // The box of every module, grown by r and clipped to the world: queries
         // and contributions both lie inside it.
@@ -121,49 +157,66 @@ impl Field {
         }
         let lo: Cell = std::array::from_fn(|i| (lo[i] - r).max(0));
         let hi: Cell = std::array::from_fn(|i| (hi[i] + r).min(world[i] - 1));
-        let size: [i32; 3] = std::array::from_fn(|i| hi[i] - lo[i] + 1);
         self.origin = lo;
-        self.size = size;
-        let n = size.iter().map(|&s| s as usize).product();
-        self.top.clear();
-        self.top.resize(n, Top2::EMPTY);
-        self.scratch.clear();
-        self.scratch.resize(n, Top2::EMPTY);
+        self.size = std::array::from_fn(|i| hi[i] - lo[i] + 1);
         // Ranks of the distinct positive levels (positive floats order as their bits).
-        let mut ranks: Vec<u64> = self.level.iter().filter(|&&l| l > 0.0).map(|l| l.to_bits()).collect();
-        ranks.sort_unstable();
-        ranks.dedup();
-        self.key.clear();
-        self.key.extend(self.level.iter().enumerate().map(
-            |(id, l)| match ranks.binary_search(&l.to_bits()) {
-                Ok(rank) if *l > 0.0 => ((rank as u64 + 1) << 32) | u64::from(u32::MAX - id as u32),
-                _ => NONE,
-            },
-        ));
-        for id in 0..self.cells.len() {
-            if self.key[id] != NONE {
-                let c = self.cells[id];
-                debug_assert_eq!(lattice.get(c), Occupant::Module(id as u32));
-                let i = self.index(c);
-                self.top[i].a = self.key[id];
-            }
-        }
-        let stride = [1usize, size[0] as usize, (size[0] * size[1]) as usize];
+        self.ranks.clear();
+        self.ranks.extend(self.level.iter().filter(|&&l| l > 0.0).map(|l| l.to_bits()));
+        self.ranks.sort_unstable();
+        self.ranks.dedup();
+        self.id_bits = u64::BITS - (self.cells.len() as u64).leading_zeros();
+        let rank_bits = u64::BITS - (self.ranks.len() as u64).leading_zeros();
+        self.wide = wide || self.id_bits + rank_bits > <i32 as Key>::BITS;
         let r = r.max(0) as usize;
-        for axis in 0..3 {
-            let (len, step) = (size[axis] as usize, stride[axis]);
-            // Every line along `axis`: its first cell has coordinate 0 on that axis.
-            for start in (0..n).filter(|s| (s / step) % len == 0) {
-                window_line(
-                    &self.top,
-                    &mut self.scratch,
-                    &mut self.prefix,
-                    &mut self.suffix,
-                    [start, step, len, r],
-                );
-            }
-            std::mem::swap(&mut self.top, &mut self.scratch);
+        if self.wide {
+            let mut planes = std::mem::take(&mut self.wide_keys);
+            self.fill_planes(&mut planes, lattice, r);
+            self.wide_keys = planes;
+        } else {
+            let mut planes = std::mem::take(&mut self.narrow_keys);
+            self.fill_planes(&mut planes, lattice, r);
+            self.narrow_keys = planes;
         }
+    }
+
+    fn fill_planes<K: Key>(&self, p: &mut Planes<K>, lattice: &Lattice, r: usize) {
+        let [sx, sy, sz] = self.size.map(|s| s as usize);
+        let n = sx * sy * sz;
+        let mask = (1u64 << self.id_bits) - 1;
+        for v in [&mut p.a, &mut p.b] {
+            v.clear();
+            v.resize(n, K::default());
+        }
+        for v in [&mut p.sa, &mut p.sb] {
+            v.resize(n, K::default());
+        }
+        // Along X, from the modules: each reaches the cells of its row within r.
+        for (id, (&level, &c)) in self.level.iter().zip(&self.cells).enumerate() {
+            if level <= 0.0 {
+                continue;
+            }
+            debug_assert_eq!(lattice.get(c), Occupant::Module(id as u32));
+            let rank = self.ranks.binary_search(&level.to_bits()).unwrap_or_default() as u64 + 1;
+            let key = K::from_u64((rank << self.id_bits) | (mask - id as u64));
+            let row = self.index([self.origin[0], c[1], c[2]]);
+            let x = (c[0] - self.origin[0]) as usize;
+            for i in row + x.saturating_sub(r)..=row + (x + r).min(sx - 1) {
+                if key > p.a[i] {
+                    p.b[i] = p.a[i];
+                    p.a[i] = key;
+                } else if key > p.b[i] {
+                    p.b[i] = key;
+                }
+            }
+        }
+        // Along Y, plane by plane (a line's elements are rows), into the scratch;
+        // then along Z over the whole box (elements are planes), back.
+        for z in 0..sz {
+            let lines = Lines { base: z * sx * sy, step: sx, len: sy, lanes: sx, r };
+            lines.window((&p.a, &p.b), (&mut p.sa, &mut p.sb), &mut p.pre, &mut p.suf);
+        }
+        let lines = Lines { base: 0, step: sx * sy, len: sz, lanes: sx * sy, r };
+        lines.window((&p.sa, &p.sb), (&mut p.a, &mut p.b), &mut p.pre, &mut p.suf);
     }
 
     #[inline]
@@ -179,50 +232,134 @@ impl Field {
         if self.empty {
             return None;
         }
-        let t = self.top[self.index(c)];
-        let k = if t.a != NONE && id_of(t.a) == id { t.b } else { t.a };
-        (k != NONE).then(|| {
+        let i = self.index(c);
+        let (a, b) = if self.wide {
+            (self.wide_keys.a[i].to_u64(), self.wide_keys.b[i].to_u64())
+        } else {
+            (self.narrow_keys.a[i].to_u64(), self.narrow_keys.b[i].to_u64())
+        };
+        let mask = (1u64 << self.id_bits) - 1;
+        let id_of = |k: u64| (mask - (k & mask)) as u32;
+        let k = if a != 0 && id_of(a) == id { b } else { a };
+        (k != 0).then(|| {
             let e = id_of(k) as usize;
             Strongest { level: self.level[e], id: e as u32, cell: self.cells[e] }
         })
     }
 }
 
-/// One line's windows of `w = 2r + 1` cells, from `top` into `out` (van Herk /
-/// Gil-Werman): the line padded with r empty cells each side is cut into blocks
-/// of w; a window is the suffix of one block and the prefix of the next, two
-/// disjoint runs, so no module is counted twice and each cell costs a few
-/// merges whatever r is. `line` is `[start, step, len, r]`.
-fn window_line(
-    top: &[Top2],
-    out: &mut [Top2],
-    prefix: &mut Vec<Top2>,
-    suffix: &mut Vec<Top2>,
-    [start, step, len, r]: [usize; 4],
-) {
-    let (w, padded) = (2 * r + 1, len + 2 * r);
-    let at = |j: usize| if j < r || j >= r + len { Top2::EMPTY } else { top[start + (j - r) * step] };
-    prefix.clear();
-    prefix.resize(padded, Top2::EMPTY);
-    suffix.clear();
-    suffix.resize(padded, Top2::EMPTY);
-    for j in 0..padded {
-        let mut t = if j % w == 0 { Top2::EMPTY } else { prefix[j - 1] };
-        t.merge(at(j));
-        prefix[j] = t;
-    }
-    for j in (0..padded).rev() {
-        let mut t = if j % w == w - 1 || j == padded - 1 { Top2::EMPTY } else { suffix[j + 1] };
-        t.merge(at(j));
-        suffix[j] = t;
-    }
-    for k in 0..len {
-        // Cell k's window is padded[k ..= k + 2r].
-        let mut t = suffix[k];
-        if k % w != 0 {
-            t.merge(prefix[k + 2 * r]);
+/// A set of parallel lines through a box: line `l` (of `lanes`) has `len`
+/// elements, element `j` at `base + j * step + l`; the lanes of one element
+/// lie side by side, so each step below is the same operation over a run of
+/// lanes.
+struct Lines {
+    base: usize,
+    step: usize,
+    len: usize,
+    lanes: usize,
+    r: usize,
+}
+
+impl Lines {
+    /// Every line's windows of `w = 2r + 1` elements, from `src` into `dst`
+    /// (van Herk / Gil-Werman): the line padded with r empty elements each side
+    /// is cut into blocks of w; a window is the suffix of one block and the
+    /// prefix of the next, two disjoint runs, so no module is counted twice and
+    /// each element costs three merges whatever r is. Lanes go `CHUNK` at a time.
+    fn window<K: Key>(
+        &self,
+        src: (&[K], &[K]),
+        dst: (&mut [K], &mut [K]),
+        pre: &mut (Vec<K>, Vec<K>),
+        suf: &mut (Vec<K>, Vec<K>),
+    ) {
+        let Lines { base, step, len, lanes, r } = *self;
+        let w = 2 * r + 1;
+        // Element j of a line is padded element j + r. Only the real elements'
+        // prefixes and suffixes are kept: a padding element adds nothing, so
+        // a suffix read in the leading padding is element 0's, and a prefix
+        // read in the trailing padding is the last element's (or none, past
+        // the last element's block).
+        let block_start = |j: usize| (j + r) / w;
+        for from in (0..lanes).step_by(CHUNK) {
+            let width = CHUNK.min(lanes - from);
+            // Every element of these is written before it is read.
+            for v in [&mut pre.0, &mut pre.1, &mut suf.0, &mut suf.1] {
+                v.resize(v.len().max(len * width), K::default());
+            }
+            let element = |j: usize| {
+                let at = base + j * step + from;
+                Some((&src.0[at..at + width], &src.1[at..at + width]))
+            };
+            for j in 0..len {
+                let ((head_a, row_a), (head_b, row_b)) =
+                    (pre.0.split_at_mut(j * width), pre.1.split_at_mut(j * width));
+                let out = (&mut row_a[..width], &mut row_b[..width]);
+                let before = (j > 0 && (j + r) % w != 0)
+                    .then(|| (&head_a[(j - 1) * width..], &head_b[(j - 1) * width..]));
+                combine(before, element(j), out);
+            }
+            for j in (0..len).rev() {
+                let ((row_a, tail_a), (row_b, tail_b)) =
+                    (suf.0.split_at_mut((j + 1) * width), suf.1.split_at_mut((j + 1) * width));
+                let out = (&mut row_a[j * width..], &mut row_b[j * width..]);
+                let after =
+                    (j + 1 < len && (j + r) % w != w - 1).then(|| (&tail_a[..width], &tail_b[..width]));
+                combine(after, element(j), out);
+            }
+            for k in 0..len {
+                // Element k's window is padded elements k ..= k + 2r: the
+                // suffix of the block padded k is in, and unless that block
+                // starts at k, the prefix of the next up to padded k + 2r
+                // (element k + r).
+                let at = base + k * step + from;
+                let out = (&mut dst.0[at..at + width], &mut dst.1[at..at + width]);
+                let left = row(suf, k.saturating_sub(r), width);
+                let right = match k + r {
+                    _ if k % w == 0 => None,
+                    j if j < len => Some(row(pre, j, width)),
+                    j if block_start(len - 1) == block_start(j) => Some(row(pre, len - 1, width)),
+                    _ => None,
+                };
+                combine(Some(left), right, out);
+            }
         }
-        out[start + k * step] = t;
+    }
+}
+
+/// The both-present case of [`combine`], in the widest vector instructions
+/// the machine has (chosen once, at run time).
+#[multiversion::multiversion(targets("x86_64+avx2", "x86_64+sse4.1"))]
+fn merge_lanes<K: Key>((xa, xb): (&[K], &[K]), (ya, yb): (&[K], &[K]), (oa, ob): (&mut [K], &mut [K])) {
+    let n = oa.len();
+    let (xa, xb, ya, yb, ob) = (&xa[..n], &xb[..n], &ya[..n], &yb[..n], &mut ob[..n]);
+    for i in 0..n {
+        // Each module is in one of them at most.
+        let (hi, lo) = (xa[i].max(ya[i]), xa[i].min(ya[i]));
+        ob[i] = lo.max(xb[i].max(yb[i]));
+        oa[i] = hi;
+    }
+}
+
+/// Element `j`'s lanes in a chunk's prefixes or suffixes.
+fn row<K>(v: &(Vec<K>, Vec<K>), j: usize, width: usize) -> (&[K], &[K]) {
+    (&v.0[j * width..][..width], &v.1[j * width..][..width])
+}
+
+/// `out` = the best two of `x` and `y` lane by lane (none: no modules).
+#[inline]
+fn combine<K: Key>(x: Option<(&[K], &[K])>, y: Option<(&[K], &[K])>, out: (&mut [K], &mut [K])) {
+    let (oa, ob) = out;
+    match (x, y) {
+        (Some(x), Some(y)) => merge_lanes(x, y, (oa, ob)),
+        (Some((a, b)), None) | (None, Some((a, b))) => {
+            oa.copy_from_slice(&a[..oa.len()]);
+            ob.copy_from_slice(&b[..ob.len()]);
+        }
+        (None, None) => {
+            oa.fill(K::default());
+            ob.fill(K::default());
+        }
     }
 }
 
@@ -261,17 +398,17 @@ impl Census {
             let d: [usize; 3] = std::array::from_fn(|i| (c[i] - lo[i]) as usize + 1);
             self.sums[(d[2] * sy + d[1]) * sx + d[0]] += 1;
         }
-        // Prefix sums along each axis in turn (in index order, so the cell one
-        // step back along the axis is already summed).
-        let (sides, strides) = ([sx, sy, sz], [1, sx, sx * sy]);
-        for axis in 0..3 {
-            let step = strides[axis];
-            for i in 0..self.sums.len() {
-                if (i / step) % sides[axis] != 0 {
-                    self.sums[i] += self.sums[i - step];
-                }
+        // Prefix sums along each axis in turn: along X within each row, then
+        // each row adds the one before it, then each plane the one before.
+        for row in self.sums.chunks_exact_mut(sx) {
+            for x in 1..sx {
+                row[x] += row[x - 1];
             }
         }
+        for plane in self.sums.chunks_exact_mut(sx * sy) {
+            add_each_to_next(plane, sx);
+        }
+        add_each_to_next(&mut self.sums, sx * sy);
     }
 
     /// Modules in the box `lo ..= hi` (any box: what lies outside the
@@ -321,6 +458,16 @@ impl Census {
     }
 }
 
+/// `v` as runs of `run` values, each run (after the first) plus the one before it.
+fn add_each_to_next(v: &mut [u32], run: usize) {
+    for at in (run..v.len()).step_by(run) {
+        let (before, this) = v.split_at_mut(at);
+        for (t, b) in this[..run].iter_mut().zip(&before[at - run..]) {
+            *t += *b;
+        }
+    }
+}
+
 /// The same question answered by scanning the cube, module by module: the
 /// definition the field must agree with (levels of 0 do not count).
 pub fn strongest_other_by_scan(
@@ -360,7 +507,12 @@ mod tests {
     fn the_field_agrees_with_the_scan() {
         let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(7);
         for trial in 0..60 {
-            let size = [rng.random_range(1..14), rng.random_range(1..10), rng.random_range(1..8)];
+            // Every sixth is wide enough that a plane is more than one chunk of lanes.
+            let size = if trial % 6 == 0 {
+                [rng.random_range(20..40), rng.random_range(26..30), rng.random_range(1..4)]
+            } else {
+                [rng.random_range(1..14), rng.random_range(1..10), rng.random_range(1..8)]
+            };
             let mut lattice = Lattice::new(size);
             let density = rng.random_range(0.05..1.0);
             let mut cells = Vec::new();
@@ -381,9 +533,10 @@ mod tests {
                 .map(|_| [rng.random_range(0..4) as f64 * 0.25, rng.random_range(0..3) as f64 * 0.5])
                 .collect();
             let r = rng.random_range(1..6);
-            for sign in 0..2 {
+            for (sign, wide) in [(0, false), (1, false), (0, true), (1, true)] {
                 let mut field = Field::default();
-                field.build(&lattice, cells.iter().copied(), &levels, sign, r);
+                field.build_keyed(&lattice, cells.iter().copied(), &levels, sign, r, wide);
+                assert!(field.empty || field.wide == wide);
                 for (id, &c) in cells.iter().enumerate() {
                     let id = id as u32;
                     assert_eq!(

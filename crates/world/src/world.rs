@@ -29,13 +29,17 @@ pub struct World {
     pub objects: Vec<Object>,
     /// `registers[id * physics.registers ..][..physics.registers]`.
     pub registers: Vec<f64>,
-    /// Messages received last tick, `inbox[(id * 6 + face) * message_types + kind]`.
-    pub inbox: Vec<f64>,
+    /// Messages received last tick, `inbox[(id * 6 + face) * message_types + kind]`
+    /// (written by deliveries only: `delivered` lists what each holds).
+    pub(crate) inbox: Vec<f64>,
     /// Gradient levels at the start of the tick: [positive, negative] per module.
     pub gradients: Vec<[f64; 2]>,
     pub tick: u64,
     pub(crate) intents: Vec<Intent>,
     next_inbox: Vec<f64>,
+    /// The entries of `inbox` and `next_inbox` a delivery wrote (the rest are
+    /// 0): a swarm that sends little clears only those, not six faces of every module.
+    delivered: [Vec<usize>; 2],
     next_gradients: Vec<[f64; 2]>,
     /// Every module's cell by id, refreshed for each [`Sensed`] view that asks
     /// for them (the modules themselves are being decided for while the view
@@ -134,6 +138,7 @@ impl World {
             tick: 0,
             intents: Vec::new(),
             next_inbox: Vec::new(),
+            delivered: [Vec::new(), Vec::new()],
             next_gradients: Vec::new(),
             cells: Vec::new(),
             embedded: Vec::new(),
@@ -496,14 +501,20 @@ impl World {
     /// Phase 5: messages sent this tick are what modules read next tick.
     fn deliver_messages(&mut self) {
         let t = self.physics.message_types;
-        self.next_inbox.fill(0.0);
+        let [_, written] = &mut self.delivered;
+        for &i in written.iter() {
+            self.next_inbox[i] = 0.0;
+        }
+        written.clear();
         for intent in &self.intents {
             for msg in &intent.messages {
                 let i = (msg.to as usize * 6 + msg.face as usize) * t + msg.kind as usize;
                 self.next_inbox[i] = msg.value;
+                written.push(i);
             }
         }
         std::mem::swap(&mut self.inbox, &mut self.next_inbox);
+        self.delivered.swap(0, 1);
     }
 
     /// The first module along face `d` of `c` within sensor range, with nothing between.
