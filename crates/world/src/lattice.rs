@@ -44,14 +44,43 @@ pub struct Object {
 #[derive(Clone, Debug, PartialEq)]
 pub struct Lattice {
     size: [i32; 3],
-    cells: Vec<Occupant>,
+    /// Each cell's occupant in four bytes ([`Packed`]): dense swarms read the
+    /// lattice at random, and half the bytes keep twice the cells in cache.
+    cells: Vec<Packed>,
+}
+
+/// An [`Occupant`] in 32 bits: 0 empty, 1 wall, `2 + 2 id` module `id`,
+/// `3 + 2 id` object `id` (ids below 2^31 - 1; a world has fewer than 2^24 cells).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+struct Packed(u32);
+
+impl Packed {
+    #[inline]
+    fn pack(o: Occupant) -> Packed {
+        Packed(match o {
+            Occupant::Empty => 0,
+            Occupant::Wall => 1,
+            Occupant::Module(id) => 2 + 2 * id,
+            Occupant::Object(id) => 3 + 2 * id,
+        })
+    }
+
+    #[inline]
+    fn unpack(self) -> Occupant {
+        match self.0 {
+            0 => Occupant::Empty,
+            1 => Occupant::Wall,
+            v if v & 1 == 0 => Occupant::Module((v - 2) / 2),
+            v => Occupant::Object((v - 3) / 2),
+        }
+    }
 }
 
 impl Lattice {
     /// An empty lattice of `size` cells (each dimension at least 1).
     pub fn new(size: [i32; 3]) -> Lattice {
         let n = size.iter().map(|&s| s.max(1) as usize).product();
-        Lattice { size: size.map(|s| s.max(1)), cells: vec![Occupant::Empty; n] }
+        Lattice { size: size.map(|s| s.max(1)), cells: vec![Packed::pack(Occupant::Empty); n] }
     }
 
     pub fn size(&self) -> [i32; 3] {
@@ -75,7 +104,7 @@ impl Lattice {
     #[inline]
     pub fn get(&self, c: Cell) -> Occupant {
         if self.contains(c) {
-            self.cells[self.index(c)]
+            self.cells[self.index(c)].unpack()
         } else {
             Occupant::Wall
         }
@@ -84,8 +113,9 @@ impl Lattice {
     /// Sets a cell inside the bounds; cells outside are ignored (they are wall).
     pub fn set(&mut self, c: Cell, o: Occupant) {
         if self.contains(c) {
+            debug_assert!(!matches!(o, Occupant::Module(id) | Occupant::Object(id) if id >= i32::MAX as u32));
             let i = self.index(c);
-            self.cells[i] = o;
+            self.cells[i] = Packed::pack(o);
         }
     }
 
@@ -94,7 +124,7 @@ impl Lattice {
         let [sx, sy, _] = self.size;
         self.cells.iter().enumerate().map(move |(i, o)| {
             let i = i as i32;
-            ([i % sx, (i / sx) % sy, i / (sx * sy)], *o)
+            ([i % sx, (i / sx) % sy, i / (sx * sy)], o.unpack())
         })
     }
 }
@@ -113,5 +143,19 @@ mod tests {
         let found: Vec<_> = l.cells().filter(|(_, o)| *o != Occupant::Empty).collect();
         assert_eq!(found, vec![([3, 2, 1], Occupant::Module(7))]);
         assert_eq!(step([1, 1, 1], Dir::NZ, 2), [1, 1, -1]);
+    }
+
+    #[test]
+    fn occupants_pack_and_unpack() {
+        for o in [
+            Occupant::Empty,
+            Occupant::Wall,
+            Occupant::Module(0),
+            Occupant::Object(0),
+            Occupant::Module(1 << 21),
+            Occupant::Object(i32::MAX as u32 - 1),
+        ] {
+            assert_eq!(Packed::pack(o).unpack(), o);
+        }
     }
 }

@@ -59,6 +59,9 @@ impl Key for i64 {
     }
 }
 
+/// Distinct levels a build gathers one by one before it sorts them all instead.
+const FEW_LEVELS: usize = 32;
+
 /// Lanes one window pass slides at a time (its buffers hold this many per element).
 const CHUNK: usize = 512;
 
@@ -159,11 +162,28 @@ impl Field {
         let hi: Cell = std::array::from_fn(|i| (hi[i] + r).min(world[i] - 1));
         self.origin = lo;
         self.size = std::array::from_fn(|i| hi[i] - lo[i] + 1);
-        // Ranks of the distinct positive levels (positive floats order as their bits).
+        // Ranks of the distinct positive levels (positive floats order as their
+        // bits). Gradients have few (one per hop): gather them in a short
+        // sorted list, and sort every level only where they turn out many.
         self.ranks.clear();
-        self.ranks.extend(self.level.iter().filter(|&&l| l > 0.0).map(|l| l.to_bits()));
-        self.ranks.sort_unstable();
-        self.ranks.dedup();
+        let mut last = None;
+        for l in self.level.iter().filter(|&&l| l > 0.0) {
+            let bits = l.to_bits();
+            if last == Some(bits) {
+                continue;
+            }
+            last = Some(bits);
+            if let Err(i) = self.ranks.binary_search(&bits) {
+                if self.ranks.len() == FEW_LEVELS {
+                    self.ranks.clear();
+                    self.ranks.extend(self.level.iter().filter(|&&l| l > 0.0).map(|l| l.to_bits()));
+                    self.ranks.sort_unstable();
+                    self.ranks.dedup();
+                    break;
+                }
+                self.ranks.insert(i, bits);
+            }
+        }
         self.id_bits = u64::BITS - (self.cells.len() as u64).leading_zeros();
         let rank_bits = u64::BITS - (self.ranks.len() as u64).leading_zeros();
         self.wide = wide || self.id_bits + rank_bits > <i32 as Key>::BITS;
@@ -196,17 +216,19 @@ impl Field {
                 continue;
             }
             debug_assert_eq!(lattice.get(c), Occupant::Module(id as u32));
-            let rank = self.ranks.binary_search(&level.to_bits()).unwrap_or_default() as u64 + 1;
-            let key = K::from_u64((rank << self.id_bits) | (mask - id as u64));
+            let bits = level.to_bits();
+            let below = if self.ranks.len() <= FEW_LEVELS {
+                self.ranks.iter().filter(|&&r| r < bits).count()
+            } else {
+                self.ranks.partition_point(|&r| r < bits)
+            };
+            let key = K::from_u64(((below as u64 + 1) << self.id_bits) | (mask - id as u64));
             let row = self.index([self.origin[0], c[1], c[2]]);
             let x = (c[0] - self.origin[0]) as usize;
-            for i in row + x.saturating_sub(r)..=row + (x + r).min(sx - 1) {
-                if key > p.a[i] {
-                    p.b[i] = p.a[i];
-                    p.a[i] = key;
-                } else if key > p.b[i] {
-                    p.b[i] = key;
-                }
+            let reach = row + x.saturating_sub(r)..=row + (x + r).min(sx - 1);
+            for (a, b) in p.a[reach.clone()].iter_mut().zip(&mut p.b[reach]) {
+                // The best two of these and one more module.
+                (*a, *b) = ((*a).max(key), (*b).max((*a).min(key)));
             }
         }
         // Along Y, plane by plane (a line's elements are rows), into the scratch;
@@ -225,12 +247,13 @@ impl Field {
         (d[2] * self.size[1] as usize + d[1]) * self.size[0] as usize + d[0]
     }
 
-    /// The strongest module with a positive level, other than `id`, within the
-    /// cube around `c` (the cell of a module the field was built with).
+    /// The key of the strongest module with a positive level, other than `id`,
+    /// within the cube around `c` (the cell of a module the field was built
+    /// with); 0 for none.
     #[inline]
-    pub fn strongest_other(&self, c: Cell, id: u32) -> Option<Strongest> {
+    fn strongest_key(&self, c: Cell, id: u32) -> u64 {
         if self.empty {
-            return None;
+            return 0;
         }
         let i = self.index(c);
         let (a, b) = if self.wide {
@@ -238,13 +261,39 @@ impl Field {
         } else {
             (self.narrow_keys.a[i].to_u64(), self.narrow_keys.b[i].to_u64())
         };
+        if a != 0 && self.id_of(a) == id {
+            b
+        } else {
+            a
+        }
+    }
+
+    #[inline]
+    fn id_of(&self, key: u64) -> u32 {
         let mask = (1u64 << self.id_bits) - 1;
-        let id_of = |k: u64| (mask - (k & mask)) as u32;
-        let k = if a != 0 && id_of(a) == id { b } else { a };
+        (mask - (key & mask)) as u32
+    }
+
+    /// The strongest module with a positive level, other than `id`, within the
+    /// cube around `c` (the cell of a module the field was built with).
+    #[inline]
+    pub fn strongest_other(&self, c: Cell, id: u32) -> Option<Strongest> {
+        let k = self.strongest_key(c, id);
         (k != 0).then(|| {
-            let e = id_of(k) as usize;
+            let e = self.id_of(k) as usize;
             Strongest { level: self.level[e], id: e as u32, cell: self.cells[e] }
         })
+    }
+
+    /// The level of [`Field::strongest_other`] (0 for none), read from the
+    /// key's rank: no lookup by module, which in a large swarm is a cache miss.
+    #[inline]
+    pub fn strongest_level_other(&self, c: Cell, id: u32) -> f64 {
+        let k = self.strongest_key(c, id);
+        match (k >> self.id_bits) as usize {
+            0 => 0.0,
+            rank => f64::from_bits(self.ranks[rank - 1]),
+        }
     }
 }
 
@@ -528,9 +577,13 @@ mod tests {
                     }
                 }
             }
+            // Every fifth with levels of every value (more than FEW_LEVELS distinct).
             let levels: Vec<[f64; 2]> = cells
                 .iter()
-                .map(|_| [rng.random_range(0..4) as f64 * 0.25, rng.random_range(0..3) as f64 * 0.5])
+                .map(|_| match trial % 5 {
+                    1 => [rng.random_range(0.0..1.0), rng.random_range(-0.5..1.0f64).max(0.0)],
+                    _ => [rng.random_range(0..4) as f64 * 0.25, rng.random_range(0..3) as f64 * 0.5],
+                })
                 .collect();
             let r = rng.random_range(1..6);
             for (sign, wide) in [(0, false), (1, false), (0, true), (1, true)] {
@@ -539,6 +592,10 @@ mod tests {
                 assert!(field.empty || field.wide == wide);
                 for (id, &c) in cells.iter().enumerate() {
                     let id = id as u32;
+                    assert_eq!(
+                        field.strongest_level_other(c, id).to_bits(),
+                        field.strongest_other(c, id).map_or(0.0, |s| s.level).to_bits()
+                    );
                     assert_eq!(
                         field.strongest_other(c, id),
                         strongest_other_by_scan(&lattice, &levels, sign, c, id, r),

@@ -174,7 +174,7 @@ impl<'a> Sensed<'a> {
         // neighbours less the decay (rounding is monotone).
         let strongest: [f64; 2] = if self.dense && r == self.gradient_range {
             let fields = self.fields();
-            std::array::from_fn(|sign| fields[sign].strongest_other(cell, id).map_or(0.0, |e| e.level))
+            std::array::from_fn(|sign| fields[sign].strongest_level_other(cell, id))
         } else if self.modules <= PAIRWISE_MAX && self.levels.len() >= self.cells.len() {
             // The pairwise visit of `for_each_module_near`, with each module's level beside its cell.
             let mut best = [0.0f64; 2];

@@ -53,7 +53,7 @@ pub struct World {
     start_cache: SenseCache,
     spread_cache: SenseCache,
     /// Reused each tick by the arbitration.
-    claims: Vec<(Cell, u32)>,
+    claims: Vec<u64>,
     refused: Vec<bool>,
     falling: Vec<u32>,
 }
@@ -426,13 +426,21 @@ impl World {
     /// Phases 2 and 3: refuse every move whose target cell (or pushed object's
     /// target) is claimed twice, then apply the rest.
     fn arbitrate_and_move(&mut self, report: &mut TickReport) {
+        // A claim is one number, the claimed cell's index in the lattice grown
+        // by one cell each side (claims lie inside it) above the module's id:
+        // sorting plain integers is several times cheaper than sorting cells.
+        let [sx, sy, _] = self.lattice.size().map(|s| u64::from(s as u32) + 2);
+        let claim = |c: Cell, id: usize| {
+            let [x, y, z] = c.map(|v| (v + 1) as u32 as u64);
+            ((z * sy + y) * sx + x) << 32 | id as u64
+        };
         let claims = &mut self.claims;
         claims.clear();
         for (id, (m, intent)) in self.modules.iter().zip(&self.intents).enumerate() {
             if let (Some(_), Some(d)) = (intent.moved_from, intent.moved_dir) {
-                claims.push((m.cell, id as u32));
+                claims.push(claim(m.cell, id));
                 if intent.pushed.is_some() {
-                    claims.push((step(m.cell, d, 1), id as u32));
+                    claims.push(claim(step(m.cell, d, 1), id));
                 }
             }
         }
@@ -443,10 +451,10 @@ impl World {
         let refused = &mut self.refused;
         refused.clear();
         refused.resize(self.modules.len(), false);
-        for group in claims.chunk_by(|a, b| a.0 == b.0) {
+        for group in claims.chunk_by(|a, b| a >> 32 == b >> 32) {
             if group.len() > 1 {
-                for &(_, id) in group {
-                    refused[id as usize] = true;
+                for &c in group {
+                    refused[c as u32 as usize] = true;
                 }
             }
         }
