@@ -71,9 +71,6 @@ const CHUNK: usize = 512;
 struct Planes<K> {
     a: Vec<K>,
     b: Vec<K>,
-    /// The pass before the last's output.
-    sa: Vec<K>,
-    sb: Vec<K>,
     /// One chunk of lines' block prefixes and suffixes.
     pre: (Vec<K>, Vec<K>),
     suf: (Vec<K>, Vec<K>),
@@ -87,9 +84,6 @@ pub struct Field {
     size: [i32; 3],
     /// No module has a positive level: every answer is none.
     empty: bool,
-    /// Each module's level of this sign, and its cell.
-    level: Vec<f64>,
-    cells: Vec<Cell>,
     /// Bits of a key that hold the module (the rest hold the level's rank).
     id_bits: u32,
     /// Which keys this build uses: 32 bits where the ranks fit, else 64.
@@ -111,16 +105,10 @@ impl Field {
     }
 
     /// Fills the field from the modules at `cells` (module `id`'s cell is the
-    /// `id`th, in `lattice`) with their levels (`levels[id][sign]`), for cubes
-    /// of radius `r`.
-    pub fn build(
-        &mut self,
-        lattice: &Lattice,
-        cells: impl Iterator<Item = Cell>,
-        levels: &[[f64; 2]],
-        sign: usize,
-        r: i32,
-    ) {
+    /// `id`th, in `lattice`; a cell outside the lattice is a module the view
+    /// lacks) with their levels (`levels[id][sign]`; missing: 0), for cubes of
+    /// radius `r`. The field keeps no copy of either: answers name a module by id.
+    pub fn build(&mut self, lattice: &Lattice, cells: &[Cell], levels: &[[f64; 2]], sign: usize, r: i32) {
         self.build_keyed(lattice, cells, levels, sign, r, false);
     }
 
@@ -128,31 +116,23 @@ impl Field {
     fn build_keyed(
         &mut self,
         lattice: &Lattice,
-        cells: impl Iterator<Item = Cell>,
+        cells: &[Cell],
         levels: &[[f64; 2]],
         sign: usize,
         r: i32,
         wide: bool,
     ) {
-        self.empty = !levels.iter().any(|l| l[sign] > 0.0);
+        let level = |id: usize| levels.get(id).map_or(0.0, |l| l[sign]);
+        let present = || cells.iter().enumerate().filter(|(_, &c)| lattice.contains(c));
+        self.empty = !present().any(|(id, _)| level(id) > 0.0);
         if self.empty {
             return;
         }
-        self.level.clear();
-        self.level.extend(levels.iter().map(|l| l[sign]));
-        self.cells.clear();
-        self.cells.extend(cells);
-        self.fill(lattice, r, wide);
-    }
-
-    /// [`Field::build`] once `level` and `cells` hold this build's modules.
-    fn fill(&mut self, lattice: &Lattice, r: i32, wide: bool) {
-        let cells = &self.cells;
         // The box of every module, grown by r and clipped to the world: queries
         // and contributions both lie inside it.
         let world = lattice.size();
-        let (mut lo, mut hi) = (cells[0], cells[0]);
-        for c in cells {
+        let (mut lo, mut hi) = (world, [0; 3]);
+        for (_, c) in present() {
             for i in 0..3 {
                 lo[i] = lo[i].min(c[i]);
                 hi[i] = hi[i].max(c[i]);
@@ -166,8 +146,9 @@ impl Field {
         // bits). Gradients have few (one per hop): gather them in a short
         // sorted list, and sort every level only where they turn out many.
         self.ranks.clear();
+        let positive = || present().map(|(id, _)| level(id)).filter(|&l| l > 0.0);
         let mut last = None;
-        for l in self.level.iter().filter(|&&l| l > 0.0) {
+        for l in positive() {
             let bits = l.to_bits();
             if last == Some(bits) {
                 continue;
@@ -176,7 +157,7 @@ impl Field {
             if let Err(i) = self.ranks.binary_search(&bits) {
                 if self.ranks.len() == FEW_LEVELS {
                     self.ranks.clear();
-                    self.ranks.extend(self.level.iter().filter(|&&l| l > 0.0).map(|l| l.to_bits()));
+                    self.ranks.extend(positive().map(f64::to_bits));
                     self.ranks.sort_unstable();
                     self.ranks.dedup();
                     break;
@@ -184,22 +165,30 @@ impl Field {
                 self.ranks.insert(i, bits);
             }
         }
-        self.id_bits = u64::BITS - (self.cells.len() as u64).leading_zeros();
+        self.id_bits = u64::BITS - (cells.len() as u64).leading_zeros();
         let rank_bits = u64::BITS - (self.ranks.len() as u64).leading_zeros();
         self.wide = wide || self.id_bits + rank_bits > <i32 as Key>::BITS;
         let r = r.max(0) as usize;
+        let modules = present().map(|(id, &c)| (id, c, level(id)));
         if self.wide {
             let mut planes = std::mem::take(&mut self.wide_keys);
-            self.fill_planes(&mut planes, lattice, r);
+            self.fill_planes(&mut planes, lattice, modules, r);
             self.wide_keys = planes;
         } else {
             let mut planes = std::mem::take(&mut self.narrow_keys);
-            self.fill_planes(&mut planes, lattice, r);
+            self.fill_planes(&mut planes, lattice, modules, r);
             self.narrow_keys = planes;
         }
     }
 
-    fn fill_planes<K: Key>(&self, p: &mut Planes<K>, lattice: &Lattice, r: usize) {
+    /// Fills `p` from `modules` (id, cell, level), the box and ranks set.
+    fn fill_planes<K: Key>(
+        &self,
+        p: &mut Planes<K>,
+        lattice: &Lattice,
+        modules: impl Iterator<Item = (usize, Cell, f64)>,
+        r: usize,
+    ) {
         let [sx, sy, sz] = self.size.map(|s| s as usize);
         let n = sx * sy * sz;
         let mask = (1u64 << self.id_bits) - 1;
@@ -207,11 +196,8 @@ impl Field {
             v.clear();
             v.resize(n, K::default());
         }
-        for v in [&mut p.sa, &mut p.sb] {
-            v.resize(n, K::default());
-        }
         // Along X, from the modules: each reaches the cells of its row within r.
-        for (id, (&level, &c)) in self.level.iter().zip(&self.cells).enumerate() {
+        for (id, c, level) in modules {
             if level <= 0.0 {
                 continue;
             }
@@ -231,14 +217,14 @@ impl Field {
                 (*a, *b) = ((*a).max(key), (*b).max((*a).min(key)));
             }
         }
-        // Along Y, plane by plane (a line's elements are rows), into the scratch;
-        // then along Z over the whole box (elements are planes), back.
+        // Along Y, plane by plane (a line's elements are rows); then along Z
+        // over the whole box (elements are planes); each in place.
         for z in 0..sz {
             let lines = Lines { base: z * sx * sy, step: sx, len: sy, lanes: sx, r };
-            lines.window((&p.a, &p.b), (&mut p.sa, &mut p.sb), &mut p.pre, &mut p.suf);
+            lines.window((&mut p.a, &mut p.b), &mut p.pre, &mut p.suf);
         }
         let lines = Lines { base: 0, step: sx * sy, len: sz, lanes: sx * sy, r };
-        lines.window((&p.sa, &p.sb), (&mut p.a, &mut p.b), &mut p.pre, &mut p.suf);
+        lines.window((&mut p.a, &mut p.b), &mut p.pre, &mut p.suf);
     }
 
     #[inline]
@@ -276,24 +262,30 @@ impl Field {
 
     /// The strongest module with a positive level, other than `id`, within the
     /// cube around `c` (the cell of a module the field was built with).
+    /// `cells` are those the field was built from.
     #[inline]
-    pub fn strongest_other(&self, c: Cell, id: u32) -> Option<Strongest> {
+    pub fn strongest_other(&self, c: Cell, id: u32, cells: &[Cell]) -> Option<Strongest> {
         let k = self.strongest_key(c, id);
         (k != 0).then(|| {
-            let e = self.id_of(k) as usize;
-            Strongest { level: self.level[e], id: e as u32, cell: self.cells[e] }
+            let e = self.id_of(k);
+            Strongest { level: self.level_of(k), id: e, cell: cells[e as usize] }
         })
+    }
+
+    /// The level a key stands for (0 for none).
+    #[inline]
+    fn level_of(&self, key: u64) -> f64 {
+        match (key >> self.id_bits) as usize {
+            0 => 0.0,
+            rank => f64::from_bits(self.ranks[rank - 1]),
+        }
     }
 
     /// The level of [`Field::strongest_other`] (0 for none), read from the
     /// key's rank: no lookup by module, which in a large swarm is a cache miss.
     #[inline]
     pub fn strongest_level_other(&self, c: Cell, id: u32) -> f64 {
-        let k = self.strongest_key(c, id);
-        match (k >> self.id_bits) as usize {
-            0 => 0.0,
-            rank => f64::from_bits(self.ranks[rank - 1]),
-        }
+        self.level_of(self.strongest_key(c, id))
     }
 }
 
@@ -310,15 +302,14 @@ struct Lines {
 }
 
 impl Lines {
-    /// Every line's windows of `w = 2r + 1` elements, from `src` into `dst`
+    /// Every line's windows of `w = 2r + 1` elements, in place in `keys`
     /// (van Herk / Gil-Werman): the line padded with r empty elements each side
     /// is cut into blocks of w; a window is the suffix of one block and the
     /// prefix of the next, two disjoint runs, so no module is counted twice and
     /// each element costs three merges whatever r is. Lanes go `CHUNK` at a time.
     fn window<K: Key>(
         &self,
-        src: (&[K], &[K]),
-        dst: (&mut [K], &mut [K]),
+        keys: (&mut [K], &mut [K]),
         pre: &mut (Vec<K>, Vec<K>),
         suf: &mut (Vec<K>, Vec<K>),
     ) {
@@ -330,39 +321,45 @@ impl Lines {
         // read in the trailing padding is the last element's (or none, past
         // the last element's block).
         let block_start = |j: usize| (j + r) / w;
+        let (ka, kb) = keys;
         for from in (0..lanes).step_by(CHUNK) {
             let width = CHUNK.min(lanes - from);
             // Every element of these is written before it is read.
             for v in [&mut pre.0, &mut pre.1, &mut suf.0, &mut suf.1] {
                 v.resize(v.len().max(len * width), K::default());
             }
-            let element = |j: usize| {
-                let at = base + j * step + from;
-                Some((&src.0[at..at + width], &src.1[at..at + width]))
-            };
-            for j in 0..len {
-                let ((head_a, row_a), (head_b, row_b)) =
-                    (pre.0.split_at_mut(j * width), pre.1.split_at_mut(j * width));
-                let out = (&mut row_a[..width], &mut row_b[..width]);
-                let before = (j > 0 && (j + r) % w != 0)
-                    .then(|| (&head_a[(j - 1) * width..], &head_b[(j - 1) * width..]));
-                combine(before, element(j), out);
+            {
+                let (ka, kb) = (&*ka, &*kb);
+                let element = |j: usize| {
+                    let at = base + j * step + from;
+                    Some((&ka[at..at + width], &kb[at..at + width]))
+                };
+                for j in 0..len {
+                    let ((head_a, row_a), (head_b, row_b)) =
+                        (pre.0.split_at_mut(j * width), pre.1.split_at_mut(j * width));
+                    let out = (&mut row_a[..width], &mut row_b[..width]);
+                    let before = (j > 0 && (j + r) % w != 0)
+                        .then(|| (&head_a[(j - 1) * width..], &head_b[(j - 1) * width..]));
+                    combine(before, element(j), out);
+                }
+                for j in (0..len).rev() {
+                    let ((row_a, tail_a), (row_b, tail_b)) =
+                        (suf.0.split_at_mut((j + 1) * width), suf.1.split_at_mut((j + 1) * width));
+                    let out = (&mut row_a[j * width..], &mut row_b[j * width..]);
+                    let after =
+                        (j + 1 < len && (j + r) % w != w - 1).then(|| (&tail_a[..width], &tail_b[..width]));
+                    combine(after, element(j), out);
+                }
             }
-            for j in (0..len).rev() {
-                let ((row_a, tail_a), (row_b, tail_b)) =
-                    (suf.0.split_at_mut((j + 1) * width), suf.1.split_at_mut((j + 1) * width));
-                let out = (&mut row_a[j * width..], &mut row_b[j * width..]);
-                let after =
-                    (j + 1 < len && (j + r) % w != w - 1).then(|| (&tail_a[..width], &tail_b[..width]));
-                combine(after, element(j), out);
-            }
+            // The chunk's elements are all in the prefixes and suffixes now:
+            // its windows overwrite them in place.
             for k in 0..len {
                 // Element k's window is padded elements k ..= k + 2r: the
                 // suffix of the block padded k is in, and unless that block
                 // starts at k, the prefix of the next up to padded k + 2r
                 // (element k + r).
                 let at = base + k * step + from;
-                let out = (&mut dst.0[at..at + width], &mut dst.1[at..at + width]);
+                let out = (&mut ka[at..at + width], &mut kb[at..at + width]);
                 let left = row(suf, k.saturating_sub(r), width);
                 let right = match k + r {
                     _ if k % w == 0 => None,
@@ -588,16 +585,16 @@ mod tests {
             let r = rng.random_range(1..6);
             for (sign, wide) in [(0, false), (1, false), (0, true), (1, true)] {
                 let mut field = Field::default();
-                field.build_keyed(&lattice, cells.iter().copied(), &levels, sign, r, wide);
+                field.build_keyed(&lattice, &cells, &levels, sign, r, wide);
                 assert!(field.empty || field.wide == wide);
                 for (id, &c) in cells.iter().enumerate() {
                     let id = id as u32;
                     assert_eq!(
                         field.strongest_level_other(c, id).to_bits(),
-                        field.strongest_other(c, id).map_or(0.0, |s| s.level).to_bits()
+                        field.strongest_other(c, id, &cells).map_or(0.0, |s| s.level).to_bits()
                     );
                     assert_eq!(
-                        field.strongest_other(c, id),
+                        field.strongest_other(c, id, &cells),
                         strongest_other_by_scan(&lattice, &levels, sign, c, id, r),
                         "trial {trial}: size {size:?}, r {r}, module {id} at {c:?}, sign {sign}"
                     );

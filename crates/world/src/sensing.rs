@@ -134,21 +134,9 @@ impl<'a> Sensed<'a> {
     fn fields(&self) -> &'a [Field; 2] {
         self.cache.fields.get_or_init(|| {
             let mut fields = self.cache.spare().0.take().unwrap_or_default();
-            // A module the view lacks stands where the first one is, with no level.
-            let anywhere = self.cells.iter().find(|&&c| c != ABSENT).copied().unwrap_or([0; 3]);
-            let cells = || self.cells.iter().map(|&c| if c == ABSENT { anywhere } else { c });
-            let missing = self.cells.contains(&ABSENT);
-            let owned: Vec<[f64; 2]>;
-            let levels = if missing || self.levels.len() != self.cells.len() {
-                owned = (self.cells.iter().enumerate())
-                    .map(|(id, &c)| if c == ABSENT { [0.0; 2] } else { self.gradient(id as u32) })
-                    .collect();
-                &owned[..]
-            } else {
-                self.levels
-            };
+            // A module the view lacks ([`ABSENT`]) lies outside the lattice: the fields leave it out.
             for (sign, f) in fields.iter_mut().enumerate() {
-                f.build(self.lattice, cells(), levels, sign, self.gradient_range);
+                f.build(self.lattice, self.cells, self.levels, sign, self.gradient_range);
             }
             fields
         })
@@ -301,7 +289,9 @@ impl Surroundings for Sensed<'_> {
             return strongest_by_visiting(self, module, c, r);
         }
         let fields = self.fields();
-        std::array::from_fn(|sign| fields[sign].strongest_other(c, module).map(|e| (e.level, e.id, e.cell)))
+        std::array::from_fn(|sign| {
+            fields[sign].strongest_other(c, module, self.cells).map(|e| (e.level, e.id, e.cell))
+        })
     }
 
     fn crowding(&self, module: u32, c: Cell, r: i32) -> [u32; 6] {

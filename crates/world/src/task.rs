@@ -164,6 +164,8 @@ impl TaskSpec {
         match &self.task {
             TaskKind::Tunnel { size, block } => {
                 let mut world = World::new(*size, self.physics)?;
+                world
+                    .reserve_modules(self.max_modules().clamp(0, crate::limits::MAX_MODULES as i64) as usize);
                 for z in 0..block[2] {
                     for y in 0..block[1] {
                         for x in 0..block[0] {
@@ -346,6 +348,8 @@ fn membrane_world(
 ) -> Result<(World, Cell), TaskError> {
     let height = m.gap + m.layers + m.headroom;
     let mut world = World::new([m.width, m.depth, height], *physics)?;
+    let modules = i64::from(m.width) * i64::from(m.depth) * i64::from(m.layers);
+    world.reserve_modules(modules.clamp(0, crate::limits::MAX_MODULES as i64) as usize);
     let hole = |x: i32, y: i32, layer: i32| m.hole_period > 0 && (x + y + layer) % m.hole_period == 0;
     for layer in 0..m.layers {
         for y in 0..m.depth {

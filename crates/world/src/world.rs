@@ -30,16 +30,17 @@ pub struct World {
     /// `registers[id * physics.registers ..][..physics.registers]`.
     pub registers: Vec<f64>,
     /// Messages received last tick, `inbox[(id * 6 + face) * message_types + kind]`
-    /// (written by deliveries only: `delivered` lists what each holds).
+    /// (written by deliveries only: `delivered` lists what it holds). Empty
+    /// until the first message: a swarm that never sends holds no inboxes.
     pub(crate) inbox: Vec<f64>,
     /// Gradient levels at the start of the tick: [positive, negative] per module.
     pub gradients: Vec<[f64; 2]>,
     pub tick: u64,
     pub(crate) intents: Vec<Intent>,
-    next_inbox: Vec<f64>,
-    /// The entries of `inbox` and `next_inbox` a delivery wrote (the rest are
-    /// 0): a swarm that sends little clears only those, not six faces of every module.
-    delivered: [Vec<usize>; 2],
+    /// The entries of `inbox` the last delivery wrote (the rest are 0): the
+    /// next clears only those, not six faces of every module, and needs no
+    /// second inbox (every module has read this one by then).
+    delivered: Vec<usize>,
     next_gradients: Vec<[f64; 2]>,
     /// Every module's cell by id, refreshed for each [`Sensed`] view that asks
     /// for them (the modules themselves are being decided for while the view
@@ -48,10 +49,10 @@ pub struct World {
     /// Embedded objects and every object's value, for the views.
     embedded: Vec<(Cell, u32)>,
     object_values: Vec<(u32, f64)>,
-    /// What the views build on demand: at the start of the tick
-    /// (HandleGradient, NormalizeDensity) and after the moves (the spread).
-    start_cache: SenseCache,
-    spread_cache: SenseCache,
+    /// What the views build on demand, for one view at a time: the start of
+    /// the tick (HandleGradient, NormalizeDensity), then after the moves (the
+    /// spread). One, so a dense swarm holds one set of fields.
+    cache: SenseCache,
     /// Reused each tick by the arbitration.
     claims: Vec<u64>,
     refused: Vec<bool>,
@@ -137,14 +138,12 @@ impl World {
             gradients: Vec::new(),
             tick: 0,
             intents: Vec::new(),
-            next_inbox: Vec::new(),
-            delivered: [Vec::new(), Vec::new()],
+            delivered: Vec::new(),
             next_gradients: Vec::new(),
             cells: Vec::new(),
             embedded: Vec::new(),
             object_values: Vec::new(),
-            start_cache: SenseCache::default(),
-            spread_cache: SenseCache::default(),
+            cache: SenseCache::default(),
             claims: Vec::new(),
             refused: Vec::new(),
             falling: Vec::new(),
@@ -160,6 +159,16 @@ impl World {
         Ok(())
     }
 
+    /// Room for `more` modules beyond those there are, exactly (a swarm of a
+    /// million otherwise holds up to twice the room it needs, in each array).
+    pub fn reserve_modules(&mut self, more: usize) {
+        self.modules.reserve_exact(more);
+        self.registers.reserve_exact(more * self.physics.registers);
+        self.gradients.reserve_exact(more);
+        self.next_gradients.reserve_exact(more);
+        self.intents.reserve_exact(more);
+    }
+
     /// Adds a module with all arms retracted, no latches, zeroed memory; returns its id.
     pub fn add_module(&mut self, c: Cell, seed: u64) -> Result<u32, WorldError> {
         if self.lattice.get(c) != Occupant::Empty {
@@ -169,9 +178,9 @@ impl World {
         self.lattice.set(c, Occupant::Module(id));
         self.modules.push(ModuleState { cell: c, arms: 0, latches: 0, rng: module_rng(seed, id) });
         self.registers.extend(std::iter::repeat_n(0.0, self.physics.registers));
-        let inbox = 6 * self.physics.message_types;
-        self.inbox.extend(std::iter::repeat_n(0.0, inbox));
-        self.next_inbox.extend(std::iter::repeat_n(0.0, inbox));
+        if !self.inbox.is_empty() {
+            self.inbox.extend(std::iter::repeat_n(0.0, 6 * self.physics.message_types));
+        }
         self.gradients.push([0.0; 2]);
         self.next_gradients.push([0.0; 2]);
         self.intents.push(Intent::default());
@@ -326,7 +335,7 @@ impl World {
     ) {
         self.refresh_cells();
         self.refresh_objects();
-        self.start_cache.clear();
+        self.cache.clear();
         let World {
             physics,
             lattice,
@@ -338,18 +347,18 @@ impl World {
             cells,
             embedded,
             object_values,
-            start_cache,
+            cache,
             ..
         } = self;
         let n = modules.len();
-        let start = Sensed::new(lattice, cells, n, gradients, embedded, object_values, physics, start_cache);
+        let start = Sensed::new(lattice, cells, n, gradients, embedded, object_values, physics, cache);
         let r = physics.registers;
         let inbox_len = 6 * physics.message_types;
         for (id, ((state, intent), registers)) in
             modules.iter_mut().zip(intents.iter_mut()).zip(registers.chunks_mut(r)).enumerate()
         {
             intent.clear();
-            let inbox = &inbox[id * inbox_len..][..inbox_len];
+            let inbox = inbox.get(id * inbox_len..(id + 1) * inbox_len).unwrap_or_default();
             let mut ctx = Controller::new(&start, id as u32, physics, state, registers, inbox, intent);
             if run(&mut ctx) {
                 report.exhausted += 1;
@@ -378,7 +387,7 @@ impl World {
         let mut report = TickReport::default();
         self.refresh_cells();
         self.refresh_objects();
-        self.start_cache.clear();
+        self.cache.clear();
         for id in 0..self.modules.len() {
             self.intents[id].clear();
             let Some(d) = decisions.get(id).and_then(|d| d.as_ref()).filter(|d| d.tick == self.tick) else {
@@ -408,7 +417,7 @@ impl World {
         intent.emit = d.emit;
         let Some((dir, pushed)) = d.moved else { return (state, intent) };
         state.latches = d.latches_before & 0x3f;
-        let start = self.sensed(&self.gradients, &self.start_cache);
+        let start = self.sensed(&self.gradients, &self.cache);
         let mut check = Intent::default();
         let mut ctx = Controller::new(&start, id as u32, &self.physics, &mut state, &mut [], &[], &mut check);
         if ctx.slide(dir) && check.pushed == pushed {
@@ -509,20 +518,20 @@ impl World {
     /// Phase 5: messages sent this tick are what modules read next tick.
     fn deliver_messages(&mut self) {
         let t = self.physics.message_types;
-        let [_, written] = &mut self.delivered;
-        for &i in written.iter() {
-            self.next_inbox[i] = 0.0;
+        if self.inbox.is_empty() && self.intents.iter().any(|i| !i.messages.is_empty()) {
+            self.inbox = vec![0.0; self.modules.len() * 6 * t];
         }
-        written.clear();
+        for &i in &self.delivered {
+            self.inbox[i] = 0.0;
+        }
+        self.delivered.clear();
         for intent in &self.intents {
             for msg in &intent.messages {
                 let i = (msg.to as usize * 6 + msg.face as usize) * t + msg.kind as usize;
-                self.next_inbox[i] = msg.value;
-                written.push(i);
+                self.inbox[i] = msg.value;
+                self.delivered.push(i);
             }
         }
-        std::mem::swap(&mut self.inbox, &mut self.next_inbox);
-        self.delivered.swap(0, 1);
     }
 
     /// The first module along face `d` of `c` within sensor range, with nothing between.
@@ -547,10 +556,10 @@ impl World {
             return; // No gradient anywhere: nothing to spread (the common case).
         }
         self.refresh_cells();
-        self.spread_cache.clear();
+        self.cache.clear();
         let World { physics, lattice, modules, gradients, intents, cells, embedded, object_values, .. } =
             self;
-        let (cache, next) = (&self.spread_cache, &mut self.next_gradients);
+        let (cache, next) = (&self.cache, &mut self.next_gradients);
         let after_moves =
             Sensed::new(lattice, cells, modules.len(), gradients, embedded, object_values, physics, cache);
         if cells.len() == modules.len() {
@@ -561,6 +570,8 @@ impl World {
             }
         }
         std::mem::swap(&mut self.gradients, &mut self.next_gradients);
+        // What was built belongs to the view after the moves: no later view may find it.
+        self.cache.clear();
     }
 
     /// Phase 7: every free object with an empty cell below falls one cell, lowest first.
