@@ -21,6 +21,7 @@
 #   RCLPY=0 benches/dds_lockstep.sh         # ours only
 #   SOAK=60 SIZES="1000 10000" benches/dds_lockstep.sh
 #                                           # resident memory every 5 s of a 60 s run instead
+#   SIZES=10000 PROCS=3 TICKS=300 benches/dds_lockstep.sh   # one case, 300 ticks
 #   BIN=/old/target/release PARAMS_DIR=/old/params benches/dds_lockstep.sh
 #                                           # another build (and its programs), to compare side by side
 set -euo pipefail
@@ -72,9 +73,6 @@ cpu_of() { awk '{ printf "%.3f", ($14 + $15) / 100 }' "/proc/$1/stat" 2>/dev/nul
 peak_of() { awk '/VmHWM/ { print $2 }' "/proc/$1/status" 2>/dev/null || echo 0; }
 rss_of() { awk '/VmRSS/ { print $2 }' "/proc/$1/status" 2>/dev/null || echo 0; }
 
-# Whether a swarm process of PER modules may open its mNNN/state writers (two
-# files each in rustdds; module_swarm refuses to start otherwise).
-topics_fit() { [ $(( $1 * 2 + 256 )) -le "$(ulimit -n)" ] && echo true || echo false; }
 
 start_swarms() { # N PROCESSES TASK: pids on stdout
   local n=$1 procs=$2 task=$3 per=$(( ($1 + $2 - 1) / $2 ))
@@ -83,7 +81,7 @@ start_swarms() { # N PROCESSES TASK: pids on stdout
     [ $hi -lt $n ] || hi=$((n - 1))
     "$bin/module_swarm" --ros-args -r __node:=swarm$p -p task:="$task" -p modules:="$lo-$hi" \
       -p program_file:="$params/programs/tunnel-gradient.sexp" -p primitives:="$params/primitives/tunnel-gradient.yaml" \
-      -p module_topics:="$(topics_fit $per)" -p state_rate:="$state_rate" -p wait_timeout:=30.0 \
+      -p module_topics:=true -p state_rate:="$state_rate" -p wait_timeout:=30.0 \
       >"$dir/swarm-$n-$procs-$p.log" 2>&1 &
     echo $!
   done
@@ -92,7 +90,7 @@ start_swarms() { # N PROCESSES TASK: pids on stdout
 # ours N PROCESSES: "ticks/s cpu_us_per_module_tick world_peak_mib swarm_peak_mib"
 ours() {
   local n=$1 procs=$2 task pids world cpu=0 wcpu=0 wpeak=0 speak=0 ticks
-  task=$(task_file "$n")
+  task=$(task_file "$n" "${TICKS:-}")
   ticks=$(sed -n 's/^ticks: //p' "$task")
   mapfile -t pids < <(start_swarms "$n" "$procs" "$task")
   "$bin/lattice_world" --ros-args -p task:="$task" -p episodes:=1 -p tick_rate:=0.0 -p tick_deadline:=60.0 \
@@ -154,10 +152,10 @@ fi
 
 csv=$dir/lockstep.csv
 echo "modules,processes,ours_ticks_per_s,ours_cpu_us_per_module_tick,world_peak_mib,swarm_peak_mib,rclpy_ticks_per_s,rclpy_batched_ticks_per_s" >"$csv"
-echo "| modules | swarm processes | mNNN/state | ours, ticks/s | rclpy, ticks/s | ours / rclpy | rclpy batched, ticks/s | ours / batched | ours, CPU µs per module-tick | peak RSS world / swarm (MiB) |"
-echo "|---:|---:|:---:|---:|---:|---:|---:|---:|---:|---:|"
+echo "| modules | swarm processes | ours, ticks/s | rclpy, ticks/s | ours / rclpy | rclpy batched, ticks/s | ours / batched | ours, CPU µs per module-tick | peak RSS world / swarm (MiB) |"
+echo "|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
 for n in $sizes; do
-  for procs in 1 3; do
+  for procs in ${PROCS:-1 3}; do
     ours_rates="" cpus="" peaks="" rclpy_rates="" batched_rates=""
     for ((r = 0; r < rounds; r++)); do
       read -r rate cpu wpeak speak <<<"$(ours "$n" "$procs")"
@@ -169,7 +167,7 @@ for n in $sizes; do
     done
     o=$(median <<<"$ours_rates") c=$(median <<<"$cpus") p=$(median <<<"$rclpy_rates") b=$(median <<<"$batched_rates")
     ratio() { awk -v a="$1" -v b="$2" 'BEGIN { if (b + 0 > 0) printf "%.1f", a / b; else print "-" }'; }
-    echo "| $n | $procs | $(topics_fit $(( (n + procs - 1) / procs ))) | $o | $p | $(ratio "$o" "$p") | $b | $(ratio "$o" "$b") | $c | $peaks |"
+    echo "| $n | $procs | $o | $p | $(ratio "$o" "$p") | $b | $(ratio "$o" "$b") | $c | $peaks |"
     echo "$n,$procs,$o,$c,${peaks% / *},${peaks#* / },$p,$b" >>"$csv"
   done
 done

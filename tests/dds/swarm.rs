@@ -390,3 +390,43 @@ fn a_world_waiting_for_modules_nobody_runs_says_which_within_a_second() {
     assert!(started.elapsed() < Duration::from_secs(8), "it took {:?}", started.elapsed());
     assert!(line.contains("modules 9-127 (119 of 128)"), "{line}");
 }
+
+/// A thousand `mNNN/state` writers in one swarm process under a limit of
+/// 1,024 open files. rustdds made a socketpair (two files) for every
+/// writer's status channel, so 1,000 writers needed 2,000 files and more; it
+/// now makes one only for a channel that is polled (patches/rustdds/0003).
+#[test]
+fn a_thousand_module_topics_fit_in_a_thousand_open_files() {
+    if !in_netns() {
+        return;
+    }
+    let domain = 88;
+    let task = scratch("files").join("block-1000.yaml");
+    std::fs::write(
+        &task,
+        "name: block-1000\nticks: 5\ntrials: 1\n\
+         physics: { registers: 4, message_types: 2, sensor_range: 2, gradient_decay: 0.1, gradient_range: 5 }\n\
+         task: { kind: tunnel, size: [40, 20, 12], block: [10, 10, 10] }\n",
+    )
+    .unwrap();
+    let task = format!("task:={}", task.display());
+    let swarm = std::process::Command::new("sh")
+        .current_dir(root())
+        .env("ROS_DOMAIN_ID", domain.to_string())
+        .args(["-c", "ulimit -n 1024 && exec \"$0\" \"$@\"", SWARM, "--ros-args", "-p", &task])
+        .args(["-p", "modules:=0-999", "-p", "module_topics:=true", "-p", "state_rate:=0.0"])
+        .args(["-p", "program_file:=params/programs/tunnel-gradient.sexp", "-p", "wait_timeout:=30.0"])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let swarm = Proc::from_child(swarm);
+    let world = Proc::node(WORLD, domain, &["-p", &task, "-p", "episodes:=1", "-p", "tick_deadline:=60.0"]);
+    let (out, status) = world.finish(Duration::from_secs(120));
+    assert!(status.success(), "lattice_world: {status}; {out:?}");
+    let summary = summaries(&out).into_iter().next().unwrap_or_else(|| panic!("{out:?}"));
+    assert_eq!(summary.missed, 0, "{summary}");
+    let files = std::fs::read_dir(format!("/proc/{}/fd", swarm.child.id())).unwrap().count();
+    assert!(files < 1024, "the swarm holds {files} files");
+    eprintln!("a swarm of 1,000 module topics holds {files} open files");
+}

@@ -15,7 +15,7 @@
 
 use crate::decode::{boolean, direction, index, truth, Dir};
 use crate::fold::fold;
-use crate::interp::ModuleContext;
+use crate::interp::{Interpreter, ModuleContext};
 use crate::primitive::Op;
 use crate::tree::{children, Node, Program};
 
@@ -157,6 +157,46 @@ pub struct Compiled {
     code: Vec<Instr>,
     /// The most values on the stack at any point.
     deepest: usize,
+}
+
+/// A program with its compiled code where a budget allows it
+/// ([`Compiled::within`]): what runs one program many times, on many modules,
+/// takes this, and runs the same nodes with the same results either way.
+#[derive(Clone, Debug)]
+pub struct Runnable {
+    program: Program,
+    budget: u32,
+    compiled: Option<Compiled>,
+}
+
+impl Runnable {
+    /// `program`, compiled if no tick can exhaust `budget` for it.
+    pub fn new(program: Program, budget: u32) -> Runnable {
+        let compiled = Compiled::within(&program, budget);
+        Runnable { program, budget, compiled }
+    }
+
+    pub fn program(&self) -> &Program {
+        &self.program
+    }
+
+    /// Whether it runs compiled.
+    pub fn is_compiled(&self) -> bool {
+        self.compiled.is_some()
+    }
+
+    /// Runs it once for the module `ctx`, compiled where it was and `interp`
+    /// has the budget it was compiled for, else by `interp`; whether the
+    /// budget ran out.
+    pub fn run<C: ModuleContext + ?Sized>(&self, ctx: &mut C, interp: &mut Interpreter) -> bool {
+        match &self.compiled {
+            Some(code) if interp.budget() == self.budget => {
+                code.run(ctx);
+                false
+            }
+            _ => interp.run(&self.program, ctx).exhausted,
+        }
+    }
 }
 
 impl Compiled {

@@ -34,7 +34,7 @@ pub mod tree;
 #[cfg(test)]
 mod testing;
 
-pub use compiled::Compiled;
+pub use compiled::{Compiled, Runnable};
 pub use decode::Dir;
 pub use fold::fold;
 pub use gen::{Generator, Method};

@@ -2,7 +2,9 @@
 //! reference controller and random 50-node programs, interpreted and compiled), the cost per
 //! module-tick of membranes of 10^2, 10^4 and 10^6 modules, and of dense
 //! blocks of 10^3, 10^4 and 10^5 modules following gradients (the tunnel's
-//! reference controller, gradients reaching 5 cells).
+//! reference controller, gradients reaching 5 cells), compact (after 20
+//! ticks) and spread over the tunnel (after 300). `benches/density.sh` runs
+//! whole trials instead, from 10^2 to 10^6 modules.
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use rand::SeedableRng;
@@ -103,12 +105,20 @@ fn membranes(c: &mut Criterion) {
 }
 
 fn dense_blocks(c: &mut Criterion) {
-    let program = parse_any(&params("programs/tunnel-gradient.sexp")).expect("program");
-    let mut g = c.benchmark_group("dense_block_tick");
-    g.sample_size(10);
     // Cubes of 10^3, 22^3 and 47^3 modules (1,000, 10,648 and 103,823), in a
-    // tunnel four sides long, after 20 ticks (the gradient has spread).
-    for side in [10, 22, 47] {
+    // tunnel four sides long, after 20 ticks (the gradient has spread; the
+    // block is still compact).
+    dense_blocks_after(c, "dense_block_tick", &[10, 22, 47], 20);
+    // The same cubes after 300 ticks: spread over the tunnel, as a real run
+    // is most of the time (compact blocks read 2-6x better).
+    dense_blocks_after(c, "spread_block_tick", &[10, 22], 300);
+}
+
+fn dense_blocks_after(c: &mut Criterion, group: &str, sides: &[i32], ticks: u32) {
+    let program = parse_any(&params("programs/tunnel-gradient.sexp")).expect("program");
+    let mut g = c.benchmark_group(group);
+    g.sample_size(10);
+    for &side in sides {
         let spec = TaskSpec::from_yaml(&format!(
             "name: block\nticks: 1\ntrials: 1\n\
              physics: {{ registers: 4, message_types: 2, sensor_range: 2, gradient_decay: 0.1, gradient_range: 5 }}\n\
@@ -120,7 +130,7 @@ fn dense_blocks(c: &mut Criterion) {
         .expect("task");
         let mut world = spec.trial(0, 1).expect("lays out").world;
         let mut interp = Interpreter::default();
-        for _ in 0..20 {
+        for _ in 0..ticks {
             world.step(&program, &mut interp);
         }
         let n = world.modules.len() as u64;

@@ -16,7 +16,7 @@ use crate::controller::{Controller, Intent, Message, ModuleState, Physics};
 use crate::lattice::Cell;
 use crate::seeds::module_rng;
 use crate::start::Levelled;
-use telecube_program::{Dir, Interpreter, Outcome, Program};
+use telecube_program::{Dir, Interpreter, Runnable};
 
 /// A module's answer for one tick.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -120,7 +120,7 @@ impl ModuleMind {
         self.emitted
     }
 
-    /// Runs `program` for one tick on the process's shared start, `now`
+    /// Runs `program` (compiled where it can be: the same results) for one tick on the process's shared start, `now`
     /// holding this tick's levels; the module starts the tick in `cell` with
     /// `arms` and `latches` and reads `arrived`, the messages sent to it last
     /// tick. Returns the decision for the world and the messages to send.
@@ -129,7 +129,7 @@ impl ModuleMind {
         now: &Levelled,
         (cell, arms, latches): (Cell, u8, u8),
         arrived: &mut [Envelope],
-        program: &Program,
+        program: &Runnable,
         interp: &mut Interpreter,
     ) -> (Decision, Vec<Envelope>) {
         let tick = now.start().tick;
@@ -147,7 +147,7 @@ impl ModuleMind {
         self.state.arms = arms;
         self.state.latches = latches;
         self.intent.clear();
-        let outcome: Outcome = {
+        let exhausted = {
             let view = now.sensed();
             let mut ctx = Controller::new(
                 &view,
@@ -158,7 +158,7 @@ impl ModuleMind {
                 &self.inbox,
                 &mut self.intent,
             );
-            interp.run(program, &mut ctx)
+            program.run(&mut ctx, interp)
         };
         self.emitted = self.intent.emit;
         let decision = Decision {
@@ -169,7 +169,7 @@ impl ModuleMind {
             moved: self.intent.moved_dir.map(|d| (d, self.intent.pushed)),
             latches_before: self.intent.latches_before,
             emit: self.intent.emit,
-            exhausted: outcome.exhausted,
+            exhausted,
             registers: self.registers.clone(),
             level: self.level,
         };
@@ -189,7 +189,7 @@ mod tests {
     use super::*;
     use crate::task::TaskSpec;
     use std::collections::HashMap;
-    use telecube_program::PrimitiveSet;
+    use telecube_program::{PrimitiveSet, Program};
 
     fn root(path: &str) -> String {
         std::fs::read_to_string(format!("{}/../../{path}", env!("CARGO_MANIFEST_DIR"))).unwrap()
@@ -206,6 +206,8 @@ mod tests {
         let mut minds: Vec<ModuleMind> =
             (0..n as u32).map(|id| ModuleMind::new(id, twin.physics, seed)).collect();
         let mut interp = Interpreter::new(telecube_program::DEFAULT_BUDGET);
+        // The minds run it compiled (where it can be), the world by the tree walk.
+        let runnable = Runnable::new(program.clone(), telecube_program::DEFAULT_BUDGET);
         let mut levels: Vec<Option<[f64; 2]>> = Vec::new();
         let mut mail: HashMap<u32, Vec<Envelope>> = HashMap::new();
         let mut moves = 0;
@@ -231,7 +233,7 @@ mod tests {
                 let m = &twin.modules[id];
                 let mut arrived = mail.remove(&(id as u32)).unwrap_or_default();
                 let (d, sent) =
-                    mind.decide(&current, (m.cell, m.arms, m.latches), &mut arrived, program, &mut interp);
+                    mind.decide(&current, (m.cell, m.arms, m.latches), &mut arrived, &runnable, &mut interp);
                 for e in sent {
                     next_mail.entry(e.message.to).or_default().push(e);
                 }

@@ -32,7 +32,7 @@ use std::sync::Arc;
 use std::time::Duration;
 use telecube_msgs::protocol::bodies_from_message;
 use telecube_msgs::{ModuleView, WorldBodies};
-use telecube_program::Program;
+use telecube_program::Runnable;
 use telecube_world::{relayed_level, Envelope, Levelled, SharedStart};
 use tokio::sync::{mpsc, watch};
 
@@ -53,7 +53,7 @@ pub struct Conductor {
     modules: BTreeMap<u32, mpsc::UnboundedSender<Ask>>,
     replies: mpsc::UnboundedReceiver<Reply>,
     exchange: Arc<Exchange>,
-    programs: watch::Receiver<Arc<Program>>,
+    programs: watch::Receiver<Arc<Runnable>>,
     /// Whether modules publish `mNNN/state`, and how often.
     module_topics: bool,
     state_rate: Rate,
@@ -76,7 +76,7 @@ impl Conductor {
         modules: BTreeMap<u32, mpsc::UnboundedSender<Ask>>,
         replies: mpsc::UnboundedReceiver<Reply>,
         exchange: Arc<Exchange>,
-        programs: watch::Receiver<Arc<Program>>,
+        programs: watch::Receiver<Arc<Runnable>>,
         module_topics: bool,
         state_rate: f64,
     ) -> Conductor {

@@ -33,7 +33,7 @@ mod settings;
 pub use board::Board;
 pub use conductor::Conductor;
 pub use exchange::{Answer, Exchange};
-pub use module::{Ask, ModuleTask, Replied, Reply, TickBodies};
+pub use module::{Ask, ModuleTask, Replied, Reply, StateTopic, TickBodies};
 pub use programs::{Programs, Swap};
 pub use settings::{module_list, parse_program, parse_program_file, Settings, PARAMS};
 
@@ -44,6 +44,7 @@ use crate::shell::{
 use anyhow::Result;
 use ros2_client::{ros2, ParameterValue};
 use std::collections::BTreeMap;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use telecube_msgs::{Gradients, ModuleDecisions, ModuleState, NeighborMessages, Winner, WorldBodies};
 use tokio::sync::{mpsc, watch};
@@ -97,15 +98,16 @@ pub async fn run(shell: NodeShell) -> Result<()> {
     let messages_sub = node.create_subscription::<NeighborMessages>(&messages_topic, None)?;
     let winners = subscription::<Winner>(&mut node, &shell, "gp/winner", latched_qos())?;
 
-    if s.module_topics {
-        enough_files_for(s.modules.len())?;
-    }
     // One task per module.
     let mut routes = BTreeMap::new();
     let (replies_tx, replies) = mpsc::unbounded_channel();
+    let mut state_topics = Vec::new();
     for &id in &s.modules {
         let state_topic = if s.module_topics {
-            Some(publisher::<ModuleState>(&mut node, &shell, &format!("m{id:03}/state"), data_qos(10))?)
+            let p = publisher::<ModuleState>(&mut node, &shell, &format!("m{id:03}/state"), data_qos(10))?;
+            let topic = StateTopic { publisher: Arc::new(p), watched: Arc::new(AtomicBool::new(false)) };
+            state_topics.push(topic.clone());
+            Some(topic)
         } else {
             None
         };
@@ -118,7 +120,10 @@ pub async fn run(shell: NodeShell) -> Result<()> {
             }
         });
     }
-    let (program_tx, program_rx) = watch::channel(Arc::new(s.program.clone()));
+    let (program_tx, program_rx) = watch::channel(Arc::new(telecube_program::Runnable::new(
+        s.program.clone(),
+        telecube_program::DEFAULT_BUDGET,
+    )));
     say(
         &node,
         ros2::LogLevel::Info,
@@ -186,31 +191,24 @@ pub async fn run(shell: NodeShell) -> Result<()> {
         follow: s.follow_winners,
         current: s.program.to_string(),
     };
-    programs.serve(&node, &shell.name, shutdown_signal()).await;
+    tokio::select! {
+        _ = programs.serve(&node, &shell.name, shutdown_signal()) => {}
+        _ = watch_state_readers(&node, &state_topics) => {}
+    }
     Ok(())
 }
 
-/// File descriptors a rustdds writer holds (measured: 2,000 more with 1,000
-/// `mNNN/state` writers), and what the rest of the process needs.
-const FILES_PER_WRITER: u64 = 2;
-const FILES_BESIDES: u64 = 256;
-
-/// Refuses, with the way out, per-module state topics for more modules than
-/// this process may open files for (on Linux, where `/proc/self/limits` says).
-fn enough_files_for(modules: usize) -> Result<()> {
-    let Ok(limits) = std::fs::read_to_string("/proc/self/limits") else { return Ok(()) };
-    let soft = limits
-        .lines()
-        .find(|l| l.starts_with("Max open files"))
-        .and_then(|l| l.split_whitespace().nth(3))
-        .and_then(|v| v.parse::<u64>().ok());
-    let needed = modules as u64 * FILES_PER_WRITER + FILES_BESIDES;
-    match soft {
-        Some(limit) if needed > limit => anyhow::bail!(
-            "module_topics: {modules} mNNN/state writers need about {needed} open files, more than this \
-             process may open ({limit}, ulimit -n): raise the limit, split the modules over more processes \
-             (modules:=...), or set module_topics:=false"
-        ),
-        _ => Ok(()),
+/// Keeps each `mNNN/state` writer's `watched` flag true while a reader is
+/// matched, checked five times a second: a module publishes its state only
+/// then (the `get_subscription_count() > 0` idiom of rclcpp), so 10,000
+/// writers nobody reads cost nothing, and a viewer that subscribes gets
+/// samples within 0.2 s of matching.
+async fn watch_state_readers(node: &ros2_client::Node, topics: &[StateTopic]) {
+    let mut every = tokio::time::interval(std::time::Duration::from_millis(200));
+    loop {
+        every.tick().await;
+        for t in topics {
+            t.watched.store(t.publisher.get_subscription_count(node) > 0, Ordering::Relaxed);
+        }
     }
 }

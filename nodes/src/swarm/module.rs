@@ -6,7 +6,8 @@
 //!    last tick;
 //! 2. [`Ask::Decide`]: with its neighbours' levels of this tick and the mail
 //!    sent to it last tick, run the program; answer the decision and the
-//!    messages it sends, and (when asked) publish its own `mNNN/state`.
+//!    messages it sends, and (when asked, and a reader is matched) publish
+//!    its own `mNNN/state`.
 //!
 //! The module reads only what it is handed: the tick's bodies and levels come
 //! as one read-only index the process shares with all its modules
@@ -15,10 +16,11 @@
 
 use crate::stamp::Stamp;
 use ros2_client::Publisher;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use telecube_msgs::protocol::{decision_message, envelope_message, module_state_message, own_part};
 use telecube_msgs::{Gradient, ModuleDecision, ModuleState, ModuleView, NeighborMessage};
-use telecube_program::{Interpreter, Program, DEFAULT_BUDGET};
+use telecube_program::{Interpreter, Runnable, DEFAULT_BUDGET};
 use telecube_world::trace::ModuleSnapshot;
 use telecube_world::{Cell, Envelope, Levelled, ModuleMind, SharedStart};
 use tokio::sync::mpsc;
@@ -45,7 +47,13 @@ pub enum Ask {
     /// last one the process ran).
     Start { phase: u64, tick: Arc<TickBodies>, view: ModuleView, follows: bool, previous: Arc<Levelled> },
     /// Decide, with this tick's levels in `now` and the mail sent to it last tick.
-    Decide { phase: u64, now: Arc<Levelled>, mail: Vec<Envelope>, program: Arc<Program>, publish_state: bool },
+    Decide {
+        phase: u64,
+        now: Arc<Levelled>,
+        mail: Vec<Envelope>,
+        program: Arc<Runnable>,
+        publish_state: bool,
+    },
 }
 
 /// A module's answer to an [`Ask`].
@@ -66,11 +74,18 @@ pub enum Replied {
     },
 }
 
+/// A module's `mNNN/state` writer, and whether a reader is matched.
+#[derive(Clone)]
+pub struct StateTopic {
+    pub publisher: Arc<Publisher<ModuleState>>,
+    pub watched: Arc<AtomicBool>,
+}
+
 /// One module's state between ticks.
 pub struct ModuleTask {
     id: u32,
     replies: mpsc::UnboundedSender<Reply>,
-    state_topic: Option<Publisher<ModuleState>>,
+    state_topic: Option<StateTopic>,
     /// The mind, for the episode it belongs to.
     mind: Option<(u32, ModuleMind)>,
     /// This tick, between its start and its decision.
@@ -89,7 +104,7 @@ impl ModuleTask {
     pub fn new(
         id: u32,
         replies: mpsc::UnboundedSender<Reply>,
-        state_topic: Option<Publisher<ModuleState>>,
+        state_topic: Option<StateTopic>,
     ) -> ModuleTask {
         ModuleTask {
             id,
@@ -160,7 +175,7 @@ impl ModuleTask {
         &mut self,
         now: &Levelled,
         mut mail: Vec<Envelope>,
-        program: &Program,
+        program: &Runnable,
         publish_state: bool,
     ) -> Option<(Vec<NeighborMessage>, ModuleDecision)> {
         let t = self.tick.take()?;
@@ -168,7 +183,8 @@ impl ModuleTask {
         let (decision, sent) = mind.decide(now, t.part, &mut mail, program, &mut self.interp);
         let messages: Vec<_> =
             sent.iter().map(|e| envelope_message(e, t.stamp.episode, t.stamp.tick)).collect();
-        if let (true, Some(p)) = (publish_state, &self.state_topic) {
+        let watched = self.state_topic.as_ref().filter(|t| t.watched.load(Ordering::Relaxed));
+        if let (true, Some(StateTopic { publisher: p, .. })) = (publish_state, watched) {
             let state = module_state_message(
                 &ModuleSnapshot {
                     id: self.id,

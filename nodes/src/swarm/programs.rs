@@ -11,7 +11,7 @@ use ros2_client::{ros2, Node, ParameterValue, Subscription};
 use std::sync::Arc;
 use std::time::Duration;
 use telecube_msgs::Winner;
-use telecube_program::{PrimitiveSet, Program};
+use telecube_program::{PrimitiveSet, Runnable, DEFAULT_BUDGET};
 use tokio::sync::{mpsc, watch};
 
 /// A program change from a parameter.
@@ -26,7 +26,7 @@ pub struct Programs {
     pub set: Arc<PrimitiveSet>,
     pub swaps: mpsc::UnboundedReceiver<Swap>,
     pub winners: Subscription<Winner>,
-    pub to_modules: watch::Sender<Arc<Program>>,
+    pub to_modules: watch::Sender<Arc<Runnable>>,
     pub follow: bool,
     /// The running program's canonical text.
     pub current: String,
@@ -97,7 +97,7 @@ impl Programs {
                     let canonical = p.to_string();
                     if canonical != self.current {
                         say(node, ros2::LogLevel::Info, &format!("{name}: new program from {source}: {p}"));
-                        let _ = self.to_modules.send(Arc::new(p));
+                        let _ = self.to_modules.send(Arc::new(Runnable::new(p, DEFAULT_BUDGET)));
                         self.current = canonical;
                     }
                     self.report(node, &source).await;

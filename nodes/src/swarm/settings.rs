@@ -20,7 +20,7 @@ pub const PARAMS: ParamTable = ParamTable {
         param("program_source", Text(""), Reported, "where the running program came from: program_file FILE, parameter program, winner of generation N"),
         param("follow_winners", Flag(false), Live, "deploy each new winner from gp/winner (turned on: the latest one at once)"),
         param("wait_timeout", Number(0.5, 0.0..=3600.0), AtStartup, "seconds (below tick_deadline) to wait for neighbours' gradients and messages each tick"),
-        param("module_topics", Flag(true), AtStartup, "publish mNNN/state for every module"),
+        param("module_topics", Flag(true), AtStartup, "publish mNNN/state for every module (each while a reader is matched)"),
         param("state_rate", Number(0.0, 0.0..=10_000.0), AtStartup, "mNNN/state samples a second at most per module, on average (a viewer needs ~30); 0: every tick"),
         param("queue_depth", Integer(64, 1..=1_000_000), AtStartup, "keep-last depth of the per-tick topics (one sample per swarm process and phase, and re-sends: more than 64 swarm processes need more)"),
     ],

@@ -90,16 +90,38 @@ impl Endpoints {
         })
     }
 
+    /// Who wants the state and the markers: (state, markers), each true while
+    /// a reader is matched or the recording runs. Neither is built otherwise
+    /// (the `get_subscription_count() > 0` idiom of rclcpp): a 10,000-module
+    /// state and its markers are megabytes a tick.
+    fn state_wanted(&self, node: &Node) -> (bool, bool) {
+        let recording = self.recording.is_some();
+        (
+            recording || self.state.get_subscription_count(node) > 0,
+            recording || self.markers.get_subscription_count(node) > 0,
+        )
+    }
+
     /// The world's state (and its markers) as the tick left it.
-    async fn publish_state(&self, state: WorldState, markers: MarkerArray) {
+    async fn publish_state(&self, state: Option<WorldState>, markers: Option<MarkerArray>) {
         if let Some(r) = &self.recording {
-            r.write(&self.names[MARKERS], &markers);
-            r.write(&self.names[STATE], &state);
+            if let Some(m) = &markers {
+                r.write(&self.names[MARKERS], m);
+            }
+            if let Some(s) = &state {
+                r.write(&self.names[STATE], s);
+            }
         }
-        if let Err(e) = self.markers.async_publish(markers).await {
+        if let Some(Err(e)) = match markers {
+            Some(m) => Some(self.markers.async_publish(m).await),
+            None => None,
+        } {
             log::warn!("publishing markers: {e:?}");
         }
-        if let Err(e) = self.state.async_publish(state).await {
+        if let Some(Err(e)) = match state {
+            Some(s) => Some(self.state.async_publish(s).await),
+            None => None,
+        } {
             log::warn!("publishing the state: {e:?}");
         }
     }
@@ -235,8 +257,10 @@ impl Loop {
 
     /// The state and markers of `snap`, published (and recorded).
     async fn publish_state(&self, node: &Node, io: &Endpoints, snap: &telecube_world::Snapshot) {
-        let markers = telecube_msgs::markers::world_markers(snap, &self.s.frame_id, node_time(node));
-        io.publish_state(self.episode.state_message(snap), markers).await;
+        let (state, markers) = io.state_wanted(node);
+        let markers =
+            markers.then(|| telecube_msgs::markers::world_markers(snap, &self.s.frame_id, node_time(node)));
+        io.publish_state(state.then(|| self.episode.state_message(snap)), markers).await;
     }
 
     /// A new episode's start, before its first tick: viewers (and a paused
@@ -528,7 +552,7 @@ pub async fn run(shell: NodeShell) -> Result<()> {
             w.episode_started = Instant::now();
         }
         // One snapshot for the trace, the markers and the state (it scans the lattice).
-        let show = w.s.publish_state && state_rate.due();
+        let show = w.s.publish_state && state_rate.due() && io.state_wanted(&node) != (false, false);
         if w.trace.is_some() || show {
             let snap = w.episode.snapshot();
             trace(&mut w.trace, &w.episode, &snap)?;
