@@ -114,6 +114,14 @@ impl ModuleMind {
         self.level
     }
 
+    /// Takes `level` as its level of this tick: what [`ModuleMind::advance_level`]
+    /// computes, worked out by its process for all its modules at once with
+    /// the same rule ([`relayed_level`], with [`ModuleMind::emitted`]). Call
+    /// once per tick, before [`ModuleMind::decide`].
+    pub fn adopt_level(&mut self, level: [f64; 2]) {
+        self.level = level;
+    }
+
     /// Whether it emitted last tick (what, with last tick's levels, decides
     /// its level now: [`relayed_level`]).
     pub fn emitted(&self) -> [bool; 2] {

@@ -7,10 +7,12 @@
 //!    process waits, once, for what other processes sent at the end of the
 //!    last tick that its modules need: the levels and emissions of their
 //!    modules within twice the gradient range, and the mail the views name;
-//! 2. each module task moves its own level on; the levels of other processes'
-//!    modules that ours sense are relayed here by the same rule
-//!    ([`relayed_level`]) from what they sent, so no process waits for
-//!    another's levels in the middle of a tick;
+//! 2. the levels of the tick, by the gradient rule ([`relayed_level`]) from
+//!    last tick's levels and emissions, here at once: its own modules' (each
+//!    module task takes its own, as its mind would have worked it out) and
+//!    those of other processes' modules that ours sense, so no process waits
+//!    for another's levels in the middle of a tick, and each module task is
+//!    asked once a tick;
 //! 3. each module decides; the process's levels and emissions go out as one
 //!    `swarm/gradients` sample, its mail as one `swarm/messages` sample and
 //!    its decisions as one `swarm/decisions` sample, and onto its own board
@@ -24,14 +26,14 @@
 
 use super::board::Heard;
 use super::exchange::{Answer, Exchange};
-use super::module::{Ask, Replied, Reply, TickBodies};
+use super::module::{Ask, Reply, TickBodies};
 use crate::shell::{Rate, Throttle};
 use crate::stamp::Stamp;
 use std::collections::BTreeMap;
 use std::sync::Arc;
 use std::time::Duration;
-use telecube_msgs::protocol::bodies_from_message;
-use telecube_msgs::{ModuleView, WorldBodies};
+use telecube_msgs::protocol::{bodies_from_message, own_part};
+use telecube_msgs::{Gradient, ModuleView, WorldBodies};
 use telecube_program::Runnable;
 use telecube_world::{relayed_level, Envelope, Levelled, SharedStart};
 use tokio::sync::{mpsc, watch};
@@ -234,72 +236,81 @@ impl Conductor {
             &heard.iter().map(|h| h.map(|h| h.level)).collect::<Vec<_>>(),
         ));
 
-        // Phase 1: every module's level of this tick (ours by their minds,
-        // the others ours sense relayed here, as their own minds do).
-        let phase = self.next_phase();
-        for (id, view) in &mine {
-            self.ask(
-                *id,
-                Ask::Start {
-                    phase,
-                    tick: tick.clone(),
-                    view: view.clone(),
-                    follows,
-                    previous: before.clone(),
-                },
-            );
-        }
+        // Every module's level of this tick, by the gradient rule from last
+        // tick's levels and emissions: ours and the others' that ours sense,
+        // here at once (each of ours takes its own, as its mind would work it out).
         let mut now: Vec<Option<[f64; 2]>> = vec![None; n as usize];
-        for &id in &sensed {
-            let emitted = heard.get(id as usize).copied().flatten().map_or([false; 2], |h| h.emits);
-            if let Some(cell) = start.cell_of(id) {
-                now[id as usize] = Some(relayed_level(&before, id, cell, emitted, &start.physics));
-            }
-        }
-        let mut levels = BTreeMap::new();
-        for reply in self.collect(phase, mine.len(), until).await {
-            match reply.what {
-                Replied::Started(g) => {
-                    if let Some(l) = now.get_mut(g.module_id as usize) {
-                        *l = Some([g.positive, g.negative]);
-                    }
-                    levels.insert(reply.id, g);
+        let mut parts = BTreeMap::new();
+        for (&id, view) in &mine {
+            match own_part(view, start) {
+                Ok(part) => {
+                    parts.insert(id, part);
                 }
-                Replied::Refused(e) => {
+                Err(e) => {
                     if let Some(also) = self.bad_views.may_say() {
                         log::warn!("refused: {e}{also}");
                     }
                 }
-                Replied::Decided { .. } => {}
+            }
+        }
+        let emitted = |id: u32| heard.get(id as usize).copied().flatten().map_or([false; 2], |h| h.emits);
+        for (&id, part) in &parts {
+            now[id as usize] = Some(relayed_level(&before, id, part.0, emitted(id), &start.physics));
+        }
+        for &id in &sensed {
+            if let Some(cell) = start.cell_of(id) {
+                now[id as usize] = Some(relayed_level(&before, id, cell, emitted(id), &start.physics));
             }
         }
 
-        // Phase 2: decisions, with this tick's levels and last tick's mail
-        // from the senders the world accepted (a late sender's messages are
-        // dropped with the rest of its action).
+        // Decisions, with this tick's levels and last tick's mail from the
+        // senders the world accepted (a late sender's messages are dropped
+        // with the rest of its action).
         let phase = self.next_phase();
-        let now = Arc::new(Levelled::new(start.clone(), &now));
+        let now_levels = Arc::new(Levelled::new(start.clone(), &now));
         let publish_state = self.module_topics && self.state_rate.due();
-        for id in levels.keys() {
-            let mail: Vec<Envelope> = match (previous, expected.get(id)) {
+        let mut levels = BTreeMap::new();
+        for (&id, &part) in &parts {
+            let mail: Vec<Envelope> = match (previous, expected.get(&id)) {
                 (Some(p), Some(from)) => self
                     .exchange
                     .board()
-                    .mail((p, *id))
+                    .mail((p, id))
                     .map(|m| m.values().filter(|e| from.contains_key(&e.from)).copied().collect())
                     .unwrap_or_default(),
                 _ => Vec::new(),
             };
+            let [positive, negative] = now[id as usize].unwrap_or_default();
+            let level = Gradient {
+                episode: stamp.episode,
+                tick: stamp.tick,
+                module_id: id,
+                cell: mine[&id].cell,
+                positive,
+                negative,
+                // What it emits this tick is known once it has decided.
+                emits_positive: false,
+                emits_negative: false,
+            };
+            levels.insert(id, level.clone());
             self.ask(
-                *id,
-                Ask::Decide { phase, now: now.clone(), mail, program: program.clone(), publish_state },
+                id,
+                Ask {
+                    phase,
+                    tick: tick.clone(),
+                    part,
+                    level,
+                    follows,
+                    now: now_levels.clone(),
+                    mail,
+                    program: program.clone(),
+                    publish_state,
+                },
             );
         }
         let mut decided = BTreeMap::new();
         for reply in self.collect(phase, levels.len(), until).await {
-            if let Replied::Decided { messages, decision } = reply.what {
-                decided.insert(reply.id, (messages, decision));
-            }
+            decided.insert(reply.id, (reply.messages, reply.decision));
         }
         let mut answer = Answer::default();
         let mut b = self.exchange.board();

@@ -33,7 +33,7 @@ mod settings;
 pub use board::Board;
 pub use conductor::Conductor;
 pub use exchange::{Answer, Exchange};
-pub use module::{Ask, ModuleTask, Replied, Reply, StateTopic, TickBodies};
+pub use module::{Ask, ModuleTask, Reply, StateTopic, TickBodies};
 pub use programs::{Programs, Swap};
 pub use settings::{module_list, parse_program, parse_program_file, Settings, PARAMS};
 
