@@ -176,15 +176,6 @@ impl Runnable {
         Runnable { program, budget, compiled }
     }
 
-    pub fn program(&self) -> &Program {
-        &self.program
-    }
-
-    /// Whether it runs compiled.
-    pub fn is_compiled(&self) -> bool {
-        self.compiled.is_some()
-    }
-
     /// Runs it once for the module `ctx`, compiled where it was and `interp`
     /// has the budget it was compiled for, else by `interp`; whether the
     /// budget ran out.

@@ -39,25 +39,22 @@ trait Key: Copy + Ord + Default + std::fmt::Debug {
     fn to_u64(self) -> u64;
 }
 
-impl Key for i32 {
-    const BITS: u32 = 31;
-    fn from_u64(v: u64) -> Self {
-        v as i32
-    }
-    fn to_u64(self) -> u64 {
-        self as u64
-    }
+/// [`Key`] for a signed integer type: every bit but the sign's.
+macro_rules! signed_key {
+    ($t:ty) => {
+        impl Key for $t {
+            const BITS: u32 = <$t>::BITS - 1;
+            fn from_u64(v: u64) -> Self {
+                v as $t
+            }
+            fn to_u64(self) -> u64 {
+                self as u64
+            }
+        }
+    };
 }
-
-impl Key for i64 {
-    const BITS: u32 = 63;
-    fn from_u64(v: u64) -> Self {
-        v as i64
-    }
-    fn to_u64(self) -> u64 {
-        self as u64
-    }
-}
+signed_key!(i32);
+signed_key!(i64);
 
 /// Distinct levels a build gathers one by one before it sorts them all instead.
 const FEW_LEVELS: usize = 32;

@@ -164,8 +164,7 @@ impl TaskSpec {
         match &self.task {
             TaskKind::Tunnel { size, block } => {
                 let mut world = World::new(*size, self.physics)?;
-                world
-                    .reserve_modules(self.max_modules().clamp(0, crate::limits::MAX_MODULES as i64) as usize);
+                world.reserve_modules(self.module_room());
                 for z in 0..block[2] {
                     for y in 0..block[1] {
                         for x in 0..block[0] {
@@ -180,7 +179,8 @@ impl TaskSpec {
                 Ok(Trial { world, goal: Goal::Gather { object: [x, y, z] } })
             }
             TaskKind::Filter(m) | TaskKind::Sort(m) => {
-                let (mut world, object_cell) = membrane_world(m, &self.physics, seed, &mut rng)?;
+                let (mut world, object_cell) =
+                    membrane_world(m, &self.physics, seed, &mut rng, self.module_room())?;
                 let accept = k.is_multiple_of(2);
                 let u: f64 = rng.random();
                 let value = if accept { 1.0 - 0.5 * u } else { 0.5 * u };
@@ -300,6 +300,11 @@ impl TaskSpec {
         }
     }
 
+    /// Room to reserve for a trial's modules (the most it can lay out, within the limit).
+    fn module_room(&self) -> usize {
+        self.max_modules().clamp(0, crate::limits::MAX_MODULES as i64) as usize
+    }
+
     pub fn modules(&self) -> usize {
         self.trial(0, 0).map(|t| t.world.modules.len()).unwrap_or(0)
     }
@@ -339,17 +344,17 @@ impl Goal {
     }
 }
 
-/// The membrane's modules and the cell the object starts in.
+/// The membrane's modules (`room` reserved for them) and the cell the object starts in.
 fn membrane_world(
     m: &Membrane,
     physics: &Physics,
     seed: u64,
     rng: &mut Pcg64Mcg,
+    room: usize,
 ) -> Result<(World, Cell), TaskError> {
     let height = m.gap + m.layers + m.headroom;
     let mut world = World::new([m.width, m.depth, height], *physics)?;
-    let modules = i64::from(m.width) * i64::from(m.depth) * i64::from(m.layers);
-    world.reserve_modules(modules.clamp(0, crate::limits::MAX_MODULES as i64) as usize);
+    world.reserve_modules(room);
     let hole = |x: i32, y: i32, layer: i32| m.hole_period > 0 && (x + y + layer) % m.hole_period == 0;
     for layer in 0..m.layers {
         for y in 0..m.depth {

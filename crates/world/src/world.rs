@@ -518,19 +518,19 @@ impl World {
     /// Phase 5: messages sent this tick are what modules read next tick.
     fn deliver_messages(&mut self) {
         let t = self.physics.message_types;
-        if self.inbox.is_empty() && self.intents.iter().any(|i| !i.messages.is_empty()) {
-            self.inbox = vec![0.0; self.modules.len() * 6 * t];
+        let World { inbox, delivered, intents, modules, .. } = self;
+        for &i in delivered.iter() {
+            inbox[i] = 0.0;
         }
-        for &i in &self.delivered {
-            self.inbox[i] = 0.0;
-        }
-        self.delivered.clear();
-        for intent in &self.intents {
-            for msg in &intent.messages {
-                let i = (msg.to as usize * 6 + msg.face as usize) * t + msg.kind as usize;
-                self.inbox[i] = msg.value;
-                self.delivered.push(i);
+        delivered.clear();
+        for msg in intents.iter().flat_map(|i| &i.messages) {
+            if inbox.is_empty() {
+                // The first message of the run: from now on every module has an inbox.
+                *inbox = vec![0.0; modules.len() * 6 * t];
             }
+            let i = (msg.to as usize * 6 + msg.face as usize) * t + msg.kind as usize;
+            inbox[i] = msg.value;
+            delivered.push(i);
         }
     }
 

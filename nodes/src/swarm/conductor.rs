@@ -254,13 +254,10 @@ impl Conductor {
             }
         }
         let emitted = |id: u32| heard.get(id as usize).copied().flatten().map_or([false; 2], |h| h.emits);
-        for (&id, part) in &parts {
-            now[id as usize] = Some(relayed_level(&before, id, part.0, emitted(id), &start.physics));
-        }
-        for &id in &sensed {
-            if let Some(cell) = start.cell_of(id) {
-                now[id as usize] = Some(relayed_level(&before, id, cell, emitted(id), &start.physics));
-            }
+        let ours = parts.iter().map(|(&id, part)| (id, part.0));
+        let theirs = sensed.iter().filter_map(|&id| start.cell_of(id).map(|cell| (id, cell)));
+        for (id, cell) in ours.chain(theirs) {
+            now[id as usize] = Some(relayed_level(&before, id, cell, emitted(id), &start.physics));
         }
 
         // Decisions, with this tick's levels and last tick's mail from the
@@ -280,19 +277,21 @@ impl Conductor {
                     .unwrap_or_default(),
                 _ => Vec::new(),
             };
-            let [positive, negative] = now[id as usize].unwrap_or_default();
-            let level = Gradient {
-                episode: stamp.episode,
-                tick: stamp.tick,
-                module_id: id,
-                cell: mine[&id].cell,
-                positive,
-                negative,
-                // What it emits this tick is known once it has decided.
-                emits_positive: false,
-                emits_negative: false,
-            };
-            levels.insert(id, level.clone());
+            let level = now[id as usize].unwrap_or_default();
+            levels.insert(
+                id,
+                Gradient {
+                    episode: stamp.episode,
+                    tick: stamp.tick,
+                    module_id: id,
+                    cell: mine[&id].cell,
+                    positive: level[0],
+                    negative: level[1],
+                    // What it emits this tick is known once it has decided.
+                    emits_positive: false,
+                    emits_negative: false,
+                },
+            );
             self.ask(
                 id,
                 Ask {

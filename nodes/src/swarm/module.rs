@@ -18,7 +18,7 @@ use ros2_client::Publisher;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use telecube_msgs::protocol::{decision_message, envelope_message, module_state_message};
-use telecube_msgs::{Gradient, ModuleDecision, ModuleState, NeighborMessage};
+use telecube_msgs::{ModuleDecision, ModuleState, NeighborMessage};
 use telecube_program::{Interpreter, Runnable, DEFAULT_BUDGET};
 use telecube_world::trace::ModuleSnapshot;
 use telecube_world::{Cell, Envelope, Levelled, ModuleMind, SharedStart};
@@ -45,8 +45,8 @@ pub struct Ask {
     pub tick: Arc<TickBodies>,
     /// Its cell, arms and latches at the start of the tick (its view, checked).
     pub part: (Cell, u8, u8),
-    /// Its level of this tick.
-    pub level: Gradient,
+    /// Its level of this tick: [positive, negative].
+    pub level: [f64; 2],
     /// Whether this tick directly follows the last one the process ran.
     pub follows: bool,
     /// This tick's levels of every module it may sense.
@@ -116,7 +116,7 @@ impl ModuleTask {
             // Ticks were skipped: whatever it emitted then is long gone.
             mind.forget_emissions();
         }
-        mind.adopt_level([level.positive, level.negative]);
+        mind.adopt_level(level);
         let (decision, sent) = mind.decide(&now, part, &mut mail, &program, &mut self.interp);
         let messages: Vec<_> = sent.iter().map(|e| envelope_message(e, stamp.episode, stamp.tick)).collect();
         let watched = self.state_topic.as_ref().filter(|t| t.watched.load(Ordering::Relaxed));
@@ -128,7 +128,7 @@ impl ModuleTask {
                     arms: decision.arms,
                     latches: decision.latches,
                     registers: decision.registers.clone(),
-                    gradient: [level.positive, level.negative],
+                    gradient: level,
                 },
                 stamp.tick,
             );

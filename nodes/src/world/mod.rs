@@ -112,17 +112,15 @@ impl Endpoints {
                 r.write(&self.names[STATE], s);
             }
         }
-        if let Some(Err(e)) = match markers {
-            Some(m) => Some(self.markers.async_publish(m).await),
-            None => None,
-        } {
-            log::warn!("publishing markers: {e:?}");
+        if let Some(m) = markers {
+            if let Err(e) = self.markers.async_publish(m).await {
+                log::warn!("publishing markers: {e:?}");
+            }
         }
-        if let Some(Err(e)) = match state {
-            Some(s) => Some(self.state.async_publish(s).await),
-            None => None,
-        } {
-            log::warn!("publishing the state: {e:?}");
+        if let Some(s) = state {
+            if let Err(e) = self.state.async_publish(s).await {
+                log::warn!("publishing the state: {e:?}");
+            }
         }
     }
 
@@ -256,8 +254,14 @@ impl Loop {
     }
 
     /// The state and markers of `snap`, published (and recorded).
-    async fn publish_state(&self, node: &Node, io: &Endpoints, snap: &telecube_world::Snapshot) {
-        let (state, markers) = io.state_wanted(node);
+    /// `wanted`: [`Endpoints::state_wanted`] (state, markers).
+    async fn publish_state(
+        &self,
+        node: &Node,
+        io: &Endpoints,
+        snap: &telecube_world::Snapshot,
+        (state, markers): (bool, bool),
+    ) {
         let markers =
             markers.then(|| telecube_msgs::markers::world_markers(snap, &self.s.frame_id, node_time(node)));
         io.publish_state(state.then(|| self.episode.state_message(snap)), markers).await;
@@ -267,7 +271,7 @@ impl Loop {
     /// world) show the layout.
     async fn show_start(&self, node: &Node, io: &Endpoints) {
         if self.s.publish_state {
-            self.publish_state(node, io, &self.episode.snapshot()).await;
+            self.publish_state(node, io, &self.episode.snapshot(), io.state_wanted(node)).await;
         }
         io.publish_cost(self.episode.cost()).await;
     }
@@ -552,12 +556,13 @@ pub async fn run(shell: NodeShell) -> Result<()> {
             w.episode_started = Instant::now();
         }
         // One snapshot for the trace, the markers and the state (it scans the lattice).
-        let show = w.s.publish_state && state_rate.due() && io.state_wanted(&node) != (false, false);
+        let wanted = (w.s.publish_state && state_rate.due()).then(|| io.state_wanted(&node));
+        let show = wanted.is_some_and(|wanted| wanted != (false, false));
         if w.trace.is_some() || show {
             let snap = w.episode.snapshot();
             trace(&mut w.trace, &w.episode, &snap)?;
             if show {
-                w.publish_state(&node, &io, &snap).await;
+                w.publish_state(&node, &io, &snap, wanted.unwrap_or_default()).await;
             }
         }
         io.publish_cost(w.episode.cost()).await;
