@@ -339,13 +339,19 @@ fn rclpy_calls_the_evaluate_action() {
         ["(Move 4)", "(If (HasNeighbor 2) (Move 5) (Move 4))", "(ProgN (Move (RandDir)) (SetReg 0 0.2))"];
     let spec = Spec::of(&task, &set, 1000);
     let digest = Spec::digest(&task, &set, 1000);
-    let goal = |digest: &str| {
-        serde_json::json!({"task": spec.task_yaml, "primitives": spec.set_yaml, "budget": 1000, "trials": 3,
+    let goal = |digest: &str, programs: &[&str], trials: u32| {
+        serde_json::json!({"task": spec.task_yaml, "primitives": spec.set_yaml, "budget": 1000, "trials": trials,
             "seed": 77, "programs": programs, "digest": digest})
     };
+    // A result of 20,000 costs (160 KB) is fragmented over several datagrams
+    // (it never arrived before rustdds patch 0004).
+    let many: Vec<String> = (1..=20_000).map(|i| format!("{}", i as f64 / 1000.0)).collect();
+    let many: Vec<&str> = many.iter().map(String::as_str).collect();
     let dir = scratch("evaluators_rclpy");
     let (goals, out) = (dir.join("goals.json"), dir.join("answers.json"));
-    std::fs::write(&goals, serde_json::to_string(&[goal(&digest), goal(&"0".repeat(64))]).unwrap()).unwrap();
+    let goals_json =
+        [goal(&digest, &programs, 3), goal(&"0".repeat(64), &programs, 3), goal(&digest, &many, 1)];
+    std::fs::write(&goals, serde_json::to_string(&goals_json).unwrap()).unwrap();
     let status = Command::new(&python)
         .current_dir(root())
         .env("ROS_DOMAIN_ID", domain.to_string())
@@ -373,6 +379,14 @@ fn rclpy_calls_the_evaluate_action() {
     assert!(feedback.iter().all(|f| f["total"] == 3 && f["cores"].as_u64().unwrap() >= 1), "{feedback:?}");
     assert!(first["cores"].as_u64().unwrap() >= 1);
     assert_eq!(answers[1]["accepted"], false, "a wrong digest must be refused: {answers}");
+    assert_eq!(answers[2]["status"], 4, "the large goal SUCCEEDED");
+    task.trials = 1;
+    let parsed: Vec<_> = many.iter().map(|p| parse(p, &set, Default::default()).unwrap()).collect();
+    let batch = Batch { task: &task, set: &set, budget: 1000, seed: 77, programs: &parsed };
+    let here = telecube_evolve::evaluate::costs_here(&batch, None).unwrap();
+    let theirs: Vec<u64> =
+        answers[2]["costs"].as_array().unwrap().iter().map(|c| c.as_f64().unwrap().to_bits()).collect();
+    assert_eq!(theirs, here.iter().map(|c| c.to_bits()).collect::<Vec<_>>(), "all 20,000 costs, exactly");
     let (lines, _) = {
         e.signal("INT");
         e.finish(Duration::from_secs(20))

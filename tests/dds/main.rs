@@ -14,6 +14,7 @@ mod launch;
 mod params;
 mod recording;
 mod refusals;
+mod replies;
 mod soak;
 mod swarm;
 mod vendors;
