@@ -10,11 +10,21 @@
 //! response is action_msgs' and has no room for it).
 //!
 //! A goal is refused (rejected, and said with the reason) when its digest is
-//! not that of what it carries, when the evaluator was started with a task and
-//! primitive set (`task`, `primitives`) and the goal is for others, or when a
-//! program does not parse or a size is over its limit. A goal is accepted as
-//! soon as it is checked and evaluated in turn, one at a time in the order
+//! not that of what it carries (the digest covers the task with its trial
+//! count, the set and the budget), when the evaluator was started with a task
+//! and primitive set (`task`, `primitives`) and the goal is for others, when a
+//! program does not parse or a size is over its limit (the work, programs x
+//! trials x ticks x modules, included: `limits.rs`), or when
+//! [`MAX_QUEUED_GOALS`] goals already wait (busy). A goal is accepted as soon
+//! as it is checked and evaluated in turn, one at a time in the order
 //! accepted; each uses every thread.
+//!
+//! Nobody can lock the others out: a result is sent when its client asks,
+//! without anyone waiting for that (ros2-client patch 0004); results nobody
+//! asked for are kept at most [`KEPT_RESULT_SECONDS`] and
+//! [`MAX_KEPT_RESULTS`] of them. A cancel request is answered at once and
+//! honoured: a queued goal is not evaluated, an executing one stops after the
+//! programs under way (the result is CANCELED).
 //!
 //! The default name is unique (`evaluator_<host>_<pid>`): several evaluators on
 //! one domain each serve their own action, which `gp_node` and `telecube
@@ -26,15 +36,20 @@ use crate::params::{param, Acts::*, Kind::*, ParamTable, Values};
 use crate::shell::{data_qos, latched_qos, say, shutdown_signal, start_node, NodeShell, Throttle};
 use anyhow::{Context as _, Result};
 use ros2_client::action::{AcceptedGoalHandle, ActionServerQosPolicies, AsyncActionServer, GoalEndStatus};
+use ros2_client::action::{ExecutingGoalHandle, GoalId, ResultRetention};
 use ros2_client::{ros2, ServiceMapping};
-use std::sync::atomic::{AtomicUsize, Ordering};
-use std::sync::Arc;
+use std::collections::BTreeMap;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
-use telecube_evolve::evaluate::costs_here;
+use telecube_evolve::evaluate::costs_until;
 use telecube_evolve::{Batch, Spec};
 use telecube_msgs::{EvaluateFeedback, EvaluateGoal, EvaluateResult};
 use telecube_program::{parse, PrimitiveSet, Program};
-use telecube_world::limits::{MAX_FILE_BYTES, MAX_PROGRAM_BYTES};
+use telecube_world::limits::{
+    KEPT_RESULT_SECONDS, MAX_FILE_BYTES, MAX_GOAL_MODULE_TICKS, MAX_GOAL_PROGRAM_BYTES, MAX_KEPT_RESULTS,
+    MAX_PROGRAM_BYTES, MAX_QUEUED_GOALS,
+};
 use telecube_world::TaskSpec;
 
 pub const NODE: &str = "evaluator";
@@ -70,13 +85,14 @@ pub fn default_name() -> String {
     format!("evaluator_{host}_{}", std::process::id())
 }
 
-/// The one task and set an evaluator started with them serves.
+/// The one task and set an evaluator started with them serves (at any trial count).
 struct Pinned {
     digest: String,
+    trials: u32,
     what: String,
 }
 
-/// A goal checked and parsed, ready to evaluate.
+/// A goal checked and parsed, ready to evaluate; `cancel` is set by a cancel request.
 struct Work {
     goal: AcceptedGoalHandle<EvaluateGoal>,
     task: Arc<TaskSpec>,
@@ -84,7 +100,11 @@ struct Work {
     budget: u32,
     seed: u64,
     programs: Vec<Program>,
+    cancel: Arc<AtomicBool>,
 }
+
+/// The cancel flags of the goals accepted and not yet answered.
+type Cancels = Arc<Mutex<BTreeMap<GoalId, Arc<AtomicBool>>>>;
 
 /// The last task and set goals carried, parsed: a run sends the same ones
 /// batch after batch.
@@ -110,7 +130,7 @@ impl Parsed {
     }
 }
 
-/// A goal's task, set and programs, read and checked.
+/// A goal's task (at the goal's trial count), set and programs, read and checked.
 type Checked = (Arc<TaskSpec>, Arc<PrimitiveSet>, Vec<Program>);
 
 /// Whether a goal may be served, and what it is: `Err` says why not.
@@ -128,8 +148,15 @@ fn check(goal: &EvaluateGoal, pinned: Option<&Pinned>, parsed: &mut Parsed) -> R
             goal.trials, goal.budget
         ));
     }
+    let text: usize = goal.programs.iter().map(String::len).sum();
+    if text > MAX_GOAL_PROGRAM_BYTES {
+        return Err(format!("{text} bytes of programs (at most {MAX_GOAL_PROGRAM_BYTES} per goal)"));
+    }
+    let (task, set) = parsed.get(goal)?;
+    let mut task = (*task).clone();
     if let Some(pin) = pinned {
-        if goal.digest != pin.digest {
+        task.trials = pin.trials;
+        if Spec::digest(&task, &set, goal.budget) != pin.digest {
             return Err(format!(
                 "it is for another task, primitive set or budget (digest {}), this evaluator serves only {} (digest {})",
                 short(&goal.digest),
@@ -138,13 +165,25 @@ fn check(goal: &EvaluateGoal, pinned: Option<&Pinned>, parsed: &mut Parsed) -> R
             ));
         }
     }
-    let (task, set) = parsed.get(goal)?;
+    task.trials = goal.trials;
     let digest = Spec::digest(&task, &set, goal.budget);
     if digest != goal.digest {
         return Err(format!(
-            "its digest {} is not that of the task, primitive set and budget it carries ({})",
+            "its digest {} is not that of the task (at {} trials), primitive set and budget it carries ({})",
             short(&goal.digest),
+            goal.trials,
             short(&digest)
+        ));
+    }
+    let work = task.module_ticks().saturating_mul(goal.programs.len() as u64);
+    if work > MAX_GOAL_MODULE_TICKS {
+        return Err(format!(
+            "{:.2e} module-ticks of work ({} programs x {} trials x {} ticks x {} modules; at most {MAX_GOAL_MODULE_TICKS:.0e} per goal)",
+            work as f64,
+            goal.programs.len(),
+            goal.trials,
+            task.ticks,
+            task.modules()
         ));
     }
     let programs = goal
@@ -159,7 +198,7 @@ fn check(goal: &EvaluateGoal, pinned: Option<&Pinned>, parsed: &mut Parsed) -> R
                 .map_err(|e| format!("program {i} does not parse: {}", e.redacted()))
         })
         .collect::<Result<Vec<_>, _>>()?;
-    Ok((task, set, programs))
+    Ok((Arc::new(task), set, programs))
 }
 
 fn short(digest: &str) -> &str {
@@ -174,25 +213,32 @@ struct Served {
     goals: u64,
     programs: u64,
     refused: u64,
+    busy_refused: u64,
+    cancelled: u64,
     failed: u64,
     module_ticks: u64,
     busy: Duration,
 }
 
 /// Evaluates one accepted goal: feedback while it runs, then the result
-/// (ABORTED with the error if the task cannot be laid out).
-async fn execute(server: &Server, work: Work, cores: u32, served: &std::sync::Mutex<Served>) -> Result<()> {
+/// (ABORTED with the error if the task cannot be laid out, CANCELED if a
+/// cancel request came first). The result is sent when its client asks.
+async fn execute(server: &Server, work: Work, cores: u32, served: &Mutex<Served>) -> Result<()> {
     let executing = server
-        .start_executing_goal(work.goal.clone())
+        .start_executing_goal(work.goal)
         .await
         .map_err(|e| anyhow::anyhow!("starting a goal: {e:?}"))?;
     let total = work.programs.len() as u32;
     let feedback = |done: u32| EvaluateFeedback { done, total, cores };
+    if work.cancel.load(Ordering::Relaxed) {
+        return finish(server, executing, Outcome::Cancelled, cores, served, Duration::ZERO).await;
+    }
     let _ = server.publish_feedback(executing.clone(), feedback(0)).await;
     let started = Instant::now();
     let done = Arc::new(AtomicUsize::new(0));
     let mut job = {
         let done = done.clone();
+        let cancel = work.cancel.clone();
         tokio::task::spawn_blocking(move || {
             let batch = Batch {
                 task: &work.task,
@@ -202,7 +248,7 @@ async fn execute(server: &Server, work: Work, cores: u32, served: &std::sync::Mu
                 programs: &work.programs,
             };
             let ticks = batch.task.module_ticks() * work.programs.len() as u64;
-            costs_here(&batch, Some(&done)).map(|costs| (costs, ticks))
+            costs_until(&batch, Some(&done), &cancel).map(|costs| costs.map(|c| (c, ticks)))
         })
     };
     let mut every = tokio::time::interval(Duration::from_millis(250));
@@ -215,32 +261,87 @@ async fn execute(server: &Server, work: Work, cores: u32, served: &std::sync::Mu
             }
         }
     };
-    let outcome =
-        outcome.map_err(|e| format!("evaluation failed: {e}")).and_then(|r| r.map_err(|e| e.to_string()));
-    let (status, result) = match outcome {
-        Ok((costs, module_ticks)) => {
-            let mut s = served.lock().expect("served");
-            s.goals += 1;
-            s.programs += costs.len() as u64;
-            s.module_ticks += module_ticks;
-            s.busy += started.elapsed();
-            (GoalEndStatus::Succeeded, EvaluateResult { costs, module_ticks, cores, error: String::new() })
-        }
-        Err(error) => {
-            served.lock().expect("served").failed += 1;
-            (GoalEndStatus::Aborted, EvaluateResult { cores, error, ..Default::default() })
+    let outcome = match outcome {
+        Ok(Ok(Some((costs, module_ticks)))) => Outcome::Costs(costs, module_ticks),
+        Ok(Ok(None)) => Outcome::Cancelled,
+        Ok(Err(e)) => Outcome::Failed(e.to_string()),
+        Err(e) => Outcome::Failed(format!("evaluation failed: {e}")),
+    };
+    finish(server, executing, outcome, cores, served, started.elapsed()).await
+}
+
+/// How a goal ended.
+enum Outcome {
+    Costs(Vec<f64>, u64),
+    Cancelled,
+    Failed(String),
+}
+
+/// Counts a goal's outcome and hands its result to the action server.
+async fn finish(
+    server: &Server,
+    executing: ExecutingGoalHandle<EvaluateGoal>,
+    outcome: Outcome,
+    cores: u32,
+    served: &Mutex<Served>,
+    busy: Duration,
+) -> Result<()> {
+    let (status, result) = {
+        let mut s = served.lock().expect("served");
+        s.busy += busy;
+        match outcome {
+            Outcome::Costs(costs, module_ticks) => {
+                s.goals += 1;
+                s.programs += costs.len() as u64;
+                s.module_ticks += module_ticks;
+                (
+                    GoalEndStatus::Succeeded,
+                    EvaluateResult { costs, module_ticks, cores, error: String::new() },
+                )
+            }
+            Outcome::Cancelled => {
+                s.cancelled += 1;
+                let error = "cancelled".to_string();
+                (GoalEndStatus::Canceled, EvaluateResult { cores, error, ..Default::default() })
+            }
+            Outcome::Failed(error) => {
+                s.failed += 1;
+                (GoalEndStatus::Aborted, EvaluateResult { cores, error, ..Default::default() })
+            }
         }
     };
-    // The result goes when the client asks for it; a client that is gone never does.
-    match tokio::time::timeout(
-        Duration::from_secs(30),
-        server.send_result_response(executing, status, result),
-    )
-    .await
-    {
-        Ok(Ok(())) => Ok(()),
-        Ok(Err(e)) => anyhow::bail!("sending a result: {e:?}"),
-        Err(_) => anyhow::bail!("no client asked for a result within 30 s"),
+    server
+        .send_result_response(executing, status, result)
+        .await
+        .map_err(|e| anyhow::anyhow!("sending a result: {e:?}"))
+}
+
+/// Answers cancel requests for as long as it runs: the goals named that are
+/// still accepted or executing are cancelled (their flag set), the others not.
+async fn serve_cancels(server: Arc<Server>, cancels: Cancels, log: ros2_client::NodeLoggingHandle) {
+    let mut said = Throttle::default();
+    loop {
+        let Ok(request) = server.receive_cancel_request().await else { continue };
+        let goals: Vec<GoalId> = {
+            let cancels = cancels.lock().expect("cancels");
+            request
+                .goals()
+                .filter(|g| match cancels.get(g) {
+                    Some(flag) => {
+                        flag.store(true, Ordering::Relaxed);
+                        true
+                    }
+                    None => false,
+                })
+                .collect()
+        };
+        if let Err(e) = server.respond_to_cancel_requests(&request, goals.iter().copied()).await {
+            if let Some(more) = said.may_say() {
+                say(&log, ros2::LogLevel::Warn, &format!("answering a cancel request: {e:?}{more}"));
+            }
+        } else if let Some(more) = said.may_say() {
+            say(&log, ros2::LogLevel::Info, &format!("cancelled {} goals on request{more}", goals.len()));
+        }
     }
 }
 
@@ -282,21 +383,38 @@ pub async fn run(shell: NodeShell) -> Result<()> {
         &format!("{}: evaluating on {cores} threads at {name}; serves {serves}", shell.name),
     );
 
-    let served = Arc::new(std::sync::Mutex::new(Served::default()));
-    let (queue, mut accepted) = tokio::sync::mpsc::unbounded_channel::<Work>();
-    let executor = {
-        let (server, served, log) = (server.clone(), served.clone(), node.logging_handle());
-        tokio::spawn(async move {
+    server.set_result_retention(ResultRetention {
+        max_age: Duration::from_secs(KEPT_RESULT_SECONDS),
+        max_count: MAX_KEPT_RESULTS,
+    });
+    let served = Arc::new(Mutex::new(Served::default()));
+    let cancels: Cancels = Arc::default();
+    let (queue, mut accepted) = tokio::sync::mpsc::channel::<Work>(MAX_QUEUED_GOALS);
+    let mut helpers = tokio::task::JoinSet::new();
+    {
+        let server = server.clone();
+        helpers.spawn(async move {
+            // It ends only if the result requests' reader fails.
+            let _ = server.serve_result_requests().await;
+        });
+    }
+    helpers.spawn(serve_cancels(server.clone(), cancels.clone(), node.logging_handle()));
+    {
+        let (server, served, cancels, log) =
+            (server.clone(), served.clone(), cancels.clone(), node.logging_handle());
+        helpers.spawn(async move {
             let mut trouble = Throttle::default();
             while let Some(work) = accepted.recv().await {
+                let id = work.goal.goal_id();
                 if let Err(e) = execute(&server, work, cores, &served).await {
                     if let Some(more) = trouble.may_say() {
                         say(&log, ros2::LogLevel::Warn, &format!("{e:#}{more}"));
                     }
                 }
+                cancels.lock().expect("cancels").remove(&id);
             }
-        })
-    };
+        });
+    }
     let mut parsed = Parsed::default();
     let mut refusals = Throttle::default();
     let mut shutdown = Box::pin(shutdown_signal());
@@ -314,8 +432,13 @@ pub async fn run(shell: NodeShell) -> Result<()> {
                     }
                 };
                 let Some(goal) = server.get_new_goal(handle.clone()) else { continue };
-                match check(&goal, pinned.as_ref(), &mut parsed) {
-                    Ok((task, set, programs)) => {
+                // A place in the queue first: a busy evaluator refuses before any parsing.
+                let checked = match queue.try_reserve() {
+                    Ok(place) => check(&goal, pinned.as_ref(), &mut parsed).map(|c| (place, c)),
+                    Err(_) => Err(format!("busy: {MAX_QUEUED_GOALS} goals wait already")),
+                };
+                match checked {
+                    Ok((place, (task, set, programs))) => {
                         // Accepted at once, as ROS 2 expects; evaluated in turn.
                         let accepted = match server.accept_goal(handle).await {
                             Ok(a) => a,
@@ -324,20 +447,15 @@ pub async fn run(shell: NodeShell) -> Result<()> {
                                 continue;
                             }
                         };
-                        let mut task_for_trials = (*task).clone();
-                        task_for_trials.trials = goal.trials;
-                        let work = Work {
-                            goal: accepted,
-                            task: Arc::new(task_for_trials),
-                            set,
-                            budget: goal.budget,
-                            seed: goal.seed,
-                            programs,
-                        };
-                        let _ = queue.send(work);
+                        let cancel = Arc::new(AtomicBool::new(false));
+                        cancels.lock().expect("cancels").insert(accepted.goal_id(), cancel.clone());
+                        place.send(Work { goal: accepted, task, set, budget: goal.budget, seed: goal.seed, programs, cancel });
                     }
                     Err(reason) => {
-                        served.lock().expect("served").refused += 1;
+                        {
+                            let mut s = served.lock().expect("served");
+                            if reason.starts_with("busy") { s.busy_refused += 1 } else { s.refused += 1 }
+                        }
                         if let Some(more) = refusals.may_say() {
                             say(&node, ros2::LogLevel::Warn, &format!("refused a batch of {} programs: {reason}{more}", goal.programs.len()));
                         }
@@ -347,19 +465,21 @@ pub async fn run(shell: NodeShell) -> Result<()> {
             }
         }
     }
-    executor.abort();
+    helpers.abort_all();
     let s = served.lock().expect("served");
     say(
         &node,
         ros2::LogLevel::Info,
         &format!(
-            "{}: served {} batches, {} programs ({:.0} programs/s while busy, {:.2e} module-ticks), refused {}, failed {}",
+            "{}: served {} batches, {} programs ({:.0} programs/s while busy, {:.2e} module-ticks), refused {} (and {} while busy), cancelled {}, failed {}",
             shell.name,
             s.goals,
             s.programs,
             s.programs as f64 / s.busy.as_secs_f64().max(1e-9),
             s.module_ticks as f64,
             s.refused,
+            s.busy_refused,
+            s.cancelled,
             s.failed
         ),
     );
@@ -378,6 +498,7 @@ fn pinned(values: &Values) -> Result<Option<Pinned>> {
             let budget: u32 = values.count("budget")?;
             Ok(Some(Pinned {
                 digest: Spec::digest(&task, &set, budget),
+                trials: task.trials,
                 what: format!("task \"{}\" with primitives \"{}\", budget {budget}", task.name, set.name),
             }))
         }
@@ -392,7 +513,8 @@ mod tests {
     use super::*;
 
     fn goal(programs: &[&str]) -> EvaluateGoal {
-        let task = TaskSpec::from_yaml(include_str!("../../params/tasks/tunnel.yaml")).unwrap();
+        let mut task = TaskSpec::from_yaml(include_str!("../../params/tasks/tunnel.yaml")).unwrap();
+        task.trials = 2;
         let set =
             PrimitiveSet::from_yaml(include_str!("../../params/primitives/tunnel-gradient.yaml")).unwrap();
         let spec = Spec::of(&task, &set, 500);
@@ -417,13 +539,34 @@ mod tests {
         assert!(
             refused(&EvaluateGoal { digest: "00".repeat(32), ..ok.clone() }, None).contains("not that of")
         );
-        let pin = Pinned { digest: "ff".repeat(32), what: "task \"sort\"".into() };
+        let pin = Pinned { digest: "ff".repeat(32), trials: 4, what: "task \"sort\"".into() };
         assert!(refused(&ok, Some(&pin)).contains("serves only task \"sort\""));
         assert!(refused(&goal(&["(Move"]), None).contains("program 0 does not parse"));
         assert!(refused(&goal(&[]), None).contains("0 programs"));
         assert!(refused(&EvaluateGoal { trials: 0, ..ok.clone() }, None).contains("trials 0"));
         assert!(
             refused(&EvaluateGoal { task: "x: [".into(), ..ok.clone() }, None).contains("task does not read")
+        );
+        // The digest covers the trials; a goal over the work limit is refused before it is parsed.
+        assert!(refused(&EvaluateGoal { trials: 3, ..ok.clone() }, None)
+            .contains("not that of the task (at 3 trials)"));
+        let mut task = TaskSpec::from_yaml(include_str!("../../params/tasks/tunnel.yaml")).unwrap();
+        task.trials = MAX_TRIALS;
+        let set =
+            PrimitiveSet::from_yaml(include_str!("../../params/primitives/tunnel-gradient.yaml")).unwrap();
+        let huge = EvaluateGoal {
+            trials: MAX_TRIALS,
+            digest: Spec::digest(&task, &set, 500),
+            programs: vec!["(Move".into(); MAX_BATCH],
+            ..ok.clone()
+        };
+        assert!(refused(&huge, None).contains("module-ticks of work (100000 programs x 10000 trials"));
+        let pin_tunnel =
+            Pinned { digest: Spec::digest(&task, &set, 500), trials: MAX_TRIALS, what: "tunnel".into() };
+        assert_eq!(
+            check(&ok, Some(&pin_tunnel), &mut Parsed::default()).unwrap().0.trials,
+            2,
+            "pinned at any trial count"
         );
         let secret = "(Move 4) secret-text";
         let e = refused(&goal(&[secret]), None);

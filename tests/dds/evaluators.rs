@@ -5,7 +5,7 @@
 //! the evaluators must really have done work (their own counts, said when they
 //! stop). Real Jazzy rclpy listens to gp_node and drives the action itself.
 
-use crate::common::{in_netns, rclpy, root, scratch, KillOnDrop, Proc};
+use crate::common::{in_netns, rclpy, rclpy_peer, root, scratch, KillOnDrop, Proc};
 use crate::hosts::{two_hosts_or_skip, Host};
 use std::process::{Command, Stdio};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -338,7 +338,11 @@ fn rclpy_calls_the_evaluate_action() {
     let programs =
         ["(Move 4)", "(If (HasNeighbor 2) (Move 5) (Move 4))", "(ProgN (Move (RandDir)) (SetReg 0 0.2))"];
     let spec = Spec::of(&task, &set, 1000);
-    let digest = Spec::digest(&task, &set, 1000);
+    let digest_at = |trials: u32| {
+        let mut task = task.clone();
+        task.trials = trials;
+        Spec::digest(&task, &set, 1000)
+    };
     let goal = |digest: &str, programs: &[&str], trials: u32| {
         serde_json::json!({"task": spec.task_yaml, "primitives": spec.set_yaml, "budget": 1000, "trials": trials,
             "seed": 77, "programs": programs, "digest": digest})
@@ -349,8 +353,11 @@ fn rclpy_calls_the_evaluate_action() {
     let many: Vec<&str> = many.iter().map(String::as_str).collect();
     let dir = scratch("evaluators_rclpy");
     let (goals, out) = (dir.join("goals.json"), dir.join("answers.json"));
-    let goals_json =
-        [goal(&digest, &programs, 3), goal(&"0".repeat(64), &programs, 3), goal(&digest, &many, 1)];
+    let goals_json = [
+        goal(&digest_at(3), &programs, 3),
+        goal(&"0".repeat(64), &programs, 3),
+        goal(&digest_at(1), &many, 1),
+    ];
     std::fs::write(&goals, serde_json::to_string(&goals_json).unwrap()).unwrap();
     let status = Command::new(&python)
         .current_dir(root())
@@ -433,4 +440,97 @@ fn an_experiment_over_evaluators_gives_the_same_summary() {
     let farmed = experiment("farmed", &["--evaluators", "--evaluators-only", "--deadline", "5"]);
     assert_eq!(farmed, here);
     assert!(served(e) > 0);
+}
+
+/// A goal for the tunnel with `programs` (each repeated `copies` times) on
+/// `trials` trials, its digest right for those trials.
+fn tunnel_goal(programs: &[&str], copies: usize, trials: u32) -> serde_json::Value {
+    let (mut task, set, _) = fixture(1, 1);
+    task.trials = trials;
+    let spec = Spec::of(&task, &set, 1000);
+    let programs: Vec<&str> = programs.iter().flat_map(|p| std::iter::repeat_n(*p, copies)).collect();
+    serde_json::json!({"task": spec.task_yaml, "primitives": spec.set_yaml, "budget": 1000, "trials": trials,
+        "seed": 5, "programs": programs, "digest": Spec::digest(&task, &set, 1000)})
+}
+
+/// What rclpy_lockout.py did in `mode` with `goals`.
+fn lockout(python: &str, domain: u16, mode: &str, goals: &[serde_json::Value]) -> Vec<serde_json::Value> {
+    let file = scratch("evaluators_lockout").join(format!("{mode}-{domain}.json"));
+    std::fs::write(&file, serde_json::to_string(goals).unwrap()).unwrap();
+    let action = "/telecube/eval_lockout/evaluate";
+    let got = rclpy_peer(python, domain, "rclpy_lockout.py", &[mode, action, file.to_str().unwrap()]);
+    got.as_array().unwrap().clone()
+}
+
+fn rss_kb(pid: u32) -> u64 {
+    let status = std::fs::read_to_string(format!("/proc/{pid}/status")).unwrap();
+    let line = status.lines().find(|l| l.starts_with("VmRSS:")).unwrap();
+    line.split_whitespace().nth(1).unwrap().parse().unwrap()
+}
+
+/// Clients that vanish, floods, cancels and replays (real rclpy) lock nobody
+/// out: after each, an honest goal is answered within a second of the time it
+/// takes alone; a cancelled goal ends CANCELED at once; a replayed goal asking
+/// for more work is refused; memory stays bounded under a flood.
+#[test]
+fn nobody_can_lock_an_evaluator_out() {
+    let Some(python) = rclpy() else { return };
+    let domain = 95;
+    let e = evaluator(domain, &["-r", "__node:=eval_lockout"]);
+    let honest_goal = tunnel_goal(&["(Move 4)", "(If (HasNeighbor 2) (Move 5) (Move 4))"], 20, 2);
+    // Sent twice by a new client, timed the second time: a new client's
+    // first request can wait a heartbeat period for reliable delivery.
+    let honest = |after: &str| {
+        let got = lockout(&python, domain, "honest", &[honest_goal.clone(), honest_goal.clone()]);
+        assert_eq!(got[1]["status"], 4, "the honest goal after {after} SUCCEEDED: {got:?}");
+        assert_eq!(got[1]["costs"], 40);
+        got[1]["seconds"].as_f64().unwrap()
+    };
+    let alone = honest("nothing");
+    eprintln!("an honest goal alone: {alone:.3} s");
+
+    // Five clients that vanish right after their goals were accepted.
+    let small = tunnel_goal(&["(Move 4)"], 10, 1);
+    let vanished = lockout(&python, domain, "vanish", &vec![small.clone(); 5]);
+    assert!(vanished.iter().all(|v| v["accepted"] == true), "{vanished:?}");
+    let t = honest("five vanished clients");
+    assert!(t < alone + 1.0, "after five vanished clients: {t:.3} s against {alone:.3} s alone");
+
+    // A flood of 2,000 goals from a client that asks for no result.
+    let before = rss_kb(e.child.id());
+    let flood = lockout(&python, domain, "flood", &vec![small.clone(); 2000]);
+    let accepted = flood.iter().filter(|v| v["accepted"] == true).count();
+    let t = honest("a flood");
+    let after = rss_kb(e.child.id());
+    eprintln!("flood: {accepted} of 2000 accepted; RSS {before} kB -> {after} kB; honest goal {t:.3} s");
+    assert!(t < alone + 1.0, "after a flood: {t:.3} s against {alone:.3} s alone");
+    assert!(after < before + 100_000, "memory under a flood: {before} kB -> {after} kB");
+
+    // A cancel is answered and honoured: the goal stops.
+    let long = tunnel_goal(&["(If (HasNeighbor 2) (Move 5) (Move 4))"], 2000, 50);
+    let cancelled = lockout(&python, domain, "cancel", &[long]);
+    let c = &cancelled[0];
+    assert_eq!(c["cancel_answered"], true, "{c}");
+    assert_eq!(c["canceling"], 1, "{c}");
+    assert_eq!(c["status"], 5, "CANCELED: {c}");
+    assert!(c["seconds_after_cancel"].as_f64().unwrap() < 3.0, "{c}");
+    let t = honest("a cancel");
+    assert!(t < alone + 1.0, "after a cancel: {t:.3} s against {alone:.3} s alone");
+
+    // Replays: a captured goal with its trials raised keeps its old digest
+    // (refused); with its digest made right it asks for more work than a goal
+    // may (refused).
+    let mut replay = honest_goal.clone();
+    replay["trials"] = 10_000.into();
+    let mut huge = tunnel_goal(&["(Move 4)"], 100_000, 10_000);
+    huge["seed"] = 77.into();
+    let refused = lockout(&python, domain, "honest", &[replay, huge]);
+    assert!(refused.iter().all(|r| r["accepted"] == false), "{refused:?}");
+    let t = honest("replays");
+    assert!(t < alone + 1.0, "after replays: {t:.3} s against {alone:.3} s alone");
+
+    e.signal("INT");
+    let (lines, _) = e.finish(Duration::from_secs(20));
+    // The reasons are checked beside check() (evaluator.rs); its log is throttled.
+    assert!(lines.iter().any(|l| l.contains("refused 2 (and") && l.contains("cancelled 1,")), "{lines:?}");
 }

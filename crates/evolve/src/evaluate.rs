@@ -13,7 +13,7 @@
 //! an evaluator pinned to one task and set refuses the others.
 
 use rayon::prelude::*;
-use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
 use telecube_program::{Interpreter, PrimitiveSet, Program};
 use telecube_world::{TaskError, TaskSpec};
 
@@ -65,12 +65,27 @@ pub fn ticks_here() -> (u64, u64) {
 
 /// The batch's costs on this host's cores; `done` (if given) counts finished programs.
 pub fn costs_here(batch: &Batch<'_>, done: Option<&AtomicUsize>) -> Result<Vec<f64>, TaskError> {
-    batch
+    static NEVER: AtomicBool = AtomicBool::new(false);
+    costs_until(batch, done, &NEVER).map(|costs| costs.expect("never stopped"))
+}
+
+/// Like [`costs_here`], until `stop` is set: then programs not yet started are
+/// skipped and the answer is `None` (a cancelled goal stops within one
+/// program's evaluation).
+pub fn costs_until(
+    batch: &Batch<'_>,
+    done: Option<&AtomicUsize>,
+    stop: &AtomicBool,
+) -> Result<Option<Vec<f64>>, TaskError> {
+    let costs: Vec<f64> = batch
         .programs
         .par_iter()
         .map_init(
             || Interpreter::new(batch.budget),
             |interp, p| {
+                if stop.load(Ordering::Relaxed) {
+                    return Ok(f64::NAN);
+                }
                 let evaluation = batch.task.evaluate(p, batch.seed, interp)?;
                 SIMULATED.fetch_add(evaluation.ticks, Ordering::Relaxed);
                 NOMINAL
@@ -81,7 +96,8 @@ pub fn costs_here(batch: &Batch<'_>, done: Option<&AtomicUsize>) -> Result<Vec<f
                 Ok(evaluation.mean)
             },
         )
-        .collect()
+        .collect::<Result<_, TaskError>>()?;
+    Ok((!stop.load(Ordering::Relaxed)).then_some(costs))
 }
 
 /// What a batch is evaluated on, as it travels between hosts.
@@ -96,7 +112,7 @@ pub struct Spec {
 
 /// Version of what the digest covers and of the evaluation semantics: bump it
 /// when a cost may change for the same task, set and program.
-pub const EVALUATION_FORMAT: u32 = 1;
+pub const EVALUATION_FORMAT: u32 = 2;
 
 impl Spec {
     /// The travelling form of a task, set and budget.
@@ -106,13 +122,11 @@ impl Spec {
         Spec { task_yaml, set_yaml, budget }
     }
 
-    /// SHA-256 (hex) over the evaluation format, the task (trial count
-    /// excluded: batches carry theirs), the primitive set and the budget, each
-    /// in a canonical JSON form: equal digests mean equal costs.
+    /// SHA-256 (hex) over the evaluation format, the task (its trial count
+    /// included: everything that sets the work), the primitive set and the
+    /// budget, each in a canonical JSON form: equal digests mean equal costs.
     pub fn digest(task: &TaskSpec, set: &PrimitiveSet, budget: u32) -> String {
         use sha2::Digest as _;
-        let mut task = task.clone();
-        task.trials = 0;
         let canonical = serde_json::json!({
             "format": EVALUATION_FORMAT,
             "task": task,
@@ -141,10 +155,10 @@ mod tests {
         let set2 = PrimitiveSet::from_yaml(&spec.set_yaml).unwrap();
         assert_eq!(task2, task);
         assert_eq!(Spec::digest(&task2, &set2, 500), Spec::digest(&task, &set, 500));
-        // The trial count is the batch's, not the digest's; the budget is the digest's.
+        // The trial count sets the work: the digest covers it, and the budget.
         let mut more_trials = task.clone();
         more_trials.trials += 3;
-        assert_eq!(Spec::digest(&more_trials, &set, 500), Spec::digest(&task, &set, 500));
+        assert_ne!(Spec::digest(&more_trials, &set, 500), Spec::digest(&task, &set, 500));
         assert_ne!(Spec::digest(&task, &set, 501), Spec::digest(&task, &set, 500));
         let mut other = task.clone();
         other.ticks += 1;
@@ -165,6 +179,10 @@ mod tests {
         let done = AtomicUsize::new(0);
         let costs = costs_here(&batch, Some(&done)).unwrap();
         assert_eq!(done.load(Ordering::Relaxed), programs.len());
+        assert!(
+            costs_until(&batch, None, &AtomicBool::new(true)).unwrap().is_none(),
+            "a stopped batch has no costs"
+        );
         for (p, c) in programs.iter().zip(&costs) {
             let one = task.evaluate(p, 9, &mut Interpreter::new(500)).unwrap().mean;
             assert_eq!(one.to_bits(), c.to_bits());

@@ -36,3 +36,23 @@ pub const MAX_BATCH: usize = 100_000;
 
 /// Most trials per program one evaluation goal may ask for.
 pub const MAX_TRIALS: u32 = 10_000;
+
+/// Most work one evaluation goal may ask for: programs x trials x ticks x
+/// modules (10^10 module-ticks, about a quarter of an hour on two cores). A
+/// population of 10,000 on 4 trials of the tunnel needs 5.4 x 10^7; a goal
+/// asking for more is refused, however it passes the other limits.
+pub const MAX_GOAL_MODULE_TICKS: u64 = 10_000_000_000;
+
+/// Most program text one evaluation goal may carry (4 MiB; 100,000 programs
+/// of 40 bytes, or 10,000 of 400).
+pub const MAX_GOAL_PROGRAM_BYTES: usize = 4 << 20;
+
+/// Goals an evaluator holds accepted and not yet evaluated; one more is
+/// refused as busy (a farm keeps two in flight per evaluator).
+pub const MAX_QUEUED_GOALS: usize = 8;
+
+/// Finished results an evaluator keeps for clients that have not asked for
+/// them yet, and for how long (a client asks as soon as its goal is
+/// accepted; one that vanished never does).
+pub const MAX_KEPT_RESULTS: usize = 8;
+pub const KEPT_RESULT_SECONDS: u64 = 60;
