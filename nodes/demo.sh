@@ -53,14 +53,14 @@ echo "== the swarm runs: $(grep -F 'new program from' "$out/swarm.log" | tail -1
 
 echo "== 2/2 the winner on the DDS swarm: $episodes episodes (trace: $out/trace.jsonl)"
 "$bin/lattice_world" --ros-args --params-file "$params" -p episodes:=$episodes -p tick_rate:=0.0 -p tick_deadline:=30.0 \
-  -p seed:="$seed" -p trace:="$out/trace.jsonl" | tee "$out/world.log"
+  -p seed:="$seed" -p trace:="$out/trace.jsonl" -p overwrite:=true | tee "$out/world.log"
 
 echo "== the same winner in the in-process simulation"
 "$bin/telecube" run --task params/tasks/tunnel.yaml --primitives params/primitives/tunnel-gradient.yaml \
-  --program "$out/winner.sexp" --seed "$seed" --trials $episodes --trace "$out/simulated.jsonl"
+  --program "$out/winner.sexp" --seed "$seed" --trials $episodes --trace "$out/simulated.jsonl" --force
 if cmp -s "$out/trace.jsonl" "$out/simulated.jsonl"; then
   echo "== lockstep: the DDS run and the simulation agree tick for tick ($(wc -l <"$out/trace.jsonl") states)"
-  "$bin/telecube" render "$out/trace.jsonl" --trial 1 --out "$out/dds-trial1.gif" >/dev/null
+  "$bin/telecube" render "$out/trace.jsonl" --trial 1 --out "$out/dds-trial1.gif" --force >/dev/null
   echo "== the DDS run's trial 1, animated: $out/dds-trial1.gif"
 else
   echo "demo: the DDS trace differs from the simulation (compare $out/trace.jsonl and $out/simulated.jsonl)" >&2

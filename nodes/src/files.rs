@@ -4,6 +4,11 @@
 //! device or directory), at most [`MAX_FILE_BYTES`], inside its `file_roots`
 //! (default: the working directory and the install's share directory); its
 //! errors name the file and a line:col, never what the file holds.
+//!
+//! Files a node writes (`record`, `trace`) go through [`output`]: the same
+//! roots, and `telecube_files`' care (no existing file replaced unless
+//! `overwrite` is on, no FIFO or device opened, written to a temporary file
+//! and renamed when complete).
 
 use std::io::Read as _;
 use std::path::{Path, PathBuf};
@@ -62,6 +67,17 @@ pub fn set_roots(param: &str) -> Result<(), FileError> {
 
 fn roots() -> &'static [PathBuf] {
     ROOTS.get_or_init(default_roots)
+}
+
+/// Starts writing the file `path` names (relative to the working directory),
+/// inside `file_roots`; an existing file is replaced only when `overwrite`.
+pub fn output(path: &str, overwrite: bool) -> Result<telecube_files::Pending, telecube_files::OutputError> {
+    let existing = if overwrite {
+        telecube_files::Existing::Replace
+    } else {
+        telecube_files::Existing::Refuse { hint: "set overwrite:=true" }
+    };
+    telecube_files::begin(Path::new(path), existing, Some(roots()))
 }
 
 /// The text of the file `path` names (relative paths as [`crate::shell::resolve`]

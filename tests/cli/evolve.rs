@@ -266,3 +266,73 @@ fn simplify_refuses_zero_trials_and_primitives_tells_both_progn_arities() {
         "{out}"
     );
 }
+
+/// Two runs on one output folder: the second is refused by name while the
+/// first writes it, and the first's run is whole and its own.
+#[test]
+fn a_second_run_on_a_folder_in_use_is_refused() {
+    let dir = tempdir("locked");
+    let out = dir.join("run");
+    let mut args = evolve_args(&out);
+    let generations = args.iter().position(|a| a == "40").unwrap();
+    args[generations] = "400".into(); // long enough to overlap
+    let mut first = Command::new(env!("CARGO_BIN_EXE_telecube"))
+        .args(&args)
+        .current_dir(super::root())
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let started = Instant::now();
+    while !out.join("run.json").exists() && started.elapsed() < Duration::from_secs(30) {
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let mut other = evolve_args(&out);
+    let seed = other.iter().position(|a| a == "9").unwrap();
+    other[seed] = "10".into(); // another seed
+    let o = telecube(&other.iter().map(|s| s.as_str()).collect::<Vec<_>>(), "");
+    let _ = first.kill();
+    let _ = first.wait();
+    assert!(!o.status.success());
+    let e = stderr(&o);
+    assert!(e.contains("is being written by another run (pid"), "{e}");
+    let run: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("run.json")).unwrap()).unwrap();
+    assert_eq!(run["seed"], 9, "the folder holds the first run only");
+}
+
+/// A file the user names is not replaced unless --force says so; a refused
+/// or failed write leaves it as it was.
+#[test]
+fn named_outputs_are_not_replaced_without_force() {
+    let dir = tempdir("force");
+    let trace = dir.join("t.jsonl");
+    std::fs::write(&trace, "mine\n").unwrap();
+    let run = |extra: &[&str]| {
+        let mut args = vec![
+            "run",
+            "--task",
+            "params/tasks/tunnel.yaml",
+            "--program",
+            "params/programs/tunnel-gradient.sexp",
+            "--trials",
+            "1",
+            "--trace",
+            trace.to_str().unwrap(),
+        ];
+        args.extend(extra);
+        telecube(&args, "")
+    };
+    let o = run(&[]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("exists; pass --force to replace it"), "{}", stderr(&o));
+    assert_eq!(std::fs::read_to_string(&trace).unwrap(), "mine\n");
+    let o = run(&["--force"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(std::fs::read_to_string(&trace).unwrap().lines().count(), 151);
+    let fifo = dir.join("fifo.png");
+    assert!(Command::new("mkfifo").arg(&fifo).status().unwrap().success());
+    let o = telecube(&["render", trace.to_str().unwrap(), "--out", fifo.to_str().unwrap()], "");
+    assert!(!o.status.success(), "a FIFO is refused, not opened");
+    assert!(stderr(&o).contains("is a FIFO, not a regular file"), "{}", stderr(&o));
+}

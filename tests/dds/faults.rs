@@ -12,7 +12,7 @@
 //!   the swarm's reliable writers filled their send windows and blocked on
 //!   every write, and a new world starved until the lease ran out.
 
-use crate::common::{in_netns, summaries, Proc};
+use crate::common::{in_netns, scratch, summaries, Proc};
 use std::process::Command;
 use std::time::{Duration, Instant};
 
@@ -161,11 +161,30 @@ fn a_second_world_on_a_namespace_refuses_to_run() {
     }
     let domain = 45;
     let _swarm = Proc::node(env!("CARGO_BIN_EXE_module_swarm"), domain, &["-p", "program:=(Move 0.5)"]);
-    let args = ["-p", "episodes:=1", "-p", "ticks:=300", "-p", "tick_rate:=60.0"];
+    // Both name the same trace and recording; the second may even replace
+    // them: refused, it must leave the first world's files as they are.
+    let dir = scratch("second_world");
+    let (trace, mcap) = (dir.join("trace.jsonl"), dir.join("run.mcap"));
+    let _ = (std::fs::remove_file(&trace), std::fs::remove_file(&mcap));
+    let (trace_arg, record_arg) =
+        (format!("trace:={}", trace.display()), format!("record:={}", mcap.display()));
+    let args = [
+        "-p",
+        "episodes:=1",
+        "-p",
+        "ticks:=300",
+        "-p",
+        "tick_rate:=60.0",
+        "-p",
+        &trace_arg,
+        "-p",
+        &record_arg,
+    ];
     let first = Proc::node(env!("CARGO_BIN_EXE_lattice_world"), domain, &args);
     std::thread::sleep(Duration::from_secs(2));
+    let second_args = [&args[..], &["-p", "overwrite:=true"]].concat();
     let (out, status) =
-        Proc::node(env!("CARGO_BIN_EXE_lattice_world"), domain, &args).finish(Duration::from_secs(10));
+        Proc::node(env!("CARGO_BIN_EXE_lattice_world"), domain, &second_args).finish(Duration::from_secs(10));
     assert_eq!(status.code(), Some(1), "{out:#?}");
     assert!(
         out.iter().any(|l| l.contains("another lattice_world already publishes /telecube/world/bodies")),
@@ -176,4 +195,76 @@ fn a_second_world_on_a_namespace_refuses_to_run() {
     assert!(status.success());
     let summary = summaries(&out).pop().unwrap_or_else(|| panic!("{out:#?}"));
     assert_eq!((summary.ticks, summary.missed, summary.mismatches), (300, 0, 0), "{summary}");
+    // Its trace holds every state of its episode, its recording what it says.
+    let text = std::fs::read(&trace).unwrap();
+    assert!(!text.contains(&0), "NUL bytes in the trace");
+    assert_eq!(String::from_utf8(text).unwrap().lines().count(), 301);
+    let said = out.iter().find_map(|l| l.strip_prefix("recorded ")).unwrap_or_else(|| panic!("{out:#?}"));
+    let said: u64 = said.split(' ').next().unwrap().parse().unwrap();
+    let held = telecube_msgs::recording::message_count(&std::fs::read(&mcap).unwrap()).unwrap();
+    assert_eq!(held, said);
+    // Nothing else is left in the folder (no temporary files).
+    let left: Vec<_> = std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().file_name()).collect();
+    assert_eq!(left.len(), 2, "{left:?}");
+}
+
+/// What the world writes (`record`, `trace`) is refused when it exists
+/// (unless `overwrite`), is a FIFO or device, or lies outside `file_roots`:
+/// at once, by name, before anything runs, and the file is left as it was.
+#[test]
+fn the_world_writes_only_new_regular_files_inside_its_roots() {
+    if !in_netns() {
+        return;
+    }
+    let domain = 46;
+    let dir = scratch("world_outputs");
+    let existing = dir.join("existing.txt");
+    std::fs::write(&existing, "keep me").unwrap();
+    let fifo = dir.join("fifo.mcap");
+    let _ = std::fs::remove_file(&fifo);
+    assert!(Command::new("mkfifo").arg(&fifo).status().unwrap().success());
+    let refused = |param: &str, value: &str, wanted: &str| {
+        let arg = format!("{param}:={value}");
+        let started = Instant::now();
+        let (out, status) =
+            Proc::node(env!("CARGO_BIN_EXE_lattice_world"), domain, &["-p", &arg, "-p", "episodes:=1"])
+                .finish(Duration::from_secs(20));
+        assert_eq!(status.code(), Some(1), "{arg}: {out:#?}");
+        assert!(out.iter().any(|l| l.contains(wanted)), "{arg}: wanted {wanted:?} in {out:#?}");
+        assert!(started.elapsed() < Duration::from_secs(10), "{arg}: took {:?}", started.elapsed());
+    };
+    let existing = existing.display().to_string();
+    refused("record", &existing, "exists; set overwrite:=true to replace it");
+    refused("trace", &existing, "exists; set overwrite:=true to replace it");
+    assert_eq!(std::fs::read_to_string(&existing).unwrap(), "keep me");
+    refused("record", &fifo.display().to_string(), "is a FIFO, not a regular file");
+    let link = dir.join("null.jsonl");
+    let _ = std::fs::remove_file(&link);
+    std::os::unix::fs::symlink("/dev/null", &link).unwrap();
+    refused("trace", &link.display().to_string(), "is a symbolic link, not a regular file");
+    refused("trace", "/dev/null", "is outside file_roots");
+    refused("record", "/var/tmp/x.mcap", "is outside file_roots");
+    refused("record", "../../x.mcap", "is outside file_roots");
+    // Told to replace, it does, once the run is done.
+    let (out, status) = Proc::node(
+        env!("CARGO_BIN_EXE_lattice_world"),
+        domain,
+        &[
+            "-p",
+            &format!("trace:={existing}"),
+            "-p",
+            "overwrite:=true",
+            "-p",
+            "episodes:=1",
+            "-p",
+            "ticks:=5",
+            "-p",
+            "wait_for_swarm:=0.5",
+            "-p",
+            "tick_deadline:=0.1",
+        ],
+    )
+    .finish(Duration::from_secs(30));
+    assert!(status.success(), "{out:#?}");
+    assert_eq!(std::fs::read_to_string(&existing).unwrap().lines().count(), 6);
 }

@@ -147,6 +147,8 @@ fn lockstep_with_the_swarm_on_two_hosts() {
     let _b = spawn(&host_b, swarm, &with("5-8", "swarm_b"));
     let _a = spawn(&host_a, swarm, &with("0-4", "swarm_a"));
     let trace = scratch("hosts").join("trace.jsonl");
+    // The world refuses to replace an existing trace (unless overwrite:=true).
+    let _ = std::fs::remove_file(&trace);
     let world_args: Vec<String> = ["seed:=5", "episodes:=1", "tick_deadline:=60.0"]
         .iter()
         .map(|p| p.to_string())

@@ -23,6 +23,7 @@ fn a_recording_holds_what_rclpy_saw_live() {
     let dir = scratch("recording");
     let (mcap, live_json, recorded_json) =
         (dir.join("live.mcap"), dir.join("live.json"), dir.join("recorded.json"));
+    let _ = std::fs::remove_file(&mcap);
     let ticks = "60";
     let listener = Command::new(&python)
         .current_dir(root())

@@ -49,6 +49,8 @@ fn dds_trace(
     swarms: &[&str],
 ) -> (Vec<String>, Vec<EpisodeSummary>) {
     let trace = scratch("lockstep").join(format!("domain{domain}.jsonl"));
+    // The world refuses to replace an existing trace (unless overwrite:=true).
+    let _ = std::fs::remove_file(&trace);
     let _swarms: Vec<Proc> = swarms
         .iter()
         .enumerate()

@@ -16,6 +16,8 @@ fn cyclone_dds_reads_a_module_state_and_the_cost() {
     }
     let domain = 37;
     let trace = scratch("vendors").join("trace.jsonl");
+    // The world refuses to replace an existing trace (unless overwrite:=true).
+    let _ = std::fs::remove_file(&trace);
     let _swarm = Proc::node(env!("CARGO_BIN_EXE_module_swarm"), domain, &["-p", "program:=(Move 0.8)"]);
     let _world = Proc::node(
         env!("CARGO_BIN_EXE_lattice_world"),

@@ -6,6 +6,7 @@
 mod commands;
 mod evaluators;
 mod input;
+mod outputs;
 mod runs;
 
 use clap::{Parser, Subcommand};
@@ -14,6 +15,10 @@ use std::process::ExitCode;
 #[derive(Parser)]
 #[command(name = "telecube", version, about = "Evolve and run decentralised TeleCube controllers")]
 struct Cli {
+    /// Replace files named by --out, --trace, --mcap or --frames that exist
+    /// (without it, such a file is refused and left as it is).
+    #[arg(long, global = true)]
+    force: bool,
     #[command(subcommand)]
     command: Command,
 }
@@ -56,6 +61,7 @@ fn default_sigpipe() {
 fn main() -> ExitCode {
     default_sigpipe();
     let cli = Cli::parse();
+    outputs::set_force(cli.force);
     let result = match cli.command {
         Command::Check(a) => commands::check::run(a),
         Command::Show(a) => commands::show::run(a),

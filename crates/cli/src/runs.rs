@@ -58,17 +58,10 @@ pub struct Outcome {
     pub generations: u32,
 }
 
-/// Writes `text` to `path` atomically: a reader (or a crash) sees the old file or the new one.
+/// Writes `text` to `path` atomically: a reader (or a crash) sees the old
+/// file or the new one ([`crate::outputs::write_in_run`]).
 pub fn write_atomic(path: &Path, text: &str) -> Result<()> {
-    let tmp = path.with_extension("tmp");
-    {
-        use std::io::Write;
-        let mut f =
-            std::fs::File::create(&tmp).with_context(|| format!("cannot create {}", tmp.display()))?;
-        f.write_all(text.as_bytes()).with_context(|| format!("cannot write {}", tmp.display()))?;
-        f.sync_all().ok();
-    }
-    std::fs::rename(&tmp, path).with_context(|| format!("cannot replace {}", path.display()))
+    crate::outputs::write_in_run(path, text)
 }
 
 /// Everything a run needs, loaded and checked.
@@ -146,7 +139,8 @@ impl RunSetup {
     /// After a generation: checkpoint first, then the statistics files.
     pub fn save(&self, state: &State) -> Result<()> {
         let run = self.run();
-        write_atomic(&self.checkpoint_path(), &serde_json::to_string(&run.checkpoint(state))?)?;
+        let checkpoint = telecube_files::to_json(&run.checkpoint(state), "the checkpoint")?;
+        write_atomic(&self.checkpoint_path(), &checkpoint)?;
         write_stats(&self.dir, &state.history)
     }
 
@@ -192,7 +186,7 @@ impl RunSetup {
             telecube_program::pretty(&winner.program, 80)
         );
         write_atomic(&self.dir.join("best.sexp"), &text)?;
-        write_atomic(&self.dir.join("outcome.json"), &serde_json::to_string_pretty(&outcome)?)?;
+        write_atomic(&self.dir.join("outcome.json"), &telecube_files::to_json(&outcome, "outcome.json")?)?;
         let curve = |name: &str, f: fn(&GenerationStats) -> f64| Series {
             name: name.into(),
             points: state.history.iter().map(|s| (s.generation as f64, f(s), 0.0)).collect(),
@@ -200,7 +194,9 @@ impl RunSetup {
         let series = [curve("best", |s| s.best), curve("median", |s| s.median), curve("mean", |s| s.mean)];
         let title = format!("{} / {} (seed {})", self.task.name, self.set.name, self.seed);
         for ext in ["png", "svg"] {
-            line_plot(&self.dir.join(format!("fitness.{ext}")), &title, "generation", "cost", &series)?;
+            crate::outputs::picture(&self.dir.join(format!("fitness.{ext}")), true, |p| {
+                Ok(line_plot(p, &title, "generation", "cost", &series)?)
+            })?;
         }
         Ok(outcome)
     }

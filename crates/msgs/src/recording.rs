@@ -9,14 +9,11 @@
 use crate::schema::Schema;
 use crate::{CodecError, WorldState};
 use std::collections::{BTreeMap, HashMap};
-use std::io::{BufWriter, Seek, Write};
-use std::path::Path;
+use std::io::{Seek, Write};
 
 /// Why a recording could not be written or read.
 #[derive(Debug, thiserror::Error)]
 pub enum RecordingError {
-    #[error("cannot create {path}: {source}")]
-    Create { path: String, source: std::io::Error },
     #[error("MCAP: {0}")]
     Mcap(#[from] mcap::McapError),
     #[error("encoding a {type_name}: {source}")]
@@ -41,15 +38,6 @@ pub struct Recorder<W: Write + Seek> {
     /// topic -> (channel id, type name, messages written).
     channels: HashMap<String, (u16, String, u32)>,
     schemas: HashMap<String, u16>,
-}
-
-impl Recorder<BufWriter<std::fs::File>> {
-    /// A recording in a new file at `path` (an existing file is replaced).
-    pub fn create(path: &Path) -> Result<Self, RecordingError> {
-        let file = std::fs::File::create(path)
-            .map_err(|source| RecordingError::Create { path: path.display().to_string(), source })?;
-        Recorder::new(BufWriter::new(file))
-    }
 }
 
 impl<W: Write + Seek> Recorder<W> {
@@ -118,6 +106,16 @@ impl<W: Write + Seek> Recorder<W> {
         self.out.finish()?;
         Ok(self.out.into_inner())
     }
+}
+
+/// How many messages a recording holds (every one read, as a linear reader would).
+pub fn message_count(mcap_bytes: &[u8]) -> Result<u64, RecordingError> {
+    let mut n = 0;
+    for message in mcap::MessageStream::new(mcap_bytes)? {
+        message?;
+        n += 1;
+    }
+    Ok(n)
 }
 
 /// The world states recorded on topics ending in `world/state`, in the order

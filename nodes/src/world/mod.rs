@@ -164,11 +164,32 @@ fn node_time(node: &Node) -> Time {
     Time::from_nanos(node.time_now().to_nanos())
 }
 
+/// The trace being written: lines go through a buffer into a temporary file,
+/// renamed to the `trace` path when the node ends (`telecube_files`).
+struct Trace {
+    pending: telecube_files::Pending,
+    out: std::io::BufWriter<std::fs::File>,
+}
+
+impl Trace {
+    fn start(path: &str, overwrite: bool) -> Result<Trace> {
+        let pending = crate::files::output(path, overwrite).context("trace")?;
+        let file = pending.reopen().context("trace")?;
+        Ok(Trace { pending, out: std::io::BufWriter::new(file) })
+    }
+
+    fn finish(mut self) -> Result<()> {
+        self.out.flush().context("writing the trace")?;
+        self.pending.commit().context("trace")?;
+        Ok(())
+    }
+}
+
 /// Appends a trace line for the episode's state now.
-fn trace(out: &mut Option<std::fs::File>, episode: &Episode, state: &telecube_world::Snapshot) -> Result<()> {
-    if let Some(f) = out {
+fn trace(out: &mut Option<Trace>, episode: &Episode, state: &telecube_world::Snapshot) -> Result<()> {
+    if let Some(t) = out {
         let line = TraceLine { trial: episode.trial_index, state: state.clone() };
-        writeln!(f, "{}", line.to_line()).context("writing the trace")?;
+        writeln!(t.out, "{}", line.to_line()).context("writing the trace")?;
     }
     Ok(())
 }
@@ -201,7 +222,7 @@ struct Loop {
     paused: bool,
     stepping: Option<(u32, oneshot::Sender<StepResponse>)>,
     episode_started: Instant,
-    trace: Option<std::fs::File>,
+    trace: Option<Trace>,
     /// An episode laid out and not yet shown: its start state is published
     /// before its first tick.
     fresh: bool,
@@ -457,12 +478,16 @@ pub async fn run(shell: NodeShell) -> Result<()> {
             stopping.store(true, Ordering::Relaxed);
         });
     }
-    let trace_file = match &s.trace {
-        Some(path) => {
-            Some(std::fs::File::create(path).with_context(|| format!("cannot create trace {path}"))?)
-        }
-        None => None,
-    };
+    // Outputs are checked now (an existing file, a FIFO, a path outside
+    // file_roots is refused before anything runs) and written to temporary
+    // files: a world refused below leaves every file as it found it.
+    let trace_file = s.trace.as_deref().map(|path| Trace::start(path, s.overwrite)).transpose()?;
+    let recording_file = s
+        .record
+        .as_deref()
+        .map(|path| crate::files::output(path, s.overwrite))
+        .transpose()
+        .context("record")?;
     let episode = Episode::new(s.task.clone(), s.seed, first_episode_number(), 0, s.ticks)?;
     let bodies_topic = shell.topic("world/bodies")?.to_string();
     say(
@@ -479,11 +504,17 @@ pub async fn run(shell: NodeShell) -> Result<()> {
             shell.topic("swarm/decisions")?
         ),
     );
-    if let Some(path) = &s.record {
-        io.recording =
-            Some(LiveRecording::start(&mut node, &shell, path, episode.modules() as u32, s.queue_depth)?);
-    }
     one_world_per_namespace(&node, &bodies_topic).await?;
+    if let (Some(path), Some(file)) = (&s.record, recording_file) {
+        io.recording = Some(LiveRecording::start(
+            &mut node,
+            &shell,
+            path,
+            file,
+            episode.modules() as u32,
+            s.queue_depth,
+        )?);
+    }
     let mut w = Loop {
         fresh: true,
         paused: s.paused,
@@ -585,8 +616,8 @@ pub async fn run(shell: NodeShell) -> Result<()> {
             trace(&mut w.trace, &w.episode, &w.episode.snapshot())?;
         }
     }
-    if let Some(f) = w.trace.as_mut() {
-        f.flush()?;
+    if let Some(t) = w.trace.take() {
+        t.finish()?;
     }
     // Let reliable delivery of the last samples finish before the writers go
     // (and the recording take the swarm's last samples).

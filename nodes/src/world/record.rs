@@ -14,6 +14,7 @@ use ros2_client::{Node, Subscription};
 use std::collections::HashSet;
 use std::io::BufWriter;
 use std::sync::{Arc, Mutex};
+use telecube_files::Pending;
 use telecube_msgs::recording::Recorder;
 use telecube_msgs::schema::Schema;
 use telecube_msgs::{GpStats, Gradients, ModuleState, NeighborMessages, Winner};
@@ -24,6 +25,8 @@ type Sink = Arc<Mutex<Option<Recorder<BufWriter<std::fs::File>>>>>;
 /// recorded topic of other nodes.
 pub struct LiveRecording {
     sink: Sink,
+    /// The file the recording becomes when finished.
+    file: Pending,
     path: String,
     /// Modules whose `mNNN/state` is followed.
     modules: HashSet<u32>,
@@ -63,12 +66,22 @@ where
 }
 
 impl LiveRecording {
-    /// Starts recording into `path` (replaced if it exists) and follows the
-    /// topics of other nodes, `mNNN/state` for modules `0..modules`.
-    pub fn start(node: &mut Node, shell: &NodeShell, path: &str, modules: u32, depth: usize) -> Result<Self> {
-        let rec = Recorder::create(&crate::shell::resolve(path)).with_context(|| format!("record {path}"))?;
+    /// Starts recording into `file` (checked and begun by
+    /// [`crate::files::output`]; renamed to `path` when finished) and follows
+    /// the topics of other nodes, `mNNN/state` for modules `0..modules`.
+    pub fn start(
+        node: &mut Node,
+        shell: &NodeShell,
+        path: &str,
+        file: Pending,
+        modules: u32,
+        depth: usize,
+    ) -> Result<Self> {
+        let out = file.reopen().with_context(|| format!("record {path}"))?;
+        let rec = Recorder::new(BufWriter::new(out)).with_context(|| format!("record {path}"))?;
         let mut live = LiveRecording {
             sink: Arc::new(Mutex::new(Some(rec))),
+            file,
             path: path.to_string(),
             modules: HashSet::new(),
             depth,
@@ -124,7 +137,10 @@ impl LiveRecording {
             anyhow::bail!("recording {} stopped early (see the error above)", self.path);
         };
         let messages = rec.messages();
-        rec.finish().with_context(|| format!("completing {}", self.path))?;
+        let mut out = rec.finish().with_context(|| format!("completing {}", self.path))?;
+        std::io::Write::flush(&mut out).with_context(|| format!("completing {}", self.path))?;
+        drop(guard);
+        self.file.commit().with_context(|| format!("completing {}", self.path))?;
         Ok(format!("recorded {messages} messages in {}", self.path))
     }
 }

@@ -27,6 +27,7 @@ pub const PARAMS: ParamTable = ParamTable {
         param("publish_clock", Flag(true), AtStartup, "publish simulated time on /clock (rosgraph_msgs/Clock) after every tick, for nodes with use_sim_time"),
         param("tick_period", Number(0.1, 0.000_001..=3600.0), AtStartup, "simulated seconds per tick on /clock"),
         param("record", Text(""), AtStartup, "a file to record the run to, a rosbag2 MCAP (world, swarm and GP topics; Foxglove, ros2 bag play); empty: none"),
+        param("overwrite", Flag(false), AtStartup, "replace an existing record or trace file (else the world refuses to start, naming it)"),
     ],
     restart_hint:
         "restart the node (~/reset lays out another task or seed, ~/pause and ~/resume stop and go)",
@@ -56,6 +57,8 @@ pub struct Settings {
     pub tick_period: f64,
     /// The MCAP file to record to.
     pub record: Option<String>,
+    /// Replace existing record and trace files.
+    pub overwrite: bool,
 }
 
 /// Reads a task file parameter (or the reset service's `task_file`). A file
@@ -99,6 +102,7 @@ impl Settings {
             publish_clock: v.flag("publish_clock")?,
             tick_period: v.number("tick_period")?,
             record: (!record.is_empty()).then_some(record),
+            overwrite: v.flag("overwrite")?,
         })
     }
 }

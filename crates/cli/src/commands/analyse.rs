@@ -116,7 +116,7 @@ pub fn run(a: Args) -> Result<ExitCode> {
             let yaml = serde_yaml_ng::to_string(&set.to_file())?;
             match &a.out {
                 Some(p) => {
-                    std::fs::write(p, &yaml).with_context(|| format!("cannot write {}", p.display()))?;
+                    crate::outputs::write_named(p, yaml.as_bytes())?;
                     println!("wrote {} with macro {} = {}", p.display(), a.name, chosen.text);
                 }
                 None => print!("{yaml}"),

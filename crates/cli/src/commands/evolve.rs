@@ -72,6 +72,8 @@ pub fn run(a: Args) -> Result<ExitCode> {
             "<built-in params/primitives/tunnel-gradient.yaml>".into(),
         ),
     };
+    // One run writes a folder at a time: a second is refused by name.
+    let _lock = crate::outputs::lock_folder(&a.out)?;
     let farm = a.evaluators.farm()?;
     let evaluator = crate::evaluators::evaluator(&farm);
     let setup =
@@ -119,7 +121,9 @@ fn animate_winner(setup: &RunSetup, program: &str) -> Result<()> {
             frames.push(snap);
         }
     })?;
-    telecube_render::world::gif(&setup.dir.join("winner.gif"), &frames, "winner  ", 900, 80)?;
+    crate::outputs::picture(&setup.dir.join("winner.gif"), true, |p| {
+        Ok(telecube_render::world::gif(p, &frames, "winner  ", 900, 80)?)
+    })?;
     Ok(())
 }
 

@@ -106,6 +106,7 @@ struct ShardManifest {
     pairs: Vec<(usize, u32)>,
     finished: bool,
     /// Wall-clock seconds of the shard's last (possibly resumed) process.
+    #[serde(with = "telecube_evolve::stats::any_f64")]
     seconds: f64,
 }
 
@@ -150,6 +151,8 @@ fn run_experiment(a: RunArgs) -> Result<ExitCode> {
         Some(s) => home.join(s.folder()),
         None => home.clone(),
     });
+    // One run of the command writes a folder at a time: a second is refused by name.
+    let _lock = crate::outputs::lock_folder(&out)?;
     // Load and check everything before starting any run.
     let mut tasks = Vec::new();
     let mut sets = Vec::new();
@@ -237,7 +240,7 @@ fn run_experiment(a: RunArgs) -> Result<ExitCode> {
         Some(m) => {
             m.finished = true;
             m.seconds = seconds;
-            write_atomic(&out.join(MANIFEST), &serde_json::to_string_pretty(m)?)?;
+            write_atomic(&out.join(MANIFEST), &telecube_files::to_json(m, MANIFEST)?)?;
             let shards = match a.out {
                 None => format!("{}/shard-*-of-{}", home.display(), m.shard.count),
                 Some(_) => "SHARD_FOLDER...".into(),
@@ -288,7 +291,7 @@ fn claim_shard_folder(out: &Path, m: &ShardManifest, resume: bool) -> Result<()>
         ensure!(resume, "{} already holds shard {}: pass --resume to continue it", out.display(), m.shard);
     }
     std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
-    write_atomic(&path, &serde_json::to_string_pretty(m)?)
+    write_atomic(&path, &telecube_files::to_json(m, MANIFEST)?)
 }
 
 fn read_manifest(dir: &Path) -> Result<ShardManifest> {
@@ -372,7 +375,7 @@ fn merge(a: MergeArgs) -> Result<ExitCode> {
     let finished: Vec<Finished> = runs.into_iter().map(|(_, _, f)| f).collect();
     let seconds = manifests.iter().map(|m| m.seconds).sum::<f64>();
     let out = a.out.unwrap_or_else(|| PathBuf::from("out").join(ExperimentSpec::slug(&spec.name)));
-    std::fs::create_dir_all(&out).with_context(|| format!("cannot create {}", out.display()))?;
+    let _lock = crate::outputs::lock_folder(&out)?;
     eprintln!(
         "experiment \"{}\": {count} shards, {} runs, {:.0} s of shard processes in all",
         spec.name,
@@ -480,10 +483,13 @@ impl Progress {
 /// not counted.
 #[derive(Clone, Debug, Serialize)]
 struct Throughput {
+    #[serde(with = "telecube_evolve::stats::any_f64")]
     seconds: f64,
     evaluations: u64,
     cache_hits: u64,
+    #[serde(with = "telecube_evolve::stats::any_f64")]
     evaluations_per_second: f64,
+    #[serde(with = "telecube_evolve::stats::any_f64")]
     module_ticks_per_second: f64,
     /// Ticks simulated on this host / ticks of the trials it evaluated (none
     /// when every evaluation was elsewhere).
@@ -533,9 +539,13 @@ impl Throughput {
 #[derive(serde::Serialize)]
 struct SelectionRow {
     condition: String,
+    #[serde(with = "telecube_evolve::stats::any_f64")]
     best_cost: f64,
+    #[serde(with = "telecube_evolve::stats::any_f64")]
     best_validation: f64,
+    #[serde(with = "telecube_evolve::stats::any_f64")]
     winner_selection: f64,
+    #[serde(with = "telecube_evolve::stats::any_f64")]
     winner_validation: f64,
     changed: usize,
     runs: usize,
@@ -592,7 +602,9 @@ fn report(
         format!("{}: mean best cost per generation ({} runs per condition, 95% CI)", spec.name, spec.runs);
     for ext in ["png", "svg"] {
         let file = format!("{}.{ext}", ExperimentSpec::slug(&spec.name));
-        line_plot(&out.join(file), &title, "generation", "best cost", &series)?;
+        crate::outputs::picture(&out.join(file), true, |p| {
+            Ok(line_plot(p, &title, "generation", "best cost", &series)?)
+        })?;
     }
     let mut md = format!(
         "# {}\n\n{}\n\n{} conditions x {} runs x {generations} generations in {:.0} s.\n\n",
@@ -609,8 +621,14 @@ fn report(
         let (vm, vsd) = mean_sd(validations);
         let best = validations.iter().cloned().fold(f64::INFINITY, f64::min);
         md.push_str(&format!("| {name} | {fm:.2} ± {fsd:.2} | {vm:.2} ± {vsd:.2} | {best:.2} |\n"));
-        json_rows.push(serde_json::json!({"condition": name, "final_best_mean": fm, "final_best_sd": fsd,
-            "validation_mean": vm, "validation_sd": vsd, "validation_best": best, "validations": validations, "finals": finals}));
+        // JSON has no NaN or infinity: such costs are written as text that reads back.
+        let n = telecube_files::json_number;
+        let all = |xs: &[f64]| xs.iter().map(|&x| n(x)).collect::<Vec<_>>();
+        json_rows.push(
+            serde_json::json!({"condition": name, "final_best_mean": n(fm), "final_best_sd": n(fsd),
+            "validation_mean": n(vm), "validation_sd": n(vsd), "validation_best": n(best),
+            "validations": all(validations), "finals": all(finals)}),
+        );
     }
     md.push_str("\nMann-Whitney U (two-sided, normal approximation) on the winners' validation costs:\n\n| A | B | U | z | p |\n|---|---|---|---|---|\n");
     let mut tests = Vec::new();
@@ -621,7 +639,10 @@ fn report(
                 "| {} | {} | {:.1} | {:.2} | {:.4} |\n",
                 rows[i].0, rows[j].0, t.u, t.z, t.p
             ));
-            tests.push(serde_json::json!({"a": rows[i].0, "b": rows[j].0, "u": t.u, "z": t.z, "p": t.p}));
+            let n = telecube_files::json_number;
+            tests.push(
+                serde_json::json!({"a": rows[i].0, "b": rows[j].0, "u": n(t.u), "z": n(t.z), "p": n(t.p)}),
+            );
         }
     }
     md.push_str(

@@ -97,7 +97,9 @@ pub fn run(a: Args) -> Result<ExitCode> {
     if let Some(out) = &a.out {
         match out.extension().and_then(|e| e.to_str()) {
             Some("gif") => {
-                telecube_render::world::gif(out, &frames, &label, a.width, a.delay)?;
+                crate::outputs::picture(out, false, |p| {
+                    Ok(telecube_render::world::gif(p, &frames, &label, a.width, a.delay)?)
+                })?;
                 println!("wrote {} ({} frames)", out.display(), frames.len());
             }
             Some("png") => {
@@ -105,7 +107,9 @@ pub fn run(a: Args) -> Result<ExitCode> {
                     Some(t) => states.iter().find(|s| s.tick == t).with_context(|| format!("no tick {t}"))?,
                     None => states.last().expect("non-empty"),
                 };
-                telecube_render::world::png(out, snap, &label, a.width)?;
+                crate::outputs::picture(out, false, |p| {
+                    Ok(telecube_render::world::png(p, snap, &label, a.width)?)
+                })?;
                 println!("wrote {} (tick {})", out.display(), snap.tick);
             }
             _ => bail!("--out must end in .png or .gif"),
@@ -114,7 +118,9 @@ pub fn run(a: Args) -> Result<ExitCode> {
     if let Some(dir) = &a.frames {
         std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
         for (i, snap) in frames.iter().enumerate() {
-            telecube_render::world::png(&dir.join(format!("frame-{i:04}.png")), snap, &label, a.width)?;
+            crate::outputs::picture(&dir.join(format!("frame-{i:04}.png")), false, |p| {
+                Ok(telecube_render::world::png(p, snap, &label, a.width)?)
+            })?;
         }
         println!("wrote {} frames to {}", frames.len(), dir.display());
     }

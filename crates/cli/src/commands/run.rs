@@ -75,9 +75,9 @@ pub fn run(a: Args) -> Result<ExitCode> {
     let set = input::primitive_set(a.opts.primitives.as_deref())?;
     let program = input::program(&a.program, &set, a.opts.limits())?;
     let mut trace = match &a.trace {
-        Some(p) => Some(BufWriter::new(
-            std::fs::File::create(p).with_context(|| format!("cannot create {}", p.display()))?,
-        )),
+        Some(p) => {
+            Some(crate::outputs::NamedStream::create(p).with_context(|| format!("--trace {}", p.display()))?)
+        }
         None => None,
     };
     let mut recording = match &a.mcap {
@@ -99,8 +99,8 @@ pub fn run(a: Args) -> Result<ExitCode> {
                     record_error.get_or_insert(e);
                 }
             }
-            if let Some(out) = trace.as_mut() {
-                if let Err(e) = writeln!(out, "{}", TraceLine { trial: k, state }.to_line()) {
+            if let Some(t) = trace.as_mut() {
+                if let Err(e) = writeln!(t.out, "{}", TraceLine { trial: k, state }.to_line()) {
                     trace_error.get_or_insert(e);
                 }
             }
@@ -113,8 +113,8 @@ pub fn run(a: Args) -> Result<ExitCode> {
     if let Some(e) = trace_error {
         return Err(e).context("writing the trace");
     }
-    if let Some(mut out) = trace {
-        out.flush().context("writing the trace")?;
+    if let Some(t) = trace {
+        t.finish().context("writing the trace")?;
     }
     if let Some(e) = record_error {
         return Err(e).context("recording");
@@ -139,6 +139,7 @@ pub fn run(a: Args) -> Result<ExitCode> {
 /// state and cost), stamped with simulated time.
 struct Recording {
     out: Recorder<BufWriter<std::fs::File>>,
+    file: crate::outputs::Pending,
     path: PathBuf,
     topics: [String; 3],
     period: f64,
@@ -158,10 +159,12 @@ impl Recording {
             ns.is_empty() || ns.starts_with('/'),
             "--namespace must start with / (e.g. /telecube)"
         );
-        let mut out = Recorder::create(path)?;
+        let file = crate::outputs::named(path).with_context(|| format!("--mcap {}", path.display()))?;
+        let mut out = Recorder::new(BufWriter::new(file.reopen()?))?;
         out.write("/clock", 0, &Clock::default())?;
         Ok(Recording {
             out,
+            file,
             path: path.to_path_buf(),
             topics: ["world/markers", "world/state", "world/cost"].map(|t| format!("{ns}/{t}")),
             period,
@@ -189,7 +192,8 @@ impl Recording {
 
     fn finish(self) -> Result<()> {
         let messages = self.out.messages();
-        self.out.finish()?;
+        self.out.finish()?.flush()?;
+        self.file.commit()?;
         eprintln!("recorded {messages} messages in {}", self.path.display());
         Ok(())
     }

@@ -53,7 +53,7 @@ pub fn run(a: Args) -> Result<ExitCode> {
         a.seed
     );
     if let Some(p) = &a.out {
-        std::fs::write(p, format!("{}\n", s.program))?;
+        crate::outputs::write_named(p, format!("{}\n", s.program).as_bytes())?;
     }
     Ok(ExitCode::SUCCESS)
 }
