@@ -1,9 +1,15 @@
 //! Files that parameters and services name (`task`, `primitives`,
 //! `program_file`, `gp`, `~/reset`'s `task_file`): what any peer on the DDS
 //! domain can make a node read. A node reads only regular files (no FIFO,
-//! device or directory), at most [`MAX_FILE_BYTES`], inside its `file_roots`
-//! (default: the working directory and the install's share directory); its
-//! errors name the file and a line:col, never what the file holds.
+//! device or directory, none with other hard links), at most
+//! [`MAX_FILE_BYTES`], inside its `file_roots` (default: the working directory
+//! and the install's share directory); its errors name the file (shortened,
+//! [`telecube_files::shown`]) and a line:col, never what the file holds.
+//!
+//! A path is checked against the roots as written (`..` resolved in the text)
+//! before anything on disk is looked at: a path outside answers the same
+//! whether it exists or not, so the answers are no oracle of what exists
+//! outside. Then the file's real path (links resolved) must be inside too.
 //!
 //! Files a node writes (`record`, `trace`) go through [`output`]: the same
 //! roots, and `telecube_files`' care (no existing file replaced unless
@@ -26,6 +32,8 @@ pub enum FileError {
     TooLarge { path: String, limit: u64 },
     #[error("{path} is outside file_roots ({roots})")]
     Outside { path: String, roots: String },
+    #[error("{path} has other hard links: it may be any file, so it is not read")]
+    Linked { path: String },
     #[error("{path} is not UTF-8 text")]
     NotText { path: String },
     #[error("file_roots: {root}: {reason}")]
@@ -69,15 +77,33 @@ fn roots() -> &'static [PathBuf] {
     ROOTS.get_or_init(default_roots)
 }
 
-/// Starts writing the file `path` names (relative to the working directory),
-/// inside `file_roots`; an existing file is replaced only when `overwrite`.
-pub fn output(path: &str, overwrite: bool) -> Result<telecube_files::Pending, telecube_files::OutputError> {
-    let existing = if overwrite {
+fn output_existing(overwrite: bool) -> telecube_files::Existing {
+    if overwrite {
         telecube_files::Existing::Replace
     } else {
         telecube_files::Existing::Refuse { hint: "set overwrite:=true" }
-    };
-    telecube_files::begin(Path::new(path), existing, Some(roots()))
+    }
+}
+
+/// Starts writing the file `path` names (relative to the working directory),
+/// inside `file_roots`, into a temporary file renamed by
+/// [`telecube_files::Pending::commit`]; an existing file is replaced only when
+/// `overwrite`.
+pub fn output(path: &str, overwrite: bool) -> Result<telecube_files::Pending, telecube_files::OutputError> {
+    telecube_files::begin(Path::new(path), output_existing(overwrite), Some(roots()))
+}
+
+/// Checks `path` as [`output`] does, creating nothing (a node checks its
+/// outputs before it has decided to run).
+pub fn check_output(path: &str, overwrite: bool) -> Result<(), telecube_files::OutputError> {
+    drop(output(path, overwrite)?);
+    Ok(())
+}
+
+/// Creates the file `path` names at its path, as [`output`] checks it, for a
+/// stream read as it grows (a trace).
+pub fn output_stream(path: &str, overwrite: bool) -> Result<std::fs::File, telecube_files::OutputError> {
+    Ok(telecube_files::create(Path::new(path), output_existing(overwrite), Some(roots()))?.0)
 }
 
 /// The text of the file `path` names (relative paths as [`crate::shell::resolve`]
@@ -86,14 +112,37 @@ pub fn read(path: &str) -> Result<String, FileError> {
     read_within(path, roots())
 }
 
+/// Where `path` may be, as written: itself (made absolute against the
+/// working directory) and, when relative, the same under the install's share
+/// directory; only those inside `roots`, in that order.
+fn candidates_inside(path: &str, roots: &[PathBuf]) -> Vec<PathBuf> {
+    use telecube_files::lexical_absolute;
+    let given = Path::new(path);
+    let mut all = vec![lexical_absolute(given)];
+    if given.is_relative() {
+        if let Some(share) = crate::shell::share_dir().and_then(|s| s.canonicalize().ok()) {
+            all.push(lexical_absolute(&share.join(given)));
+        }
+    }
+    all.retain(|c| roots.iter().any(|r| c.starts_with(r)));
+    all
+}
+
 fn read_within(path: &str, roots: &[PathBuf]) -> Result<String, FileError> {
-    use std::os::unix::fs::OpenOptionsExt as _;
+    use std::os::unix::fs::{MetadataExt as _, OpenOptionsExt as _};
+    let shown = telecube_files::shown(path);
     let unreadable =
-        |e: std::io::Error| FileError::Unreadable { path: path.to_string(), reason: e.kind().to_string() };
-    let real = crate::shell::resolve(path).canonicalize().map_err(unreadable)?;
-    if !roots.iter().any(|r| real.starts_with(r)) {
+        |e: std::io::Error| FileError::Unreadable { path: shown.clone(), reason: e.kind().to_string() };
+    let outside = || {
         let roots = roots.iter().map(|r| r.display().to_string()).collect::<Vec<_>>().join(":");
-        return Err(FileError::Outside { path: path.to_string(), roots });
+        FileError::Outside { path: shown.clone(), roots }
+    };
+    let candidates = candidates_inside(path, roots);
+    let Some(first) = candidates.first() else { return Err(outside()) };
+    let chosen = candidates.iter().find(|c| c.exists()).unwrap_or(first);
+    let real = chosen.canonicalize().map_err(unreadable)?;
+    if !roots.iter().any(|r| real.starts_with(r)) {
+        return Err(outside());
     }
     // Opened before it is checked, and checked as opened (no swap in between);
     // non-blocking, so opening a FIFO does not wait for a writer.
@@ -102,15 +151,19 @@ fn read_within(path: &str, roots: &[PathBuf]) -> Result<String, FileError> {
         .custom_flags(libc::O_NONBLOCK)
         .open(&real)
         .map_err(unreadable)?;
-    if !file.metadata().map_err(unreadable)?.is_file() {
-        return Err(FileError::NotRegular { path: path.to_string() });
+    let meta = file.metadata().map_err(unreadable)?;
+    if !meta.is_file() {
+        return Err(FileError::NotRegular { path: shown });
+    }
+    if meta.nlink() > 1 {
+        return Err(FileError::Linked { path: shown });
     }
     let mut bytes = Vec::new();
     file.take(MAX_FILE_BYTES + 1).read_to_end(&mut bytes).map_err(unreadable)?;
     if bytes.len() as u64 > MAX_FILE_BYTES {
-        return Err(FileError::TooLarge { path: path.to_string(), limit: MAX_FILE_BYTES });
+        return Err(FileError::TooLarge { path: shown, limit: MAX_FILE_BYTES });
     }
-    String::from_utf8(bytes).map_err(|_| FileError::NotText { path: path.to_string() })
+    String::from_utf8(bytes).map_err(|_| FileError::NotText { path: shown })
 }
 
 #[cfg(test)]
@@ -152,5 +205,21 @@ mod tests {
         assert_eq!(read(&fine).unwrap(), "(Move 0.8)");
         let e = read_within(fine.to_str().unwrap(), &[PathBuf::from("/nonexistent")]).unwrap_err();
         assert!(matches!(e, FileError::Outside { .. }), "{e}");
+        // No oracle: outside, what exists and what does not answer alike.
+        let (there, not_there) = (read("/etc/hostname".as_ref()), read("/etc/no-such-file-here".as_ref()));
+        assert_eq!(
+            there.unwrap_err().to_string(),
+            not_there.unwrap_err().to_string().replace("no-such-file-here", "hostname")
+        );
+        assert!(matches!(read(&dir.join("../../../../../etc/passwd")), Err(FileError::Outside { .. })));
+        // A hard link is not read (it could be any file of the file system).
+        let linked = dir.join("linked.sexp");
+        let _ = std::fs::remove_file(&linked);
+        std::fs::hard_link(&fine, &linked).unwrap();
+        assert!(matches!(read(&linked), Err(FileError::Linked { .. })));
+        std::fs::remove_file(&linked).unwrap();
+        // A long path comes back shortened.
+        let long = format!("{}/{}", dir.display(), "x".repeat(5000));
+        assert!(read(Path::new(&long)).unwrap_err().to_string().len() < 400);
     }
 }

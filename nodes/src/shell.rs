@@ -188,8 +188,13 @@ pub fn start_node(
     tokio::spawn(node.spinner()?.spin());
     let log = node.logging_handle();
     tokio::spawn(async move {
+        // One line a second at most (with the count of the unsaid): a peer
+        // setting parameters in a loop cannot flood the log.
+        let mut throttle = Throttle::default();
         while let Some(text) = refused.recv().await {
-            say(&log, ros2::LogLevel::Warn, &text);
+            if let Some(more) = throttle.may_say() {
+                say(&log, ros2::LogLevel::Warn, &format!("{text}{more}"));
+            }
         }
     });
     Ok(node)

@@ -54,16 +54,32 @@ fn files_a_peer_names_are_confined_bounded_and_never_repeated() {
         "name: huge\nticks: 5\ntrials: 1\ntask: {kind: tunnel, size: [65536, 1024, 1], block: [65536, 1024, 1]}\n",
     )
     .unwrap();
-    let _swarm = Proc::node(env!("CARGO_BIN_EXE_module_swarm"), domain, &["-p", "program:=0.0"]);
+    // A task that reads but cannot be laid out: its name must not come back.
+    let unfit = dir.join("unfit.yaml");
+    std::fs::write(&unfit, "name: secret-name-xyz\nticks: 5\ntrials: 0\ntask: {kind: tunnel, size: [4, 4, 1], block: [1, 1, 1]}\n")
+        .unwrap();
+    // A hard link inside a root: it could be any file of the file system.
+    let (mine, linked) = (dir.join("mine.sexp"), dir.join("linked.sexp"));
+    let _ = (std::fs::remove_file(&mine), std::fs::remove_file(&linked));
+    std::fs::write(&mine, "(Move 0.8)").unwrap();
+    std::fs::hard_link(&mine, &linked).unwrap();
+    // A path of 100 KB: answered with a line, and the answers after it too.
+    let long = format!("{}/{}", dir.display(), "x/".repeat(50_000));
+    let swarm = Proc::node(env!("CARGO_BIN_EXE_module_swarm"), domain, &["-p", "program:=0.0"]);
     let _world = Proc::node(env!("CARGO_BIN_EXE_lattice_world"), domain, &["-p", "start_paused:=true"]);
     let (fifo, big, huge) = (fifo.to_str().unwrap(), big.to_str().unwrap(), huge.to_str().unwrap());
+    let (unfit, linked) = (unfit.to_str().unwrap(), linked.to_str().unwrap());
     let paths = [
         "/etc/passwd",
+        "/etc/no-such-file-here",
         "/proc/self/environ",
         "/dev/zero",
         fifo,
         big,
         huge,
+        unfit,
+        linked,
+        &long,
         "params/nodes/tunnel.yaml",
         "params/programs/nothing.sexp",
     ];
@@ -75,14 +91,20 @@ fn files_a_peer_names_are_confined_bounded_and_never_repeated() {
         "lattice_world".to_string(),
         "ros__parameters".to_string(),
         "Does nothing".to_string(),
+        "secret-name-xyz".to_string(),
     ];
     for (path, wanted_program, wanted_task) in [
         ("/etc/passwd", "outside file_roots", "outside file_roots"),
+        // The same answer as for a file that exists: no oracle of what is outside.
+        ("/etc/no-such-file-here", "outside file_roots", "outside file_roots"),
         ("/proc/self/environ", "outside file_roots", "outside file_roots"),
         ("/dev/zero", "outside file_roots", "outside file_roots"),
         (fifo, "is not a regular file", "is not a regular file"),
         (big, "larger than the limit of 1048576 bytes", "larger than the limit"),
         (huge, "1:1: unknown primitive", "larger than the limit of 16777216"),
+        (unfit, "unknown primitive", "trials must be at least 1"),
+        (linked, "has other hard links", "has other hard links"),
+        (&long, "characters)", "characters)"),
         ("params/nodes/tunnel.yaml", "unknown primitive", "not a valid task file at"),
         ("params/programs/nothing.sexp", "", "not a valid task file"),
     ] {
@@ -95,12 +117,20 @@ fn files_a_peer_names_are_confined_bounded_and_never_repeated() {
             assert_eq!(answer["successful"], false, "{path} {what}: {answer}");
             assert!(reason.contains(wanted), "{path} {what}: {reason}");
             assert!(answer["seconds"].as_f64().unwrap() < 2.0, "{path} {what} took {answer}");
+            assert!(reason.len() < 1000, "{what}: a reason of {} bytes", reason.len());
             for secret in &secrets {
                 assert!(!reason.contains(secret.as_str()), "{path} {what} repeats {secret:?}: {reason}");
             }
         }
     }
     assert_eq!(got["params/programs/nothing.sexp"]["program_file"]["successful"], true, "{got}");
+    // The log says refusals at most once a second, each line short.
+    swarm.signal("INT");
+    let (lines, _) = swarm.finish(Duration::from_secs(10));
+    let refused: Vec<&String> =
+        lines.iter().filter(|l| l.contains("parameter program_file refused")).collect();
+    assert!(!refused.is_empty() && refused.len() < paths.len(), "{refused:?}");
+    assert!(lines.iter().all(|l| l.len() < 2000), "a long line in the swarm's log");
 }
 
 /// A bad start-up `program` beside a `program_file` is refused, not ignored.

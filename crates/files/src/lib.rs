@@ -14,7 +14,10 @@
 //!   (`.<stem>.partial-<pid>.<ext>`), which [`Pending::commit`] moves into
 //!   place. Until then whatever was at the path stays as it was: a writer that
 //!   is refused, fails or is killed never truncates or half-writes it (a
-//!   killed one leaves its `.partial` file, which says what it is).
+//!   killed one leaves its `.partial` file, which says what it is). A stream
+//!   that readers follow as it grows (a trace) is [`create`]d at its path
+//!   instead, once the writer has decided to run: a new file, never an old
+//!   one truncated.
 //! - An output folder is locked while a run writes it ([`FolderLock`]): a
 //!   second writer is refused, with the holder's pid.
 //! - JSON is written only if it reads back as what was written ([`to_json`]).
@@ -266,6 +269,23 @@ impl Drop for Pending {
     }
 }
 
+/// Checks `path` as [`begin`] does and creates it now, at its path, for a
+/// stream that readers follow as it grows; returns the file and its real
+/// path. An existing file (with [`Existing::Replace`]) is replaced by a new,
+/// empty one in one rename: nothing is truncated through another link.
+pub fn create(
+    path: &Path,
+    existing: Existing,
+    roots: Option<&[PathBuf]>,
+) -> Result<(File, PathBuf), OutputError> {
+    let mut pending = begin(path, existing, roots)?;
+    let file = pending.file.take().expect("just created");
+    let target = pending.target.clone();
+    // Committed with nothing written yet: the file is in place, open for the stream.
+    pending.commit()?;
+    Ok((file, target))
+}
+
 /// Writes `bytes` to `path` whole, as [`begin`] and [`Pending::commit`] do:
 /// a reader (or a crash) sees the old file or the new one.
 pub fn write(
@@ -384,6 +404,25 @@ mod tests {
         assert!(matches!(pending.commit(), Err(OutputError::Exists { .. })));
         assert_eq!(std::fs::read(&late).unwrap(), b"theirs");
         assert_eq!(temporary_beside(&dir.join("plot.png")).extension().unwrap(), "png");
+    }
+
+    #[test]
+    fn a_stream_is_created_new_at_its_path() {
+        let dir = scratch("stream");
+        let path = dir.join("trace.jsonl");
+        let (mut f, real) = create(&path, REFUSE, None).unwrap();
+        assert_eq!(real, path);
+        f.write_all(b"line\n").unwrap();
+        assert_eq!(std::fs::read(&path).unwrap(), b"line\n", "readers see it grow");
+        assert!(matches!(create(&path, REFUSE, None), Err(OutputError::Exists { .. })));
+        // Replaced by a new file: a hard link to the old one keeps the old content.
+        let other = dir.join("other-link");
+        std::fs::hard_link(&path, &other).unwrap();
+        let (mut f, _) = create(&path, Existing::Replace, None).unwrap();
+        f.write_all(b"new\n").unwrap();
+        assert_eq!(std::fs::read(&other).unwrap(), b"line\n");
+        assert_eq!(std::fs::read(&path).unwrap(), b"new\n");
+        assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 2, "no temporary file left");
     }
 
     #[test]

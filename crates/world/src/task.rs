@@ -75,10 +75,20 @@ pub struct Membrane {
 pub enum TaskError {
     #[error("not a valid task file: {0}")]
     Yaml(#[from] serde_yaml_ng::Error),
-    #[error("{0}")]
-    Invalid(String),
+    /// The task `name` (from the file; empty when not known) cannot be laid
+    /// out: `problem` says why.
+    #[error("{}", invalid_text(.name, .problem))]
+    Invalid { name: String, problem: String },
     #[error(transparent)]
     World(#[from] WorldError),
+}
+
+fn invalid_text(name: &str, problem: &str) -> String {
+    if name.is_empty() {
+        problem.to_string()
+    } else {
+        format!("task \"{name}\": {problem}")
+    }
 }
 
 /// What a trial must achieve, fixed when it is laid out.
@@ -107,7 +117,7 @@ impl TaskSpec {
     }
 
     fn validate(&self) -> Result<(), TaskError> {
-        let bad = |m: &str| Err(TaskError::Invalid(format!("task \"{}\": {m}", self.name)));
+        let bad = |m: &str| Err(TaskError::Invalid { name: self.name.clone(), problem: m.to_string() });
         if self.trials == 0 {
             return bad("trials must be at least 1");
         }
@@ -373,7 +383,10 @@ fn membrane_world(
     let columns: Vec<(i32, i32)> =
         (y0..y1).flat_map(|y| (x0..x1).map(move |x| (x, y))).filter(|&(x, y)| !hole(x, y, top)).collect();
     if columns.is_empty() {
-        return Err(TaskError::Invalid("the membrane's top layer has no module to rest an object on".into()));
+        return Err(TaskError::Invalid {
+            name: String::new(),
+            problem: "the membrane's top layer has no module to rest an object on".into(),
+        });
     }
     let (x, y) = columns[rng.random_range(0..columns.len())];
     Ok((world, [x, y, m.gap + m.layers]))

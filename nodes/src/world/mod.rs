@@ -164,32 +164,15 @@ fn node_time(node: &Node) -> Time {
     Time::from_nanos(node.time_now().to_nanos())
 }
 
-/// The trace being written: lines go through a buffer into a temporary file,
-/// renamed to the `trace` path when the node ends (`telecube_files`).
-struct Trace {
-    pending: telecube_files::Pending,
-    out: std::io::BufWriter<std::fs::File>,
-}
-
-impl Trace {
-    fn start(path: &str, overwrite: bool) -> Result<Trace> {
-        let pending = crate::files::output(path, overwrite).context("trace")?;
-        let file = pending.reopen().context("trace")?;
-        Ok(Trace { pending, out: std::io::BufWriter::new(file) })
-    }
-
-    fn finish(mut self) -> Result<()> {
-        self.out.flush().context("writing the trace")?;
-        self.pending.commit().context("trace")?;
-        Ok(())
-    }
-}
+/// The trace: created at its path once the world has decided to run, and
+/// written line by line (readers follow it as it grows).
+type Trace = std::io::LineWriter<std::fs::File>;
 
 /// Appends a trace line for the episode's state now.
 fn trace(out: &mut Option<Trace>, episode: &Episode, state: &telecube_world::Snapshot) -> Result<()> {
     if let Some(t) = out {
         let line = TraceLine { trial: episode.trial_index, state: state.clone() };
-        writeln!(t.out, "{}", line.to_line()).context("writing the trace")?;
+        writeln!(t, "{}", line.to_line()).context("writing the trace")?;
     }
     Ok(())
 }
@@ -226,6 +209,8 @@ struct Loop {
     /// An episode laid out and not yet shown: its start state is published
     /// before its first tick.
     fresh: bool,
+    /// Refused resets, said at most once a second (the reply says each).
+    refused_resets: Throttle,
 }
 
 impl Loop {
@@ -265,7 +250,9 @@ impl Loop {
                     }
                     Err(e) => {
                         let reason = format!("{e:#}");
-                        say(node, ros2::LogLevel::Warn, &format!("reset refused: {reason}"));
+                        if let Some(more) = self.refused_resets.may_say() {
+                            say(node, ros2::LogLevel::Warn, &format!("reset refused: {reason}{more}"));
+                        }
                         let _ = tx.send(ResetResponse { success: false, message: reason });
                     }
                 }
@@ -479,9 +466,14 @@ pub async fn run(shell: NodeShell) -> Result<()> {
         });
     }
     // Outputs are checked now (an existing file, a FIFO, a path outside
-    // file_roots is refused before anything runs) and written to temporary
-    // files: a world refused below leaves every file as it found it.
-    let trace_file = s.trace.as_deref().map(|path| Trace::start(path, s.overwrite)).transpose()?;
+    // file_roots is refused before anything runs). The recording goes to a
+    // temporary file (renamed when complete) and starts now, so it misses
+    // nothing of the others' first samples; the trace is created once this
+    // world has decided to run. A world refused below leaves every file as it
+    // found it.
+    if let Some(path) = &s.trace {
+        crate::files::check_output(path, s.overwrite).context("trace")?;
+    }
     let recording_file = s
         .record
         .as_deref()
@@ -504,7 +496,6 @@ pub async fn run(shell: NodeShell) -> Result<()> {
             shell.topic("swarm/decisions")?
         ),
     );
-    one_world_per_namespace(&node, &bodies_topic).await?;
     if let (Some(path), Some(file)) = (&s.record, recording_file) {
         io.recording = Some(LiveRecording::start(
             &mut node,
@@ -515,8 +506,14 @@ pub async fn run(shell: NodeShell) -> Result<()> {
             s.queue_depth,
         )?);
     }
+    one_world_per_namespace(&node, &bodies_topic).await?;
+    let trace_file = match &s.trace {
+        Some(path) => Some(Trace::new(crate::files::output_stream(path, s.overwrite).context("trace")?)),
+        None => None,
+    };
     let mut w = Loop {
         fresh: true,
+        refused_resets: Throttle::default(),
         paused: s.paused,
         s,
         episode,
@@ -616,8 +613,8 @@ pub async fn run(shell: NodeShell) -> Result<()> {
             trace(&mut w.trace, &w.episode, &w.episode.snapshot())?;
         }
     }
-    if let Some(t) = w.trace.take() {
-        t.finish()?;
+    if let Some(t) = w.trace.as_mut() {
+        t.flush().context("writing the trace")?;
     }
     // Let reliable delivery of the last samples finish before the writers go
     // (and the recording take the swarm's last samples).

@@ -66,11 +66,15 @@ pub struct Settings {
 /// peer may name a file; its contents are not theirs to read).
 pub fn load_task(file: &str) -> Result<TaskSpec> {
     let text = crate::shell::read_file(file)?;
+    let shown = telecube_files::shown(file);
+    let file = shown.as_str();
     TaskSpec::from_yaml(&text).map_err(|e| match e {
         TaskError::Yaml(y) => {
             let at = y.location().map(|l| format!(" at {}:{}", l.line(), l.column())).unwrap_or_default();
             anyhow::anyhow!("task file {file}: not a valid task file{at} (its text is not repeated)")
         }
+        // The name is the file's text: not repeated either.
+        TaskError::Invalid { problem, .. } => anyhow::anyhow!("task file {file}: {problem}"),
         other => anyhow::anyhow!("task file {file}: {other}"),
     })
 }
