@@ -38,9 +38,12 @@ ARGUMENTS = [
 
 
 def typed(text):
-    """A launch argument as a parameter value, as YAML types it."""
+    """A launch argument as a parameter value, as YAML types it (and rcl: a
+    number with `_` in it, which Python's int() would take, is text)."""
     if text.lower() in ("true", "false"):
         return text.lower() == "true"
+    if "_" in text:
+        return text
     for kind in (int, float):
         try:
             return kind(text)
@@ -51,6 +54,10 @@ def typed(text):
 
 def nodes(context, task):
     given = {name: LaunchConfiguration(name).perform(context) for name, *_ in ARGUMENTS}
+    for name, value in given.items():
+        # A newline or another control character would reach a file or topic name.
+        if any(ord(c) < 32 or ord(c) == 127 for c in value):
+            raise RuntimeError(f"launch argument {name}: control characters (a newline ...) are not allowed")
     params = given["params_file"] or os.path.join(
         get_package_share_directory(PACKAGE), "params", "nodes", f"{task}.yaml")
     overrides = {WORLD: {}, SWARM: {}, GP: {}}

@@ -17,7 +17,12 @@ pub enum Value {
 
 impl Value {
     /// Reads a YAML scalar the way rcl does: true/false, integers, floats, else a string.
+    /// A number with `_` in it is YAML 1.1's (`1_0` is 10) but not rcl's
+    /// (strtol and strtod stop at the `_`): it is a string, as in rcl.
     pub fn parse(text: &str) -> Value {
+        if text.contains('_') {
+            return Value::String(text.to_string());
+        }
         match serde_yaml_ng::from_str::<serde_yaml_ng::Value>(text) {
             Ok(v) => Value::from_yaml(&v).unwrap_or_else(|| Value::String(text.to_string())),
             Err(_) => Value::String(text.to_string()),
@@ -192,6 +197,10 @@ mod tests {
         assert_eq!(r.log_level.as_deref(), Some("debug"));
         assert!(RosArgs::parse(args("x --ros-args -p seed"), "x").is_err());
         assert!(RosArgs::parse(args("x --ros-args --bogus"), "x").is_err());
+        // As rcl reads them: `1_0` is text (a wrong type for a number), not 10.
+        assert_eq!(Value::parse("1_0"), Value::String("1_0".into()));
+        assert_eq!(Value::parse("10"), Value::Integer(10));
+        assert_eq!(Value::parse("-2.5"), Value::Double(-2.5));
     }
 
     #[test]

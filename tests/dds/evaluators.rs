@@ -534,3 +534,47 @@ fn nobody_can_lock_an_evaluator_out() {
     // The reasons are checked beside check() (evaluator.rs); its log is throttled.
     assert!(lines.iter().any(|l| l.contains("refused 2 (and") && l.contains("cancelled 1,")), "{lines:?}");
 }
+
+/// A slow but honest evaluator (real rclpy, answering the true costs 1 s a
+/// program later): its pieces at each batch's tail are run again on this
+/// host, the first answer counts, and the run is the local run, exactly, in
+/// under half the time that waiting for it would take.
+#[test]
+fn a_slow_evaluators_pieces_are_run_again_and_the_result_is_unchanged() {
+    let Some(python) = rclpy() else { return };
+    let domain = 96;
+    // The evaluator behind the proxy is outside the farm's namespace: only the proxy is found.
+    let _behind = evaluator(domain, &["-r", "__ns:=/hidden", "-r", "__node:=behind"]);
+    let proxy = Command::new(&python)
+        .current_dir(root())
+        .env("ROS_DOMAIN_ID", domain.to_string())
+        .args([
+            "tests/interop/rclpy_slow_proxy.py",
+            "/telecube/slowpoke/evaluate",
+            "/hidden/behind/evaluate",
+            "1.0",
+        ])
+        .stdout(Stdio::null())
+        .spawn()
+        .unwrap();
+    let _proxy = KillOnDrop(proxy);
+    let farm = farm(domain, true, 5.0);
+    wait_for_evaluators(&farm, 1);
+    let (population, generations, seed) = (200, 60, 3);
+    let (task, set, gp) = fixture(population, generations);
+    let started = Instant::now();
+    let farmed = outcome(&Run::new(&task, &set, &gp, seed).evaluated_by(&farm));
+    let took = started.elapsed();
+    let report = farm.report();
+    eprintln!("{report}; {took:?}");
+    let started = Instant::now();
+    assert_eq!(farmed, local_outcome(population, generations, seed));
+    let alone = started.elapsed();
+    assert!(report.speculated > 0, "no piece was run again: {report}");
+    // Waiting for its pieces, every generation would take a second more.
+    let waiting = Duration::from_secs(generations as u64);
+    assert!(
+        took < alone + waiting / 2,
+        "{took:?}, where this host alone takes {alone:?} and waiting for the slow evaluator adds {waiting:?}"
+    );
+}

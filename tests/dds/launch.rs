@@ -299,6 +299,13 @@ fn launch_files_declare_their_arguments_and_pass_them_to_the_nodes() {
     let out = launch_check(&python, env, &prefix, "tunnel.launch.py", &["generation:=5"]);
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("not declared"), "{out:?}");
+    let out = launch_check(&python, env, &prefix, "tunnel.launch.py", &["record:=a\nb.mcap"]);
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("control characters"), "{out:?}");
+    // `1_0` is text, as rcl reads it (Python's int() would make it 10): gp_node refuses it as not an integer.
+    let nodes = described(&python, env, &prefix, "tunnel.launch.py", &["generations:=1_0"]);
+    let gp = nodes.iter().find(|(name, ..)| name == "gp_node").unwrap();
+    assert!(gp.2.join(" ").contains("-p generations:=1_0"), "{:?}", gp.2);
     let dir = scratch("launch_check");
     std::fs::create_dir_all(&dir).unwrap();
     let helper = dir.join("helper.py");

@@ -118,6 +118,10 @@ impl Shared {
             Event::Failed { evaluator, reason, programs } => {
                 format!("evaluator {evaluator}: {reason}; its {programs} programs are sent again")
             }
+            Event::Speculated { evaluator, programs, left } => format!(
+                "evaluator {evaluator} is slow (about {:.0} s left for its {programs} programs): they are evaluated again elsewhere, the first answer counts",
+                left.as_secs_f64()
+            ),
         };
         say(&self.log, Level::Warn, &text);
     }
@@ -368,7 +372,8 @@ async fn dispatch(mut node: Node, context: Context, shared: Arc<Shared>) {
         }
         let (events, sends) = {
             let mut book = shared.book();
-            let events = book.schedule.expire(now);
+            let mut events = book.schedule.expire(now);
+            events.extend(book.schedule.speculate(now));
             let assignments = book.schedule.assign(now);
             let mut sends = Vec::new();
             for a in assignments {

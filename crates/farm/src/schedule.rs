@@ -10,6 +10,13 @@
 //! nobody is left waiting on a big last piece. A cost is a pure function of
 //! the batch, so whoever answers a program first, the run's result is the
 //! local run's.
+//!
+//! Stragglers are re-run speculatively (as Hadoop and Spark do): once a
+//! batch has nothing left to hand out, a piece whose evaluator would need
+//! [`SPECULATE_WHEN_SLOWER`] times longer to finish it than the fastest other
+//! taker (this host, or an evaluator of known rate) needs for all of it goes
+//! back in line while it stays in flight; the first answer fills its costs,
+//! and the slow evaluator gets nothing more until it answers.
 
 use std::collections::{BTreeMap, HashSet, VecDeque};
 use std::ops::Range;
@@ -38,6 +45,14 @@ pub const RATE_MEMORY: f64 = 0.6;
 /// Matching a new evaluator's endpoints takes a moment after discovery: no
 /// goal goes to it before this.
 pub const READY_AFTER_DISCOVERY: Duration = Duration::from_millis(500);
+
+/// A piece in flight is re-run elsewhere when its evaluator's expected time
+/// left is this many times what the fastest other taker needs for it.
+pub const SPECULATE_WHEN_SLOWER: f64 = 3.0;
+
+/// No piece is re-run with less than this left at its evaluator: a re-run
+/// costs a goal and its answer.
+pub const SPECULATE_AT_LEAST: Duration = Duration::from_millis(250);
 
 /// Evaluators that abort one batch before the batch fails (when this host
 /// does not evaluate: else it finishes the batch itself).
@@ -69,6 +84,8 @@ pub struct FarmReport {
     pub remote: BTreeMap<String, Tally>,
     /// Pieces sent again after a deadline or a failure.
     pub resent: u64,
+    /// Pieces of slow evaluators run again elsewhere while still in flight.
+    pub speculated: u64,
     /// Answers that came after their piece was done elsewhere (ignored).
     pub late: u64,
     /// Evaluators that refused a digest (by action name).
@@ -85,6 +102,9 @@ impl std::fmt::Display for FarmReport {
             write!(f, "; by {name}: {} programs in {} pieces", t.programs, t.pieces)?;
         }
         write!(f, "; sent again: {}; late answers ignored: {}", self.resent, self.late)?;
+        if self.speculated > 0 {
+            write!(f, "; pieces of slow evaluators run again elsewhere: {}", self.speculated)?;
+        }
         for (name, n) in &self.refused {
             write!(f, "; refused by {name}: {n} goals")?;
         }
@@ -189,6 +209,8 @@ enum Busy {
         sent: Instant,
         deadline: Instant,
         expired: bool,
+        /// Run again elsewhere (still in flight: its answer still counts).
+        speculated: bool,
     },
 }
 
@@ -207,7 +229,9 @@ struct Remote {
 impl Remote {
     /// An evaluator that has not answered in time gets nothing more until it does.
     fn late(&self) -> bool {
-        self.slots.iter().any(|s| matches!(s, Busy::Working { expired: true, .. }))
+        self.slots.iter().any(|s| {
+            matches!(s, Busy::Working { expired: true, .. } | Busy::Working { speculated: true, .. })
+        })
     }
 }
 
@@ -244,6 +268,8 @@ pub enum Event {
     Refused { evaluator: String },
     /// It aborted or failed a piece: the piece goes out again.
     Failed { evaluator: String, reason: String, programs: usize },
+    /// It is slow: its piece is run again elsewhere, the first answer counts.
+    Speculated { evaluator: String, programs: usize, left: Duration },
 }
 
 /// Where a batch stands.
@@ -392,16 +418,66 @@ impl Schedule {
         let mut events = Vec::new();
         for (name, r) in self.remotes.iter_mut() {
             for busy in r.slots.iter_mut() {
-                let Busy::Working { job, range, deadline, expired, .. } = busy else { continue };
+                let Busy::Working { job, range, deadline, expired, speculated, .. } = busy else { continue };
                 if *expired || now < *deadline {
                     continue;
                 }
                 *expired = true;
+                if *speculated {
+                    continue; // it went back in line already
+                }
                 if let Some(j) = self.jobs.iter_mut().find(|j| j.id == *job).filter(|j| j.missing > 0) {
                     events.push(Event::Expired { evaluator: name.clone(), programs: range.len() });
                     j.give_back(range.clone());
                     self.report.resent += 1;
                 }
+            }
+        }
+        events
+    }
+
+    /// The tail of a batch: pieces of slow evaluators go back in line (still
+    /// in flight) when another taker would clearly finish them first.
+    pub fn speculate(&mut self, now: Instant) -> Vec<Event> {
+        let mut events = Vec::new();
+        let idle_tail: Vec<u64> =
+            self.jobs.iter().filter(|j| j.unassigned.is_empty() && j.missing > 0).map(|j| j.id).collect();
+        if idle_tail.is_empty() {
+            return events;
+        }
+        let names: Vec<String> = self.remotes.keys().cloned().collect();
+        for name in names {
+            // The fastest taker other than `name`: this host, or an evaluator of known rate.
+            let others = (self.remotes.iter())
+                .filter(|(n, r)| **n != name && r.seen && !r.late())
+                .filter_map(|(_, r)| r.rate.0);
+            let fastest =
+                others.chain(self.settings.local.then_some(self.local_rate.0).flatten()).fold(0.0, f64::max);
+            let remote = self.remotes.get_mut(&name).expect("listed");
+            let (Some(own), true) = (remote.rate.0, fastest > 0.0) else { continue };
+            for busy in remote.slots.iter_mut() {
+                let Busy::Working {
+                    job, range, sent, expired: false, speculated: speculated @ false, ..
+                } = busy
+                else {
+                    continue;
+                };
+                if !idle_tail.contains(job) {
+                    continue;
+                }
+                let left = Duration::from_secs_f64(range.len() as f64 / own)
+                    .saturating_sub(now.duration_since(*sent));
+                let elsewhere = Duration::from_secs_f64(range.len() as f64 / fastest);
+                if left < SPECULATE_AT_LEAST
+                    || left.as_secs_f64() < SPECULATE_WHEN_SLOWER * elsewhere.as_secs_f64()
+                {
+                    continue;
+                }
+                let Some(j) = self.jobs.iter_mut().find(|j| j.id == *job) else { continue };
+                *speculated = true;
+                j.give_back(range.clone());
+                self.report.speculated += 1;
+                events.push(Event::Speculated { evaluator: name.clone(), programs: range.len(), left });
             }
         }
         events
@@ -440,6 +516,7 @@ impl Schedule {
                 sent: now,
                 deadline: now + allowed,
                 expired: false,
+                speculated: false,
             };
             out.push(Assignment {
                 evaluator: name,
@@ -466,7 +543,8 @@ impl Schedule {
     ) -> Option<Event> {
         let was = self.remotes.get_mut(evaluator).map(|r| std::mem::replace(&mut r.slots[slot], Busy::Idle));
         let (sent, expired) = match was {
-            Some(Busy::Working { sent, expired, .. }) => (sent, expired),
+            // A piece run again elsewhere went back in line already, like an expired one.
+            Some(Busy::Working { sent, expired, speculated, .. }) => (sent, expired || speculated),
             _ => (now, false),
         };
         let j = self.jobs.iter_mut().find(|j| j.id == job);
@@ -659,6 +737,45 @@ mod tests {
         let next = s.submit(8, Some("d".into()));
         assert_eq!(s.assign(past + Duration::from_secs(1)).len(), SLOTS);
         s.remove(next);
+    }
+
+    #[test]
+    fn a_slow_evaluators_piece_is_run_again_at_the_tail_and_the_first_answer_counts() {
+        let t0 = Instant::now();
+        let (mut s, ready) = with_evaluator(true, t0);
+        // The evaluator answers its probe at one program a second; this host is far faster.
+        let job = s.submit(40, Some("d".into()));
+        let probe = s.assign(ready).remove(0);
+        let answered = ready + Duration::from_secs(PROBE_PROGRAMS as u64);
+        s.answer("e", probe.slot, job, probe.range.clone(), Answer::Costs(costs(&probe.range), 0), answered);
+        let pieces = s.assign(answered);
+        assert_eq!(pieces.len(), SLOTS);
+        assert!(s.speculate(answered).is_empty(), "not while the batch has programs to hand out");
+        let mut r = s.take_local(job, 1);
+        while let Some(p) = r {
+            s.local_done(job, p.clone(), &costs(&p), Duration::from_millis(10));
+            r = s.take_local(job, 1);
+        }
+        assert_eq!(s.status(job), Status::Pending, "the slow pieces are still out");
+        let events = s.speculate(answered);
+        assert_eq!(events.len(), SLOTS, "{events:?}");
+        assert!(events.iter().all(|e| matches!(e, Event::Speculated { evaluator, .. } if evaluator == "e")));
+        assert!(s.speculate(answered).is_empty(), "once a piece");
+        assert!(s.assign(answered).is_empty(), "the slow one gets nothing more meanwhile");
+        // This host runs them again and finishes first; the slow answers fill nothing.
+        let mut r = s.take_local(job, 1);
+        while let Some(p) = r {
+            s.local_done(job, p.clone(), &costs(&p), Duration::from_millis(10));
+            r = s.take_local(job, 1);
+        }
+        assert_eq!(s.status(job), Status::Done((0..40).map(|i| i as f64).collect()));
+        for p in &pieces {
+            s.answer("e", p.slot, job, p.range.clone(), Answer::Costs(vec![7.0; p.range.len()], 0), answered);
+        }
+        assert_eq!(s.status(job), Status::Done((0..40).map(|i| i as f64).collect()));
+        assert_eq!(s.report().late, SLOTS as u64);
+        assert_eq!(s.report().speculated, SLOTS as u64);
+        assert!(s.report().to_string().contains("run again elsewhere: 2"));
     }
 
     #[test]

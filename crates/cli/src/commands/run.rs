@@ -69,7 +69,8 @@ pub fn run(a: Args) -> Result<ExitCode> {
         spec.ticks = t;
     }
     if let Some(k) = a.trials {
-        anyhow::ensure!(k > 0, "--trials must be at least 1");
+        let most = telecube_world::limits::MAX_TRIALS;
+        anyhow::ensure!((1..=most).contains(&k), "--trials must be 1 to {most}");
         spec.trials = k;
     }
     let set = input::primitive_set(a.opts.primitives.as_deref())?;
