@@ -34,6 +34,7 @@ ARGUMENTS = [
     ("follow_winners", "", "true: the swarm deploys each new GP winner; empty: the params file's", (SWARM,)),
     ("use_sim_time", "", "true: every node runs on the world's /clock; empty: wall time", (WORLD, SWARM, GP)),
     ("record", "", "a file to record the run to (rosbag2 MCAP: Foxglove, ros2 bag play); empty: none", (WORLD,)),
+    ("overwrite", "", "true: replace an existing record file (else the world refuses to start); empty: the params file's", (WORLD,)),
 ]
 
 

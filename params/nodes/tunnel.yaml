@@ -24,6 +24,7 @@ lattice_world:
     publish_clock: true   # simulated time on /clock after every tick (for use_sim_time nodes, rosbag)
     tick_period: 0.1      # simulated seconds per tick
     record: ""            # a path: record the run as a rosbag2 MCAP (Foxglove, ros2 bag play, telecube render)
+    overwrite: false      # true: replace an existing record or trace file (else the world refuses to start)
 swarm:
   ros__parameters:
     task: params/tasks/tunnel.yaml   # only to count the modules when 'modules' is empty

@@ -250,6 +250,7 @@ fn launch_files_declare_their_arguments_and_pass_them_to_the_nodes() {
         "follow_winners",
         "use_sim_time",
         "record",
+        "overwrite",
     ];
     assert_eq!(names, wanted);
     assert!(shown.iter().all(|a| a["description"].as_str().unwrap().len() > 10), "{shown:?}");
@@ -265,6 +266,7 @@ fn launch_files_declare_their_arguments_and_pass_them_to_the_nodes() {
         "follow_winners:=false",
         "use_sim_time:=True",
         "record:=run.mcap",
+        "overwrite:=true",
     ];
     for task in ["tunnel", "filter", "sort"] {
         let nodes = described(&python, env, &prefix, &format!("{task}.launch.py"), &given);
@@ -274,7 +276,7 @@ fn launch_files_declare_their_arguments_and_pass_them_to_the_nodes() {
             assert!(args.contains("--params-file /elsewhere/mine.yaml"), "{name}: {args}");
             assert!(args.contains("-p use_sim_time:=true"), "{name}: {args}");
             let expected: &[&str] = match name.as_str() {
-                "lattice_world" => &["seed:=7", "tick_rate:=50.0", "record:=run.mcap"],
+                "lattice_world" => &["seed:=7", "tick_rate:=50.0", "record:=run.mcap", "overwrite:=true"],
                 "gp_node" => &["seed:=7", "generations:=5", "population:=30"],
                 _ => &["follow_winners:=false"],
             };
