@@ -111,22 +111,32 @@ type Cancels = Arc<Mutex<BTreeMap<GoalId, Arc<AtomicBool>>>>;
 #[derive(Default)]
 struct Parsed {
     /// The task and set texts, and what they read as.
-    last: Option<(String, String, Arc<TaskSpec>, Arc<PrimitiveSet>)>,
+    last: Option<(String, String, Read)>,
+}
+
+/// A goal's task and set as read, and the task's module count (which takes
+/// laying a trial out: once per task, not per goal).
+#[derive(Clone)]
+struct Read {
+    task: Arc<TaskSpec>,
+    set: Arc<PrimitiveSet>,
+    modules: u64,
 }
 
 impl Parsed {
-    fn get(&mut self, goal: &EvaluateGoal) -> Result<(Arc<TaskSpec>, Arc<PrimitiveSet>), String> {
-        if let Some((task_text, set_text, task, set)) = &self.last {
+    fn get(&mut self, goal: &EvaluateGoal) -> Result<Read, String> {
+        if let Some((task_text, set_text, read)) = &self.last {
             if *task_text == goal.task && *set_text == goal.primitives {
-                return Ok((task.clone(), set.clone()));
+                return Ok(read.clone());
             }
         }
         let task = TaskSpec::from_yaml(&goal.task).map_err(|e| format!("the task does not read: {e}"))?;
         let set = PrimitiveSet::from_yaml(&goal.primitives)
             .map_err(|e| format!("the primitive set does not read: {e}"))?;
-        let (task, set) = (Arc::new(task), Arc::new(set));
-        self.last = Some((goal.task.clone(), goal.primitives.clone(), task.clone(), set.clone()));
-        Ok((task, set))
+        let modules = task.modules() as u64;
+        let read = Read { task: Arc::new(task), set: Arc::new(set), modules };
+        self.last = Some((goal.task.clone(), goal.primitives.clone(), read.clone()));
+        Ok(read)
     }
 }
 
@@ -152,7 +162,7 @@ fn check(goal: &EvaluateGoal, pinned: Option<&Pinned>, parsed: &mut Parsed) -> R
     if text > MAX_GOAL_PROGRAM_BYTES {
         return Err(format!("{text} bytes of programs (at most {MAX_GOAL_PROGRAM_BYTES} per goal)"));
     }
-    let (task, set) = parsed.get(goal)?;
+    let Read { task, set, modules } = parsed.get(goal)?;
     let mut task = (*task).clone();
     if let Some(pin) = pinned {
         task.trials = pin.trials;
@@ -175,7 +185,8 @@ fn check(goal: &EvaluateGoal, pinned: Option<&Pinned>, parsed: &mut Parsed) -> R
             short(&digest)
         ));
     }
-    let work = task.module_ticks().saturating_mul(goal.programs.len() as u64);
+    let work =
+        (u64::from(task.trials) * u64::from(task.ticks) * modules).saturating_mul(goal.programs.len() as u64);
     if work > MAX_GOAL_MODULE_TICKS {
         return Err(format!(
             "{:.2e} module-ticks of work ({} programs x {} trials x {} ticks x {} modules; at most {MAX_GOAL_MODULE_TICKS:.0e} per goal)",
@@ -183,7 +194,7 @@ fn check(goal: &EvaluateGoal, pinned: Option<&Pinned>, parsed: &mut Parsed) -> R
             goal.programs.len(),
             goal.trials,
             task.ticks,
-            task.modules()
+            modules
         ));
     }
     let programs = goal

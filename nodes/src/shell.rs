@@ -155,7 +155,7 @@ pub fn start_node(
     on_set: Option<ParamHook>,
 ) -> Result<Node> {
     let started = values.clone();
-    let (refused_tx, mut refused) = tokio::sync::mpsc::unbounded_channel::<String>();
+    let (refused_tx, mut refused) = tokio::sync::mpsc::unbounded_channel::<(&'static str, String)>();
     let validator = move |name: &str, value: &ParameterValue| {
         if REPORTING.get() {
             return Ok(()); // the node saying what it does: not a request
@@ -163,7 +163,9 @@ pub fn start_node(
         let verdict = table.check(&started, name, value);
         let verdict = verdict.and_then(|()| validate.as_ref().map_or(Ok(()), |v| v(name, value)));
         if let Err(reason) = &verdict {
-            let _ = refused_tx.send(format!("parameter {name} refused: {reason}"));
+            // Said per parameter of the table (others together), so one flood hides no other refusal.
+            let key = table.spec(name).map_or("", |p| p.name);
+            let _ = refused_tx.send((key, format!("parameter {name} refused: {reason}")));
         }
         verdict
     };
@@ -188,11 +190,11 @@ pub fn start_node(
     tokio::spawn(node.spinner()?.spin());
     let log = node.logging_handle();
     tokio::spawn(async move {
-        // One line a second at most (with the count of the unsaid): a peer
-        // setting parameters in a loop cannot flood the log.
-        let mut throttle = Throttle::default();
-        while let Some(text) = refused.recv().await {
-            if let Some(more) = throttle.may_say() {
+        // One line a second at most for each parameter (with the count of
+        // the unsaid): a peer setting parameters in a loop cannot flood the log.
+        let mut throttles: BTreeMap<&'static str, Throttle> = BTreeMap::new();
+        while let Some((key, text)) = refused.recv().await {
+            if let Some(more) = throttles.entry(key).or_default().may_say() {
                 say(&log, ros2::LogLevel::Warn, &format!("{text}{more}"));
             }
         }

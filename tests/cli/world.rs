@@ -39,6 +39,11 @@ fn run_prints_each_trial_and_the_mean() {
     let out = stdout(&o);
     assert_eq!(out.lines().filter(|l| l.starts_with("trial ")).count(), 3, "{out}");
     assert!(out.contains("mean cost"), "{out}");
+    // Trials past the goal limit are refused, not run for days.
+    let args = ["run", "--task", "params/tasks/tunnel.yaml", "--program", "params/programs/nothing.sexp"];
+    let o = telecube(&[&args[..], &["--trials", "4294967295"]].concat(), "");
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("--trials must be 1 to 10000"), "{}", stderr(&o));
 }
 
 #[test]
