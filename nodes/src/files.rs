@@ -106,8 +106,9 @@ pub fn output_stream(path: &str, overwrite: bool) -> Result<std::fs::File, telec
     Ok(telecube_files::create(Path::new(path), output_existing(overwrite), Some(roots()))?.0)
 }
 
-/// The text of the file `path` names (relative paths as [`crate::shell::resolve`]
-/// finds them), checked as the module says.
+/// The text of the file `path` names (a relative path from the working
+/// directory, else from the install's share directory, so installed nodes
+/// find the shipped params), checked as the module says.
 pub fn read(path: &str) -> Result<String, FileError> {
     read_within(path, roots())
 }

@@ -19,18 +19,6 @@ use std::future::Future;
 use std::process::ExitCode;
 use telecube_msgs::Interface;
 
-/// Where a file parameter points: the path as given when it exists (relative to
-/// the working directory), else the same path under the installed share
-/// directory (`<prefix>/share/telecube_nodes/`, next to `lib/telecube_nodes/`
-/// where the executables live), so installed nodes find the shipped params.
-pub fn resolve(path: &str) -> std::path::PathBuf {
-    let given = std::path::PathBuf::from(path);
-    if given.is_absolute() || given.exists() {
-        return given;
-    }
-    share_dir().map(|share| share.join(path)).filter(|p| p.exists()).unwrap_or(given)
-}
-
 /// The installed share directory, `<prefix>/share/telecube_nodes/`, beside
 /// `<prefix>/lib/telecube_nodes/` where the executables live.
 pub fn share_dir() -> Option<std::path::PathBuf> {
