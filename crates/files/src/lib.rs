@@ -102,7 +102,7 @@ pub fn lexical_absolute(path: &Path) -> PathBuf {
 }
 
 /// Whether `path` (absolute) lies in one of `roots`; `Err` names the roots.
-pub fn check_inside(path: &Path, shown_as: &str, roots: &[PathBuf]) -> Result<(), OutputError> {
+fn check_inside(path: &Path, shown_as: &str, roots: &[PathBuf]) -> Result<(), OutputError> {
     if roots.iter().any(|r| path.starts_with(r)) {
         return Ok(());
     }
@@ -187,40 +187,32 @@ fn temporary_beside(target: &Path) -> PathBuf {
     target.with_file_name(format!(".{stem}.partial-{}{ext}", std::process::id()))
 }
 
-/// A new file (never an existing one, never through a link).
+/// A new file (never an existing one, never through a link). A temporary
+/// file of the same name was left by a killed writer of the same pid: it is
+/// removed first.
 fn create_new(path: &Path) -> Result<File, OutputError> {
     use std::os::unix::fs::OpenOptionsExt as _;
-    std::fs::OpenOptions::new()
-        .write(true)
-        .read(true)
-        .create_new(true)
-        .custom_flags(libc::O_NOFOLLOW | libc::O_CLOEXEC)
-        .open(path)
-        .or_else(|e| {
-            // A temporary file left by a killed writer of the same pid: ours now.
-            if e.kind() == std::io::ErrorKind::AlreadyExists {
-                std::fs::remove_file(path).map_err(|e| io_error(path, e))?;
-                return std::fs::OpenOptions::new()
-                    .write(true)
-                    .read(true)
-                    .create_new(true)
-                    .custom_flags(libc::O_NOFOLLOW | libc::O_CLOEXEC)
-                    .open(path)
-                    .map_err(|e| io_error(path, e));
-            }
-            Err(io_error(path, e))
-        })
+    let open = || {
+        std::fs::OpenOptions::new()
+            .write(true)
+            .read(true)
+            .create_new(true)
+            .custom_flags(libc::O_NOFOLLOW | libc::O_CLOEXEC)
+            .open(path)
+    };
+    match open() {
+        Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
+            std::fs::remove_file(path).map_err(|e| io_error(path, e))?;
+            open().map_err(|e| io_error(path, e))
+        }
+        other => other.map_err(|e| io_error(path, e)),
+    }
 }
 
 impl Pending {
     /// Where the content goes until the commit (for writers that take a path).
     pub fn temp_path(&self) -> &Path {
         &self.temp
-    }
-
-    /// The file the target will be, as it was checked.
-    pub fn target(&self) -> &Path {
-        &self.target
     }
 
     /// The temporary file, to write the content to.
