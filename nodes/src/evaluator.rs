@@ -100,6 +100,8 @@ struct Work {
     budget: u32,
     seed: u64,
     programs: Vec<Program>,
+    /// Module-ticks the goal simulates (checked against the work limit).
+    module_ticks: u64,
     cancel: Arc<AtomicBool>,
 }
 
@@ -140,8 +142,8 @@ impl Parsed {
     }
 }
 
-/// A goal's task (at the goal's trial count), set and programs, read and checked.
-type Checked = (Arc<TaskSpec>, Arc<PrimitiveSet>, Vec<Program>);
+/// A goal's task (at the goal's trial count), set, programs and module-ticks, read and checked.
+type Checked = (Arc<TaskSpec>, Arc<PrimitiveSet>, Vec<Program>, u64);
 
 /// Whether a goal may be served, and what it is: `Err` says why not.
 fn check(goal: &EvaluateGoal, pinned: Option<&Pinned>, parsed: &mut Parsed) -> Result<Checked, String> {
@@ -209,7 +211,7 @@ fn check(goal: &EvaluateGoal, pinned: Option<&Pinned>, parsed: &mut Parsed) -> R
                 .map_err(|e| format!("program {i} does not parse: {}", e.redacted()))
         })
         .collect::<Result<Vec<_>, _>>()?;
-    Ok((Arc::new(task), set, programs))
+    Ok((Arc::new(task), set, programs, work))
 }
 
 fn short(digest: &str) -> &str {
@@ -258,8 +260,7 @@ async fn execute(server: &Server, work: Work, cores: u32, served: &Mutex<Served>
                 seed: work.seed,
                 programs: &work.programs,
             };
-            let ticks = batch.task.module_ticks() * work.programs.len() as u64;
-            costs_until(&batch, Some(&done), &cancel).map(|costs| costs.map(|c| (c, ticks)))
+            costs_until(&batch, Some(&done), &cancel).map(|costs| costs.map(|c| (c, work.module_ticks)))
         })
     };
     let mut every = tokio::time::interval(Duration::from_millis(250));
@@ -449,7 +450,7 @@ pub async fn run(shell: NodeShell) -> Result<()> {
                     Err(_) => Err(format!("busy: {MAX_QUEUED_GOALS} goals wait already")),
                 };
                 match checked {
-                    Ok((place, (task, set, programs))) => {
+                    Ok((place, (task, set, programs, module_ticks))) => {
                         // Accepted at once, as ROS 2 expects; evaluated in turn.
                         let accepted = match server.accept_goal(handle).await {
                             Ok(a) => a,
@@ -460,7 +461,7 @@ pub async fn run(shell: NodeShell) -> Result<()> {
                         };
                         let cancel = Arc::new(AtomicBool::new(false));
                         cancels.lock().expect("cancels").insert(accepted.goal_id(), cancel.clone());
-                        place.send(Work { goal: accepted, task, set, budget: goal.budget, seed: goal.seed, programs, cancel });
+                        place.send(Work { goal: accepted, task, set, budget: goal.budget, seed: goal.seed, programs, module_ticks, cancel });
                     }
                     Err(reason) => {
                         {

@@ -96,8 +96,7 @@ pub fn output(path: &str, overwrite: bool) -> Result<telecube_files::Pending, te
 /// Checks `path` as [`output`] does, creating nothing (a node checks its
 /// outputs before it has decided to run).
 pub fn check_output(path: &str, overwrite: bool) -> Result<(), telecube_files::OutputError> {
-    drop(output(path, overwrite)?);
-    Ok(())
+    telecube_files::check(Path::new(path), output_existing(overwrite), Some(roots())).map(drop)
 }
 
 /// Creates the file `path` names at its path, as [`output`] checks it, for a

@@ -9,6 +9,7 @@
 //!   fresh selection trials) with its costs;
 //! - `fitness.png`, `fitness.svg`: best, median and mean cost per generation.
 
+use crate::outputs::write_in_run;
 use anyhow::{bail, Context, Result};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -56,12 +57,6 @@ pub struct Outcome {
     #[serde(default, with = "any_f64")]
     pub generation_best_validation: f64,
     pub generations: u32,
-}
-
-/// Writes `text` to `path` atomically: a reader (or a crash) sees the old
-/// file or the new one ([`crate::outputs::write_in_run`]).
-pub fn write_atomic(path: &Path, text: &str) -> Result<()> {
-    crate::outputs::write_in_run(path, text)
 }
 
 /// Everything a run needs, loaded and checked.
@@ -132,7 +127,7 @@ impl RunSetup {
                 .with_context(|| format!("{} is not a checkpoint", cp_path.display()))?;
             return run.restore(&cp).with_context(|| cp_path.display().to_string());
         }
-        write_atomic(&info_path, &info_text)?;
+        write_in_run(&info_path, &info_text)?;
         Ok(run.initial())
     }
 
@@ -140,7 +135,7 @@ impl RunSetup {
     pub fn save(&self, state: &State) -> Result<()> {
         let run = self.run();
         let checkpoint = telecube_files::to_json(&run.checkpoint(state), "the checkpoint")?;
-        write_atomic(&self.checkpoint_path(), &checkpoint)?;
+        write_in_run(&self.checkpoint_path(), &checkpoint)?;
         write_stats(&self.dir, &state.history)
     }
 
@@ -185,8 +180,8 @@ impl RunSetup {
             generation_best_validation,
             telecube_program::pretty(&winner.program, 80)
         );
-        write_atomic(&self.dir.join("best.sexp"), &text)?;
-        write_atomic(&self.dir.join("outcome.json"), &telecube_files::to_json(&outcome, "outcome.json")?)?;
+        write_in_run(&self.dir.join("best.sexp"), &text)?;
+        write_in_run(&self.dir.join("outcome.json"), &telecube_files::to_json(&outcome, "outcome.json")?)?;
         let curve = |name: &str, f: fn(&GenerationStats) -> f64| Series {
             name: name.into(),
             points: state.history.iter().map(|s| (s.generation as f64, f(s), 0.0)).collect(),
@@ -211,8 +206,8 @@ fn write_stats(dir: &Path, history: &[GenerationStats]) -> Result<()> {
         csv.push_str(&s.csv_row());
         csv.push('\n');
     }
-    write_atomic(&dir.join("stats.jsonl"), &jsonl)?;
-    write_atomic(&dir.join("stats.csv"), &csv)
+    write_in_run(&dir.join("stats.jsonl"), &jsonl)?;
+    write_in_run(&dir.join("stats.csv"), &csv)
 }
 
 /// Reads a GP settings file, or the defaults.

@@ -144,6 +144,15 @@ pub struct Pending {
 /// Starts writing `path`, checked as the crate says (`roots`: the folders it
 /// must lie in; `None`: anywhere).
 pub fn begin(path: &Path, existing: Existing, roots: Option<&[PathBuf]>) -> Result<Pending, OutputError> {
+    let target = check(path, existing, roots)?;
+    let temp = temporary_beside(&target);
+    let file = create_new(&temp)?;
+    Ok(Pending { target, temp, file: Some(file), existing, committed: false })
+}
+
+/// Checks `path` as [`begin`] does, creating nothing; returns the real path
+/// it names (its folder's links resolved).
+pub fn check(path: &Path, existing: Existing, roots: Option<&[PathBuf]>) -> Result<PathBuf, OutputError> {
     let shown_as = path.to_string_lossy();
     let absolute = lexical_absolute(path);
     if let Some(roots) = roots {
@@ -159,9 +168,7 @@ pub fn begin(path: &Path, existing: Existing, roots: Option<&[PathBuf]>) -> Resu
         check_inside(&target, &shown_as, roots)?;
     }
     check_target(&target, &shown_as, existing)?;
-    let temp = temporary_beside(&target);
-    let file = create_new(&temp)?;
-    Ok(Pending { target, temp, file: Some(file), existing, committed: false })
+    Ok(target)
 }
 
 /// Refuses a target that is not a regular file, or that exists when it may not.

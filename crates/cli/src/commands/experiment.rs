@@ -14,7 +14,8 @@
 //! of one experiment, each present once and finished, and writes the same
 //! summary, curves and plots as the unsharded run.
 
-use crate::runs::{gp_config, write_atomic, Outcome, RunSetup};
+use crate::outputs::write_in_run;
+use crate::runs::{gp_config, Outcome, RunSetup};
 use anyhow::{bail, ensure, Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
@@ -240,7 +241,7 @@ fn run_experiment(a: RunArgs) -> Result<ExitCode> {
         Some(m) => {
             m.finished = true;
             m.seconds = seconds;
-            write_atomic(&out.join(MANIFEST), &telecube_files::to_json(m, MANIFEST)?)?;
+            write_in_run(&out.join(MANIFEST), &telecube_files::to_json(m, MANIFEST)?)?;
             let shards = match a.out {
                 None => format!("{}/shard-*-of-{}", home.display(), m.shard.count),
                 Some(_) => "SHARD_FOLDER...".into(),
@@ -291,7 +292,7 @@ fn claim_shard_folder(out: &Path, m: &ShardManifest, resume: bool) -> Result<()>
         ensure!(resume, "{} already holds shard {}: pass --resume to continue it", out.display(), m.shard);
     }
     std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
-    write_atomic(&path, &telecube_files::to_json(m, MANIFEST)?)
+    write_in_run(&path, &telecube_files::to_json(m, MANIFEST)?)
 }
 
 fn read_manifest(dir: &Path) -> Result<ShardManifest> {
@@ -597,7 +598,7 @@ fn report(
             runs: o.len(),
         });
     }
-    write_atomic(&out.join("curves.csv"), &csv)?;
+    write_in_run(&out.join("curves.csv"), &csv)?;
     let title =
         format!("{}: mean best cost per generation ({} runs per condition, 95% CI)", spec.name, spec.runs);
     for ext in ["png", "svg"] {
@@ -669,13 +670,13 @@ fn report(
         "\nPlot: {}.png (and .svg); per-generation means: curves.csv.\n",
         ExperimentSpec::slug(&spec.name)
     ));
-    write_atomic(&out.join("summary.md"), &md)?;
+    write_in_run(&out.join("summary.md"), &md)?;
     let mut summary = serde_json::json!({"name": spec.name, "seconds": seconds, "conditions": json_rows,
         "tests": tests, "selection": selection});
     if let Some(t) = throughput {
         summary["throughput"] = serde_json::to_value(t)?;
     }
-    write_atomic(&out.join("summary.json"), &serde_json::to_string_pretty(&summary)?)?;
+    write_in_run(&out.join("summary.json"), &serde_json::to_string_pretty(&summary)?)?;
     println!("{md}");
     println!("wrote {}", out.display());
     Ok(())
