@@ -53,7 +53,7 @@ mod tables_tests {
     /// A params file's section for `node`: exactly the table's parameters, each a value of its type.
     fn check_section(file: &str, yaml: &serde_yaml_ng::Value, node: &str, table: ParamTable) {
         let params =
-            yaml[node]["ros__parameters"].as_mapping().unwrap_or_else(|| panic!("{file}: no {node}"));
+            yaml[node]["ros__parameters"].as_mapping().unwrap_or_else(|| panic!("{file}: no {node}:"));
         let mut names: Vec<&str> = params.keys().filter_map(|k| k.as_str()).collect();
         names.sort_unstable();
         let mut expected: Vec<&str> =
@@ -78,15 +78,15 @@ mod tables_tests {
         for task in ["tunnel", "filter", "sort"] {
             let file = format!("params/nodes/{task}.yaml");
             let yaml: serde_yaml_ng::Value = serde_yaml_ng::from_str(&read(&file)).unwrap();
+            // Sections as rcl matches them: each node in any namespace.
             for (node, table) in &TABLES[..3] {
-                let (node, table) = (*node, *table);
-                check_section(&file, &yaml, node, table);
+                check_section(&file, &yaml, &format!("/**/{node}"), *table);
             }
         }
         // The GP node's own file (its tests use it) holds only its section.
         let file = "params/nodes/gp_node.yaml";
         let yaml: serde_yaml_ng::Value = serde_yaml_ng::from_str(&read(file)).unwrap();
-        check_section(file, &yaml, "gp_node", crate::gp::PARAMS);
+        check_section(file, &yaml, "/**/gp_node", crate::gp::PARAMS);
         // The evaluator's names are unique per process: its file sets every node (`/**`).
         let file = "params/nodes/evaluator.yaml";
         let yaml: serde_yaml_ng::Value = serde_yaml_ng::from_str(&read(file)).unwrap();

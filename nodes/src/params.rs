@@ -109,6 +109,16 @@ impl ParamSpec {
         }
     }
 
+    /// The type's name as ROS 2 says it (`ros2 param describe`).
+    pub fn type_name(&self) -> &'static str {
+        match self.kind {
+            Kind::Text(_) => "string",
+            Kind::Integer(..) => "integer",
+            Kind::Number(..) => "double",
+            Kind::Flag(_) => "bool",
+        }
+    }
+
     /// What `ros2 param describe` shows.
     pub fn descriptor(&self) -> ParameterDescriptor {
         let (param_type, range) = match &self.kind {
@@ -147,7 +157,7 @@ impl ParamTable {
     /// Every parameter's value: as given (`-p`, params files, `--name value`),
     /// else its default. A given value of the wrong type or out of range is an
     /// error; a name not in the table is ignored with a warning (ROS itself
-    /// sets `use_sim_time`).
+    /// sets `use_sim_time`), and a reported one's value with a note.
     pub fn read(&self, given: &BTreeMap<String, Value>) -> Result<Values> {
         for name in given.keys() {
             if self.spec(name).is_none() && name != USE_SIM_TIME {
@@ -165,8 +175,15 @@ impl ParamTable {
         }
         for p in self.params {
             let value = match given.get(p.name) {
+                // `ros2 param dump` writes it with the rest: a dumped file
+                // starts the node again, and the node says what it does anew.
                 Some(_) if p.acts == Acts::Reported => {
-                    bail!("parameter {} is set by the node (it says what the node does), not given", p.name)
+                    log::info!(
+                        "{}: parameter {} is set by the node; the value given is ignored",
+                        self.node,
+                        p.name
+                    );
+                    p.default_value()
                 }
                 None => p.default_value(),
                 Some(v) => p.accept(&to_parameter(v)).map_err(|e| anyhow::anyhow!("parameter {e}"))?,
@@ -181,6 +198,7 @@ impl ParamTable {
         if let Some(sim) = values.0.get(USE_SIM_TIME) {
             options = options.declare_parameter(USE_SIM_TIME, sim.clone());
         }
+        options = options.describe_parameter(use_sim_time_descriptor());
         for p in self.params {
             let value = values.0.get(p.name).cloned().unwrap_or_else(|| p.default_value());
             options = options.declare_parameter(p.name, value).describe_parameter(p.descriptor());
@@ -192,10 +210,25 @@ impl ParamTable {
     /// right, and no change of a start-up parameter (`started` holds the
     /// values read at start-up). The node's own validator checks meaning
     /// (a program that parses) after this.
+    ///
+    /// Every set comes here, a wrong type and an unknown name included (the
+    /// node allows undeclared names in ros2-client only so that this check,
+    /// which says its refusals, sees them): a set keeps the parameter's type,
+    /// as in rclcpp (an integer for a double is refused).
     pub fn check(&self, started: &Values, name: &str, value: &ParameterValue) -> Result<(), String> {
         let Some(spec) = self.spec(name) else {
-            return Ok(()); // use_sim_time: ros2-client's own
+            if name == USE_SIM_TIME {
+                return Ok(()); // ros2-client's own, checked there (a bool)
+            }
+            return Err(format!("{} has no parameter {name} (ros2 param list shows them)", self.node));
         };
+        let given = type_name(value);
+        if given != spec.type_name() {
+            return Err(format!(
+                "{name} is of type {}, setting it to {given} is not allowed",
+                spec.type_name()
+            ));
+        }
         let value = spec.accept(value)?;
         if spec.acts == Acts::AtStartup && started.0.get(name) != Some(&value) {
             return Err(format!("{name} is read at start-up only; {}", self.restart_hint));
@@ -231,6 +264,36 @@ impl ParamTable {
             ));
         }
         md
+    }
+}
+
+/// `use_sim_time` as every node has it (ros2-client keeps it; rclcpp describes it alike).
+fn use_sim_time_descriptor() -> ParameterDescriptor {
+    ParameterDescriptor {
+        name: USE_SIM_TIME.to_string(),
+        param_type: ParameterType::Bool,
+        description: "true: the node's clock is simulated time from /clock (the world's); false: wall time"
+            .to_string(),
+        additional_constraints: "acts at run time".to_string(),
+        read_only: false,
+        dynamic_typing: false,
+        range: NumericRange::NotSpecified,
+    }
+}
+
+/// A value's type as ROS 2 names it.
+fn type_name(value: &ParameterValue) -> &'static str {
+    match value {
+        ParameterValue::NotSet => "not set",
+        ParameterValue::Boolean(_) => "bool",
+        ParameterValue::Integer(_) => "integer",
+        ParameterValue::Double(_) => "double",
+        ParameterValue::String(_) => "string",
+        ParameterValue::ByteArray(_) => "byte array",
+        ParameterValue::BooleanArray(_) => "bool array",
+        ParameterValue::IntegerArray(_) => "integer array",
+        ParameterValue::DoubleArray(_) => "double array",
+        ParameterValue::StringArray(_) => "string array",
     }
 }
 
@@ -360,10 +423,26 @@ mod tests {
         assert!(TABLE.check(&started, "rate", &ParameterValue::Double(3.0)).is_ok());
         assert!(TABLE.check(&started, "rate", &ParameterValue::Double(30.0)).is_err());
         assert!(TABLE.check(&started, "on", &ParameterValue::Integer(1)).is_err());
+        assert_eq!(
+            TABLE.check(&started, "rate", &ParameterValue::Integer(3)),
+            Err("rate is of type double, setting it to integer is not allowed".into()),
+            "a set keeps the type, as in rclcpp"
+        );
+        assert!(TABLE.check(&started, "task", &ParameterValue::Integer(3)).is_err());
+        assert!(TABLE.check(&started, "rate", &ParameterValue::NotSet).is_err(), "no deleting");
+        assert!(TABLE
+            .check(&started, "nonsense", &ParameterValue::Integer(3))
+            .unwrap_err()
+            .contains("no parameter"));
         assert!(TABLE.check(&started, "use_sim_time", &ParameterValue::Boolean(true)).is_ok());
         let reported = TABLE.check(&started, "doing", &ParameterValue::String("x".into()));
         assert!(reported.unwrap_err().contains("read-only"));
-        assert!(TABLE.read(&given(&[("doing", Value::String("x".into()))])).is_err(), "never given");
+        let dumped = TABLE.read(&given(&[("doing", Value::String("x".into()))])).unwrap();
+        assert_eq!(
+            dumped.text("doing").unwrap(),
+            "",
+            "a reported value given (a dumped file) is the node's own"
+        );
         assert!(TABLE.spec("doing").unwrap().descriptor().read_only);
     }
 

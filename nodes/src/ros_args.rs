@@ -1,10 +1,14 @@
 //! The ROS 2 command-line conventions a node honours: everything after
 //! `--ros-args` (up to `--`): `-r __ns:=/ns`, `-r __node:=name`, `-p name:=value`,
-//! `--params-file FILE` (`/**:` or `<node>:` then `ros__parameters:`), and
-//! `--log-level LEVEL`. Parameter values are YAML scalars, as in rcl.
+//! `--params-file FILE` (sections named as rcl matches them against the node's
+//! fully qualified name, then `ros__parameters:`), and `--log-level LEVEL`.
+//! Parameter values are YAML scalars, as in rcl.
 
 use anyhow::{bail, Context, Result};
 use std::collections::BTreeMap;
+
+/// The namespace of a node started without `-r __ns:=`.
+pub const DEFAULT_NAMESPACE: &str = "/telecube";
 
 /// A parameter value as the command line or a params file gives it.
 #[derive(Clone, Debug, PartialEq)]
@@ -83,6 +87,14 @@ pub struct RosArgs {
 }
 
 impl RosArgs {
+    /// The node's fully qualified name (`/telecube/swarm`): its namespace
+    /// (`-r __ns:=`, else [`DEFAULT_NAMESPACE`]) and name (`-r __node:=`, else `node`).
+    pub fn fully_qualified_name(&self, node: &str) -> String {
+        let ns = self.namespace.as_deref().unwrap_or(DEFAULT_NAMESPACE).trim_end_matches('/');
+        let ns = if ns.starts_with('/') || ns.is_empty() { ns.to_string() } else { format!("/{ns}") };
+        format!("{ns}/{}", self.node_name.as_deref().unwrap_or(node))
+    }
+
     /// Parses the whole command line; arguments outside `--ros-args` are returned apart.
     pub fn parse(args: impl IntoIterator<Item = String>, node: &str) -> Result<(RosArgs, Vec<String>)> {
         let mut out = RosArgs::default();
@@ -128,26 +140,55 @@ impl RosArgs {
                 other => bail!("unknown ROS argument {other:?}"),
             }
         }
-        let name = out.node_name.clone().unwrap_or_else(|| node.to_string());
+        let fqn = out.fully_qualified_name(node);
         for f in files {
             let text = std::fs::read_to_string(&f).with_context(|| format!("cannot read params file {f}"))?;
-            out.params.extend(params_file(&text, &name).with_context(|| format!("params file {f}"))?);
+            out.params.extend(params_file(&text, &fqn).with_context(|| format!("params file {f}"))?);
         }
         out.params.extend(cli_params);
         Ok((out, rest))
     }
 }
 
-/// The parameters a params file gives node `node`: `/**:` applies to every
-/// node, `node:` (or `/ns/node:`) to this one; nested maps flatten with dots.
-pub fn params_file(text: &str, node: &str) -> Result<BTreeMap<String, Value>> {
+/// Whether a params file's section `key` applies to the node named `fqn`
+/// (`/telecube/swarm`), as rcl (rclcpp's and rclpy's `parameter_map_from`)
+/// decides: a key without a leading `/` gets one (`swarm:` is the node
+/// `/swarm`, in no namespace), `/*` stands for one name and `/**` for any
+/// number of them (`/**:` every node, `/**/swarm:` a `swarm` in any
+/// namespace, `/telecube/*:` every node in `/telecube`), and the whole name must match.
+pub fn section_applies(key: &str, fqn: &str) -> bool {
+    let key = if key.starts_with('/') { key.to_string() } else { format!("/{key}") };
+    // rcl turns `/*` into `(/\w+)` and matches the result as a regular
+    // expression, so `/**` is `(/\w+)*`; names hold only word characters and `/`.
+    let mut pattern = String::from("^");
+    let mut rest = key.as_str();
+    while !rest.is_empty() {
+        if let Some(after) = rest.strip_prefix("/**") {
+            pattern.push_str(r"(/\w+)*");
+            rest = after;
+        } else if let Some(after) = rest.strip_prefix("/*") {
+            pattern.push_str(r"(/\w+)");
+            rest = after;
+        } else {
+            let c = rest.chars().next().unwrap_or('/');
+            pattern.push_str(&regex::escape(&c.to_string()));
+            rest = &rest[c.len_utf8()..];
+        }
+    }
+    pattern.push('$');
+    regex::Regex::new(&pattern).is_ok_and(|re| re.is_match(fqn))
+}
+
+/// The parameters a params file gives the node named `fqn`: those of every
+/// section that applies to it ([`section_applies`]), in the file's order;
+/// nested maps flatten with dots.
+pub fn params_file(text: &str, fqn: &str) -> Result<BTreeMap<String, Value>> {
     let doc: serde_yaml_ng::Value = serde_yaml_ng::from_str(text)?;
     let map = doc.as_mapping().context("a params file is a map of node names")?;
     let mut out = BTreeMap::new();
     for (key, body) in map {
         let key = key.as_str().context("node names are strings")?;
-        let applies = key == "/**" || key == node || key.rsplit('/').next() == Some(node);
-        if !applies {
+        if !section_applies(key, fqn) {
             continue;
         }
         let params =
@@ -205,10 +246,39 @@ mod tests {
 
     #[test]
     fn params_files_select_this_node() {
-        let text = "/**:\n  ros__parameters:\n    seed: 3\ngp_node:\n  ros__parameters:\n    gp: {population: 20}\nother:\n  ros__parameters:\n    seed: 9\n";
-        let p = params_file(text, "gp_node").unwrap();
+        let text = "/**:\n  ros__parameters:\n    seed: 3\n/**/gp_node:\n  ros__parameters:\n    gp: {population: 20}\nother:\n  ros__parameters:\n    seed: 9\n";
+        let p = params_file(text, "/telecube/gp_node").unwrap();
         assert_eq!(p["seed"], Value::Integer(3));
         assert_eq!(p["gp.population"], Value::Integer(20));
-        assert!(params_file("gp_node: {}\n", "gp_node").is_err());
+        assert!(params_file("/**/gp_node: {}\n", "/telecube/gp_node").is_err());
+    }
+
+    #[test]
+    fn sections_match_as_in_rcl() {
+        // (key, fully qualified name, applies) as rclcpp's parameter_map_from decides.
+        for (key, fqn, applies) in [
+            ("/**", "/telecube/swarm", true),
+            ("/**", "/swarm", true),
+            ("swarm", "/swarm", true),
+            ("swarm", "/telecube/swarm", false),
+            ("/telecube/swarm", "/telecube/swarm", true),
+            ("/telecube/swarm", "/lab/swarm", false),
+            ("/**/swarm", "/telecube/swarm", true),
+            ("/**/swarm", "/a/b/swarm", true),
+            ("/**/swarm", "/swarm", true),
+            ("/**/swarm", "/telecube/swarm2", false),
+            ("/telecube/*", "/telecube/swarm", true),
+            ("/telecube/*", "/telecube/a/swarm", false),
+            ("/*/swarm", "/telecube/swarm", true),
+            ("/*/swarm", "/swarm", false),
+            ("/tele.ube/swarm", "/telecube/swarm", false),
+        ] {
+            assert_eq!(section_applies(key, fqn), applies, "{key} for {fqn}");
+        }
+        let (renamed, _) =
+            RosArgs::parse(args("x --ros-args -r __ns:=/lab -r __node:=breeder"), "gp_node").unwrap();
+        assert_eq!(renamed.fully_qualified_name("gp_node"), "/lab/breeder");
+        let (plain, _) = RosArgs::parse(args("x"), "gp_node").unwrap();
+        assert_eq!(plain.fully_qualified_name("gp_node"), "/telecube/gp_node");
     }
 }

@@ -41,7 +41,8 @@ pub struct NodeShell {
 
 impl NodeShell {
     pub fn new(args: RosArgs, default_name: &str) -> NodeShell {
-        let namespace = args.namespace.clone().unwrap_or_else(|| "/telecube".to_string());
+        let namespace =
+            args.namespace.clone().unwrap_or_else(|| crate::ros_args::DEFAULT_NAMESPACE.to_string());
         let name = args.node_name.clone().unwrap_or_else(|| default_name.to_string());
         NodeShell { args, namespace, name }
     }
@@ -159,6 +160,10 @@ pub fn start_node(
     };
     let mut options = table
         .declare(values, NodeOptions::new().enable_rosout(true))
+        // ros2-client refuses an undeclared name or a change of type itself,
+        // silently; allowed there, every set reaches the table's check, which
+        // refuses both and says so.
+        .allow_undeclared_parameters(true)
         .parameter_validator(Box::new(validator));
     if let Some(on_set) = on_set {
         options = options.parameter_set_action(Box::new(move |name: &str, value: &ParameterValue| {

@@ -1,6 +1,6 @@
 # Parameters of gp_node (ROS 2 params-file format):
 #   gp_node --ros-args --params-file params/nodes/gp_node.yaml
-gp_node:
+/**/gp_node:
   ros__parameters:
     task: params/tasks/tunnel.yaml                  # task YAML, relative to the working directory
     file_roots: ""      # where parameters and services may name files (":"-separated); "": the working directory and the install share

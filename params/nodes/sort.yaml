@@ -4,7 +4,7 @@
 #   gp_node       --ros-args --params-file params/nodes/sort.yaml
 # File paths are relative to the working directory or, when installed, to
 # share/telecube_nodes/ of the install prefix.
-lattice_world:
+/**/lattice_world:
   ros__parameters:
     task: params/tasks/sort.yaml
     file_roots: ""      # where parameters and services may name files (":"-separated); "": the working directory and the install share
@@ -25,7 +25,7 @@ lattice_world:
     tick_period: 0.1      # simulated seconds per tick
     record: ""            # a path: record the run as a rosbag2 MCAP (Foxglove, ros2 bag play, telecube render)
     overwrite: false      # true: replace an existing record or trace file (else the world refuses to start)
-swarm:
+/**/swarm:
   ros__parameters:
     task: params/tasks/sort.yaml   # only to count the modules when 'modules' is empty
     file_roots: ""      # where parameters and services may name files (":"-separated); "": the working directory and the install share
@@ -38,7 +38,7 @@ swarm:
     module_topics: true   # publish mNNN/state per module
     state_rate: 0.0       # mNNN/state a second at most per module, on average; 0: every tick
     queue_depth: 64       # keep-last depth of the per-tick topics (one sample per swarm process and phase)
-gp_node:
+/**/gp_node:
   ros__parameters:
     task: params/tasks/sort.yaml
     file_roots: ""      # where parameters and services may name files (":"-separated); "": the working directory and the install share

@@ -15,6 +15,7 @@ mod params;
 mod recording;
 mod refusals;
 mod replies;
+mod ros_user;
 mod soak;
 mod swarm;
 mod vendors;

@@ -26,6 +26,9 @@ fn every_parameter_is_described_with_its_range_and_read_only_flag() {
     ];
     for (node, table) in tables {
         let described = &got[node];
+        let sim = &described["use_sim_time"];
+        assert!(sim["description"].as_str().unwrap().contains("/clock"), "{node} use_sim_time: {sim}");
+        assert_eq!(sim["type"], 1, "{node} use_sim_time is a bool");
         for p in table.params {
             let d = &described[p.name];
             assert_eq!(d["description"], p.description, "{node} {}: {got}", p.name);
