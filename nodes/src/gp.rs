@@ -20,7 +20,7 @@
 use crate::params::{param, Acts::*, Kind::*, ParamTable, Values};
 use crate::shell::{data_qos, latched_qos, publisher, say, shutdown_signal, start_node, NodeShell};
 use anyhow::{Context as _, Result};
-use ros2_client::{ros2, Node, Publisher};
+use ros2_client::ros2;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use telecube_evolve::{GpConfig, Run};
@@ -53,28 +53,6 @@ pub const PARAMS: ParamTable = ParamTable {
     ],
     restart_hint: "restart the node",
 };
-
-/// The winner topic, so that a subscriber that joins late gets the latest
-/// winner and nothing older. The topic is reliable, transient-local, keep-last
-/// 1, but a rustdds writer that no reader has acknowledged keeps every sample
-/// and hands them all to a late reader (tests/dds/gp_node.rs
-/// `rustdds_hands_a_late_reader_a_keep_last_1_writers_whole_history`). So each
-/// winner goes out on a writer of its own, and the previous one is dropped:
-/// a late reader matches only the newest, which holds one sample. A reader
-/// that follows along sees one writer leave and the next arrive.
-struct LatestWinner {
-    writer: Option<Publisher<Winner>>,
-}
-
-impl LatestWinner {
-    async fn publish(&mut self, node: &mut Node, shell: &NodeShell, w: Winner) -> Result<()> {
-        self.writer = None;
-        let writer = publisher::<Winner>(node, shell, "gp/winner", latched_qos())?;
-        writer.async_publish(w).await.map_err(|e| anyhow::anyhow!("publishing a winner: {e:?}"))?;
-        self.writer = Some(writer);
-        Ok(())
-    }
-}
 
 /// What the GP thread reports to the publishing side.
 enum Event {
@@ -199,7 +177,10 @@ pub async fn run(shell: NodeShell) -> Result<()> {
     let mut node = start_node(&shell, PARAMS, &values, None, None)?;
 
     let stats_pub = publisher::<GpStats>(&mut node, &shell, "gp/stats", data_qos(10))?;
-    let mut winners = LatestWinner { writer: None };
+    // One writer for the run: a reader that follows gets every winner in
+    // order, one that joins late the latest only (rustdds patch 0005: a
+    // keep-last writer owes a late reader its depth only).
+    let winners = publisher::<Winner>(&mut node, &shell, "gp/winner", latched_qos())?;
     let (stats_name, winner_name) = (shell.topic("gp/stats")?, shell.topic("gp/winner")?);
 
     say(
@@ -258,7 +239,7 @@ pub async fn run(shell: NodeShell) -> Result<()> {
                     say(&node, ros2::LogLevel::Info, &format!("generation {} best {:.3} mean {:.3}", stats.generation, stats.best, stats.mean));
                     stats_pub.async_publish(stats).await.map_err(|e| anyhow::anyhow!("publishing stats: {e:?}"))?;
                     if let Some(w) = new_best {
-                        winners.publish(&mut node, &shell, w).await?;
+                        winners.async_publish(w).await.map_err(|e| anyhow::anyhow!("publishing a winner: {e:?}"))?;
                     }
                 }
                 Some(Event::Finished(w)) => {
@@ -266,7 +247,7 @@ pub async fn run(shell: NodeShell) -> Result<()> {
                         say(&node, ros2::LogLevel::Info, &format!("evaluations: {}", f.report()));
                     }
                     say(&node, ros2::LogLevel::Info, &format!("finished: winner {} cost {:.3} validation {:.3}", w.program, w.cost, w.validation_cost));
-                    winners.publish(&mut node, &shell, w).await?;
+                    winners.async_publish(w).await.map_err(|e| anyhow::anyhow!("publishing the winner: {e:?}"))?;
                     finished = true;
                     if !s.linger {
                         // Give reliable delivery a moment before the writer goes away.

@@ -85,7 +85,7 @@ impl NodeShell {
 }
 
 // Shared with the evaluation farm (the CLI uses it without the nodes).
-pub use telecube_farm::ros::{data_qos, domain_id, latched_qos, say};
+pub use telecube_farm::ros::{data_qos, domain_id, latched_qos, offered, say};
 
 /// A topic of message type `M`, named relative to the node's namespace (after
 /// remaps): its ROS type comes from `M` itself.

@@ -83,6 +83,23 @@ fn rclpy_receives_statistics_and_winners_early_and_late() {
     assert!(!stats.is_empty(), "no statistics arrived");
     assert!(stats.windows(2).all(|w| w[0].as_u64() < w[1].as_u64()), "statistics out of order: {stats:?}");
     assert!(got["nodes"].as_array().unwrap().iter().any(|n| n == "/lab/gp_node"), "{:?}", got["nodes"]);
+    // A follower gets every winner, in order: each generation whose best beat
+    // every earlier one (from the statistics, at full precision), then the final.
+    let mut record = f64::INFINITY;
+    let mut expected = Vec::new();
+    for c in got["costs"].as_array().unwrap() {
+        let best = c[1].as_f64().unwrap_or(f64::NAN);
+        if best < record {
+            record = best;
+            expected.push(c[0].as_u64().unwrap());
+        }
+    }
+    expected.push(29);
+    let followed: Vec<u64> =
+        got["winners"].as_array().unwrap().iter().map(|w| w["generation"].as_u64().unwrap()).collect();
+    assert_eq!(stats.len(), 30, "every generation's statistics arrived");
+    assert_eq!(followed, expected, "a follower gets every winner in order");
+    assert_eq!(got["winner_publishers"], 1, "one winner publisher on the graph");
 
     // 2. The node lingers; a listener that joins now still gets the winner.
     let mut l = KillOnDrop(listener(&python, &late, 30));
@@ -181,45 +198,58 @@ fn a_late_subscriber_gets_the_latest_winner_and_nothing_older() {
     }
 }
 
-/// The rustdds fault gp_node works around: a reliable, transient-local,
-/// keep-last 1 writer that no reader has acknowledged keeps all its samples,
-/// and a reader that joins late gets every one of them (Fast DDS, behind rclpy,
-/// hands over only the last). When this test fails, rustdds keeps its history
-/// depth, and gp_node's writer per winner (nodes/src/gp.rs `LatestWinner`) can go.
+/// A reliable, transient-local, keep-last 1 writer as gp_node's winners use
+/// it: a reader matched all along gets every sample in order; one that joins
+/// late gets the latest and nothing older, though a reader that lags behind
+/// has not acknowledged the older ones (rustdds patch 0005: before it, an
+/// unacknowledged writer kept every sample and handed them all to a late reader).
 #[test]
-fn rustdds_hands_a_late_reader_a_keep_last_1_writers_whole_history() {
+fn a_keep_last_1_writer_hands_a_follower_everything_and_a_late_reader_the_latest() {
     if !crate::common::in_netns() {
         return;
     }
     use ros2_client::{Context, ContextOptions, MessageTypeName, Name, NodeName, NodeOptions};
     let rt = tokio::runtime::Builder::new_multi_thread().worker_threads(2).enable_all().build().unwrap();
     rt.block_on(async {
-        let context = |_| Context::with_options(ContextOptions::new().domain_id(33)).unwrap();
-        let (ca, cb) = (context(0), context(1));
+        let context = || Context::with_options(ContextOptions::new().domain_id(33)).unwrap();
+        let (ca, cb, cc) = (context(), context(), context());
         let mut a = ca.new_node(NodeName::new("/repro", "writer").unwrap(), NodeOptions::new()).unwrap();
-        let mut b = cb.new_node(NodeName::new("/repro", "reader").unwrap(), NodeOptions::new()).unwrap();
+        let mut b = cb.new_node(NodeName::new("/repro", "follower").unwrap(), NodeOptions::new()).unwrap();
+        let mut c = cc.new_node(NodeName::new("/repro", "late").unwrap(), NodeOptions::new()).unwrap();
         let ty = MessageTypeName::new("telecube_msgs", "Winner");
         let qos = telecube_nodes::latched_qos();
-        let ta = a.create_topic(&Name::new("/repro", "winner").unwrap(), ty.clone(), &qos).unwrap();
+        let name = Name::new("/repro", "winner").unwrap();
+        let ta = a.create_topic(&name, ty.clone(), &qos).unwrap();
         let writer = a.create_publisher::<telecube_msgs::Winner>(&ta, None).unwrap();
+        // Written with no reader: nobody acknowledges them.
         for generation in 0..3 {
-            let w = telecube_msgs::Winner { generation, ..Default::default() };
-            writer.async_publish(w).await.unwrap();
+            writer.async_publish(telecube_msgs::Winner { generation, ..Default::default() }).await.unwrap();
         }
-        tokio::time::sleep(Duration::from_millis(500)).await;
-        // A late reader with a deep history, to see everything it is handed.
+        tokio::time::sleep(Duration::from_millis(300)).await;
+        // Readers with a deep history, to see everything they are handed.
         let deep = qos.history(ros2_client::qos::History::KeepLast { depth: 10 });
-        let tb = b.create_topic(&Name::new("/repro", "winner").unwrap(), ty, &deep).unwrap();
-        let reader = b.create_subscription::<telecube_msgs::Winner>(&tb, Some(deep)).unwrap();
-        let mut got = Vec::new();
-        let end = Instant::now() + Duration::from_secs(8);
-        while Instant::now() < end && got.len() < 3 {
-            if let Ok(Ok((w, _))) =
-                tokio::time::timeout(Duration::from_millis(200), reader.async_take()).await
-            {
-                got.push(w.generation);
-            }
+        let tb = b.create_topic(&name, ty.clone(), &deep).unwrap();
+        let follower = b.create_subscription::<telecube_msgs::Winner>(&tb, Some(deep.clone())).unwrap();
+        assert_eq!(take(&follower, 1).await, vec![2], "a reader that joins late gets the latest only");
+        for generation in 3..6 {
+            writer.async_publish(telecube_msgs::Winner { generation, ..Default::default() }).await.unwrap();
         }
-        assert_eq!(got, vec![0, 1, 2], "a keep-last 1 writer handed a late reader {got:?}");
+        assert_eq!(take(&follower, 3).await, vec![3, 4, 5], "a follower gets every sample in order");
+        let tc = c.create_topic(&name, ty, &deep).unwrap();
+        let late = c.create_subscription::<telecube_msgs::Winner>(&tc, Some(deep)).unwrap();
+        assert_eq!(take(&late, 1).await, vec![5], "so does a second late one");
     });
+}
+
+/// What `reader` is handed: one more than `wanted` within 4 s, or what came
+/// (anything beyond `wanted` is wrong too).
+async fn take(reader: &ros2_client::Subscription<telecube_msgs::Winner>, wanted: usize) -> Vec<u32> {
+    let mut got = Vec::new();
+    let end = Instant::now() + Duration::from_secs(4);
+    while Instant::now() < end && got.len() <= wanted {
+        if let Ok(Ok((w, _))) = tokio::time::timeout(Duration::from_millis(200), reader.async_take()).await {
+            got.push(w.generation);
+        }
+    }
+    got
 }

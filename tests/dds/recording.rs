@@ -88,6 +88,16 @@ fn a_recording_holds_what_rclpy_saw_live() {
     for (tick, state) in rec["state"].as_object().unwrap() {
         assert_eq!(fox["states"][tick], state["cost"], "tick {tick}'s cost");
     }
+    // Each channel says what its writer offers, so `ros2 bag play` replays it so
+    // (durability 1 transient local, 2 volatile; reliability 1 reliable).
+    let latched = serde_json::json!([{"history": 1, "depth": 1, "reliability": 1, "durability": 1}]);
+    for topic in ["/telecube/gp/winner", "/telecube/world/state", "/telecube/world/markers"] {
+        assert_eq!(fox["qos"][topic], latched, "{topic}");
+    }
+    let flowing = serde_json::json!([{"history": 1, "depth": 10, "reliability": 1, "durability": 2}]);
+    for topic in ["/telecube/world/cost", "/telecube/gp/stats", "/telecube/m000/state"] {
+        assert_eq!(fox["qos"][topic], flowing, "{topic}");
+    }
 
     // Every topic of the run, under its type.
     for (topic, ty) in [
@@ -126,7 +136,20 @@ fn a_recording_holds_what_rclpy_saw_live() {
     assert!(!gradients.is_empty());
     assert!(gradients.iter().all(|g| recorded.contains(&g.to_string())), "live gradients recorded");
     assert_eq!(rec["stats"].as_array().unwrap().len(), 2, "{}", rec["stats"]);
-    assert!(!rec["winners"].as_array().unwrap().is_empty());
+    // Every winner gp_node published: each generation whose best beat all
+    // before it, then the final one (of the last generation).
+    let mut record = f64::INFINITY;
+    let mut expected = Vec::new();
+    for s in rec["stats"].as_array().unwrap() {
+        if s["best"].as_f64().is_some_and(|b| b < record) {
+            record = s["best"].as_f64().unwrap();
+            expected.push(s["generation"].clone());
+        }
+    }
+    expected.push(serde_json::json!(1));
+    let winners: Vec<Value> =
+        rec["winners"].as_array().unwrap().iter().map(|w| w["generation"].clone()).collect();
+    assert_eq!(winners, expected, "the recording holds every winner in order");
     for s in live["stats"].as_array().unwrap() {
         assert!(rec["stats"].as_array().unwrap().contains(s));
     }

@@ -1,7 +1,8 @@
 //! What a ROS 2 user does with the nodes, done by real rclpy: a params file
 //! `ros2 param dump` wrote starts each node again; params-file sections mean
 //! what they mean in rcl; a set of the wrong type is refused aloud, on stderr
-//! and on /rosout under rcl's logger name.
+//! and on /rosout under rcl's logger name; a viewer that joins a paused world
+//! sees where it stands.
 
 use crate::common::{rclpy, rclpy_peer, scratch, Proc};
 use std::time::Duration;
@@ -112,4 +113,19 @@ fn a_set_of_the_wrong_type_is_refused_aloud_under_rcls_logger_name() {
     let said = said.unwrap_or_else(|| panic!("no /rosout record of the refusal: {records:?}"));
     assert_eq!(said["name"], "telecube.lattice_world", "rcl's logger name: namespace dots, node name");
     assert_eq!(said["level"], 30, "WARN");
+}
+
+#[test]
+fn a_viewer_that_joins_a_paused_world_sees_where_it_stands() {
+    let Some(python) = rclpy() else { return };
+    let domain = 101;
+    // Paused from the start, nobody watching: nothing asked for the state.
+    let _world = Proc::node(env!("CARGO_BIN_EXE_lattice_world"), domain, &["-p", "start_paused:=true"]);
+    let _swarm = Proc::node(env!("CARGO_BIN_EXE_module_swarm"), domain, &["-p", "program:=(Move 0.8)"]);
+    std::thread::sleep(Duration::from_secs(2));
+    let got = rclpy_peer(&python, domain, "rclpy_user.py", &["latched", NODES[0], "3"]);
+    assert_eq!(got["first"]["state"], 0, "the layout, tick 0: {got}");
+    assert!(got["first"]["markers"].as_u64().unwrap() > 0, "{got}");
+    assert_eq!(got["stepped_to"], 3);
+    assert_eq!(got["after_step"]["state"], 3, "the tick it stands at after a step: {got}");
 }

@@ -9,7 +9,8 @@ gp_node published it) and to NAMESPACE/gp/stats with rclpy's default QoS
 writes what it got as JSON and exits once a winner with a validation cost has
 arrived and SETTLE_S more seconds have passed (default 0: at once), or at the
 timeout. A late listener with a deep history and a settle time shows whether
-any older winner is handed over too.
+any older winner is handed over too. It also says how many publishers the
+winner topic has at the end (`ros2 topic info`).
 """
 import json
 import math
@@ -45,6 +46,8 @@ def main():
             deadline = min(deadline, time.monotonic() + settle)
             if settle == 0.0:
                 break
+    # The graph as `ros2 topic info` shows it: one winner publisher for the run.
+    got["winner_publishers"] = node.count_publishers(f"{ns}/gp/winner")
     got["nodes"] = sorted(f"{n_ns.rstrip('/')}/{n}" for n, n_ns in node.get_node_names_and_namespaces())
     out.write_text(json.dumps(got))
     node.destroy_node()

@@ -7,6 +7,13 @@ usage: rclpy_user.py dump NODE [NODE...] DIR OUT_JSON
     ListParameters and GetParameters, names split at `.` into nested maps,
     yaml.dump(default_flow_style=False). OUT_JSON: {node: {name: value}}.
 
+usage: rclpy_user.py latched WORLD STEPS OUT_JSON
+    A viewer that joins a paused world (as `ros2 topic echo --once`, RViz
+    or Foxglove would, transient local as the writers offer): the tick of
+    the world state and markers it gets within 10 s; with STEPS > 0 it then
+    steps the world STEPS ticks (telecube_msgs/Step) and a second viewer
+    joins. OUT_JSON: {"first": {state, markers}, "after_step": {...}}.
+
 usage: rclpy_user.py mistype NODE NAME VALUE_JSON OUT_JSON
     `ros2 param set NODE NAME VALUE` with a value of another type, while
     following /rosout. OUT_JSON: {"result": {successful, reason}, "rosout":
@@ -104,6 +111,25 @@ class User:
         return {"result": {"successful": result.successful, "reason": result.reason}, "rosout": records}
 
 
+def view(world, seconds=10.0):
+    """A viewer node of its own (one that joins now): the state's tick and
+    the markers' count, or None for what did not come."""
+    from telecube_msgs.msg import WorldState
+    from visualization_msgs.msg import MarkerArray
+
+    ns = world.rsplit("/", 1)[0]
+    node = rclpy.create_node("late_viewer")
+    latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+    got = {"state": None, "markers": None}
+    node.create_subscription(WorldState, f"{ns}/world/state", lambda m: got.update(state=int(m.tick)), latched)
+    node.create_subscription(MarkerArray, f"{ns}/world/markers", lambda m: got.update(markers=len(m.markers)), latched)
+    end = time.monotonic() + seconds
+    while time.monotonic() < end and None in got.values():
+        rclpy.spin_once(node, timeout_sec=0.1)
+    node.destroy_node()
+    return got
+
+
 def main():
     mode, args = sys.argv[1], sys.argv[2:]
     user = User()
@@ -114,6 +140,16 @@ def main():
             values, text = user.dump(target)
             got[target] = values
             Path(folder, target.strip("/").replace("/", "_") + ".yaml").write_text(text)
+        Path(out).write_text(json.dumps(got))
+    elif mode == "latched":
+        from telecube_msgs.srv import Step
+
+        world, steps, out = args
+        got = {"first": view(world)}
+        if int(steps) > 0:
+            answer = user.call(Step, f"{world}/step", Step.Request(ticks=int(steps)))
+            got["stepped_to"] = int(answer.tick)
+            got["after_step"] = view(world)
         Path(out).write_text(json.dumps(got))
     elif mode == "mistype":
         target, name, value, out = args

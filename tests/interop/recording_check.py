@@ -11,7 +11,8 @@ usage: recording_check.py read MCAP OUT_JSON
 usage: recording_check.py foxglove MCAP OUT_JSON
     Foxglove's own Python reader and ROS 2 decoder (mcap, mcap-ros2-support:
     the schema parsing Foxglove applies) decodes every message; writes the
-    count per topic and each world state's tick and cost.
+    count per topic, each world state's tick and cost, and each channel's
+    offered QoS (rosbag2's offered_qos_profiles).
 
 Messages are compared as plain values: fields by name, arrays as lists, NaN
 as the string "nan".
@@ -114,13 +115,18 @@ def read(mcap, out):
 def foxglove(mcap_path, out):
     from mcap_ros2.reader import read_ros2_messages
 
-    counts, states = {}, {}
+    import yaml
+
+    counts, states, qos = {}, {}, {}
     for m in read_ros2_messages(mcap_path):
         topic = m.channel.topic
         counts[topic] = counts.get(topic, 0) + 1
+        # What `ros2 bag play` offers the topic with.
+        offered = yaml.safe_load(m.channel.metadata.get("offered_qos_profiles", "[]")) or []
+        qos[topic] = [{k: p[k] for k in ("history", "depth", "reliability", "durability")} for p in offered]
         if topic.endswith("/world/state"):
             states[str(m.ros_msg.tick)] = m.ros_msg.cost
-    out.write_text(json.dumps({"counts": counts, "states": states}))
+    out.write_text(json.dumps({"counts": counts, "states": states, "qos": qos}))
 
 
 if __name__ == "__main__":

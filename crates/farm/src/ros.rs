@@ -6,6 +6,7 @@ use ros2_client::{
     qos::{Durability, History, WhenFull},
     ros2, rosout, ActionTypeName, QosProfile, RosoutRaw,
 };
+pub use telecube_msgs::recording::OfferedQos;
 
 /// The DDS domain from `ROS_DOMAIN_ID` (0 when unset), checked as ROS does.
 pub fn domain_id() -> Result<u16> {
@@ -19,21 +20,24 @@ pub fn domain_id() -> Result<u16> {
     }
 }
 
-/// rclpy's default for data topics: reliable, volatile, keep-last `depth`.
-pub fn data_qos(depth: usize) -> QosProfile {
+/// The DDS profile of what a writer offers ([`OfferedQos`], which a
+/// recording writes down too): reliable, transient local or volatile, keep-last.
+pub fn offered(qos: OfferedQos) -> QosProfile {
     QosProfile::publisher_default()
         .reliability_reliable(WhenFull::DEFAULT)
-        .durability(Durability::Volatile)
-        .history(History::KeepLast { depth })
+        .durability(if qos.transient_local { Durability::TransientLocal } else { Durability::Volatile })
+        .history(History::KeepLast { depth: qos.depth as usize })
 }
 
-/// For what a late subscriber must still get (winners): reliable,
-/// transient-local, keep-last 1.
+/// For data that flows (per-tick topics, statistics): reliable, volatile, keep-last `depth`.
+pub fn data_qos(depth: usize) -> QosProfile {
+    offered(OfferedQos::volatile(u32::try_from(depth).unwrap_or(u32::MAX)))
+}
+
+/// For what a late subscriber must still get (winners, the world's state):
+/// reliable, transient-local, keep-last 1.
 pub fn latched_qos() -> QosProfile {
-    QosProfile::publisher_default()
-        .reliability_reliable(WhenFull::DEFAULT)
-        .durability(Durability::TransientLocal)
-        .history(History::KeepLast { depth: 1 })
+    offered(OfferedQos::LATCHED)
 }
 
 /// Says `text` on the console and on /rosout at `level`: info on stdout (the

@@ -250,7 +250,8 @@ fn write_corpus() {
         put("cdr_samples_and_their_conversions", &format!("{name}.cdr"), &bytes);
     }
     let mut rec = telecube_msgs::recording::Recorder::new(std::io::Cursor::new(Vec::new())).unwrap();
-    rec.write("/telecube/world/state", 1, &state).unwrap();
-    rec.write("/telecube/world/cost", 2, &Float64 { data: 1.5 }).unwrap();
+    use telecube_msgs::recording::world_qos;
+    rec.write("/telecube/world/state", world_qos::STATE, 1, &state).unwrap();
+    rec.write("/telecube/world/cost", world_qos::COST, 2, &Float64 { data: 1.5 }).unwrap();
     put("recordings", "small.mcap", &rec.finish().unwrap().into_inner());
 }

@@ -24,9 +24,50 @@ pub enum RecordingError {
     Decode { topic: String, index: usize, source: CodecError },
 }
 
-/// QoS rosbag2 announces for a recorded topic (reliable, volatile, keep last
-/// 10), so `ros2 bag play` offers it the way the live run did.
-const OFFERED_QOS: &str = "- history: 1\n  depth: 10\n  reliability: 1\n  durability: 2\n  deadline:\n    sec: 2147483647\n    nsec: 4294967295\n  lifespan:\n    sec: 2147483647\n    nsec: 4294967295\n  liveliness: 1\n  liveliness_lease_duration:\n    sec: 2147483647\n    nsec: 4294967295\n  avoid_ros_namespace_conventions: false\n";
+/// What a topic's writer offers (reliable always, here): rosbag2 writes it in
+/// the channel's `offered_qos_profiles`, and `ros2 bag play` offers it so
+/// (a latched topic replayed volatile would miss its late subscribers).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct OfferedQos {
+    /// Keep-last depth.
+    pub depth: u32,
+    /// Transient local (latched) rather than volatile.
+    pub transient_local: bool,
+}
+
+impl OfferedQos {
+    /// Reliable, transient local, keep-last 1: what a late subscriber must
+    /// still get (winners, the world's state and markers), as `/map` is.
+    pub const LATCHED: OfferedQos = OfferedQos { depth: 1, transient_local: true };
+
+    /// Reliable, volatile, keep-last `depth`: data that flows.
+    pub const fn volatile(depth: u32) -> OfferedQos {
+        OfferedQos { depth, transient_local: false }
+    }
+
+    /// rosbag2's YAML for it (rmw's enums: history 1 keep-last, reliability 1
+    /// reliable, durability 1 transient local or 2 volatile; no deadline,
+    /// lifespan or lease).
+    fn rosbag2_yaml(&self) -> String {
+        let infinite = "\n    sec: 2147483647\n    nsec: 4294967295";
+        format!(
+            "- history: 1\n  depth: {}\n  reliability: 1\n  durability: {}\n  deadline:{infinite}\n  lifespan:{infinite}\n  liveliness: 1\n  liveliness_lease_duration:{infinite}\n  avoid_ros_namespace_conventions: false\n",
+            self.depth,
+            if self.transient_local { 1 } else { 2 }
+        )
+    }
+}
+
+/// The world's topics as `lattice_world` offers them, which `telecube run
+/// --mcap` records too: state and markers latched, the cost flowing, `/clock`
+/// the latest only.
+pub mod world_qos {
+    use super::OfferedQos;
+    pub const STATE: OfferedQos = OfferedQos::LATCHED;
+    pub const MARKERS: OfferedQos = OfferedQos::LATCHED;
+    pub const COST: OfferedQos = OfferedQos::volatile(10);
+    pub const CLOCK: OfferedQos = OfferedQos::volatile(1);
+}
 
 /// Writes one MCAP file. Messages go to disk through a buffer; [`finish`]
 /// writes the summary and index that readers use to seek (a recording cut
@@ -51,8 +92,16 @@ impl<W: Write + Seek> Recorder<W> {
     }
 
     /// Writes `msg` on `topic` at `time_ns` (nanoseconds since the Unix epoch,
-    /// or simulated time: the recording's log and publish time).
-    pub fn write<M: Schema>(&mut self, topic: &str, time_ns: u64, msg: &M) -> Result<(), RecordingError> {
+    /// or simulated time: the recording's log and publish time). `qos` is what
+    /// the topic's writer offers; the channel, made on the topic's first
+    /// message, records it.
+    pub fn write<M: Schema>(
+        &mut self,
+        topic: &str,
+        qos: OfferedQos,
+        time_ns: u64,
+        msg: &M,
+    ) -> Result<(), RecordingError> {
         let type_name = M::type_name();
         let bytes = crate::encode(msg)
             .map_err(|source| RecordingError::Encode { type_name: type_name.clone(), source })?;
@@ -65,7 +114,7 @@ impl<W: Write + Seek> Recorder<W> {
                     offered: type_name,
                 })
             }
-            None => self.add_channel::<M>(topic)?,
+            None => self.add_channel::<M>(topic, qos)?,
         };
         let entry = self.channels.get_mut(topic).expect("channel just made");
         let sequence = entry.2;
@@ -80,7 +129,7 @@ impl<W: Write + Seek> Recorder<W> {
         Ok(())
     }
 
-    fn add_channel<M: Schema>(&mut self, topic: &str) -> Result<u16, RecordingError> {
+    fn add_channel<M: Schema>(&mut self, topic: &str, qos: OfferedQos) -> Result<u16, RecordingError> {
         let type_name = M::type_name();
         let schema = match self.schemas.get(&type_name) {
             Some(id) => *id,
@@ -90,7 +139,7 @@ impl<W: Write + Seek> Recorder<W> {
                 id
             }
         };
-        let metadata = BTreeMap::from([("offered_qos_profiles".to_string(), OFFERED_QOS.to_string())]);
+        let metadata = BTreeMap::from([("offered_qos_profiles".to_string(), qos.rosbag2_yaml())]);
         let id = self.out.add_channel(schema, topic, "cdr", &metadata)?;
         self.channels.insert(topic.to_string(), (id, type_name, 0));
         Ok(id)
@@ -151,10 +200,11 @@ mod tests {
             walls: vec![1, 0, 0],
             ..Default::default()
         };
-        r.write("/telecube/world/cost", 10, &Float64 { data: 1.5 }).unwrap();
-        r.write("/telecube/world/state", 11, &state).unwrap();
-        r.write("/telecube/world/state", 12, &WorldState { tick: 4, ..state.clone() }).unwrap();
-        let refused = r.write("/telecube/world/state", 13, &ModuleState::default());
+        r.write("/telecube/world/cost", world_qos::COST, 10, &Float64 { data: 1.5 }).unwrap();
+        r.write("/telecube/world/state", world_qos::STATE, 11, &state).unwrap();
+        r.write("/telecube/world/state", world_qos::STATE, 12, &WorldState { tick: 4, ..state.clone() })
+            .unwrap();
+        let refused = r.write("/telecube/world/state", world_qos::STATE, 13, &ModuleState::default());
         assert!(matches!(refused, Err(RecordingError::TypeChanged { .. })), "{refused:?}");
         assert_eq!(r.messages(), 3);
         let bytes = r.finish().unwrap().into_inner();
@@ -163,5 +213,13 @@ mod tests {
         assert_eq!(states[0], ("/telecube/world/state".to_string(), state));
         assert_eq!(states[1].1.tick, 4);
         assert!(world_states(b"not an mcap").is_err());
+        // Each channel says what its writer offers.
+        let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
+        let offered = |topic: &str| {
+            let channel = summary.channels.values().find(|c| c.topic == topic).unwrap();
+            channel.metadata["offered_qos_profiles"].clone()
+        };
+        assert!(offered("/telecube/world/state").contains("depth: 1\n  reliability: 1\n  durability: 1\n"));
+        assert!(offered("/telecube/world/cost").contains("depth: 10\n  reliability: 1\n  durability: 2\n"));
     }
 }

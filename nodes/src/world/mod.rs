@@ -37,8 +37,9 @@ pub use settings::{Settings, PARAMS};
 pub use summary::{EpisodeSummary, NotASummary};
 
 use crate::shell::{
-    data_qos, publisher, say, shutdown_signal, start_node, subscription, NodeShell, Rate, Throttle,
+    data_qos, offered, publisher, say, shutdown_signal, start_node, subscription, NodeShell, Rate, Throttle,
 };
+use crate::stamp::Stamp;
 use anyhow::{Context as _, Result};
 use record::LiveRecording;
 use ros2_client::{ros2, Node, Publisher, Subscription};
@@ -47,6 +48,7 @@ use std::io::Write;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
+use telecube_msgs::recording::world_qos;
 use telecube_msgs::standard::{Clock, Time};
 use telecube_msgs::{
     Float64, MarkerArray, ModuleDecisions, ResetResponse, StepResponse, TriggerResponse, WorldBodies,
@@ -78,12 +80,17 @@ const COST: usize = 2;
 impl Endpoints {
     fn new(node: &mut Node, shell: &NodeShell, depth: usize, clock: bool) -> Result<Endpoints> {
         Ok(Endpoints {
-            clock: if clock { Some(publisher(node, shell, "/clock", data_qos(1))?) } else { None },
+            clock: if clock {
+                Some(publisher(node, shell, "/clock", offered(world_qos::CLOCK))?)
+            } else {
+                None
+            },
             bodies: publisher(node, shell, "world/bodies", data_qos(16))?,
             decisions: subscription(node, shell, "swarm/decisions", data_qos(depth))?,
-            state: publisher(node, shell, "world/state", data_qos(10))?,
-            markers: publisher(node, shell, "world/markers", data_qos(10))?,
-            cost: publisher(node, shell, "world/cost", data_qos(10))?,
+            // "How things are now" is latched, as /map and /robot_description are.
+            state: publisher(node, shell, "world/state", offered(world_qos::STATE))?,
+            markers: publisher(node, shell, "world/markers", offered(world_qos::MARKERS))?,
+            cost: publisher(node, shell, "world/cost", offered(world_qos::COST))?,
             names: [shell.topic("world/state")?, shell.topic("world/markers")?, shell.topic("world/cost")?]
                 .map(|n| n.to_string()),
             recording: None,
@@ -106,10 +113,10 @@ impl Endpoints {
     async fn publish_state(&self, state: Option<WorldState>, markers: Option<MarkerArray>) {
         if let Some(r) = &self.recording {
             if let Some(m) = &markers {
-                r.write(&self.names[MARKERS], m);
+                r.write(&self.names[MARKERS], world_qos::MARKERS, m);
             }
             if let Some(s) = &state {
-                r.write(&self.names[STATE], s);
+                r.write(&self.names[STATE], world_qos::STATE, s);
             }
         }
         if let Some(m) = markers {
@@ -127,7 +134,7 @@ impl Endpoints {
     async fn publish_cost(&self, cost: f64) {
         let cost = Float64 { data: cost };
         if let Some(r) = &self.recording {
-            r.write(&self.names[COST], &cost);
+            r.write(&self.names[COST], world_qos::COST, &cost);
         }
         if let Err(e) = self.cost.async_publish(cost).await {
             log::warn!("publishing the cost: {e:?}");
@@ -150,7 +157,7 @@ impl Endpoints {
         if let Some(clock) = &self.clock {
             let now = Clock { clock: Time::from_seconds(ticks as f64 * period) };
             if let Some(r) = &self.recording {
-                r.write("/clock", &now);
+                r.write("/clock", world_qos::CLOCK, &now);
             }
             if let Err(e) = clock.async_publish(now).await {
                 log::warn!("publishing the clock: {e:?}");
@@ -211,6 +218,10 @@ struct Loop {
     fresh: bool,
     /// Refused resets, said at most once a second (the reply says each).
     refused_resets: Throttle,
+    /// The tick whose state and markers were published last: both topics
+    /// are latched (transient local, depth 1), and a paused world makes sure
+    /// they show the tick it stands at, so a viewer that joins sees it.
+    shown: Option<Stamp>,
 }
 
 impl Loop {
@@ -264,24 +275,39 @@ impl Loop {
     /// The state and markers of `snap`, published (and recorded).
     /// `wanted`: [`Endpoints::state_wanted`] (state, markers).
     async fn publish_state(
-        &self,
+        &mut self,
         node: &Node,
         io: &Endpoints,
         snap: &telecube_world::Snapshot,
         (state, markers): (bool, bool),
     ) {
+        let both = state && markers;
         let markers =
             markers.then(|| telecube_msgs::markers::world_markers(snap, &self.s.frame_id, node_time(node)));
         io.publish_state(state.then(|| self.episode.state_message(snap)), markers).await;
+        if both {
+            self.shown = Some(self.episode.stamp());
+        }
     }
 
     /// A new episode's start, before its first tick: viewers (and a paused
     /// world) show the layout.
-    async fn show_start(&self, node: &Node, io: &Endpoints) {
+    async fn show_start(&mut self, node: &Node, io: &Endpoints) {
         if self.s.publish_state {
-            self.publish_state(node, io, &self.episode.snapshot(), io.state_wanted(node)).await;
+            let snap = self.episode.snapshot();
+            self.publish_state(node, io, &snap, io.state_wanted(node)).await;
         }
         io.publish_cost(self.episode.cost()).await;
+    }
+
+    /// Paused: the latched state and markers show the tick the world stands
+    /// at (built now if nobody wanted them when it got there), so RViz or
+    /// Foxglove opened later shows the swarm.
+    async fn show_where_it_stands(&mut self, node: &Node, io: &Endpoints) {
+        if self.s.publish_state && self.shown != Some(self.episode.stamp()) {
+            let snap = self.episode.snapshot();
+            self.publish_state(node, io, &snap, (true, true)).await;
+        }
     }
 
     /// A step request counts down one tick; the last one is answered.
@@ -514,6 +540,7 @@ pub async fn run(shell: NodeShell) -> Result<()> {
     let mut w = Loop {
         fresh: true,
         refused_resets: Throttle::default(),
+        shown: None,
         paused: s.paused,
         s,
         episode,
@@ -545,6 +572,7 @@ pub async fn run(shell: NodeShell) -> Result<()> {
                 break; // a reset: show its start before waiting on
             }
             let command = if w.paused && w.stepping.is_none() {
+                w.show_where_it_stands(&node, &io).await;
                 match tokio::time::timeout(Duration::from_millis(100), commands.recv()).await {
                     Ok(c) => c,
                     Err(_) if stopping.load(Ordering::Relaxed) => break,

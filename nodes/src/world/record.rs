@@ -8,14 +8,14 @@
 //! arrives. Times are the wall clock (rosbag2's receive time); `/clock` in the
 //! recording carries the simulated time.
 
-use crate::shell::{data_qos, latched_qos, subscription, NodeShell};
+use crate::shell::{offered, subscription, NodeShell};
 use anyhow::{Context as _, Result};
 use ros2_client::{Node, Subscription};
 use std::collections::HashSet;
 use std::io::BufWriter;
 use std::sync::{Arc, Mutex};
 use telecube_files::Pending;
-use telecube_msgs::recording::Recorder;
+use telecube_msgs::recording::{OfferedQos, Recorder};
 use telecube_msgs::schema::Schema;
 use telecube_msgs::{GpStats, Gradients, ModuleState, NeighborMessages, Winner};
 
@@ -30,7 +30,6 @@ pub struct LiveRecording {
     path: String,
     /// Modules whose `mNNN/state` is followed.
     modules: HashSet<u32>,
-    depth: usize,
 }
 
 fn now_ns() -> u64 {
@@ -39,18 +38,19 @@ fn now_ns() -> u64 {
 
 /// Writes into the sink; the first failure is said and ends the recording
 /// (a full disk must not stop the world).
-fn write<M: Schema>(sink: &Sink, topic: &str, msg: &M) {
+fn write<M: Schema>(sink: &Sink, topic: &str, qos: OfferedQos, msg: &M) {
     let mut guard = sink.lock().unwrap_or_else(|poisoned| poisoned.into_inner());
     if let Some(rec) = guard.as_mut() {
-        if let Err(e) = rec.write(topic, now_ns(), msg) {
+        if let Err(e) = rec.write(topic, qos, now_ns(), msg) {
             log::error!("recording stopped: {e}");
             *guard = None;
         }
     }
 }
 
-/// Copies every sample of `sub` into the recording, under its topic name.
-fn follow<M>(sink: &Sink, topic: String, sub: Subscription<M>)
+/// Copies every sample of `sub` into the recording, under its topic name
+/// and with the QoS its writers offer.
+fn follow<M>(sink: &Sink, topic: String, qos: OfferedQos, sub: Subscription<M>)
 where
     M: Schema + ros2_client::Message + Send + Sync + 'static,
 {
@@ -58,7 +58,7 @@ where
     tokio::spawn(async move {
         loop {
             match sub.async_take().await {
-                Ok((msg, _)) => write(&sink, &topic, &msg),
+                Ok((msg, _)) => write(&sink, &topic, qos, &msg),
                 Err(e) => log::debug!("recording {topic}: {e:?}"),
             }
         }
@@ -84,28 +84,23 @@ impl LiveRecording {
             file,
             path: path.to_string(),
             modules: HashSet::new(),
-            depth,
         };
-        live.follow::<Gradients>(node, shell, "swarm/gradients", data_qos(depth))?;
-        live.follow::<NeighborMessages>(node, shell, "swarm/messages", data_qos(depth))?;
-        live.follow::<GpStats>(node, shell, "gp/stats", data_qos(10))?;
-        live.follow::<Winner>(node, shell, "gp/winner", latched_qos())?;
+        // As the swarm (at the world's queue_depth) and gp_node offer them.
+        let per_tick = OfferedQos::volatile(u32::try_from(depth).unwrap_or(u32::MAX));
+        live.follow::<Gradients>(node, shell, "swarm/gradients", per_tick)?;
+        live.follow::<NeighborMessages>(node, shell, "swarm/messages", per_tick)?;
+        live.follow::<GpStats>(node, shell, "gp/stats", OfferedQos::volatile(10))?;
+        live.follow::<Winner>(node, shell, "gp/winner", OfferedQos::LATCHED)?;
         live.follow_modules(node, shell, modules)?;
         Ok(live)
     }
 
-    fn follow<M>(
-        &self,
-        node: &mut Node,
-        shell: &NodeShell,
-        relative: &str,
-        qos: ros2_client::QosProfile,
-    ) -> Result<()>
+    fn follow<M>(&self, node: &mut Node, shell: &NodeShell, relative: &str, qos: OfferedQos) -> Result<()>
     where
         M: Schema + ros2_client::Message + Send + Sync + 'static,
     {
-        let sub = subscription::<M>(node, shell, relative, qos)?;
-        follow(&self.sink, shell.topic(relative)?.to_string(), sub);
+        let sub = subscription::<M>(node, shell, relative, offered(qos))?;
+        follow(&self.sink, shell.topic(relative)?.to_string(), qos, sub);
         Ok(())
     }
 
@@ -118,16 +113,16 @@ impl LiveRecording {
                     node,
                     shell,
                     &format!("m{id:03}/state"),
-                    data_qos(self.depth.min(64)),
+                    OfferedQos::volatile(10), // as the swarm offers them
                 )?;
             }
         }
         Ok(())
     }
 
-    /// Records a message the world publishes on `topic` (its full name).
-    pub fn write<M: Schema>(&self, topic: &str, msg: &M) {
-        write(&self.sink, topic, msg);
+    /// Records a message the world publishes on `topic` (its full name) with `qos`.
+    pub fn write<M: Schema>(&self, topic: &str, qos: OfferedQos, msg: &M) {
+        write(&self.sink, topic, qos, msg);
     }
 
     /// Completes the file (summary and index); says how many messages it holds.

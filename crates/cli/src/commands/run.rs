@@ -11,7 +11,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 use telecube_msgs::markers::world_markers;
 use telecube_msgs::protocol::world_state_message;
-use telecube_msgs::recording::Recorder;
+use telecube_msgs::recording::{world_qos, Recorder};
 use telecube_msgs::standard::{Clock, Time};
 use telecube_msgs::Float64;
 use telecube_program::Interpreter;
@@ -162,7 +162,7 @@ impl Recording {
         );
         let file = crate::outputs::named(path).with_context(|| format!("--mcap {}", path.display()))?;
         let mut out = Recorder::new(BufWriter::new(file.reopen()?))?;
-        out.write("/clock", 0, &Clock::default())?;
+        out.write("/clock", world_qos::CLOCK, 0, &Clock::default())?;
         Ok(Recording {
             out,
             file,
@@ -182,11 +182,11 @@ impl Recording {
         let ns = self.ticks as f64 * self.period * 1e9;
         let ns = ns.round() as u64;
         let [markers, state, cost] = &self.topics;
-        self.out.write(markers, ns, &world_markers(snap, "map", time.clone()))?;
-        self.out.write(state, ns, &world_state_message(snap, &self.task))?;
-        self.out.write(cost, ns, &Float64 { data: snap.cost.unwrap_or(f64::NAN) })?;
+        self.out.write(markers, world_qos::MARKERS, ns, &world_markers(snap, "map", time.clone()))?;
+        self.out.write(state, world_qos::STATE, ns, &world_state_message(snap, &self.task))?;
+        self.out.write(cost, world_qos::COST, ns, &Float64 { data: snap.cost.unwrap_or(f64::NAN) })?;
         if snap.tick > 0 {
-            self.out.write("/clock", ns, &Clock { clock: time })?;
+            self.out.write("/clock", world_qos::CLOCK, ns, &Clock { clock: time })?;
         }
         Ok(())
     }
