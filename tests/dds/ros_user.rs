@@ -2,7 +2,7 @@
 //! `ros2 param dump` wrote starts each node again; params-file sections mean
 //! what they mean in rcl; a set of the wrong type is refused aloud, on stderr
 //! and on /rosout under rcl's logger name; a viewer that joins a paused world
-//! sees where it stands.
+//! sees where it stands; a reset to a bigger task keeps the tick rate.
 
 use crate::common::{rclpy, rclpy_peer, scratch, Proc};
 use std::time::Duration;
@@ -128,4 +128,39 @@ fn a_viewer_that_joins_a_paused_world_sees_where_it_stands() {
     assert!(got["first"]["markers"].as_u64().unwrap() > 0, "{got}");
     assert_eq!(got["stepped_to"], 3);
     assert_eq!(got["after_step"]["state"], 3, "the tick it stands at after a step: {got}");
+}
+
+/// A reset to the filter task (many more modules) while the swarm runs the tunnel's 9: a
+/// swarm that runs every module of the task follows, and one that runs 0-8
+/// leaves the rest silent; either way the world keeps its tick rate (before,
+/// every tick waited the whole deadline for modules nobody runs: ~1 tick/s).
+#[test]
+fn a_reset_to_a_bigger_task_keeps_the_tick_rate() {
+    let Some(python) = rclpy() else { return };
+    for (domain, modules) in [(102, ""), (103, "0-8")] {
+        let _world = Proc::node(
+            env!("CARGO_BIN_EXE_lattice_world"),
+            domain,
+            &["-p", "tick_rate:=20.0", "-p", "ticks:=100000", "-p", "wait_for_swarm:=3.0"],
+        );
+        let swarm = Proc::node(
+            env!("CARGO_BIN_EXE_module_swarm"),
+            domain,
+            &["-p", &format!("modules:={modules}"), "-p", "program:=(Move 0.8)"],
+        );
+        std::thread::sleep(Duration::from_secs(3));
+        let got = rclpy_peer(
+            &python,
+            domain,
+            "rclpy_user.py",
+            &["reset", NODES[0], "params/tasks/filter.yaml", "6"],
+        );
+        assert_eq!(got["reset"]["success"], true, "{got}");
+        let rate = got["ticks_per_second"].as_f64().unwrap();
+        assert!(rate >= 12.0, "modules {modules:?}: {rate} ticks/s after the reset (20 asked)");
+        if modules.is_empty() {
+            let said = swarm.expect_line("following the world's task: ", Duration::from_secs(5));
+            assert!(!said.contains(" 9 modules now"), "{said}");
+        }
+    }
 }

@@ -14,6 +14,11 @@ usage: rclpy_user.py latched WORLD STEPS OUT_JSON
     steps the world STEPS ticks (telecube_msgs/Step) and a second viewer
     joins. OUT_JSON: {"first": {state, markers}, "after_step": {...}}.
 
+usage: rclpy_user.py reset WORLD TASK_FILE SECONDS OUT_JSON
+    `ros2 service call WORLD/reset telecube_msgs/srv/Reset` to TASK_FILE,
+    then `ros2 topic hz .../world/cost` for SECONDS after a 2 s settle.
+    OUT_JSON: {"reset": {success, message}, "ticks_per_second": rate}.
+
 usage: rclpy_user.py mistype NODE NAME VALUE_JSON OUT_JSON
     `ros2 param set NODE NAME VALUE` with a value of another type, while
     following /rosout. OUT_JSON: {"result": {successful, reason}, "rosout":
@@ -151,6 +156,22 @@ def main():
             got["stepped_to"] = int(answer.tick)
             got["after_step"] = view(world)
         Path(out).write_text(json.dumps(got))
+    elif mode == "reset":
+        from std_msgs.msg import Float64
+        from telecube_msgs.srv import Reset
+
+        world, task_file, seconds, out = args
+        ns = world.rsplit("/", 1)[0]
+        stamps = []
+        user.node.create_subscription(Float64, f"{ns}/world/cost", lambda m: stamps.append(time.monotonic()), 100)
+        answer = user.call(Reset, f"{world}/reset", Reset.Request(task_file=task_file, seed=1))
+        start = time.monotonic() + 2.0
+        end = start + float(seconds)
+        while time.monotonic() < end:
+            rclpy.spin_once(user.node, timeout_sec=0.05)
+        counted = [t for t in stamps if t >= start]
+        Path(out).write_text(json.dumps({"reset": {"success": answer.success, "message": answer.message},
+                                         "ticks_per_second": len(counted) / float(seconds)}))
     elif mode == "mistype":
         target, name, value, out = args
         Path(out).write_text(json.dumps(user.mistype(target, name, json.loads(value))))

@@ -35,6 +35,7 @@ use std::time::Duration;
 use telecube_msgs::protocol::{bodies_from_message, own_part};
 use telecube_msgs::{Gradient, ModuleView, WorldBodies};
 use telecube_program::Runnable;
+use telecube_world::limits::MAX_MODULES;
 use telecube_world::{relayed_level, Envelope, Levelled, SharedStart};
 use tokio::sync::{mpsc, watch};
 
@@ -67,6 +68,9 @@ pub struct Conductor {
     waits_timed_out: bool,
     bad_bodies: Throttle,
     bad_views: Throttle,
+    /// Set when the process runs every module of the world's task: new
+    /// modules' tasks answer on this (a reset to a bigger task adds them).
+    follow_world: Option<mpsc::UnboundedSender<Reply>>,
 }
 
 /// How long past the wait a phase waits for its own module tasks' replies
@@ -94,6 +98,35 @@ impl Conductor {
             waits_timed_out: false,
             bad_bodies: Throttle::default(),
             bad_views: Throttle::default(),
+            follow_world: None,
+        }
+    }
+
+    /// The process runs every module the world's bodies have: a module the
+    /// world adds (a reset to a bigger task) gets a task at its first view,
+    /// without an `mNNN/state` topic (those are made at start-up).
+    pub fn following_the_world(mut self, replies: mpsc::UnboundedSender<Reply>) -> Conductor {
+        self.follow_world = Some(replies);
+        self
+    }
+
+    /// Takes on the modules of `views` it does not run yet, when it follows
+    /// the world (up to the world's module count and [`MAX_MODULES`]).
+    fn follow(&mut self, views: &[ModuleView], modules: usize) {
+        let Some(replies) = &self.follow_world else { return };
+        let before = self.modules.len();
+        for v in views {
+            let fits = (v.module_id as usize) < modules.min(MAX_MODULES);
+            if fits && !self.modules.contains_key(&v.module_id) {
+                self.modules.insert(v.module_id, super::spawn_module(v.module_id, replies.clone(), None));
+            }
+        }
+        if self.modules.len() > before {
+            log::info!(
+                "following the world's task: {} modules now (added {})",
+                self.modules.len(),
+                self.modules.len() - before
+            );
         }
     }
 
@@ -127,6 +160,7 @@ impl Conductor {
                 return;
             }
         };
+        self.follow(&b.views, tick.start.modules());
         self.exchange.board().next_tick(stamp, tick.start.modules().max(1));
         let answer = self.run_tick(stamp, &tick, b.views, last.is_some_and(|l| stamp.follows(l))).await;
         self.exchange.publish(&answer, true).await;

@@ -1,7 +1,8 @@
 //! `module_swarm`: Telecube modules as ROS 2 tasks.
 //!
 //! Runs the modules named by `modules` (`0-8`, `5-8,12`; empty: every module of
-//! `task`), each as its own tokio task owning its mind ([`ModuleTask`]: one
+//! `task`, and every module of the world's task after a reset to a bigger
+//! one: it follows the world), each as its own tokio task owning its mind ([`ModuleTask`]: one
 //! method per phase of a tick). The process's [`Conductor`] takes them
 //! through each tick of `<ns>/world/bodies` (every body and every module's
 //! own part, one sample), indexed once for all its modules
@@ -111,14 +112,7 @@ pub async fn run(shell: NodeShell) -> Result<()> {
         } else {
             None
         };
-        let (tx, rx) = mpsc::unbounded_channel();
-        routes.insert(id, tx);
-        let task = tokio::spawn(ModuleTask::new(id, replies_tx.clone(), state_topic).run(rx));
-        tokio::spawn(async move {
-            if let Err(e) = task.await {
-                log::error!("module {id}: its task ended: {e}");
-            }
-        });
+        routes.insert(id, spawn_module(id, replies_tx.clone(), state_topic));
     }
     let (program_tx, program_rx) = watch::channel(Arc::new(telecube_program::Runnable::new(
         s.program.clone(),
@@ -170,6 +164,9 @@ pub async fn run(shell: NodeShell) -> Result<()> {
     // the newest (a slow tick, a restart).
     let mut conductor =
         Conductor::new(routes, replies, exchange.clone(), program_rx, s.module_topics, s.state_rate);
+    if s.follows_world {
+        conductor = conductor.following_the_world(replies_tx.clone());
+    }
     tokio::spawn(async move {
         loop {
             let Ok((mut b, _)) = bodies_sub.async_take().await else { continue };
@@ -196,6 +193,22 @@ pub async fn run(shell: NodeShell) -> Result<()> {
         _ = watch_state_readers(&node, &state_topics) => {}
     }
     Ok(())
+}
+
+/// Starts module `id`'s task; the sender takes it through each tick.
+pub fn spawn_module(
+    id: u32,
+    replies: mpsc::UnboundedSender<module::Reply>,
+    state_topic: Option<StateTopic>,
+) -> mpsc::UnboundedSender<Ask> {
+    let (tx, rx) = mpsc::unbounded_channel();
+    let task = tokio::spawn(ModuleTask::new(id, replies, state_topic).run(rx));
+    tokio::spawn(async move {
+        if let Err(e) = task.await {
+            log::error!("module {id}: its task ended: {e}");
+        }
+    });
+    tx
 }
 
 /// Keeps each `mNNN/state` writer's `watched` flag true while a reader is

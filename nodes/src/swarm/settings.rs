@@ -13,7 +13,7 @@ pub const PARAMS: ParamTable = ParamTable {
     params: &[
         param("task", Text("params/tasks/tunnel.yaml"), AtStartup, "task file; only to count the modules when modules is empty"),
         param("file_roots", Text(""), AtStartup, "directories parameters and services may name files in, ':'-separated; empty: the working directory and the install's share/telecube_nodes"),
-        param("modules", Text(""), AtStartup, "module ids this process runs (0-4,7); empty: every module of task"),
+        param("modules", Text(""), AtStartup, "module ids this process runs (0-4,7); empty: every module of task, and of the world's task after a reset to a bigger one"),
         param("primitives", Text("params/primitives/all.yaml"), AtStartup, "primitive set programs are parsed against"),
         param("program", Text(""), Live, "program text; setting it swaps every module's program at the next tick"),
         param("program_file", Text(""), Live, "program file; read at start-up (over program) and when set"),
@@ -29,6 +29,9 @@ pub const PARAMS: ParamTable = ParamTable {
 
 pub struct Settings {
     pub modules: Vec<u32>,
+    /// `modules` was empty: the process runs every module of the world's
+    /// task, the ones a reset to a bigger task adds included.
+    pub follows_world: bool,
     pub set: PrimitiveSet,
     pub program: Program,
     /// Where the program came from, as `program_source` says it.
@@ -105,6 +108,7 @@ impl Settings {
         anyhow::ensure!(!modules.is_empty(), "no modules to run");
         Ok(Settings {
             modules,
+            follows_world: modules_spec.trim().is_empty(),
             set,
             program,
             program_source,

@@ -134,6 +134,12 @@ impl Episode {
     }
 
     /// This tick's bodies with each module's own part, once for all modules.
+    /// Modules that missed last tick's deadline: the world waits for them
+    /// briefly only ([`crate::world`]'s collection), so a partial swarm keeps its rate.
+    pub fn silent(&self) -> &[bool] {
+        &self.missed
+    }
+
     pub fn views(&self) -> WorldBodies {
         let world = &self.trial.world;
         let silent = (0..self.modules() as u32).filter(|&m| self.missed[m as usize]).collect();

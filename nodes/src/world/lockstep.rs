@@ -77,6 +77,21 @@ impl Lockstep {
         (0..self.decisions.len() as u32).filter(|&m| self.decisions[m as usize].is_none()).collect()
     }
 
+    /// Whether every module that answered last tick (not `silent`) has
+    /// answered, and there is one: the rest are waited for briefly only.
+    pub fn complete_but(&self, silent: &[bool]) -> bool {
+        let mut any = false;
+        for (id, d) in self.decisions.iter().enumerate() {
+            if !silent.get(id).copied().unwrap_or(false) {
+                if d.is_none() {
+                    return false;
+                }
+                any = true;
+            }
+        }
+        any
+    }
+
     pub fn complete(&self) -> bool {
         self.answered == self.decisions.len()
     }
@@ -136,6 +151,18 @@ mod tests {
         assert_eq!(l.offer(&decision(2, 2, 0, vec![0, 1])), Offer::Taken);
         assert_eq!(l.offer(&decision(1, 2, 0, vec![0])), Offer::Taken);
         assert!(l.complete());
+    }
+
+    #[test]
+    fn a_tick_is_complete_but_the_silent_once_every_other_module_answered() {
+        let mut l = Lockstep::new(Stamp::new(5, 2), 3);
+        let silent = [false, true, false];
+        assert!(!l.complete_but(&silent));
+        l.offer(&decision(0, 2, 0, vec![]));
+        assert!(!l.complete_but(&silent));
+        l.offer(&decision(2, 2, 0, vec![]));
+        assert!(l.complete_but(&silent) && !l.complete());
+        assert!(!Lockstep::new(Stamp::new(5, 2), 2).complete_but(&[true, true]), "all silent: wait for them");
     }
 
     #[test]

@@ -362,10 +362,15 @@ struct Heard {
     refusals: Refusals,
 }
 
+/// The least a tick waits for silent modules once the others have answered.
+const SILENT_WAIT: Duration = Duration::from_millis(20);
+
 /// Sends the tick's bodies and collects the modules' decisions until every
-/// module has answered, the tick's deadline passes or the node stops. The
-/// bodies are sent again, with doubling back-off, while decisions are missing
-/// (samples right after a DDS match can be lost).
+/// module has answered (those silent last tick: briefly), the tick's
+/// deadline passes or the node stops. The bodies are sent again, with
+/// doubling back-off, while decisions are missing (samples right after a DDS
+/// match can be lost).
+
 async fn collect_decisions(
     node: &Node,
     io: &Endpoints,
@@ -377,7 +382,13 @@ async fn collect_decisions(
     let bodies = w.episode.views();
     io.send_views(&bodies).await;
     let wait = if w.episode.first { w.s.wait_for_swarm.max(w.s.deadline) } else { w.s.deadline };
-    let deadline = Instant::now() + wait;
+    let started = Instant::now();
+    let mut deadline = started + wait;
+    // Modules silent last tick (no swarm runs them, a process died) are
+    // waited for briefly once the others have answered: as long again as
+    // those took, at least SILENT_WAIT. A partial swarm keeps its tick rate,
+    // and a module that answers again within that is back.
+    let mut waiting_for_silent = false;
     let mut resend_every = w.s.resend_after;
     let mut resend_at = Instant::now() + resend_every;
     let mut lockstep = Lockstep::new(stamp, bodies.views.len());
@@ -386,6 +397,10 @@ async fn collect_decisions(
     let mut tell_at =
         (w.episode.first && wait > Duration::from_secs(1)).then(|| Instant::now() + Duration::from_secs(1));
     while !lockstep.complete() && !stopping.load(Ordering::Relaxed) {
+        if !waiting_for_silent && !w.episode.first && lockstep.complete_but(w.episode.silent()) {
+            waiting_for_silent = true;
+            deadline = deadline.min(Instant::now() + started.elapsed().max(SILENT_WAIT));
+        }
         if tell_at.is_some_and(|t| Instant::now() >= t) {
             tell_at = None;
             let missing = lockstep.missing();
