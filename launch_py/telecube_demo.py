@@ -35,6 +35,7 @@ ARGUMENTS = [
     ("use_sim_time", "", "true: every node runs on the world's /clock; empty: wall time", (WORLD, SWARM, GP)),
     ("record", "", "a file to record the run to (rosbag2 MCAP: Foxglove, ros2 bag play); empty: none", (WORLD,)),
     ("overwrite", "", "true: replace an existing record file (else the world refuses to start); empty: the params file's", (WORLD,)),
+    ("foxglove_port", "", "a port for the world's Foxglove WebSocket server (Foxglove, Lichtblick: ws://localhost:PORT); empty: the params file's (none)", (WORLD,)),
 ]
 
 

@@ -53,7 +53,8 @@ echo "== the swarm runs: $(grep -F 'new program from' "$out/swarm.log" | tail -1
 
 echo "== 2/2 the winner on the DDS swarm: $episodes episodes (trace: $out/trace.jsonl)"
 "$bin/lattice_world" --ros-args --params-file "$params" -p episodes:=$episodes -p tick_rate:=0.0 -p tick_deadline:=30.0 \
-  -p seed:="$seed" -p trace:="$out/trace.jsonl" -p overwrite:=true | tee "$out/world.log"
+  -p seed:="$seed" -p trace:="$out/trace.jsonl" -p overwrite:=true -p foxglove_port:="${FOXGLOVE_PORT:-8765}" \
+  | tee "$out/world.log"
 
 echo "== the same winner in the in-process simulation"
 "$bin/telecube" run --task params/tasks/tunnel.yaml --primitives params/primitives/tunnel-gradient.yaml \

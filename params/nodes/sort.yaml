@@ -25,6 +25,8 @@
     tick_period: 0.1      # simulated seconds per tick
     record: ""            # a path: record the run as a rosbag2 MCAP (Foxglove, ros2 bag play, telecube render)
     overwrite: false      # true: replace an existing record or trace file (else the world refuses to start)
+    foxglove_port: 0      # a Foxglove WebSocket server on this port (ws://localhost:PORT: Foxglove, Lichtblick); 0: none
+    foxglove_address: 127.0.0.1   # where it listens (0.0.0.0: viewers on other hosts too)
 /**/swarm:
   ros__parameters:
     task: params/tasks/sort.yaml   # only to count the modules when 'modules' is empty

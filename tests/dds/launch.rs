@@ -251,6 +251,7 @@ fn launch_files_declare_their_arguments_and_pass_them_to_the_nodes() {
         "use_sim_time",
         "record",
         "overwrite",
+        "foxglove_port",
     ];
     assert_eq!(names, wanted);
     assert!(shown.iter().all(|a| a["description"].as_str().unwrap().len() > 10), "{shown:?}");
@@ -267,6 +268,7 @@ fn launch_files_declare_their_arguments_and_pass_them_to_the_nodes() {
         "use_sim_time:=True",
         "record:=run.mcap",
         "overwrite:=true",
+        "foxglove_port:=8765",
     ];
     for task in ["tunnel", "filter", "sort"] {
         let nodes = described(&python, env, &prefix, &format!("{task}.launch.py"), &given);
@@ -276,7 +278,13 @@ fn launch_files_declare_their_arguments_and_pass_them_to_the_nodes() {
             assert!(args.contains("--params-file /elsewhere/mine.yaml"), "{name}: {args}");
             assert!(args.contains("-p use_sim_time:=true"), "{name}: {args}");
             let expected: &[&str] = match name.as_str() {
-                "lattice_world" => &["seed:=7", "tick_rate:=50.0", "record:=run.mcap", "overwrite:=true"],
+                "lattice_world" => &[
+                    "seed:=7",
+                    "tick_rate:=50.0",
+                    "record:=run.mcap",
+                    "overwrite:=true",
+                    "foxglove_port:=8765",
+                ],
                 "gp_node" => &["seed:=7", "generations:=5", "population:=30"],
                 _ => &["follow_winners:=false"],
             };

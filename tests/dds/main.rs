@@ -11,6 +11,7 @@ mod faults;
 mod gp_node;
 mod hosts;
 mod launch;
+mod live_view;
 mod params;
 mod recording;
 mod refusals;

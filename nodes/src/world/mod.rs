@@ -24,6 +24,7 @@
 //! Parameters: [`PARAMS`].
 
 mod episode;
+mod live_view;
 mod lockstep;
 mod record;
 mod services;
@@ -41,6 +42,7 @@ use crate::shell::{
 };
 use crate::stamp::Stamp;
 use anyhow::{Context as _, Result};
+use live_view::{LiveView, ViewTopic};
 use record::LiveRecording;
 use ros2_client::{ros2, Node, Publisher, Subscription};
 use services::Command;
@@ -71,6 +73,10 @@ struct Endpoints {
     /// Full names of the published topics the recording writes.
     names: [String; 3],
     recording: Option<LiveRecording>,
+    /// The Foxglove WebSocket server, with `foxglove_port`.
+    live: Option<LiveView>,
+    /// Simulated time now, in nanoseconds (the live view's clock).
+    sim_ns: std::sync::atomic::AtomicU64,
 }
 
 const STATE: usize = 0;
@@ -94,7 +100,28 @@ impl Endpoints {
             names: [shell.topic("world/state")?, shell.topic("world/markers")?, shell.topic("world/cost")?]
                 .map(|n| n.to_string()),
             recording: None,
+            live: None,
+            sim_ns: Default::default(),
         })
+    }
+
+    /// Starts the live view on `address:port`, serving the world's topics.
+    async fn start_live_view(&mut self, name: &str, (address, port): &(String, u16)) -> Result<u16> {
+        let [state, markers, cost] = self.names.clone();
+        let topics = vec![
+            ViewTopic::of::<WorldState>(&state),
+            ViewTopic::of::<MarkerArray>(&markers),
+            ViewTopic::of::<Float64>(&cost),
+            ViewTopic::of::<Clock>("/clock"),
+        ];
+        let view = LiveView::start(name, address, *port, topics).await?;
+        let port = view.port();
+        self.live = Some(view);
+        Ok(port)
+    }
+
+    fn sim_ns(&self) -> u64 {
+        self.sim_ns.load(Ordering::Relaxed)
     }
 
     /// Who wants the state and the markers: (state, markers), each true while
@@ -103,9 +130,10 @@ impl Endpoints {
     /// state and its markers are megabytes a tick.
     fn state_wanted(&self, node: &Node) -> (bool, bool) {
         let recording = self.recording.is_some();
+        let viewed = |topic: &str| self.live.as_ref().is_some_and(|v| v.wants(topic));
         (
-            recording || self.state.get_subscription_count(node) > 0,
-            recording || self.markers.get_subscription_count(node) > 0,
+            recording || viewed(&self.names[STATE]) || self.state.get_subscription_count(node) > 0,
+            recording || viewed(&self.names[MARKERS]) || self.markers.get_subscription_count(node) > 0,
         )
     }
 
@@ -117,6 +145,14 @@ impl Endpoints {
             }
             if let Some(s) = &state {
                 r.write(&self.names[STATE], world_qos::STATE, s);
+            }
+        }
+        if let Some(v) = &self.live {
+            if let Some(m) = &markers {
+                v.log(&self.names[MARKERS], self.sim_ns(), m);
+            }
+            if let Some(s) = &state {
+                v.log(&self.names[STATE], self.sim_ns(), s);
             }
         }
         if let Some(m) = markers {
@@ -136,6 +172,9 @@ impl Endpoints {
         if let Some(r) = &self.recording {
             r.write(&self.names[COST], world_qos::COST, &cost);
         }
+        if let Some(v) = &self.live {
+            v.log(&self.names[COST], self.sim_ns(), &cost);
+        }
         if let Err(e) = self.cost.async_publish(cost).await {
             log::warn!("publishing the cost: {e:?}");
         }
@@ -154,10 +193,18 @@ impl Endpoints {
 impl Endpoints {
     /// Simulated time `ticks x period` on `/clock`, if the world publishes it.
     async fn publish_clock(&self, ticks: u64, period: f64) {
+        let ns = (ticks as f64 * period * 1e9).round() as u64;
+        self.sim_ns.store(ns, Ordering::Relaxed);
+        if let Some(v) = &self.live {
+            v.time(ns);
+        }
         if let Some(clock) = &self.clock {
             let now = Clock { clock: Time::from_seconds(ticks as f64 * period) };
             if let Some(r) = &self.recording {
                 r.write("/clock", world_qos::CLOCK, &now);
+            }
+            if let Some(v) = &self.live {
+                v.log("/clock", ns, &now);
             }
             if let Err(e) = clock.async_publish(now).await {
                 log::warn!("publishing the clock: {e:?}");
@@ -370,7 +417,6 @@ const SILENT_WAIT: Duration = Duration::from_millis(20);
 /// deadline passes or the node stops. The bodies are sent again, with
 /// doubling back-off, while decisions are missing (samples right after a DDS
 /// match can be lost).
-
 async fn collect_decisions(
     node: &Node,
     io: &Endpoints,
@@ -548,6 +594,17 @@ pub async fn run(shell: NodeShell) -> Result<()> {
         )?);
     }
     one_world_per_namespace(&node, &bodies_topic).await?;
+    if let Some(at) = &s.foxglove {
+        let port = io.start_live_view(&shell.name, at).await?;
+        say(
+            &node,
+            ros2::LogLevel::Info,
+            &format!(
+                "{}: live view on ws://{}:{port} (Foxglove, Lichtblick: open a WebSocket connection)",
+                shell.name, at.0
+            ),
+        );
+    }
     let trace_file = match &s.trace {
         Some(path) => Some(Trace::new(crate::files::output_stream(path, s.overwrite).context("trace")?)),
         None => None,
@@ -664,6 +721,9 @@ pub async fn run(shell: NodeShell) -> Result<()> {
     tokio::time::sleep(Duration::from_millis(200)).await;
     if let Some(r) = io.recording.take() {
         say(&node, ros2::LogLevel::Info, &r.finish()?);
+    }
+    if let Some(v) = io.live.take() {
+        v.stop().await;
     }
     Ok(())
 }

@@ -28,6 +28,8 @@ pub const PARAMS: ParamTable = ParamTable {
         param("tick_period", Number(0.1, 0.000_001..=3600.0), AtStartup, "simulated seconds per tick on /clock"),
         param("record", Text(""), AtStartup, "a file to record the run to, a rosbag2 MCAP (world, swarm and GP topics; Foxglove, ros2 bag play); empty: none"),
         param("overwrite", Flag(false), AtStartup, "replace an existing record or trace file (else the world refuses to start, naming it)"),
+        param("foxglove_port", Integer(0, 0..=65535), AtStartup, "a Foxglove WebSocket server on this port (Foxglove, Lichtblick: ws://HOST:PORT) showing the world state, markers, cost and clock; 0: none"),
+        param("foxglove_address", Text("127.0.0.1"), AtStartup, "the address the Foxglove server listens on (0.0.0.0: every interface, for viewers on other hosts)"),
     ],
     restart_hint:
         "restart the node (~/reset lays out another task or seed, ~/pause and ~/resume stop and go)",
@@ -59,6 +61,8 @@ pub struct Settings {
     pub record: Option<String>,
     /// Replace existing record and trace files.
     pub overwrite: bool,
+    /// Where the Foxglove WebSocket server listens, if it runs.
+    pub foxglove: Option<(String, u16)>,
 }
 
 /// Reads a task file parameter (or the reset service's `task_file`). A file
@@ -107,6 +111,10 @@ impl Settings {
             tick_period: v.number("tick_period")?,
             record: (!record.is_empty()).then_some(record),
             overwrite: v.flag("overwrite")?,
+            foxglove: match v.count::<u16>("foxglove_port")? {
+                0 => None,
+                port => Some((v.text("foxglove_address")?, port)),
+            },
         })
     }
 }
