@@ -27,7 +27,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 if [ "${TELECUBE_IN_NETNS:-}" != 1 ]; then
-  [ -n "${BIN:-}" ] || { patches/apply && cargo build --release --locked -p telecube-nodes >&2; }
+  [ -n "${BIN:-}" ] || { patches/apply && cargo build --release --locked -p telecube_nodes >&2; }
   if [ "${RCLPY:-1}" = 1 ]; then
     interop_env=$(tests/interop/setup.sh)
     eval "$interop_env"

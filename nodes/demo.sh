@@ -21,7 +21,7 @@ bin=target/release
 if [ "${TELECUBE_IN_NETNS:-}" != 1 ]; then
   echo "== building the nodes (cargo build --release)"
   patches/apply
-  cargo build --release --locked -p telecube-nodes -p telecube
+  cargo build --release --locked -p telecube_nodes -p telecube
   exec nodes/netns-run "$0" "$@"
 fi
 

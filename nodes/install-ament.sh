@@ -29,7 +29,7 @@ while [ $# -gt 0 ]; do
 done
 cd "$repo"
 if [ $build = 1 ]; then
-  patches/apply && cargo build --release --locked -p telecube-nodes
+  patches/apply && cargo build --release --locked -p telecube_nodes
 fi
 package=telecube_nodes
 mkdir -p "$prefix/lib/$package" "$prefix/share/ament_index/resource_index/packages" \

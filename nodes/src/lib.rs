@@ -94,7 +94,7 @@ mod tables_tests {
     }
 
     /// Regenerates the tables for docs/NODES.md:
-    /// `cargo test -p telecube-nodes print_parameter_tables -- --ignored --nocapture`.
+    /// `cargo test -p telecube_nodes print_parameter_tables -- --ignored --nocapture`.
     #[test]
     #[ignore]
     fn print_parameter_tables() {

@@ -330,7 +330,7 @@ where
 }
 
 /// Logs to stderr at `--log-level` (default info) for the node's own code and
-/// errors only from its libraries; rustdds is silent unless asked for
+/// errors only from its libraries (tracing's span records none); rustdds is silent unless asked for
 /// (`RUST_LOG=rustdds=warn`): it warns of every failed send to a locator and
 /// reports errors at every ordinary shutdown. `RUST_LOG` refines all of it.
 fn init_logging(level: Option<&str>) -> Result<(), String> {
@@ -344,6 +344,10 @@ fn init_logging(level: Option<&str>) -> Result<(), String> {
     };
     let mut builder = env_logger::Builder::new();
     builder.filter_level(log::LevelFilter::Error).filter_module("rustdds", log::LevelFilter::Off);
+    // tracing's `log` feature (the foxglove crate turns it on) would say every
+    // span entered at its level: ros2-client enters an ERROR-level span per
+    // /rosout record. Spans are not messages.
+    builder.filter_module("tracing::span", log::LevelFilter::Off);
     builder.format_timestamp_millis();
     for own in ["lattice_world", "module_swarm", "gp_node", "telecube_nodes"] {
         builder.filter_module(own, level);

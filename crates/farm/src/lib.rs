@@ -9,7 +9,7 @@
 //! - [`ros`]: the ROS 2 conventions it shares with the nodes: the domain
 //!   from `ROS_DOMAIN_ID`, rclpy's QoS profiles, [`ros::say`], the action type.
 //!
-//! Used by `gp_node` (telecube-nodes) and by `telecube evolve/experiment
+//! Used by `gp_node` (telecube_nodes) and by `telecube evolve/experiment
 //! --evaluators` (the CLI's `evaluators` feature), so no application depends
 //! on another.
 

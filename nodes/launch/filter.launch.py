@@ -1,0 +1,1 @@
+../../launch_py/filter.launch.py

@@ -1,0 +1,1 @@
+../../launch_py/telecube_demo.py
