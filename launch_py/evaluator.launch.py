@@ -5,7 +5,7 @@ Start it on each machine that should help a GP run (same ROS_DOMAIN_ID); the
 next generation uses it. Its node name is unique (evaluator_<host>_<pid>), so
 the launch file gives none. Every parameter is in params/nodes/evaluator.yaml.
 
-    ros2 launch telecube_nodes evaluator.launch.py                # after nodes/install-ament.sh
+    ros2 launch telecube_nodes evaluator.launch.py                # after colcon build (or nodes/install-ament.sh)
     ros2 launch telecube_nodes evaluator.launch.py threads:=4
     ros2 launch telecube_nodes evaluator.launch.py task:=params/tasks/sort.yaml primitives:=params/primitives/all.yaml
 """

@@ -5,7 +5,7 @@ tokio task per module) and the GP node (gp_node) breeding controllers; the swarm
 deploys each new winner (follow_winners). Every parameter is in
 params/nodes/sort.yaml.
 
-    ros2 launch telecube_nodes sort.launch.py      # after nodes/install-ament.sh
+    ros2 launch telecube_nodes sort.launch.py      # after colcon build (or nodes/install-ament.sh)
     ros2 launch telecube_nodes sort.launch.py --show-args   # namespace, seed, generations, record ...
 """
 import os
