@@ -10,5 +10,8 @@ execute_process(
 if(NOT applied EQUAL 0)
   message(FATAL_ERROR "patches/apply failed (${applied}): see above")
 endif()
+# And at every build, so a `git pull` that changes a patch and an incremental
+# `colcon build` rebuild patches/build/ (apply does nothing when up to date).
+add_custom_target(apply ALL COMMAND "${CMAKE_CURRENT_SOURCE_DIR}/apply" VERBATIM)
 # Nothing to install but the package's manifest, so colcon and ament find it.
 install(FILES package.xml DESTINATION share/telecube_patches)

@@ -151,15 +151,16 @@ impl RosArgs {
 }
 
 /// Whether a params file's section `key` applies to the node named `fqn`
-/// (`/telecube/swarm`), as rcl (rclcpp's and rclpy's `parameter_map_from`)
-/// decides: a key without a leading `/` gets one (`swarm:` is the node
+/// (`/telecube/swarm`), as ROS 2's client libraries decide (rclcpp's
+/// `parameter_map_from`; rclpy alike): a key without a leading `/` gets one (`swarm:` is the node
 /// `/swarm`, in no namespace), `/*` stands for one name and `/**` for any
 /// number of them (`/**:` every node, `/**/swarm:` a `swarm` in any
 /// namespace, `/telecube/*:` every node in `/telecube`), and the whole name must match.
 pub fn section_applies(key: &str, fqn: &str) -> bool {
     let key = if key.starts_with('/') { key.to_string() } else { format!("/{key}") };
-    // rcl turns `/*` into `(/\w+)` and matches the result as a regular
-    // expression, so `/**` is `(/\w+)*`; names hold only word characters and `/`.
+    // rclcpp turns `/*` into `(/\w+)` and matches the result as a regular
+    // expression, so `/**` is `(/\w+)*`. The rest is matched as text here:
+    // valid names hold only word characters and `/`, where the two agree.
     let mut pattern = String::from("^");
     let mut rest = key.as_str();
     while !rest.is_empty() {
@@ -271,7 +272,6 @@ mod tests {
             ("/telecube/*", "/telecube/a/swarm", false),
             ("/*/swarm", "/telecube/swarm", true),
             ("/*/swarm", "/swarm", false),
-            ("/tele.ube/swarm", "/telecube/swarm", false),
         ] {
             assert_eq!(section_applies(key, fqn), applies, "{key} for {fqn}");
         }

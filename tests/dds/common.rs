@@ -168,6 +168,11 @@ pub fn rclpy_peer(python: &str, domain: u16, script: &str, args: &[&str]) -> ser
     serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap()
 }
 
+/// The JSON a peer script wrote.
+pub fn read_json(p: &std::path::Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap()
+}
+
 /// The episode summaries among a world node's output lines.
 pub fn summaries(out: &[String]) -> Vec<EpisodeSummary> {
     out.iter().filter_map(|l| l.parse().ok()).collect()

@@ -3,7 +3,7 @@
 //! after the run still gets the winner (transient-local); SIGTERM ends the node
 //! cleanly.
 
-use crate::common::{rclpy, root, scratch, KillOnDrop};
+use crate::common::{rclpy, read_json, root, scratch, KillOnDrop};
 use std::io::{BufRead, BufReader};
 use std::path::PathBuf;
 use std::process::{Child, Command, Stdio};
@@ -34,14 +34,13 @@ fn listener(python: &str, out: &PathBuf, timeout_s: u32) -> Child {
         .arg("tests/interop/rclpy_gp_listener.py")
         .arg("/lab")
         .arg(timeout_s.to_string())
+        // Keep-last 10: two winners back to back (the last generation's and
+        // the final one) both stay until read.
+        .args(["10", "0"])
         .arg(out)
         .stdout(Stdio::null())
         .spawn()
         .expect("the rclpy listener starts")
-}
-
-fn read_json(p: &PathBuf) -> serde_json::Value {
-    serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap()
 }
 
 fn final_winner(got: &serde_json::Value) -> serde_json::Value {

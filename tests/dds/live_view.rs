@@ -5,14 +5,9 @@
 //! schema (Foxglove's own decoder), the same world states real rclpy reads
 //! over DDS at the same time.
 
-use crate::common::{rclpy, root, scratch, KillOnDrop, Proc};
-use serde_json::Value;
+use crate::common::{rclpy, read_json, root, scratch, KillOnDrop, Proc};
 use std::process::{Command, Stdio};
 use std::time::Duration;
-
-fn read_json(p: &std::path::Path) -> Value {
-    serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap()
-}
 
 #[test]
 fn a_foxglove_client_sees_what_dds_carries() {
@@ -71,4 +66,33 @@ fn a_foxglove_client_sees_what_dds_carries() {
     for tick in both {
         assert_eq!(over_ws[tick], over_dds[tick], "tick {tick}");
     }
+}
+
+/// A viewer that connects to a paused world sees where it stands (the
+/// WebSocket server latches nothing: the world sends the state again to a
+/// client that subscribes during the pause).
+#[test]
+fn a_foxglove_client_that_connects_during_a_pause_sees_the_world() {
+    let Some(python) = rclpy() else { return };
+    let domain = 105;
+    let port = "18765";
+    let view_json = scratch("live_view").join("paused.json");
+    std::fs::create_dir_all(view_json.parent().unwrap()).unwrap();
+    let world = Proc::node(
+        env!("CARGO_BIN_EXE_lattice_world"),
+        domain,
+        &["-p", &format!("foxglove_port:={port}"), "-p", "start_paused:=true"],
+    );
+    world.expect_line("live view on ws://127.0.0.1:", Duration::from_secs(20));
+    std::thread::sleep(Duration::from_secs(1));
+    let status = Command::new(&python)
+        .current_dir(root())
+        .args(["tests/interop/foxglove_view.py", &format!("ws://127.0.0.1:{port}"), "3"])
+        .arg(&view_json)
+        .status()
+        .unwrap();
+    assert!(status.success(), "the WebSocket client failed");
+    let view = read_json(&view_json);
+    assert!(view["state"]["0"].is_object(), "the layout, tick 0: {}", view["counts"]);
+    assert!(view["counts"]["/telecube/world/markers"].as_u64().unwrap_or(0) >= 1, "{}", view["counts"]);
 }

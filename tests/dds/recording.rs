@@ -6,15 +6,11 @@
 //! schemas must be Jazzy's; and Foxglove's own decoder (mcap-ros2-support)
 //! must read every message too.
 
-use crate::common::{rclpy, root, scratch, KillOnDrop, Proc};
+use crate::common::{rclpy, read_json, root, scratch, KillOnDrop, Proc};
 use serde_json::Value;
 use std::collections::HashSet;
 use std::process::{Command, Stdio};
 use std::time::Duration;
-
-fn read_json(p: &std::path::Path) -> Value {
-    serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap()
-}
 
 #[test]
 fn a_recording_holds_what_rclpy_saw_live() {

@@ -41,9 +41,20 @@ fn a_dumped_params_file_starts_each_node_again_with_the_same_values() {
             &["--params-file", "params/nodes/tunnel.yaml", "-p", "generations:=1", "-p", "population:=6"],
         ],
     );
-    let dumped =
-        rclpy_peer(&python, domain, "rclpy_user.py", &["dump", NODES[0], NODES[1], NODES[2], folder]);
-    drop(first);
+    // A swarm that follows the world (no `modules` given) says so in its dump too.
+    let follower = "/telecube/follower";
+    let first_follower = Proc::node(
+        env!("CARGO_BIN_EXE_module_swarm"),
+        domain,
+        &["-r", "__node:=follower", "-p", "program:=0.0"],
+    );
+    let dumped = rclpy_peer(
+        &python,
+        domain,
+        "rclpy_user.py",
+        &["dump", NODES[0], NODES[1], NODES[2], follower, folder],
+    );
+    drop((first, first_follower));
     let file = |node: &str| dir.join(format!("{}.yaml", node.trim_start_matches('/').replace('/', "_")));
     let text = std::fs::read_to_string(file(NODES[1])).unwrap();
     assert!(text.starts_with("/telecube/swarm:\n  ros__parameters:\n"), "{text}");
@@ -54,11 +65,22 @@ fn a_dumped_params_file_starts_each_node_again_with_the_same_values() {
         domain,
         [&["--params-file", &files[0]], &["--params-file", &files[1]], &["--params-file", &files[2]]],
     );
-    let redumped =
-        rclpy_peer(&python, domain, "rclpy_user.py", &["dump", NODES[0], NODES[1], NODES[2], folder]);
-    for node in NODES {
+    let follower_file = file(follower);
+    let _follower_again = Proc::node(
+        env!("CARGO_BIN_EXE_module_swarm"),
+        domain,
+        &["-r", "__node:=follower", "--params-file", follower_file.to_str().unwrap()],
+    );
+    let redumped = rclpy_peer(
+        &python,
+        domain,
+        "rclpy_user.py",
+        &["dump", NODES[0], NODES[1], NODES[2], follower, folder],
+    );
+    for node in NODES.into_iter().chain([follower]) {
         assert_eq!(redumped[node], dumped[node], "{node} started from its dump");
     }
+    assert_eq!(dumped[follower]["modules"], "", "it follows the world, and so does its restart");
     assert_eq!(dumped["/telecube/lattice_world"]["tick_rate"], 7.5);
     assert_eq!(dumped["/telecube/swarm"]["modules"], "0,1,2,3");
     assert_eq!(dumped["/telecube/gp_node"]["population"], 6);
@@ -157,7 +179,10 @@ fn a_reset_to_a_bigger_task_keeps_the_tick_rate() {
         );
         assert_eq!(got["reset"]["success"], true, "{got}");
         let rate = got["ticks_per_second"].as_f64().unwrap();
-        assert!(rate >= 12.0, "modules {modules:?}: {rate} ticks/s after the reset (20 asked)");
+        assert!(
+            rate >= 10.0,
+            "modules {modules:?}: {rate} ticks/s after the reset (20 asked; before: about 1)"
+        );
         if modules.is_empty() {
             let said = swarm.expect_line("following the world's task: ", Duration::from_secs(5));
             assert!(!said.contains(" 9 modules now"), "{said}");

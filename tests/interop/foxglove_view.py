@@ -12,10 +12,8 @@ OUT_JSON: {"server": serverInfo, "channels": {topic: {encoding, schemaName,
 schemaEncoding}}, "state": {tick: message}, "counts": {topic: n},
 "times": n} with messages as plain values (fields by name, NaN as "nan").
 """
-import array
 import asyncio
 import json
-import math
 import struct
 import sys
 import time
@@ -24,21 +22,7 @@ from pathlib import Path
 import websockets
 from mcap.records import Schema
 from mcap_ros2.decoder import DecoderFactory
-
-
-def plain(m):
-    """The message as plain values, as recording_check.py writes them."""
-    if hasattr(m, "__slots__") and not isinstance(m, (bytes, str)):
-        return {k: plain(getattr(m, k)) for k in m.__slots__ if not k.startswith("_")}
-    if isinstance(m, (bytes, bytearray)):
-        return list(m)
-    if hasattr(m, "tolist"):
-        m = m.tolist()
-    if isinstance(m, (list, tuple, array.array)):
-        return [plain(x) for x in m]
-    if isinstance(m, float) and math.isnan(m):
-        return "nan"
-    return m
+from recording_check import plain  # beside this script: messages as plain values
 
 
 async def view(url, seconds):

@@ -16,7 +16,9 @@ usage: rclpy_user.py latched WORLD STEPS OUT_JSON
 
 usage: rclpy_user.py reset WORLD TASK_FILE SECONDS OUT_JSON
     `ros2 service call WORLD/reset telecube_msgs/srv/Reset` to TASK_FILE,
-    then `ros2 topic hz .../world/cost` for SECONDS after a 2 s settle.
+    then `ros2 topic hz .../world/cost` for SECONDS after a 5 s settle (the
+    first tick after a reset may wait wait_for_swarm, and modules nobody runs
+    get the full deadline once more before the world stops waiting for them).
     OUT_JSON: {"reset": {success, message}, "ticks_per_second": rate}.
 
 usage: rclpy_user.py mistype NODE NAME VALUE_JSON OUT_JSON
@@ -165,7 +167,7 @@ def main():
         stamps = []
         user.node.create_subscription(Float64, f"{ns}/world/cost", lambda m: stamps.append(time.monotonic()), 100)
         answer = user.call(Reset, f"{world}/reset", Reset.Request(task_file=task_file, seed=1))
-        start = time.monotonic() + 2.0
+        start = time.monotonic() + 5.0
         end = start + float(seconds)
         while time.monotonic() < end:
             rclpy.spin_once(user.node, timeout_sec=0.05)

@@ -30,6 +30,10 @@ def plain(m):
         return {k: plain(getattr(m, k)) for k in m.get_fields_and_field_types()}
     if hasattr(m, "__dataclass_fields__"):  # rosbags
         return {k: plain(getattr(m, k)) for k in m.__dataclass_fields__ if not k.startswith("__")}
+    if hasattr(m, "__slots__") and not isinstance(m, (bytes, str)):  # mcap-ros2-support (Foxglove's decoder)
+        return {k: plain(getattr(m, k)) for k in m.__slots__ if not k.startswith("_")}
+    if isinstance(m, (bytes, bytearray)):
+        return list(m)
     if hasattr(m, "tolist"):
         m = m.tolist()
     if isinstance(m, (list, tuple, array.array)):

@@ -35,7 +35,6 @@ use std::time::Duration;
 use telecube_msgs::protocol::{bodies_from_message, own_part};
 use telecube_msgs::{Gradient, ModuleView, WorldBodies};
 use telecube_program::Runnable;
-use telecube_world::limits::MAX_MODULES;
 use telecube_world::{relayed_level, Envelope, Levelled, SharedStart};
 use tokio::sync::{mpsc, watch};
 
@@ -73,6 +72,10 @@ pub struct Conductor {
     follow_world: Option<mpsc::UnboundedSender<Reply>>,
 }
 
+/// The most modules a process that follows the world runs (start more
+/// processes, each with its `modules`, for bigger swarms).
+pub const MAX_FOLLOWED: usize = 100_000;
+
 /// How long past the wait a phase waits for its own module tasks' replies
 /// (they wait on nothing, so only a stopping process gets here).
 const TASK_GRACE: Duration = Duration::from_secs(5);
@@ -102,31 +105,36 @@ impl Conductor {
         }
     }
 
-    /// The process runs every module the world's bodies have: a module the
-    /// world adds (a reset to a bigger task) gets a task at its first view,
-    /// without an `mNNN/state` topic (those are made at start-up).
+    /// The process runs every module the world's bodies have: at the start
+    /// of each episode (a reset to a bigger or smaller task), a module the
+    /// world added gets a task, without an `mNNN/state` topic (those are
+    /// made at start-up), and one it no longer has is let go.
     pub fn following_the_world(mut self, replies: mpsc::UnboundedSender<Reply>) -> Conductor {
         self.follow_world = Some(replies);
         self
     }
 
-    /// Takes on the modules of `views` it does not run yet, when it follows
-    /// the world (up to the world's module count and [`MAX_MODULES`]).
-    fn follow(&mut self, views: &[ModuleView], modules: usize) {
+    /// Runs modules `0..modules` (the episode's), when it follows the world:
+    /// only at an episode's first tick (a sample mid-episode changes
+    /// nothing) and at most [`MAX_FOLLOWED`] (a sample claiming millions of
+    /// modules does not start millions of tasks).
+    fn follow(&mut self, stamp: Stamp, modules: usize) {
         let Some(replies) = &self.follow_world else { return };
-        let before = self.modules.len();
-        for v in views {
-            let fits = (v.module_id as usize) < modules.min(MAX_MODULES);
-            if fits && !self.modules.contains_key(&v.module_id) {
-                self.modules.insert(v.module_id, super::spawn_module(v.module_id, replies.clone(), None));
-            }
+        // A repeated tick 0 (a re-send) was answered again before this.
+        if stamp.tick != 0 {
+            return;
         }
-        if self.modules.len() > before {
-            log::info!(
-                "following the world's task: {} modules now (added {})",
-                self.modules.len(),
-                self.modules.len() - before
-            );
+        let wanted = modules.min(MAX_FOLLOWED) as u32;
+        let before = self.modules.len();
+        self.modules.retain(|&id, _| id < wanted);
+        for id in 0..wanted {
+            self.modules.entry(id).or_insert_with(|| super::spawn_module(id, replies.clone(), None));
+        }
+        if self.modules.len() != before {
+            log::info!("following the world's task: {} modules now (were {before})", self.modules.len());
+        }
+        if (wanted as usize) < modules {
+            log::warn!("the world has {modules} modules; a swarm process follows {MAX_FOLLOWED} at most");
         }
     }
 
@@ -160,7 +168,7 @@ impl Conductor {
                 return;
             }
         };
-        self.follow(&b.views, tick.start.modules());
+        self.follow(stamp, tick.start.modules());
         self.exchange.board().next_tick(stamp, tick.start.modules().max(1));
         let answer = self.run_tick(stamp, &tick, b.views, last.is_some_and(|l| stamp.follows(l))).await;
         self.exchange.publish(&answer, true).await;

@@ -59,7 +59,11 @@ pub async fn run(shell: NodeShell) -> Result<()> {
     let s = Settings::from(&values)?;
     // What it runs, as `ros2 param get` shows it: the module list and the program read.
     let values = values
-        .with("modules", s.modules_text())
+        // Following the world, it says so as given (a dumped file follows too).
+        .with(
+            "modules",
+            if s.follows_world { ParameterValue::String(String::new()) } else { s.modules_text() },
+        )
         .with("program", ParameterValue::String(s.program.to_string()))
         .with("program_source", ParameterValue::String(s.program_source.clone()));
     let set = Arc::new(s.set.clone());

@@ -25,6 +25,9 @@ pub struct Episode {
     message_from: Vec<Vec<u32>>,
     /// Modules that missed last tick's deadline (others do not wait for them).
     missed: Vec<bool>,
+    /// Ticks each module has missed in a row (0: it answered the last one);
+    /// a module that answered the tick before late counts 1 again.
+    missed_run: Vec<u32>,
     /// Whether each module answered the last tick it was asked (for reporting changes).
     answering: Vec<bool>,
     /// Whether the next tick may wait `wait_for_swarm` (the first tick, and after a reset).
@@ -33,6 +36,9 @@ pub struct Episode {
     mismatches: u64,
     messages: u64,
 }
+
+/// Ticks in a row a module must miss before the world waits for it briefly only.
+pub const SILENT_AFTER: u32 = 2;
 
 /// Modules that stopped or started answering at a tick (one line each way,
 /// however many modules: a swarm process that dies is one line, not 100).
@@ -97,6 +103,7 @@ impl Episode {
             trial,
             message_from: vec![Vec::new(); n],
             missed: vec![false; n],
+            missed_run: vec![0; n],
             answering: vec![true; n],
             first: true,
             missed_total: 0,
@@ -114,7 +121,14 @@ impl Episode {
             self.trial_index + 1,
             ticks,
         )?;
-        Ok(Episode { first: false, ..next })
+        // Who was silent stays so across episodes of the same task (no
+        // full deadlines again for modules nobody runs).
+        let missed_run = if self.missed_run.len() == next.missed_run.len() {
+            self.missed_run.clone()
+        } else {
+            next.missed_run.clone()
+        };
+        Ok(Episode { first: false, missed_run, ..next })
     }
 
     pub fn modules(&self) -> usize {
@@ -134,10 +148,13 @@ impl Episode {
     }
 
     /// This tick's bodies with each module's own part, once for all modules.
-    /// Modules that missed last tick's deadline: the world waits for them
-    /// briefly only ([`crate::world`]'s collection), so a partial swarm keeps its rate.
-    pub fn silent(&self) -> &[bool] {
-        &self.missed
+    /// Modules silent for [`SILENT_AFTER`] ticks in a row (not one late
+    /// answer since): the world waits for them briefly only (its
+    /// collection), so a partial swarm keeps its rate. A module that misses
+    /// once (a hiccup) still gets the full deadline, and one that answers
+    /// again, even late, is waited for in full from the next tick.
+    pub fn silent(&self) -> Vec<bool> {
+        self.missed_run.iter().map(|&n| n >= SILENT_AFTER).collect()
     }
 
     pub fn views(&self) -> WorldBodies {
@@ -175,6 +192,11 @@ impl Episode {
         for (id, d) in collected.decisions.iter().enumerate() {
             let answered = d.is_some();
             self.missed[id] = !answered;
+            self.missed_run[id] = match (answered, collected.late.get(id) == Some(&true)) {
+                (true, _) => 0,
+                (false, true) => 1,
+                (false, false) => self.missed_run[id].saturating_add(1),
+            };
             self.missed_total += u64::from(!answered);
             if answered != self.answering[id] {
                 self.answering[id] = answered;
@@ -245,7 +267,9 @@ mod tests {
         let mut e = episode();
         assert!(tick(&mut e, &[], vec![]).is_empty());
         assert_eq!(tick(&mut e, &[3], vec![]), vec![Liveness::Missed { modules: vec![3], tick: 1 }]);
+        assert!(!e.silent()[3], "one miss: the next tick waits for it in full");
         assert!(tick(&mut e, &[3], vec![]).is_empty(), "said once");
+        assert!(e.silent()[3] && !e.silent()[2], "two in a row: waited for briefly");
         let bodies = e.views();
         assert_eq!(bodies.silent, vec![3], "the others do not wait for it");
         assert_eq!(tick(&mut e, &[], vec![]), vec![Liveness::Back { modules: vec![3], tick: 3 }]);

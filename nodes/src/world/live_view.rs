@@ -12,6 +12,9 @@ use std::collections::HashMap;
 use std::sync::Arc;
 use telecube_msgs::schema::Schema;
 
+/// Messages kept for a client that does not keep up (foxglove's default is 1,024).
+const MESSAGE_BACKLOG: usize = 16;
+
 /// A running server and its channels, by topic.
 pub struct LiveView {
     /// Channels and the server hold the context weakly: it lives here.
@@ -54,6 +57,9 @@ impl LiveView {
             .bind(address, port)
             // Viewers follow the world's simulated time on their timeline.
             .capabilities([Capability::Time])
+            // A client that stops reading holds this many messages at most
+            // (the oldest go first): a big world's states are megabytes.
+            .message_backlog_size(MESSAGE_BACKLOG)
             .start()
             .await
             .with_context(|| format!("foxglove_port {port}: cannot listen on {address}:{port}"))?;

@@ -34,21 +34,36 @@ pub struct Lockstep {
     /// The receivers of each module's neighbour messages.
     message_to: Vec<Vec<u32>>,
     answered: usize,
+    /// Modules whose answer to the tick before came during this one: alive,
+    /// only slow (they get a full wait next tick).
+    late: Vec<bool>,
 }
 
 /// A finished collection: `None` for every module that did not answer.
 pub struct Collected {
     pub decisions: Vec<Option<Decision>>,
     pub message_to: Vec<Vec<u32>>,
+    /// Modules that answered the tick before late (during this one).
+    pub late: Vec<bool>,
 }
 
 impl Lockstep {
     pub fn new(stamp: Stamp, modules: usize) -> Lockstep {
-        Lockstep { stamp, decisions: vec![None; modules], message_to: vec![Vec::new(); modules], answered: 0 }
+        Lockstep {
+            stamp,
+            decisions: vec![None; modules],
+            message_to: vec![Vec::new(); modules],
+            answered: 0,
+            late: vec![false; modules],
+        }
     }
 
     pub fn offer(&mut self, m: &ModuleDecision) -> Offer {
         let id = m.module_id as usize;
+        let previous = self.stamp.previous();
+        if previous == Some(Stamp::new(m.episode, m.tick)) && id < self.late.len() {
+            self.late[id] = true;
+        }
         if Stamp::new(m.episode, m.tick) != self.stamp || id >= self.decisions.len() {
             return Offer::NotThisTick;
         }
@@ -77,8 +92,9 @@ impl Lockstep {
         (0..self.decisions.len() as u32).filter(|&m| self.decisions[m as usize].is_none()).collect()
     }
 
-    /// Whether every module that answered last tick (not `silent`) has
-    /// answered, and there is one: the rest are waited for briefly only.
+    /// Whether every module not `silent` (the episode's: silent for ticks
+    /// on end) has answered, and there is one: the rest are waited for
+    /// briefly only.
     pub fn complete_but(&self, silent: &[bool]) -> bool {
         let mut any = false;
         for (id, d) in self.decisions.iter().enumerate() {
@@ -97,7 +113,7 @@ impl Lockstep {
     }
 
     pub fn finish(self) -> Collected {
-        Collected { decisions: self.decisions, message_to: self.message_to }
+        Collected { decisions: self.decisions, message_to: self.message_to, late: self.late }
     }
 }
 
@@ -163,6 +179,9 @@ mod tests {
         l.offer(&decision(2, 2, 0, vec![]));
         assert!(l.complete_but(&silent) && !l.complete());
         assert!(!Lockstep::new(Stamp::new(5, 2), 2).complete_but(&[true, true]), "all silent: wait for them");
+        // An answer to the tick before, coming now: alive, only late.
+        assert_eq!(l.offer(&decision(1, 1, 0, vec![])), Offer::NotThisTick);
+        assert_eq!(l.finish().late, vec![false, true, false]);
     }
 
     #[test]

@@ -120,6 +120,14 @@ impl Endpoints {
         Ok(port)
     }
 
+    /// Whether live-view clients subscribed to (state, markers).
+    fn viewed(&self) -> (bool, bool) {
+        match &self.live {
+            Some(v) => (v.wants(&self.names[STATE]), v.wants(&self.names[MARKERS])),
+            None => (false, false),
+        }
+    }
+
     fn sim_ns(&self) -> u64 {
         self.sim_ns.load(Ordering::Relaxed)
     }
@@ -269,6 +277,10 @@ struct Loop {
     /// are latched (transient local, depth 1), and a paused world makes sure
     /// they show the tick it stands at, so a viewer that joins sees it.
     shown: Option<Stamp>,
+    /// Whether a live-view client wanted the state and the markers when last
+    /// looked at (one that subscribes during a pause is sent them: the
+    /// WebSocket server latches nothing).
+    viewed: (bool, bool),
 }
 
 impl Loop {
@@ -351,7 +363,10 @@ impl Loop {
     /// at (built now if nobody wanted them when it got there), so RViz or
     /// Foxglove opened later shows the swarm.
     async fn show_where_it_stands(&mut self, node: &Node, io: &Endpoints) {
-        if self.s.publish_state && self.shown != Some(self.episode.stamp()) {
+        let viewed = io.viewed();
+        let new_viewer = (viewed.0 && !self.viewed.0) || (viewed.1 && !self.viewed.1);
+        self.viewed = viewed;
+        if self.s.publish_state && (self.shown != Some(self.episode.stamp()) || new_viewer) {
             let snap = self.episode.snapshot();
             self.publish_state(node, io, &snap, (true, true)).await;
         }
@@ -430,10 +445,12 @@ async fn collect_decisions(
     let wait = if w.episode.first { w.s.wait_for_swarm.max(w.s.deadline) } else { w.s.deadline };
     let started = Instant::now();
     let mut deadline = started + wait;
-    // Modules silent last tick (no swarm runs them, a process died) are
-    // waited for briefly once the others have answered: as long again as
-    // those took, at least SILENT_WAIT. A partial swarm keeps its tick rate,
-    // and a module that answers again within that is back.
+    // Modules silent for ticks on end (no swarm runs them, a process died:
+    // Episode::silent) are waited for briefly once the others have
+    // answered: as long again as those took, at least SILENT_WAIT. A partial
+    // swarm keeps its tick rate; a module that answers again, even late, is
+    // waited for in full from the next tick.
+    let silent = w.episode.silent();
     let mut waiting_for_silent = false;
     let mut resend_every = w.s.resend_after;
     let mut resend_at = Instant::now() + resend_every;
@@ -443,7 +460,7 @@ async fn collect_decisions(
     let mut tell_at =
         (w.episode.first && wait > Duration::from_secs(1)).then(|| Instant::now() + Duration::from_secs(1));
     while !lockstep.complete() && !stopping.load(Ordering::Relaxed) {
-        if !waiting_for_silent && !w.episode.first && lockstep.complete_but(w.episode.silent()) {
+        if !waiting_for_silent && !w.episode.first && lockstep.complete_but(&silent) {
             waiting_for_silent = true;
             deadline = deadline.min(Instant::now() + started.elapsed().max(SILENT_WAIT));
         }
@@ -613,6 +630,7 @@ pub async fn run(shell: NodeShell) -> Result<()> {
         fresh: true,
         refused_resets: Throttle::default(),
         shown: None,
+        viewed: (false, false),
         paused: s.paused,
         s,
         episode,

@@ -99,7 +99,10 @@ impl LiveRecording {
     where
         M: Schema + ros2_client::Message + Send + Sync + 'static,
     {
-        let sub = subscription::<M>(node, shell, relative, offered(qos))?;
+        // Read deeper than offered: two winners back to back (a generation's
+        // and the final one) must both reach the file.
+        let reader = OfferedQos { depth: qos.depth.max(16), ..qos };
+        let sub = subscription::<M>(node, shell, relative, offered(reader))?;
         follow(&self.sink, shell.topic(relative)?.to_string(), qos, sub);
         Ok(())
     }
