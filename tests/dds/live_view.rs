@@ -9,6 +9,18 @@ use crate::common::{rclpy, read_json, root, scratch, KillOnDrop, Proc};
 use std::process::{Command, Stdio};
 use std::time::Duration;
 
+/// What tests/interop/foxglove_view.py saw on `ws://127.0.0.1:PORT` in `seconds`.
+fn foxglove_view(python: &str, port: &str, seconds: u32, out: &std::path::Path) -> serde_json::Value {
+    let status = Command::new(python)
+        .current_dir(root())
+        .args(["tests/interop/foxglove_view.py", &format!("ws://127.0.0.1:{port}"), &seconds.to_string()])
+        .arg(out)
+        .status()
+        .unwrap();
+    assert!(status.success(), "the WebSocket client failed");
+    read_json(out)
+}
+
 #[test]
 fn a_foxglove_client_sees_what_dds_carries() {
     let Some(python) = rclpy() else { return };
@@ -35,15 +47,9 @@ fn a_foxglove_client_sees_what_dds_carries() {
         .spawn()
         .unwrap();
     let mut listener = KillOnDrop(listener);
-    let status = Command::new(&python)
-        .current_dir(root())
-        .args(["tests/interop/foxglove_view.py", &format!("ws://127.0.0.1:{port}"), "6"])
-        .arg(&view_json)
-        .status()
-        .unwrap();
-    assert!(status.success(), "the WebSocket client failed");
+    let view = foxglove_view(&python, port, 6, &view_json);
     assert!(listener.0.wait().unwrap().success(), "the rclpy listener failed");
-    let (dds, view) = (read_json(&dds_json), read_json(&view_json));
+    let dds = read_json(&dds_json);
 
     assert_eq!(view["subprotocol"], "foxglove.sdk.v1");
     assert_eq!(view["server"]["name"], "lattice_world", "{}", view["server"]);
@@ -85,14 +91,7 @@ fn a_foxglove_client_that_connects_during_a_pause_sees_the_world() {
     );
     world.expect_line("live view on ws://127.0.0.1:", Duration::from_secs(20));
     std::thread::sleep(Duration::from_secs(1));
-    let status = Command::new(&python)
-        .current_dir(root())
-        .args(["tests/interop/foxglove_view.py", &format!("ws://127.0.0.1:{port}"), "3"])
-        .arg(&view_json)
-        .status()
-        .unwrap();
-    assert!(status.success(), "the WebSocket client failed");
-    let view = read_json(&view_json);
+    let view = foxglove_view(&python, port, 3, &view_json);
     assert!(view["state"]["0"].is_object(), "the layout, tick 0: {}", view["counts"]);
     assert!(view["counts"]["/telecube/world/markers"].as_u64().unwrap_or(0) >= 1, "{}", view["counts"]);
 }

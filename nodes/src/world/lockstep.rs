@@ -37,6 +37,11 @@ pub struct Lockstep {
     /// Modules whose answer to the tick before came during this one: alive,
     /// only slow (they get a full wait next tick).
     late: Vec<bool>,
+    /// Modules waited for briefly only ([`Lockstep::with_silent`]), how
+    /// many others there are, and how many of those are still to answer.
+    silent: Vec<bool>,
+    awake: usize,
+    awake_missing: usize,
 }
 
 /// A finished collection: `None` for every module that did not answer.
@@ -55,7 +60,21 @@ impl Lockstep {
             message_to: vec![Vec::new(); modules],
             answered: 0,
             late: vec![false; modules],
+            silent: vec![false; modules],
+            awake: modules,
+            awake_missing: modules,
         }
+    }
+
+    /// The same collection with `silent` modules (the episode's: silent for
+    /// ticks on end) apart: [`Lockstep::complete_but_silent`] leaves them out.
+    pub fn with_silent(mut self, silent: Vec<bool>) -> Lockstep {
+        let n = self.decisions.len();
+        self.silent = silent;
+        self.silent.resize(n, false);
+        self.awake = self.silent.iter().filter(|s| !**s).count();
+        self.awake_missing = (0..n).filter(|&id| !self.silent[id] && self.decisions[id].is_none()).count();
+        self
     }
 
     pub fn offer(&mut self, m: &ModuleDecision) -> Offer {
@@ -78,6 +97,9 @@ impl Lockstep {
                 self.decisions[id] = Some(decision);
                 self.message_to[id] = m.message_to.clone();
                 self.answered += 1;
+                if !self.silent[id] {
+                    self.awake_missing -= 1;
+                }
                 Offer::Taken
             }
         }
@@ -92,20 +114,11 @@ impl Lockstep {
         (0..self.decisions.len() as u32).filter(|&m| self.decisions[m as usize].is_none()).collect()
     }
 
-    /// Whether every module not `silent` (the episode's: silent for ticks
-    /// on end) has answered, and there is one: the rest are waited for
-    /// briefly only.
-    pub fn complete_but(&self, silent: &[bool]) -> bool {
-        let mut any = false;
-        for (id, d) in self.decisions.iter().enumerate() {
-            if !silent.get(id).copied().unwrap_or(false) {
-                if d.is_none() {
-                    return false;
-                }
-                any = true;
-            }
-        }
-        any
+    /// Whether every module not silent has answered, and there is one: the
+    /// rest are waited for briefly only. Counted as decisions come (a tick
+    /// of 10,000 modules asks it at every sample).
+    pub fn complete_but_silent(&self) -> bool {
+        self.awake_missing == 0 && self.awake > 0
     }
 
     pub fn complete(&self) -> bool {
@@ -171,14 +184,14 @@ mod tests {
 
     #[test]
     fn a_tick_is_complete_but_the_silent_once_every_other_module_answered() {
-        let mut l = Lockstep::new(Stamp::new(5, 2), 3);
-        let silent = [false, true, false];
-        assert!(!l.complete_but(&silent));
+        let mut l = Lockstep::new(Stamp::new(5, 2), 3).with_silent(vec![false, true, false]);
+        assert!(!l.complete_but_silent());
         l.offer(&decision(0, 2, 0, vec![]));
-        assert!(!l.complete_but(&silent));
+        assert!(!l.complete_but_silent());
         l.offer(&decision(2, 2, 0, vec![]));
-        assert!(l.complete_but(&silent) && !l.complete());
-        assert!(!Lockstep::new(Stamp::new(5, 2), 2).complete_but(&[true, true]), "all silent: wait for them");
+        assert!(l.complete_but_silent() && !l.complete());
+        let all_silent = Lockstep::new(Stamp::new(5, 2), 2).with_silent(vec![true, true]);
+        assert!(!all_silent.complete_but_silent(), "all silent: wait for them");
         // An answer to the tick before, coming now: alive, only late.
         assert_eq!(l.offer(&decision(1, 1, 0, vec![])), Offer::NotThisTick);
         assert_eq!(l.finish().late, vec![false, true, false]);

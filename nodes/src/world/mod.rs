@@ -50,7 +50,7 @@ use std::io::Write;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
-use telecube_msgs::recording::world_qos;
+use telecube_msgs::recording::{world_qos, OfferedQos};
 use telecube_msgs::standard::{Clock, Time};
 use telecube_msgs::{
     Float64, MarkerArray, ModuleDecisions, ResetResponse, StepResponse, TriggerResponse, WorldBodies,
@@ -120,6 +120,17 @@ impl Endpoints {
         Ok(port)
     }
 
+    /// Hands a message the world publishes to the recording and the live
+    /// view, whichever run (each writes it under `topic` with `qos`).
+    fn tap<M: telecube_msgs::schema::Schema>(&self, topic: &str, qos: OfferedQos, msg: &M) {
+        if let Some(r) = &self.recording {
+            r.write(topic, qos, msg);
+        }
+        if let Some(v) = &self.live {
+            v.log(topic, self.sim_ns(), msg);
+        }
+    }
+
     /// Whether live-view clients subscribed to (state, markers).
     fn viewed(&self) -> (bool, bool) {
         match &self.live {
@@ -138,30 +149,20 @@ impl Endpoints {
     /// state and its markers are megabytes a tick.
     fn state_wanted(&self, node: &Node) -> (bool, bool) {
         let recording = self.recording.is_some();
-        let viewed = |topic: &str| self.live.as_ref().is_some_and(|v| v.wants(topic));
+        let (state_viewed, markers_viewed) = self.viewed();
         (
-            recording || viewed(&self.names[STATE]) || self.state.get_subscription_count(node) > 0,
-            recording || viewed(&self.names[MARKERS]) || self.markers.get_subscription_count(node) > 0,
+            recording || state_viewed || self.state.get_subscription_count(node) > 0,
+            recording || markers_viewed || self.markers.get_subscription_count(node) > 0,
         )
     }
 
     /// The world's state (and its markers) as the tick left it.
     async fn publish_state(&self, state: Option<WorldState>, markers: Option<MarkerArray>) {
-        if let Some(r) = &self.recording {
-            if let Some(m) = &markers {
-                r.write(&self.names[MARKERS], world_qos::MARKERS, m);
-            }
-            if let Some(s) = &state {
-                r.write(&self.names[STATE], world_qos::STATE, s);
-            }
+        if let Some(m) = &markers {
+            self.tap(&self.names[MARKERS], world_qos::MARKERS, m);
         }
-        if let Some(v) = &self.live {
-            if let Some(m) = &markers {
-                v.log(&self.names[MARKERS], self.sim_ns(), m);
-            }
-            if let Some(s) = &state {
-                v.log(&self.names[STATE], self.sim_ns(), s);
-            }
+        if let Some(s) = &state {
+            self.tap(&self.names[STATE], world_qos::STATE, s);
         }
         if let Some(m) = markers {
             if let Err(e) = self.markers.async_publish(m).await {
@@ -177,12 +178,7 @@ impl Endpoints {
 
     async fn publish_cost(&self, cost: f64) {
         let cost = Float64 { data: cost };
-        if let Some(r) = &self.recording {
-            r.write(&self.names[COST], world_qos::COST, &cost);
-        }
-        if let Some(v) = &self.live {
-            v.log(&self.names[COST], self.sim_ns(), &cost);
-        }
+        self.tap(&self.names[COST], world_qos::COST, &cost);
         if let Err(e) = self.cost.async_publish(cost).await {
             log::warn!("publishing the cost: {e:?}");
         }
@@ -208,12 +204,7 @@ impl Endpoints {
         }
         if let Some(clock) = &self.clock {
             let now = Clock { clock: Time::from_seconds(ticks as f64 * period) };
-            if let Some(r) = &self.recording {
-                r.write("/clock", world_qos::CLOCK, &now);
-            }
-            if let Some(v) = &self.live {
-                v.log("/clock", ns, &now);
-            }
+            self.tap("/clock", world_qos::CLOCK, &now);
             if let Err(e) = clock.async_publish(now).await {
                 log::warn!("publishing the clock: {e:?}");
             }
@@ -428,7 +419,7 @@ struct Heard {
 const SILENT_WAIT: Duration = Duration::from_millis(20);
 
 /// Sends the tick's bodies and collects the modules' decisions until every
-/// module has answered (those silent last tick: briefly), the tick's
+/// module has answered (those silent for ticks on end: briefly), the tick's
 /// deadline passes or the node stops. The bodies are sent again, with
 /// doubling back-off, while decisions are missing (samples right after a DDS
 /// match can be lost).
@@ -450,17 +441,16 @@ async fn collect_decisions(
     // answered: as long again as those took, at least SILENT_WAIT. A partial
     // swarm keeps its tick rate; a module that answers again, even late, is
     // waited for in full from the next tick.
-    let silent = w.episode.silent();
     let mut waiting_for_silent = false;
     let mut resend_every = w.s.resend_after;
     let mut resend_at = Instant::now() + resend_every;
-    let mut lockstep = Lockstep::new(stamp, bodies.views.len());
+    let mut lockstep = Lockstep::new(stamp, bodies.views.len()).with_silent(w.episode.silent());
     // A long first wait says within a second whom it waits for (a reset to
     // a bigger task than the swarm serves, a swarm not started yet).
     let mut tell_at =
         (w.episode.first && wait > Duration::from_secs(1)).then(|| Instant::now() + Duration::from_secs(1));
     while !lockstep.complete() && !stopping.load(Ordering::Relaxed) {
-        if !waiting_for_silent && !w.episode.first && lockstep.complete_but(&silent) {
+        if !waiting_for_silent && !w.episode.first && lockstep.complete_but_silent() {
             waiting_for_silent = true;
             deadline = deadline.min(Instant::now() + started.elapsed().max(SILENT_WAIT));
         }
