@@ -259,6 +259,8 @@ async fn execute(server: &Server, work: Work, cores: u32, served: &Mutex<Served>
                 budget: work.budget,
                 seed: work.seed,
                 programs: &work.programs,
+                // It evaluates everything itself: nothing to confirm.
+                confirm: 0,
             };
             costs_until(&batch, Some(&done), &cancel).map(|costs| costs.map(|c| (c, work.module_ticks)))
         })

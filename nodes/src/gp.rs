@@ -50,6 +50,8 @@ pub const PARAMS: ParamTable = ParamTable {
         param("evaluate_locally", Flag(true), AtStartup, "evaluate on this host's cores too (false: evaluators only; with evaluators)"),
         param("evaluator_deadline", Number(10.0, 0.1..=3600.0), AtStartup, "seconds a batch is given (plus 3x the evaluator's expected time) before it is sent again elsewhere"),
         param("batch_seconds", Number(1.0, 0.01..=600.0), AtStartup, "most work (at the taker's measured rate) one batch holds"),
+        param("wait_for_evaluators", Integer(0, 0..=10_000), AtStartup, "evaluators to wait for (up to a minute) before the first generation"),
+        param("evaluator_check_share", Number(telecube_farm::schedule::CHECK_SHARE, 0.0..=1.0), AtStartup, "chance each cost an evaluator answers (after its first piece, checked whole) is evaluated again by a trusted taker and compared bit for bit"),
     ],
     restart_hint: "restart the node",
 };
@@ -58,6 +60,8 @@ pub const PARAMS: ParamTable = ParamTable {
 enum Event {
     Generation(GpStats, Option<Winner>),
     Finished(Winner),
+    /// Costs the run used were withdrawn: it starts again (the text says so).
+    StartedAgain(String),
     Failed(String),
 }
 
@@ -69,6 +73,8 @@ pub struct Settings {
     pub linger: bool,
     /// Seconds to wait for a statistics subscriber before breeding (0: none).
     pub wait_for_subscribers: f64,
+    /// Evaluators to wait for before the first generation.
+    pub wait_for_evaluators: usize,
     /// How batches spread over evaluators, if they do.
     pub farm: Option<FarmSettings>,
 }
@@ -101,6 +107,7 @@ impl Settings {
             seed: v.count("seed")?,
             linger: v.flag("linger")?,
             wait_for_subscribers: v.number("wait_for_subscribers")?,
+            wait_for_evaluators: v.count("wait_for_evaluators")?,
             farm: v
                 .flag("evaluators")?
                 .then(|| -> Result<FarmSettings> {
@@ -109,6 +116,7 @@ impl Settings {
                         local: v.flag("evaluate_locally")?,
                         deadline: v.seconds("evaluator_deadline")?,
                         batch_seconds: v.number("batch_seconds")?,
+                        check_share: v.number("evaluator_check_share")?,
                     })
                 })
                 .transpose()?,
@@ -128,7 +136,18 @@ impl Settings {
     }
 }
 
-/// Runs the GP to the end on this (blocking) thread, reporting every generation.
+/// How one pass of a run ended.
+enum Pass {
+    Finished(Winner),
+    /// Stopped, or nobody listens any more.
+    Stopped,
+    /// Costs it used were withdrawn: it starts again.
+    Withdrawn,
+}
+
+/// Runs the GP to the end on this (blocking) thread, reporting every
+/// generation; starts again when costs it used are withdrawn (an evaluator
+/// was found to answer wrong ones), its other costs remembered by the farm.
 fn breed(
     s: &Settings,
     farm: Option<&Farm>,
@@ -140,10 +159,43 @@ fn breed(
         Some(f) => run.evaluated_by(f),
         None => run,
     };
+    if let Some(f) = farm {
+        f.wait_for(s.wait_for_evaluators, std::time::Duration::from_secs(60))
+            .context("wait_for_evaluators")?;
+    }
+    let mut seen = run.withdrawals();
+    loop {
+        match breed_once(s, &run, &events, stop, &mut seen)? {
+            Pass::Finished(w) => {
+                let _ = events.send(Event::Finished(w));
+                return Ok(());
+            }
+            Pass::Stopped => return Ok(()),
+            Pass::Withdrawn => {
+                let text = format!("costs an evaluator gave were withdrawn ({seen} times so far): the run starts again from generation 0, every other cost remembered");
+                if events.send(Event::StartedAgain(text)).is_err() {
+                    return Ok(());
+                }
+            }
+        }
+    }
+}
+
+/// One pass of the run from generation 0, as long as no cost it used is withdrawn.
+fn breed_once(
+    s: &Settings,
+    run: &Run<'_>,
+    events: &mpsc::UnboundedSender<Event>,
+    stop: &AtomicBool,
+    seen: &mut u64,
+) -> Result<Pass> {
     let mut state = run.initial();
     let mut best_so_far = f64::INFINITY;
     while !run.finished(&state) && !stop.load(Ordering::Relaxed) {
         let stats = run.step(&mut state)?;
+        if run.start_again_if_withdrawn(&mut state, seen) {
+            return Ok(Pass::Withdrawn);
+        }
         let Some((program, cost)) = state.best.clone() else { continue };
         // A new best: lower than any generation's best so far (NaN never counts).
         let new_best = (cost < best_so_far).then(|| {
@@ -151,22 +203,24 @@ fn breed(
             s.winner(program.to_string(), cost, f64::NAN, stats.generation)
         });
         if events.send(Event::Generation(gp_stats_message(&stats), new_best)).is_err() {
-            return Ok(());
+            return Ok(Pass::Stopped);
         }
     }
     if stop.load(Ordering::Relaxed) {
-        return Ok(()); // Shutting down: no validation run.
+        return Ok(Pass::Stopped); // Shutting down: no validation run.
     }
     // The final winner: the finalist that does best on fresh selection trials.
     let pick = run.select_winner(&state)?;
     let validation = run.validate(&pick.program, s.gp.validation_trials, run.validation_seed())?;
-    let _ = events.send(Event::Finished(s.winner(
+    if run.start_again_if_withdrawn(&mut state, seen) {
+        return Ok(Pass::Withdrawn);
+    }
+    Ok(Pass::Finished(s.winner(
         pick.program.to_string(),
         pick.generation_cost,
         validation,
         state.generation - 1,
-    )));
-    Ok(())
+    )))
 }
 
 pub async fn run(shell: NodeShell) -> Result<()> {
@@ -255,6 +309,7 @@ pub async fn run(shell: NodeShell) -> Result<()> {
                         break;
                     }
                 }
+                Some(Event::StartedAgain(text)) => say(&node, ros2::LogLevel::Warn, &format!("{name}: {text}")),
                 Some(Event::Failed(e)) => anyhow::bail!("the GP run failed: {e}"),
                 None => finished = true,
             },

@@ -47,9 +47,17 @@ fn bits(xs: [f64; 4]) -> [u64; 4] {
 
 fn outcome(run: &Run<'_>) -> Outcome {
     let mut state = run.initial();
-    run.run_to_end(&mut state, |_, _| {}).unwrap();
-    let w = run.select_winner(&state).unwrap();
-    let validation = run.validate(&w.program, run.config.validation_trials, run.validation_seed()).unwrap();
+    // Costs withdrawn meanwhile start the run again, as gp_node and the CLI do.
+    let (w, validation) = loop {
+        run.run_to_end(&mut state, |_, _| {}).unwrap();
+        let mut seen = run.withdrawals();
+        let w = run.select_winner(&state).unwrap();
+        let validation =
+            run.validate(&w.program, run.config.validation_trials, run.validation_seed()).unwrap();
+        if !run.start_again_if_withdrawn(&mut state, &mut seen) {
+            break (w, validation);
+        }
+    };
     Outcome {
         costs: state.history.iter().map(|s| bits([s.best, s.mean, s.median, s.worst])).collect(),
         population: state.population.iter().map(|p| p.to_string()).collect(),
@@ -57,6 +65,30 @@ fn outcome(run: &Run<'_>) -> Outcome {
         evaluations: state.history.iter().map(|s| run.config.population as u64 - s.cache_hits).sum(),
     }
 }
+
+/// An honest evaluator outside the farm's namespace, for a rogue to ask the truth of.
+fn hidden_evaluator(domain: u16) -> Proc {
+    evaluator(domain, &["-r", "__ns:=/hidden", "-r", "__node:=behind"])
+}
+
+/// The rogue evaluator (`tests/interop/rclpy_rogue.py`, real rclpy) at
+/// `/telecube/rogue/evaluate`, answering as `mode` says, once it is ready.
+fn rogue(python: &str, domain: u16, mode: &str) -> KillOnDrop {
+    let mut child = Command::new(python)
+        .current_dir(root())
+        .env("ROS_DOMAIN_ID", domain.to_string())
+        .args(["tests/interop/rclpy_rogue.py", ROGUE, "/hidden/behind/evaluate", mode])
+        .stdout(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut ready = String::new();
+    let stdout = child.stdout.take().unwrap();
+    std::io::BufRead::read_line(&mut std::io::BufReader::new(stdout), &mut ready).unwrap();
+    assert!(ready.starts_with("rogue ready"), "the rogue did not start: {ready:?}");
+    KillOnDrop(child)
+}
+
+const ROGUE: &str = "/telecube/rogue/evaluate";
 
 /// The local run gp_node would make with these sizes and seed.
 fn local_outcome(population: usize, generations: u32, seed: u64) -> Outcome {
@@ -81,6 +113,11 @@ fn served(p: Proc) -> u64 {
 }
 
 fn farm(domain: u16, local: bool, deadline: f64) -> Farm {
+    farm_checking(domain, local, deadline, telecube_farm::schedule::CHECK_SHARE)
+}
+
+/// A farm that checks `check_share` of each evaluator's costs.
+fn farm_checking(domain: u16, local: bool, deadline: f64, check_share: f64) -> Farm {
     // The farm joins the domain the test names, as the CLI's does from ROS_DOMAIN_ID.
     let context =
         ros2_client::Context::with_options(ros2_client::ContextOptions::new().domain_id(domain)).unwrap();
@@ -89,6 +126,7 @@ fn farm(domain: u16, local: bool, deadline: f64) -> Farm {
         local,
         deadline: Duration::from_secs_f64(deadline),
         batch_seconds: 0.25,
+        check_share,
     };
     Farm::start(context, "test_farm", settings).unwrap()
 }
@@ -101,9 +139,13 @@ fn wait_for_evaluators(farm: &Farm, n: usize) {
     }
 }
 
-fn spawn_on(host: &Host, domain: u16, exe: &str, args: &[&str]) -> Proc {
-    let child = host
-        .command(exe)
+/// `exe` run on `host`, or in the test's own namespace.
+fn command_on(host: Option<&Host>, exe: &str) -> Command {
+    host.map_or_else(|| Command::new(exe), |h| h.command(exe))
+}
+
+fn spawn_on(host: Option<&Host>, domain: u16, exe: &str, args: &[&str]) -> Proc {
+    let child = command_on(host, exe)
         .arg("--ros-args")
         .args(args)
         .current_dir(root())
@@ -111,20 +153,20 @@ fn spawn_on(host: &Host, domain: u16, exe: &str, args: &[&str]) -> Proc {
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()
-        .expect("nsenter starts");
+        .expect("the node starts");
     Proc::from_child(child)
 }
 
 /// An evaluator on `host`, once it serves.
 fn evaluator_on(host: &Host, domain: u16, args: &[&str]) -> Proc {
-    let p = spawn_on(host, domain, env!("CARGO_BIN_EXE_evaluator"), args);
+    let p = spawn_on(Some(host), domain, env!("CARGO_BIN_EXE_evaluator"), args);
     p.expect_line("evaluating on", Duration::from_secs(20));
     p
 }
 
 /// An rclpy listener of gp/stats and gp/winner on `host`.
-fn listener_on(host: &Host, python: &str, domain: u16, out: &std::path::Path) -> KillOnDrop {
-    let mut c = host.command(python);
+fn listener_on(host: Option<&Host>, python: &str, domain: u16, out: &std::path::Path) -> KillOnDrop {
+    let mut c = command_on(host, python);
     c.current_dir(root())
         .env("ROS_DOMAIN_ID", domain.to_string())
         .args(["tests/interop/rclpy_gp_listener.py", "/telecube", "120"])
@@ -134,12 +176,13 @@ fn listener_on(host: &Host, python: &str, domain: u16, out: &std::path::Path) ->
 }
 
 /// What an rclpy listener heard, as an [`Outcome`] (population aside: the
-/// topics do not carry it).
+/// topics do not carry it): from the last generation 0 on, as a run that
+/// starts again (costs withdrawn) publishes its generations again.
 fn heard(out: &std::path::Path) -> (Vec<[u64; 4]>, (String, u64, u64)) {
     let got: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out).unwrap()).unwrap();
-    let costs = got["costs"]
-        .as_array()
-        .unwrap()
+    let all = got["costs"].as_array().unwrap();
+    let last_start = all.iter().rposition(|c| c[0].as_u64() == Some(0)).unwrap_or(0);
+    let costs = all[last_start..]
         .iter()
         .map(|c| {
             let f = |i: usize| c[i].as_f64().unwrap();
@@ -173,10 +216,10 @@ fn gp_node_args(population: usize, generations: u32, seed: u64, extra: &[&str]) 
 }
 
 /// Runs gp_node (`population`, `generations`, `seed`, `extra` parameters) on
-/// `host` with an rclpy listener beside it, calling `during` while it breeds;
+/// `host` (none: here) with an rclpy listener beside it, calling `during` while it breeds;
 /// checks that what rclpy heard is exactly the local run; returns gp_node's lines.
 fn gp_node_heard_as_local(
-    host: &Host,
+    host: Option<&Host>,
     python: &str,
     domain: u16,
     name: &str,
@@ -211,7 +254,8 @@ fn gp_node_on_one_host_and_evaluators_on_another_give_the_local_result() {
     let e2 = evaluator_on(&host_b, domain, &["-p", "threads:=1"]);
     let run = (population, generations, seed);
     let extra = ["-p", "evaluate_locally:=false"];
-    let lines = gp_node_heard_as_local(&host_a, &python, domain, "evaluators_hosts", run, &extra, |_| {});
+    let lines =
+        gp_node_heard_as_local(Some(&host_a), &python, domain, "evaluators_hosts", run, &extra, |_| {});
     let report =
         lines.iter().find(|l| l.starts_with("evaluations: ")).expect("gp_node reports its evaluations");
     assert!(report.contains("evaluated here: 0 programs"), "{report}");
@@ -279,7 +323,7 @@ fn a_link_cut_mid_generation_and_restored_leaves_the_result_as_it_was() {
     let extra =
         ["-p", "evaluate_locally:=false", "-p", "evaluator_deadline:=1.0", "-p", "batch_seconds:=0.2"];
     let run = (population, generations, seed);
-    let lines = gp_node_heard_as_local(&host_a, &python, domain, "evaluators_cut", run, &extra, |gp| {
+    let lines = gp_node_heard_as_local(Some(&host_a), &python, domain, "evaluators_cut", run, &extra, |gp| {
         gp.expect_line("generation 1 ", Duration::from_secs(60));
         link("down");
         std::thread::sleep(Duration::from_secs(4));
@@ -375,7 +419,7 @@ fn rclpy_calls_the_evaluate_action() {
     assert_eq!(first["status"], 4, "SUCCEEDED: {answers}");
     task.trials = 3;
     let parsed: Vec<_> = programs.iter().map(|p| parse(p, &set, Default::default()).unwrap()).collect();
-    let batch = Batch { task: &task, set: &set, budget: 1000, seed: 77, programs: &parsed };
+    let batch = Batch { task: &task, set: &set, budget: 1000, seed: 77, programs: &parsed, confirm: 0 };
     let here = telecube_evolve::evaluate::costs_here(&batch, None).unwrap();
     let theirs: Vec<u64> =
         first["costs"].as_array().unwrap().iter().map(|c| c.as_f64().unwrap().to_bits()).collect();
@@ -389,7 +433,7 @@ fn rclpy_calls_the_evaluate_action() {
     assert_eq!(answers[2]["status"], 4, "the large goal SUCCEEDED");
     task.trials = 1;
     let parsed: Vec<_> = many.iter().map(|p| parse(p, &set, Default::default()).unwrap()).collect();
-    let batch = Batch { task: &task, set: &set, budget: 1000, seed: 77, programs: &parsed };
+    let batch = Batch { task: &task, set: &set, budget: 1000, seed: 77, programs: &parsed, confirm: 0 };
     let here = telecube_evolve::evaluate::costs_here(&batch, None).unwrap();
     let theirs: Vec<u64> =
         answers[2]["costs"].as_array().unwrap().iter().map(|c| c.as_f64().unwrap().to_bits()).collect();
@@ -543,21 +587,8 @@ fn nobody_can_lock_an_evaluator_out() {
 fn a_slow_evaluators_pieces_are_run_again_and_the_result_is_unchanged() {
     let Some(python) = rclpy() else { return };
     let domain = 96;
-    // The evaluator behind the proxy is outside the farm's namespace: only the proxy is found.
-    let _behind = evaluator(domain, &["-r", "__ns:=/hidden", "-r", "__node:=behind"]);
-    let proxy = Command::new(&python)
-        .current_dir(root())
-        .env("ROS_DOMAIN_ID", domain.to_string())
-        .args([
-            "tests/interop/rclpy_slow_proxy.py",
-            "/telecube/slowpoke/evaluate",
-            "/hidden/behind/evaluate",
-            "1.0",
-        ])
-        .stdout(Stdio::null())
-        .spawn()
-        .unwrap();
-    let _proxy = KillOnDrop(proxy);
+    let _behind = hidden_evaluator(domain);
+    let _proxy = rogue(&python, domain, "slow:1.0");
     let farm = farm(domain, true, 5.0);
     wait_for_evaluators(&farm, 1);
     let (population, generations, seed) = (200, 60, 3);
@@ -582,4 +613,75 @@ fn a_slow_evaluators_pieces_are_run_again_and_the_result_is_unchanged() {
         took < alone + waiting * 3 / 4,
         "{took:?}, where this host alone takes {alone:?} and waiting for the slow evaluator adds {waiting:?}"
     );
+}
+
+/// Evaluators that answer wrongly, each way the issue names (real rclpy
+/// asking an honest evaluator for the truth): an answer of the wrong length,
+/// NaN, +-inf, negative costs, plausible forgeries 1% below the truth, and
+/// silence. Each run is the local run, exactly, and the rogue is named: dropped
+/// for the run (silence: sent again elsewhere).
+#[test]
+fn a_rogue_evaluator_is_named_and_the_run_is_the_local_run() {
+    let Some(python) = rclpy() else { return };
+    let domain = 94;
+    let _behind = hidden_evaluator(domain);
+    let (population, generations, seed) = (200, 8, 5);
+    let local = local_outcome(population, generations, seed);
+    let (task, set, gp) = fixture(population, generations);
+    let modes = ["short", "nan", "inf", "-inf", "negative", "forged", "forged-after:6", "silent"];
+    for mode in modes {
+        let _rogue = rogue(&python, domain, mode);
+        // The patient forger is checked at half its costs: some of its honest
+        // ones pass unchecked, and are withdrawn when it is caught.
+        let share = if mode.starts_with("forged-after") { 0.5 } else { telecube_farm::schedule::CHECK_SHARE };
+        let farm = farm_checking(domain, true, 0.5, share);
+        wait_for_evaluators(&farm, 1);
+        // Ready for goals from the first generation on (matching takes a moment).
+        std::thread::sleep(telecube_farm::schedule::READY_AFTER_DISCOVERY);
+        let got = outcome(&Run::new(&task, &set, &gp, seed).evaluated_by(&farm));
+        let report = farm.report();
+        eprintln!("{mode}: {report}");
+        assert_eq!(got, local, "{mode}: the run differs from the local run; {report}");
+        if mode == "silent" {
+            assert!(report.resent > 0, "{mode}: nothing was sent again: {report}");
+            assert!(report.dropped.is_empty(), "{report}");
+        } else {
+            let why = report
+                .dropped
+                .get(ROGUE)
+                .unwrap_or_else(|| panic!("{mode}: the rogue was not dropped: {report}"));
+            if mode.starts_with("forged-after") {
+                assert!(report.withdrawn > 0 && report.remote[ROGUE].checked > 0, "{mode}: {report}");
+            }
+            let expected = match mode {
+                "short" => "costs for",
+                m if m.starts_with("forged") => "this host evaluates to",
+                "negative" => "cost -1000 for",
+                "nan" => "cost NaN for",
+                "inf" => "cost inf for",
+                _ => "cost -inf for",
+            };
+            assert!(why.contains(expected), "{mode}: {why}");
+            assert!(report.to_string().contains(&format!("dropped {ROGUE}")), "{report}");
+        }
+    }
+}
+
+/// A forging evaluator beside gp_node: gp_node names it (stderr and
+/// /rosout), reports what it checked, and real rclpy hears the local run.
+#[test]
+fn gp_node_drops_a_forging_evaluator_and_publishes_the_local_run() {
+    let Some(python) = rclpy() else { return };
+    let domain = 93;
+    let _behind = hidden_evaluator(domain);
+    let _rogue = rogue(&python, domain, "forged");
+    let _honest = evaluator(domain, &["-r", "__node:=honest"]);
+    let extra = ["-p", "evaluator_deadline:=2.0", "-p", "wait_for_evaluators:=2"];
+    let lines = gp_node_heard_as_local(None, &python, domain, "gp_forged", (200, 8, 7), &extra, |_| {});
+    let said = lines.join("\n");
+    assert!(said.contains(&format!("evaluator {ROGUE} is dropped for this run")), "{said}");
+    let report =
+        lines.iter().find(|l| l.starts_with("evaluations: ")).expect("gp_node reports its evaluations");
+    assert!(report.contains(&format!("dropped {ROGUE}")) && report.contains("checked"), "{report}");
+    assert!(!report.contains("dropped /telecube/honest"), "{report}");
 }

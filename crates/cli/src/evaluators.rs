@@ -6,7 +6,7 @@
 //! Behind the `evaluators` feature (on by default): a build without it links
 //! no DDS, and `--evaluators` then says how to get it.
 
-use anyhow::Result;
+use anyhow::{Context as _, Result};
 use std::sync::Arc;
 #[cfg(feature = "evaluators")]
 use telecube_farm::{Farm, FarmSettings};
@@ -39,6 +39,10 @@ pub struct EvaluatorArgs {
     /// Seconds a batch is given (plus 3x the evaluator's expected time) before it is sent again elsewhere.
     #[arg(long, value_name = "SECONDS", default_value_t = 10.0, requires = "evaluators")]
     deadline: f64,
+    /// The chance each cost an evaluator answers (after its first piece, checked whole) is
+    /// evaluated again here (or by another evaluator, with --evaluators-only) and compared.
+    #[arg(long, value_name = "SHARE", default_value_t = telecube_farm::schedule::CHECK_SHARE, requires = "evaluators")]
+    check_share: f64,
     /// Wait (up to a minute) until this many evaluators are found before the first generation.
     #[arg(long, value_name = "N", default_value_t = 0, requires = "evaluators")]
     wait_for: usize,
@@ -66,10 +70,12 @@ impl EvaluatorArgs {
             self.deadline.is_finite() && (0.1..=3600.0).contains(&self.deadline),
             "--deadline is 0.1 to 3600 seconds"
         );
+        anyhow::ensure!((0.0..=1.0).contains(&self.check_share), "--check-share is 0 to 1");
         let settings = FarmSettings {
             namespace: self.namespace.clone(),
             local: !self.evaluators_only,
             deadline: std::time::Duration::from_secs_f64(self.deadline),
+            check_share: self.check_share,
             ..FarmSettings::default()
         };
         let domain = telecube_farm::ros::domain_id()?;
@@ -81,16 +87,7 @@ impl EvaluatorArgs {
             if self.evaluators_only { "" } else { "this host's cores and " },
             self.namespace,
         );
-        let waited = std::time::Instant::now();
-        while farm.evaluators().len() < self.wait_for {
-            anyhow::ensure!(
-                waited.elapsed() < std::time::Duration::from_secs(60),
-                "found {} of the {} evaluators --wait-for asks for within a minute",
-                farm.evaluators().len(),
-                self.wait_for
-            );
-            std::thread::sleep(std::time::Duration::from_millis(50));
-        }
+        farm.wait_for(self.wait_for, std::time::Duration::from_secs(60)).context("--wait-for")?;
         Ok(Some(Arc::new(farm)))
     }
 }

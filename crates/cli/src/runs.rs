@@ -139,19 +139,59 @@ impl RunSetup {
         write_stats(&self.dir, &state.history)
     }
 
-    /// Validates the winner, writes best.sexp, outcome.json and the fitness plot.
-    pub fn finish(&self, state: &State, validation_seed: u64) -> Result<Outcome> {
+    /// Runs every generation left, saving each (`each` is told of it), then
+    /// validates the winner and writes the outcome. Costs an evaluator gave
+    /// that are withdrawn meanwhile (it was found to answer wrong ones) start
+    /// the run again from generation 1, before anything of it is written as final.
+    pub fn run_to_end(
+        &self,
+        state: &mut State,
+        validation_seed: u64,
+        mut each: impl FnMut(&State, &telecube_evolve::GenerationStats),
+    ) -> Result<Outcome> {
         let run = self.run();
-        let Some((generation_best, generation_best_cost)) = &state.best else {
+        let mut seen = run.withdrawals();
+        let again = || {
+            eprintln!(
+                "{}: costs an evaluator gave were withdrawn: the run starts again from generation 1 (every other cost is remembered)",
+                self.dir.display()
+            )
+        };
+        loop {
+            while !run.finished(state) {
+                let stats = run.step(state)?;
+                if run.start_again_if_withdrawn(state, &mut seen) {
+                    again();
+                    continue;
+                }
+                // Checkpoint before anything else: a failure to save stops the run here.
+                self.save(state)?;
+                each(state, &stats);
+            }
+            if let Some(outcome) = self.finish(state, validation_seed, &mut seen)? {
+                return Ok(outcome);
+            }
+            again();
+        }
+    }
+
+    /// Validates the winner, writes best.sexp, outcome.json and the fitness
+    /// plot; none if costs were withdrawn since `seen` (`state` then starts again).
+    fn finish(&self, state: &mut State, validation_seed: u64, seen: &mut u64) -> Result<Option<Outcome>> {
+        let run = self.run();
+        let Some((generation_best, generation_best_cost)) = state.best.clone() else {
             bail!("the run has no evaluated generation")
         };
         let winner = run.select_winner(state)?;
         let validation = run.validate(&winner.program, self.gp.validation_trials, validation_seed)?;
-        let generation_best_validation = if *generation_best == winner.program {
+        let generation_best_validation = if generation_best == winner.program {
             validation
         } else {
-            run.validate(generation_best, self.gp.validation_trials, validation_seed)?
+            run.validate(&generation_best, self.gp.validation_trials, validation_seed)?
         };
+        if run.start_again_if_withdrawn(state, seen) {
+            return Ok(None);
+        }
         let outcome = Outcome {
             program: winner.program.to_string(),
             cost: winner.generation_cost,
@@ -159,7 +199,7 @@ impl RunSetup {
             rank: winner.rank,
             validation,
             generation_best: generation_best.to_string(),
-            generation_best_cost: *generation_best_cost,
+            generation_best_cost,
             generation_best_validation,
             generations: state.generation,
         };
@@ -193,7 +233,7 @@ impl RunSetup {
                 Ok(line_plot(p, &title, "generation", "cost", &series)?)
             })?;
         }
-        Ok(outcome)
+        Ok(Some(outcome))
     }
 }
 

@@ -109,10 +109,37 @@ impl<'a> Run<'a> {
         Run { evaluator, ..self }
     }
 
-    /// Mean costs of `programs` on `task`'s trials of `seed`, by the run's evaluator.
-    fn costs(&self, task: &TaskSpec, seed: u64, programs: &[Program]) -> Result<Vec<f64>, RunError> {
-        let batch = Batch { task, set: self.set, budget: self.config.budget, seed, programs };
+    /// Mean costs of `programs` on `task`'s trials of `seed`, by the run's
+    /// evaluator, the best `confirm` of them confirmed (see [`Batch::confirm`]).
+    fn costs(
+        &self,
+        task: &TaskSpec,
+        seed: u64,
+        programs: &[Program],
+        confirm: usize,
+    ) -> Result<Vec<f64>, RunError> {
+        let batch = Batch { task, set: self.set, budget: self.config.budget, seed, programs, confirm };
         Ok(self.evaluator.costs(&batch)?)
+    }
+
+    /// The evaluator's withdrawals so far: pass it to [`Run::start_again_if_withdrawn`].
+    pub fn withdrawals(&self) -> u64 {
+        self.evaluator.withdrawals()
+    }
+
+    /// When costs were withdrawn since `seen` (the run may have used them),
+    /// starts `state` again from generation 0 and says so; the evaluator's
+    /// memo answers every other cost at once, so the run comes again to where
+    /// it was at the cost of the withdrawn evaluations only, and its result is
+    /// the one the true costs give.
+    pub fn start_again_if_withdrawn(&self, state: &mut State, seen: &mut u64) -> bool {
+        let now = self.evaluator.withdrawals();
+        if now == *seen {
+            return false;
+        }
+        *seen = now;
+        *state = self.initial();
+        true
     }
 
     fn trials(&self) -> TaskSpec {
@@ -162,7 +189,8 @@ impl<'a> Run<'a> {
                 })
             })
             .collect();
-        let costs = self.costs(&self.trials(), self.evaluation_seed(g), &distinct)?;
+        let costs =
+            self.costs(&self.trials(), self.evaluation_seed(g), &distinct, self.config.finalists.max(1))?;
         let hits = (population.len() - distinct.len()) as u64;
         Ok((slots.iter().map(|&k| costs[k]).collect(), hits))
     }
@@ -260,14 +288,18 @@ impl<'a> Run<'a> {
     }
 
     /// Runs every remaining generation, calling `each` after each one.
+    /// Starts again from generation 0 when costs are withdrawn meanwhile.
     pub fn run_to_end(
         &self,
         state: &mut State,
         mut each: impl FnMut(&State, &GenerationStats),
     ) -> Result<(), RunError> {
+        let mut seen = self.withdrawals();
         while !self.finished(state) {
             let stats = self.step(state)?;
-            each(state, &stats);
+            if !self.start_again_if_withdrawn(state, &mut seen) {
+                each(state, &stats);
+            }
         }
         Ok(())
     }
@@ -283,7 +315,7 @@ impl<'a> Run<'a> {
         let mut task = self.task.clone();
         task.trials = self.config.selection_trials.max(1);
         let finalists: Vec<Program> = state.finalists.iter().map(|(p, _)| p.clone()).collect();
-        let costs = self.costs(&task, self.selection_seed(), &finalists)?;
+        let costs = self.costs(&task, self.selection_seed(), &finalists, usize::MAX)?;
         let rank = (0..costs.len())
             .reduce(|a, b| if costs[b] < costs[a] { b } else { a })
             .ok_or(RunError::NoWinner)?;
@@ -301,7 +333,7 @@ impl<'a> Run<'a> {
     pub fn validate(&self, program: &Program, trials: u32, seed: u64) -> Result<f64, RunError> {
         let mut task = self.task.clone();
         task.trials = trials.max(1);
-        Ok(self.costs(&task, seed, std::slice::from_ref(program))?[0])
+        Ok(self.costs(&task, seed, std::slice::from_ref(program), 1)?[0])
     }
 
     /// The run's settings but the generation count, as compared on resume.

@@ -27,6 +27,11 @@ pub struct Batch<'a> {
     /// Every program of the batch is evaluated on the trials of this seed.
     pub seed: u64,
     pub programs: &'a [Program],
+    /// How many of the batch's best programs (lowest costs, and any tied with
+    /// the last of them) an evaluator that does not evaluate everything itself
+    /// must have confirmed by a trusted taker before it answers: the
+    /// generation's best and finalists, the winner.
+    pub confirm: usize,
 }
 
 /// Why a batch could not be evaluated.
@@ -41,6 +46,14 @@ pub enum EvaluationError {
 /// Answers batches: one mean cost per program, in the batch's order.
 pub trait Evaluator: Sync {
     fn costs(&self, batch: &Batch<'_>) -> Result<Vec<f64>, EvaluationError>;
+
+    /// How many times costs this evaluator answered were withdrawn since it
+    /// started (they came from an evaluator found to answer wrong ones): a
+    /// run that began before the last withdrawal may have used them, and
+    /// starts again ([`crate::Run::start_again_if_withdrawn`]).
+    fn withdrawals(&self) -> u64 {
+        0
+    }
 }
 
 /// This host's cores (rayon's pool of the calling thread).
@@ -175,7 +188,7 @@ mod tests {
                 .iter()
                 .map(|t| parse(t, &set, ParseLimits::default()).unwrap())
                 .collect();
-        let batch = Batch { task: &task, set: &set, budget: 500, seed: 9, programs: &programs };
+        let batch = Batch { task: &task, set: &set, budget: 500, seed: 9, programs: &programs, confirm: 0 };
         let done = AtomicUsize::new(0);
         let costs = costs_here(&batch, Some(&done)).unwrap();
         assert_eq!(done.load(Ordering::Relaxed), programs.len());

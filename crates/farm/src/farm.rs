@@ -20,6 +20,15 @@
 //! run's result is the local run's, whatever the number of evaluators and
 //! whichever die.
 //!
+//! Answers are checked before they count (schedule.rs says how): a cost
+//! that is not finite or is below 0, or an answer of the wrong length, drops
+//! its evaluator for the run; so does a cost that differs, bit for bit, from
+//! the same program evaluated again by a trusted taker (a share of every
+//! evaluator's costs at random, and every batch's best before it is
+//! answered). The dropped evaluator is named on stderr and /rosout, and what
+//! it gave earlier batches is withdrawn ([`Farm::withdrawals`]): a run that
+//! may have used it starts again, its other costs from the memo.
+//!
 //! A batch that starts while no evaluator is known is evaluated here alone
 //! (its programs are not even printed to text); the next one goes out.
 //!
@@ -28,14 +37,13 @@
 //! type, found in DDS discovery (as `ros2 action list` finds them).
 
 use crate::ros::{action_type, data_qos, latched_qos, say};
-use crate::schedule::{Answer, Assignment, Event, Schedule, ScheduleSettings, Status};
+use crate::schedule::{memo_key, Answer, Assignment, Event, Schedule, ScheduleSettings, Status, Work};
 use anyhow::Result;
 use ros2_client::action::{ActionClient, ActionClientQosPolicies};
 use ros2_client::action_msgs::GoalStatusEnum;
 use ros2_client::ros2::LogLevel as Level;
 use ros2_client::{Context, Name, Node, NodeLoggingHandle, NodeName, NodeOptions, ServiceMapping};
 use std::collections::{BTreeMap, HashMap};
-use std::ops::Range;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Condvar, Mutex};
 use std::time::{Duration, Instant};
@@ -56,6 +64,9 @@ pub struct FarmSettings {
     pub deadline: Duration,
     /// The most work (at the taker's rate) one piece holds.
     pub batch_seconds: f64,
+    /// The chance each cost an evaluator answers (after its first piece,
+    /// checked whole) is evaluated again by a trusted taker and compared.
+    pub check_share: f64,
 }
 
 impl Default for FarmSettings {
@@ -65,6 +76,7 @@ impl Default for FarmSettings {
             local: true,
             deadline: Duration::from_secs(10),
             batch_seconds: 1.0,
+            check_share: crate::schedule::CHECK_SHARE,
         }
     }
 }
@@ -122,6 +134,18 @@ impl Shared {
                 "evaluator {evaluator} is slow (about {:.0} s left for its {programs} programs): they are evaluated again elsewhere, the first answer counts",
                 left.as_secs_f64()
             ),
+            Event::Dropped { evaluator, reason, withdrawn } => {
+                let earlier = match withdrawn {
+                    0 => String::new(),
+                    n => format!(
+                        "; the {n} costs it gave earlier batches are withdrawn, and a run that used them starts again"
+                    ),
+                };
+                let text = format!(
+                    "evaluator {evaluator} is dropped for this run: {reason}; its costs are evaluated again elsewhere{earlier}"
+                );
+                return say(&self.log, Level::Error, &text);
+            }
         };
         say(&self.log, Level::Warn, &text);
     }
@@ -148,6 +172,7 @@ impl Farm {
             local: settings.local,
             deadline: settings.deadline,
             batch_seconds: settings.batch_seconds,
+            check_share: settings.check_share,
         });
         let shared = Arc::new(Shared {
             book: Mutex::new(Book { schedule, goals: HashMap::new(), clients: BTreeMap::new() }),
@@ -166,8 +191,31 @@ impl Farm {
         self.shared.book().schedule.evaluators()
     }
 
+    /// Waits until `n` evaluators are found and ready for goals (at most `within`).
+    pub fn wait_for(&self, n: usize, within: Duration) -> Result<()> {
+        let waited = Instant::now();
+        while self.evaluators().len() < n {
+            anyhow::ensure!(
+                waited.elapsed() < within,
+                "found {} of the {n} evaluators asked for within {:.0} s",
+                self.evaluators().len(),
+                within.as_secs_f64()
+            );
+            std::thread::sleep(Duration::from_millis(50));
+        }
+        if n > 0 {
+            std::thread::sleep(crate::schedule::READY_AFTER_DISCOVERY);
+        }
+        Ok(())
+    }
+
     pub fn report(&self) -> FarmReport {
         self.shared.book().schedule.report().clone()
+    }
+
+    /// How many times costs already answered were withdrawn (see [`Evaluator::withdrawals`]).
+    pub fn withdrawals(&self) -> u64 {
+        self.shared.book().schedule.withdrawals()
     }
 
     /// Makes every waiting and later [`Farm::costs`] return `Stopped`.
@@ -195,6 +243,10 @@ impl Drop for Farm {
 }
 
 impl Evaluator for Farm {
+    fn withdrawals(&self) -> u64 {
+        Farm::withdrawals(self)
+    }
+
     fn costs(&self, batch: &Batch<'_>) -> Result<Vec<f64>, EvaluationError> {
         let shared = &self.shared;
         let remote = !shared.settings.local || !self.evaluators().is_empty();
@@ -210,9 +262,13 @@ impl Evaluator for Farm {
                 digest: Spec::digest(batch.task, batch.set, batch.budget),
             })
         });
+        let keys = goal.as_ref().map_or(Vec::new(), |g| {
+            g.programs.iter().map(|p| memo_key(&g.digest, g.seed, g.trials, p)).collect()
+        });
         let id = {
             let mut book = shared.book();
-            let id = book.schedule.submit(batch.programs.len(), goal.as_ref().map(|g| g.digest.clone()));
+            let digest = goal.as_ref().map(|g| g.digest.clone());
+            let id = book.schedule.submit(batch.programs.len(), digest, keys, batch.confirm);
             if let Some(g) = goal {
                 book.goals.insert(id, g);
             }
@@ -221,7 +277,7 @@ impl Evaluator for Farm {
         shared.wake.notify_one();
         let threads = rayon::current_num_threads().max(1);
         let outcome = loop {
-            let piece = {
+            let work = {
                 let mut book = shared.book();
                 if shared.stop.load(Ordering::Relaxed) {
                     break Err(EvaluationError::Stopped("the farm is shutting down".into()));
@@ -237,14 +293,25 @@ impl Evaluator for Farm {
                 }
                 taken
             };
-            let Some(range) = piece else { continue };
+            let Some(work) = work else { continue };
             let started = Instant::now();
-            let part = Batch { programs: &batch.programs[range.clone()], ..*batch };
-            let costs = match costs_here(&part, None) {
+            let costs = match &work {
+                Work::Piece(range) => {
+                    costs_here(&Batch { programs: &batch.programs[range.clone()], ..*batch }, None)
+                }
+                Work::Check(_, indices) => {
+                    let programs: Vec<_> = indices.iter().map(|&i| batch.programs[i].clone()).collect();
+                    costs_here(&Batch { programs: &programs, ..*batch }, None)
+                }
+            };
+            let costs = match costs {
                 Ok(c) => c,
                 Err(e) => break Err(EvaluationError::Task(e)),
             };
-            shared.book().schedule.local_done(id, range, &costs, started.elapsed());
+            let events = shared.book().schedule.local_done(id, work, &costs, started.elapsed());
+            for e in events {
+                shared.tell(e);
+            }
             shared.changed.notify_all();
         };
         let mut book = shared.book();
@@ -256,7 +323,6 @@ impl Evaluator for Farm {
 
 /// One goal to one evaluator, to its end (or `give_up`).
 async fn send(client: Client, goal: EvaluateGoal, give_up: Duration) -> Answer {
-    let n = goal.programs.len();
     let exchange = async {
         let (goal_id, response) =
             client.async_send_goal(goal).await.map_err(|e| format!("sending the goal: {e:?}"))?;
@@ -270,9 +336,7 @@ async fn send(client: Client, goal: EvaluateGoal, give_up: Duration) -> Answer {
         if status != GoalStatusEnum::Succeeded || !result.error.is_empty() {
             return Ok(Answer::Aborted(format!("the goal ended {status:?}: {}", result.error)));
         }
-        if result.costs.len() != n {
-            return Err(format!("{} costs for {n} programs", result.costs.len()));
-        }
+        // The schedule checks the costs (their count, each value) before they count.
         let bytes = telecube_msgs::encode(&result).map_or(0, |b| b.len());
         Ok(Answer::Costs(result.costs, bytes))
     };
@@ -383,7 +447,7 @@ async fn dispatch(mut node: Node, context: Context, shared: Arc<Shared>) {
                 ) else {
                     continue;
                 };
-                let goal = piece_of(&whole, a.range.clone());
+                let goal = piece_of(&whole, &a.work.indices());
                 book.schedule.sent_bytes(telecube_msgs::encode(&goal).map_or(0, |b| b.len()));
                 sends.push((a, client, goal));
             }
@@ -403,30 +467,29 @@ async fn dispatch(mut node: Node, context: Context, shared: Arc<Shared>) {
     }
 }
 
-/// The goal for `range` of a batch: its programs only (cloning the whole goal would copy them all).
-fn piece_of(whole: &EvaluateGoal, range: Range<usize>) -> EvaluateGoal {
+/// The goal for some programs of a batch: those only (cloning the whole goal would copy them all).
+fn piece_of(whole: &EvaluateGoal, indices: &[usize]) -> EvaluateGoal {
     EvaluateGoal {
         task: whole.task.clone(),
         primitives: whole.primitives.clone(),
         budget: whole.budget,
         trials: whole.trials,
         seed: whole.seed,
-        programs: whole.programs[range].to_vec(),
+        programs: indices.iter().map(|&i| whole.programs[i].clone()).collect(),
         digest: whole.digest.clone(),
     }
 }
 
 /// An evaluator's answer, into the schedule; an evaluator it gives up loses its clients.
 fn take_answer(shared: &Shared, (a, answer): Delivery) {
-    let event = {
+    let events = {
         let mut book = shared.book();
-        let event = book.schedule.answer(&a.evaluator, a.slot, a.job, a.range, answer, Instant::now());
-        if !book.schedule.knows(&a.evaluator) {
-            book.clients.remove(&a.evaluator);
-        }
-        event
+        let events = book.schedule.answer(&a.evaluator, a.slot, a.job, a.work, answer, Instant::now());
+        let Book { schedule, clients, .. } = &mut *book;
+        clients.retain(|name, _| schedule.knows(name));
+        events
     };
-    if let Some(e) = event {
+    for e in events {
         shared.tell(e);
     }
     shared.changed.notify_all();

@@ -17,8 +17,24 @@
 //! taker (this host, or an evaluator of known rate) needs for all of it goes
 //! back in line while it stays in flight; the first answer fills its costs,
 //! and the slow evaluator gets nothing more until it answers.
+//!
+//! Answers are checked before they count, because any process on the domain
+//! may serve the action. A cost must be finite and at least 0 (the tasks'
+//! contract, [`telecube_world::task::is_valid_cost`]) and an answer must have
+//! one cost per program; an evaluator that breaks either is dropped for the
+//! run. Evaluation is deterministic, so a check is exact: every cost of an
+//! evaluator's first piece, and each later one with chance `check_share`
+//! (drawn from the OS's randomness, so no evaluator can tell which), is
+//! evaluated again by a trusted taker (this host; another evaluator when this
+//! host does not evaluate) and compared bit for bit; so are a batch's best
+//! `confirm` programs before the batch is answered (the generation's best and
+//! finalists, the winner). A mismatch drops the evaluator: its costs in open
+//! batches are evaluated again, and the costs it gave answered batches are
+//! withdrawn from the memo ([`Schedule::withdrawals`]), so a run that used
+//! them starts again and gets everything else from the memo at once.
 
-use std::collections::{BTreeMap, HashSet, VecDeque};
+use sha2::Digest as _;
+use std::collections::{BTreeMap, HashMap, HashSet, VecDeque};
 use std::ops::Range;
 use std::time::{Duration, Instant};
 
@@ -58,6 +74,24 @@ pub const SPECULATE_AT_LEAST: Duration = Duration::from_millis(250);
 /// does not evaluate: else it finishes the batch itself).
 pub const ABORTS_BEFORE_FAILING: u32 = 3;
 
+/// The share of an evaluator's costs checked (after its first piece, which is
+/// checked whole) unless the settings say otherwise.
+pub const CHECK_SHARE: f64 = 0.05;
+
+/// What a cost is remembered by: the SHA-256 of the batch's digest, seed,
+/// trials and the program's text ([`memo_key`]).
+pub type MemoKey = [u8; 32];
+
+/// The memo key of `program` (as text) in a batch of `digest`, `seed` and `trials`.
+pub fn memo_key(digest: &str, seed: u64, trials: u32, program: &str) -> MemoKey {
+    let mut h = sha2::Sha256::new();
+    h.update(digest.as_bytes());
+    h.update(seed.to_le_bytes());
+    h.update(trials.to_le_bytes());
+    h.update(program.as_bytes());
+    h.finalize().into()
+}
+
 /// How a schedule cuts and times pieces.
 #[derive(Clone, Debug)]
 pub struct ScheduleSettings {
@@ -67,6 +101,8 @@ pub struct ScheduleSettings {
     pub deadline: Duration,
     /// The most work (at the taker's rate) one piece holds.
     pub batch_seconds: f64,
+    /// The chance each cost of an evaluator's later pieces is checked (0..=1).
+    pub check_share: f64,
 }
 
 /// Who evaluated what, for the farm's report.
@@ -74,6 +110,8 @@ pub struct ScheduleSettings {
 pub struct Tally {
     pub pieces: u64,
     pub programs: u64,
+    /// Of its costs, those evaluated again by a trusted taker and found equal.
+    pub checked: u64,
 }
 
 /// What a farm has done so far.
@@ -93,13 +131,19 @@ pub struct FarmReport {
     /// Serialized (CDR) bytes of the goals sent and of the results received.
     pub goal_bytes: u64,
     pub result_bytes: u64,
+    /// Evaluators dropped for the run, and why (an answer refused or found wrong).
+    pub dropped: BTreeMap<String, String>,
+    /// Costs withdrawn from batches already answered (their evaluator was dropped).
+    pub withdrawn: u64,
+    /// Costs that were to be checked but nobody could (no trusted taker).
+    pub unchecked: u64,
 }
 
 impl std::fmt::Display for FarmReport {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         write!(f, "evaluated here: {} programs in {} pieces", self.local.programs, self.local.pieces)?;
         for (name, t) in &self.remote {
-            write!(f, "; by {name}: {} programs in {} pieces", t.programs, t.pieces)?;
+            write!(f, "; by {name}: {} programs in {} pieces, {} checked", t.programs, t.pieces, t.checked)?;
         }
         write!(f, "; sent again: {}; late answers ignored: {}", self.resent, self.late)?;
         if self.speculated > 0 {
@@ -108,7 +152,64 @@ impl std::fmt::Display for FarmReport {
         for (name, n) in &self.refused {
             write!(f, "; refused by {name}: {n} goals")?;
         }
+        for (name, why) in &self.dropped {
+            write!(f, "; dropped {name}: {why}")?;
+        }
+        if self.withdrawn > 0 {
+            write!(f, "; costs withdrawn: {}", self.withdrawn)?;
+        }
+        if self.unchecked > 0 {
+            write!(f, "; costs nobody could check: {}", self.unchecked)?;
+        }
         Ok(())
+    }
+}
+
+/// Who a cost came from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum By {
+    Nobody,
+    /// This host, or an evaluator whose answer a trusted taker checked.
+    Trusted,
+    /// Evaluator `Schedule::names[i]`, not checked.
+    Remote(usize),
+}
+
+/// Costs of evaluator `of` to evaluate again and compare bit for bit.
+#[derive(Clone, Debug)]
+struct Check {
+    id: u64,
+    of: usize,
+    indices: Vec<usize>,
+    claimed: Vec<f64>,
+}
+
+/// Programs of a batch to evaluate: a piece of it, or a check of some costs.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Work {
+    Piece(Range<usize>),
+    /// Check `id`: these programs' costs are compared with what another evaluator answered.
+    Check(u64, Vec<usize>),
+}
+
+impl Work {
+    pub fn len(&self) -> usize {
+        match self {
+            Work::Piece(r) => r.len(),
+            Work::Check(_, i) => i.len(),
+        }
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// The batch's programs this work is for, in order.
+    pub fn indices(&self) -> Vec<usize> {
+        match self {
+            Work::Piece(r) => r.clone().collect(),
+            Work::Check(_, i) => i.clone(),
+        }
     }
 }
 
@@ -120,19 +221,42 @@ struct Job {
     /// (a batch that starts so stays here: the next one goes out).
     digest: Option<String>,
     costs: Vec<Option<f64>>,
+    by: Vec<By>,
+    /// The programs' memo keys (none for a batch that stays here).
+    keys: Vec<MemoKey>,
     missing: usize,
     unassigned: VecDeque<Range<usize>>,
+    /// Checks waiting for a taker, and those taken.
+    checks: VecDeque<Check>,
+    checks_out: Vec<(Check, Option<usize>)>,
+    /// How many of its best programs must be trusted before it is answered.
+    confirm: usize,
+    confirmed: bool,
     aborts: u32,
     error: Option<String>,
 }
 
 impl Job {
-    fn new(id: u64, n: usize, digest: Option<String>) -> Job {
+    fn new(id: u64, n: usize, digest: Option<String>, keys: Vec<MemoKey>, confirm: usize) -> Job {
         let mut unassigned = VecDeque::new();
         if n > 0 {
             unassigned.push_back(0..n);
         }
-        Job { id, digest, costs: vec![None; n], missing: n, unassigned, aborts: 0, error: None }
+        Job {
+            id,
+            digest,
+            costs: vec![None; n],
+            by: vec![By::Nobody; n],
+            keys,
+            missing: n,
+            unassigned,
+            checks: VecDeque::new(),
+            checks_out: Vec::new(),
+            confirm,
+            confirmed: false,
+            aborts: 0,
+            error: None,
+        }
     }
 
     fn unassigned_count(&self) -> usize {
@@ -151,30 +275,68 @@ impl Job {
         Some(front.start..front.start + n)
     }
 
-    /// Stores costs for `range` where none is yet; returns how many that was.
-    fn fill(&mut self, range: Range<usize>, costs: &[f64]) -> usize {
-        let mut filled = 0;
-        for (slot, &c) in self.costs[range].iter_mut().zip(costs) {
-            if slot.is_none() {
-                *slot = Some(c);
-                filled += 1;
+    /// Stores costs for `range` where none is yet, given `by`; returns the indices filled.
+    fn fill(&mut self, range: Range<usize>, costs: &[f64], by: By) -> Vec<usize> {
+        let mut filled = Vec::new();
+        for (i, &c) in range.zip(costs) {
+            if self.costs[i].is_none() {
+                self.costs[i] = Some(c);
+                self.by[i] = by;
+                filled.push(i);
             }
         }
-        self.missing -= filled;
+        self.missing -= filled.len();
         filled
     }
 
-    /// Puts back what is still missing of `range`, first in line.
+    /// Forgets every cost `of` gave (they go back first in line); returns how many.
+    fn forget(&mut self, of: usize) -> usize {
+        let mut runs: Vec<Range<usize>> = Vec::new();
+        for i in 0..self.costs.len() {
+            if self.by[i] == By::Remote(of) {
+                self.costs[i] = None;
+                self.by[i] = By::Nobody;
+                match runs.last_mut() {
+                    Some(r) if r.end == i => r.end = i + 1,
+                    _ => runs.push(i..i + 1),
+                }
+            }
+        }
+        let forgotten: usize = runs.iter().map(|r| r.len()).sum();
+        self.missing += forgotten;
+        if forgotten > 0 {
+            self.confirmed = false;
+        }
+        for r in runs.into_iter().rev() {
+            self.give_back(r);
+        }
+        self.checks.retain(|c| c.of != of);
+        // A check `of` was to pass, or one it was making, is moot (a taken check goes back in line).
+        let (moot, kept): (Vec<_>, Vec<_>) =
+            std::mem::take(&mut self.checks_out).into_iter().partition(|(c, _)| c.of == of);
+        drop(moot);
+        for (c, taker) in kept {
+            if taker == Some(of) {
+                self.checks.push_front(c);
+            } else {
+                self.checks_out.push((c, taker));
+            }
+        }
+        forgotten
+    }
+
+    /// Puts back what is still missing of `range` and not already in line, first in line.
     fn give_back(&mut self, range: Range<usize>) {
+        let in_line = |i: usize, line: &VecDeque<Range<usize>>| line.iter().any(|r| r.contains(&i));
         let mut runs = Vec::new();
         let mut i = range.start;
         while i < range.end {
-            if self.costs[i].is_some() {
+            if self.costs[i].is_some() || in_line(i, &self.unassigned) {
                 i += 1;
                 continue;
             }
             let start = i;
-            while i < range.end && self.costs[i].is_none() {
+            while i < range.end && self.costs[i].is_none() && !in_line(i, &self.unassigned) {
                 i += 1;
             }
             runs.push(start..i);
@@ -182,6 +344,22 @@ impl Job {
         for r in runs.into_iter().rev() {
             self.unassigned.push_front(r);
         }
+    }
+
+    /// The untrusted costs among the best `confirm` (and any tied with the last of them).
+    fn unconfirmed_best(&self) -> Vec<usize> {
+        let mut order: Vec<usize> = (0..self.costs.len()).collect();
+        let cost = |i: usize| self.costs[i].unwrap_or(f64::INFINITY);
+        order.sort_by(|&a, &b| cost(a).total_cmp(&cost(b)));
+        let k = self.confirm.min(order.len());
+        let Some(&last) = k.checked_sub(1).and_then(|k| order.get(k)) else { return Vec::new() };
+        let bar = cost(last);
+        let mut out: Vec<usize> = (order.into_iter())
+            .take_while(|&i| cost(i).total_cmp(&bar).is_le())
+            .filter(|&i| matches!(self.by[i], By::Remote(_)))
+            .collect();
+        out.sort_unstable();
+        out
     }
 }
 
@@ -202,10 +380,10 @@ impl Rate {
 #[derive(Clone, Debug)]
 enum Busy {
     Idle,
-    /// A goal in flight: its job and piece, when it was sent, its deadline.
+    /// A goal in flight: its job and work, when it was sent, its deadline.
     Working {
         job: u64,
-        range: Range<usize>,
+        work: Work,
         sent: Instant,
         deadline: Instant,
         expired: bool,
@@ -216,6 +394,8 @@ enum Busy {
 
 #[derive(Debug)]
 struct Remote {
+    /// Its index in `Schedule::names`.
+    id: usize,
     slots: [Busy; SLOTS],
     ready_at: Instant,
     /// When its last answer came (its rate counts from the later of this and a goal's sending).
@@ -224,6 +404,8 @@ struct Remote {
     refused: HashSet<String>,
     /// Whether discovery still sees it.
     seen: bool,
+    /// Whether it has answered a piece yet (its first is checked whole).
+    answered: bool,
 }
 
 impl Remote {
@@ -235,13 +417,13 @@ impl Remote {
     }
 }
 
-/// A piece to send: to `evaluator`'s `slot`, programs `range` of job `job`.
+/// Work to send: to `evaluator`'s `slot`, `work` of job `job`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Assignment {
     pub evaluator: String,
     pub slot: usize,
     pub job: u64,
-    pub range: Range<usize>,
+    pub work: Work,
     /// How long the shell waits for the whole exchange before it calls it failed.
     pub give_up: Duration,
 }
@@ -249,7 +431,7 @@ pub struct Assignment {
 /// What a goal came to.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Answer {
-    /// The costs, and the result's size in CDR.
+    /// The costs (checked here: one per program, each valid), and the result's size in CDR.
     Costs(Vec<f64>, usize),
     /// The evaluator refused the goal (another task or set, over its limits).
     Refused,
@@ -270,6 +452,10 @@ pub enum Event {
     Failed { evaluator: String, reason: String, programs: usize },
     /// It is slow: its piece is run again elsewhere, the first answer counts.
     Speculated { evaluator: String, programs: usize, left: Duration },
+    /// Its answer was refused or found wrong: it is dropped for the run, its
+    /// costs in open batches are evaluated again and `withdrawn` costs it gave
+    /// answered batches are forgotten.
+    Dropped { evaluator: String, reason: String, withdrawn: usize },
 }
 
 /// Where a batch stands.
@@ -280,26 +466,57 @@ pub enum Status {
     Failed(String),
 }
 
+/// Why an answer of `n` costs is refused, if it is.
+fn refusal(costs: &[f64], n: usize) -> Option<String> {
+    if costs.len() != n {
+        return Some(format!("it answered {} costs for {n} programs", costs.len()));
+    }
+    let (i, c) = costs.iter().enumerate().find(|(_, c)| !telecube_world::task::is_valid_cost(**c))?;
+    Some(format!(
+        "it answered cost {c} for program {} of its piece, and no cost is below 0 or not finite",
+        i + 1
+    ))
+}
+
 /// Every batch in progress and every evaluator known.
 #[derive(Debug)]
 pub struct Schedule {
     settings: ScheduleSettings,
     jobs: Vec<Job>,
     next_job: u64,
+    next_check: u64,
     remotes: BTreeMap<String, Remote>,
+    /// Every evaluator ever added, by id (an evaluator found again keeps its id).
+    names: Vec<String>,
     local_rate: Rate,
     report: FarmReport,
+    /// Costs of batches answered, with whom they came from.
+    memo: HashMap<MemoKey, (f64, By)>,
+    withdrawals: u64,
+    /// Which costs are checked: from the OS, so no evaluator can predict it.
+    rng: rand::rngs::StdRng,
 }
 
 impl Schedule {
     pub fn new(settings: ScheduleSettings) -> Schedule {
+        use rand::SeedableRng as _;
+        Schedule::with_rng(settings, rand::rngs::StdRng::from_os_rng())
+    }
+
+    /// A schedule whose checks are drawn from `rng` (tests).
+    pub fn with_rng(settings: ScheduleSettings, rng: rand::rngs::StdRng) -> Schedule {
         Schedule {
             settings,
             jobs: Vec::new(),
             next_job: 0,
+            next_check: 0,
             remotes: BTreeMap::new(),
+            names: Vec::new(),
             local_rate: Rate::default(),
             report: FarmReport::default(),
+            memo: HashMap::new(),
+            withdrawals: 0,
+            rng,
         }
     }
 
@@ -311,31 +528,112 @@ impl Schedule {
         &self.report
     }
 
+    /// How many times costs of answered batches were withdrawn: a run that
+    /// started before the last time may have used them and must start again.
+    pub fn withdrawals(&self) -> u64 {
+        self.withdrawals
+    }
+
     /// Counts bytes of a goal sent.
     pub fn sent_bytes(&mut self, bytes: usize) {
         self.report.goal_bytes += bytes as u64;
     }
 
-    /// A batch of `n` programs; evaluators may take pieces of it when it has a `digest`.
-    pub fn submit(&mut self, n: usize, digest: Option<String>) -> u64 {
+    /// A batch of `n` programs; evaluators may take pieces of it when it has
+    /// a `digest`. Costs the memo holds for its `keys` (one per program, or
+    /// none) are filled at once; its best `confirm` costs must be trusted
+    /// before it is done.
+    pub fn submit(&mut self, n: usize, digest: Option<String>, keys: Vec<MemoKey>, confirm: usize) -> u64 {
         let id = self.next_job;
         self.next_job += 1;
-        self.jobs.push(Job::new(id, n, digest));
+        let mut job = Job::new(id, n, digest, keys, confirm);
+        if job.keys.len() == n && !self.memo.is_empty() {
+            for i in 0..n {
+                if let Some(&(cost, by)) = self.memo.get(&job.keys[i]) {
+                    job.fill(i..i + 1, &[cost], by);
+                }
+            }
+            job.unassigned.clear();
+            job.give_back(0..n);
+        }
+        self.jobs.push(job);
         id
     }
 
-    /// Forgets a batch (its caller has its costs, or gave up).
+    /// Forgets a batch (its caller has its costs, or gave up); the costs of
+    /// one that was done are remembered.
     pub fn remove(&mut self, job: u64) {
-        self.jobs.retain(|j| j.id != job);
+        let Some(at) = self.jobs.iter().position(|j| j.id == job) else { return };
+        let j = self.jobs.swap_remove(at);
+        if j.missing == 0 && j.keys.len() == j.costs.len() {
+            for ((key, cost), by) in j.keys.into_iter().zip(j.costs).zip(j.by) {
+                if let Some(cost) = cost {
+                    self.memo.insert(key, (cost, by));
+                }
+            }
+        }
     }
 
-    pub fn status(&self, job: u64) -> Status {
-        match self.jobs.iter().find(|j| j.id == job) {
-            None => Status::Failed(format!("batch {job} is not in the schedule")),
-            Some(j) if j.error.is_some() => Status::Failed(j.error.clone().unwrap_or_default()),
-            Some(j) if j.missing == 0 => Status::Done(j.costs.iter().flatten().copied().collect()),
-            Some(_) => Status::Pending,
+    /// Where `job` stands; a batch whose costs are all in gets its best confirmed first.
+    pub fn status(&mut self, job: u64) -> Status {
+        let Some(at) = self.jobs.iter().position(|j| j.id == job) else {
+            return Status::Failed(format!("batch {job} is not in the schedule"));
+        };
+        if let Some(e) = &self.jobs[at].error {
+            return Status::Failed(e.clone());
         }
+        // Checks nobody can take any more (their takers dropped or refused the batch) are let go.
+        let digest = self.jobs[at].digest.clone();
+        let (takeable, orphans): (VecDeque<Check>, VecDeque<Check>) =
+            std::mem::take(&mut self.jobs[at].checks)
+                .into_iter()
+                .partition(|c| self.can_check(c.of, digest.as_ref()));
+        self.report.unchecked += orphans.iter().map(|c| c.indices.len() as u64).sum::<u64>();
+        self.jobs[at].checks = takeable;
+        let j = &self.jobs[at];
+        if j.missing > 0 || !j.checks.is_empty() || !j.checks_out.is_empty() {
+            return Status::Pending;
+        }
+        if !j.confirmed {
+            let best = j.unconfirmed_best();
+            let digest = j.digest.clone();
+            let mut by_owner: BTreeMap<usize, Vec<usize>> = BTreeMap::new();
+            for i in best {
+                if let By::Remote(of) = j.by[i] {
+                    by_owner.entry(of).or_default().push(i);
+                }
+            }
+            let mut checks = Vec::new();
+            for (of, indices) in by_owner {
+                if self.can_check(of, digest.as_ref()) {
+                    checks.push((of, indices));
+                } else {
+                    self.report.unchecked += indices.len() as u64;
+                }
+            }
+            let j = &mut self.jobs[at];
+            // Confirmed once these checks pass: a mismatch reopens the batch (`Job::forget`).
+            j.confirmed = true;
+            let pending = !checks.is_empty();
+            for (of, indices) in checks {
+                let claimed = indices.iter().map(|&i| j.costs[i].unwrap_or(f64::NAN)).collect();
+                j.checks.push_back(Check { id: self.next_check, of, indices, claimed });
+                self.next_check += 1;
+            }
+            if pending {
+                return Status::Pending;
+            }
+        }
+        let j = &self.jobs[at];
+        Status::Done(j.costs.iter().flatten().copied().collect())
+    }
+
+    /// Whether anyone trusted can check evaluator `of`'s costs of a batch of
+    /// `digest`: this host, or another evaluator in use that has not refused it.
+    fn can_check(&self, of: usize, digest: Option<&String>) -> bool {
+        self.settings.local
+            || (self.remotes.values())
+                .any(|r| r.seen && r.id != of && digest.is_some_and(|d| !r.refused.contains(d)))
     }
 
     /// Evaluators in use now (action names).
@@ -344,25 +642,35 @@ impl Schedule {
     }
 
     /// What discovery sees now: the known ones are seen, the others not; the
-    /// names returned are new (the shell makes their clients, then [`Schedule::add`]).
+    /// names returned are new (the shell makes their clients, then
+    /// [`Schedule::add`]). A dropped evaluator is never new again.
     pub fn discovered(&mut self, found: &[String]) -> Vec<String> {
         for (name, r) in self.remotes.iter_mut() {
             r.seen = found.contains(name);
         }
-        found.iter().filter(|n| !self.remotes.contains_key(*n)).cloned().collect()
+        (found.iter())
+            .filter(|n| !self.remotes.contains_key(*n) && !self.report.dropped.contains_key(*n))
+            .cloned()
+            .collect()
     }
 
     /// A new evaluator, found at `now`.
     pub fn add(&mut self, name: &str, now: Instant) {
+        let id = self.names.iter().position(|n| n == name).unwrap_or_else(|| {
+            self.names.push(name.to_string());
+            self.names.len() - 1
+        });
         self.remotes.insert(
             name.to_string(),
             Remote {
+                id,
                 slots: std::array::from_fn(|_| Busy::Idle),
                 ready_at: now + READY_AFTER_DISCOVERY,
                 last_answer: None,
                 rate: Rate::default(),
                 refused: HashSet::new(),
                 seen: true,
+                answered: false,
             },
         );
     }
@@ -390,8 +698,9 @@ impl Schedule {
         (mine, (mine / total.max(1e-9)).min(1.0))
     }
 
-    /// This host's next piece of `job` (with `threads` threads), if it evaluates and any is left.
-    pub fn take_local(&mut self, job: u64, threads: usize) -> Option<Range<usize>> {
+    /// This host's next work on `job` (with `threads` threads), if it
+    /// evaluates and any is left: checks first, then pieces.
+    pub fn take_local(&mut self, job: u64, threads: usize) -> Option<Work> {
         if !self.settings.local {
             return None;
         }
@@ -400,17 +709,111 @@ impl Schedule {
             Some(_) => (rate * self.settings.batch_seconds) as usize,
             None => threads * FIRST_LOCAL_PIECES_PER_THREAD,
         };
-        self.jobs.iter_mut().find(|j| j.id == job)?.take(share, cap.max(threads))
+        let j = self.jobs.iter_mut().find(|j| j.id == job)?;
+        if let Some(c) = j.checks.pop_front() {
+            let work = Work::Check(c.id, c.indices.clone());
+            j.checks_out.push((c, None));
+            return Some(work);
+        }
+        j.take(share, cap.max(threads)).map(Work::Piece)
     }
 
-    /// This host evaluated `range` of `job` in `took`.
-    pub fn local_done(&mut self, job: u64, range: Range<usize>, costs: &[f64], took: Duration) {
-        self.local_rate.observe(range.len(), took);
+    /// This host evaluated `work` of `job` in `took`.
+    pub fn local_done(&mut self, job: u64, work: Work, costs: &[f64], took: Duration) -> Vec<Event> {
+        self.local_rate.observe(work.len(), took);
         self.report.local.pieces += 1;
-        self.report.local.programs += range.len() as u64;
-        if let Some(j) = self.jobs.iter_mut().find(|j| j.id == job) {
-            j.fill(range, costs);
+        self.report.local.programs += work.len() as u64;
+        match work {
+            Work::Piece(range) => {
+                if let Some(j) = self.jobs.iter_mut().find(|j| j.id == job) {
+                    j.fill(range, costs, By::Trusted);
+                }
+                Vec::new()
+            }
+            Work::Check(id, _) => self.checked(job, id, costs, None),
         }
+    }
+
+    /// A check's answer, by this host (`None`) or evaluator `checker`.
+    fn checked(&mut self, job: u64, id: u64, costs: &[f64], checker: Option<usize>) -> Vec<Event> {
+        let Some(j) = self.jobs.iter_mut().find(|j| j.id == job) else { return Vec::new() };
+        let Some(at) = j.checks_out.iter().position(|(c, _)| c.id == id) else { return Vec::new() };
+        let (check, _) = j.checks_out.swap_remove(at);
+        let differs = (check.indices.iter().zip(&check.claimed).zip(costs))
+            .find(|((_, claimed), truth)| claimed.to_bits() != truth.to_bits());
+        let Some(((&i, claimed), truth)) = differs else {
+            for &i in &check.indices {
+                if j.by[i] == By::Remote(check.of) {
+                    j.by[i] = By::Trusted;
+                }
+            }
+            let name = &self.names[check.of];
+            self.report.remote.entry(name.clone()).or_default().checked += check.indices.len() as u64;
+            return Vec::new();
+        };
+        let of = self.names[check.of].clone();
+        let mut events = Vec::new();
+        match checker {
+            None => {
+                let reason =
+                    format!("it answered cost {claimed} for a program this host evaluates to {truth}");
+                events.push(self.drop_evaluator(&of, reason));
+                // This host's costs are the truth: they fill what the dropped one gave.
+                if let Some(j) = self.jobs.iter_mut().find(|j| j.id == job) {
+                    for (&i, &c) in check.indices.iter().zip(costs) {
+                        j.fill(i..i + 1, &[c], By::Trusted);
+                    }
+                }
+            }
+            Some(other) => {
+                // Two evaluators disagree and this host does not evaluate: neither is trusted.
+                let other = self.names[other].clone();
+                let _ = i;
+                let reason = |who: &str, c: f64, d: f64| {
+                    format!("it answered cost {c} for a program {who} evaluates to {d}, and this host does not evaluate to tell which is right")
+                };
+                events.push(self.drop_evaluator(&of, reason(&other, *claimed, *truth)));
+                events.push(self.drop_evaluator(&other, reason(&of, *truth, *claimed)));
+            }
+        }
+        events
+    }
+
+    /// Drops `name` for the run: its work in flight and its costs in open
+    /// batches go back in line, and the costs it gave answered batches are forgotten.
+    fn drop_evaluator(&mut self, name: &str, reason: String) -> Event {
+        let id = self.names.iter().position(|n| n == name);
+        if let Some(r) = self.remotes.remove(name) {
+            for busy in r.slots {
+                let Busy::Working { job, work, expired, speculated, .. } = busy else { continue };
+                let Some(j) = self.jobs.iter_mut().find(|j| j.id == job) else { continue };
+                match work {
+                    Work::Piece(range) if !expired && !speculated => j.give_back(range),
+                    Work::Piece(_) => {}
+                    Work::Check(check, _) => {
+                        if let Some(at) = j.checks_out.iter().position(|(c, _)| c.id == check) {
+                            let (c, _) = j.checks_out.swap_remove(at);
+                            j.checks.push_front(c);
+                        }
+                    }
+                }
+            }
+        }
+        let mut withdrawn = 0;
+        if let Some(id) = id {
+            for j in self.jobs.iter_mut() {
+                j.forget(id);
+            }
+            let before = self.memo.len();
+            self.memo.retain(|_, (_, by)| *by != By::Remote(id));
+            withdrawn = before - self.memo.len();
+        }
+        if withdrawn > 0 {
+            self.withdrawals += 1;
+            self.report.withdrawn += withdrawn as u64;
+        }
+        self.report.dropped.entry(name.to_string()).or_insert_with(|| reason.clone());
+        Event::Dropped { evaluator: name.to_string(), reason, withdrawn }
     }
 
     /// Pieces past their deadline go back to be taken again.
@@ -418,7 +821,7 @@ impl Schedule {
         let mut events = Vec::new();
         for (name, r) in self.remotes.iter_mut() {
             for busy in r.slots.iter_mut() {
-                let Busy::Working { job, range, deadline, expired, speculated, .. } = busy else { continue };
+                let Busy::Working { job, work, deadline, expired, speculated, .. } = busy else { continue };
                 if *expired || now < *deadline {
                     continue;
                 }
@@ -426,10 +829,21 @@ impl Schedule {
                 if *speculated {
                     continue; // it went back in line already
                 }
-                if let Some(j) = self.jobs.iter_mut().find(|j| j.id == *job).filter(|j| j.missing > 0) {
-                    events.push(Event::Expired { evaluator: name.clone(), programs: range.len() });
-                    j.give_back(range.clone());
-                    self.report.resent += 1;
+                let Some(j) = self.jobs.iter_mut().find(|j| j.id == *job) else { continue };
+                match work {
+                    Work::Piece(range) if j.missing > 0 => {
+                        events.push(Event::Expired { evaluator: name.clone(), programs: range.len() });
+                        j.give_back(range.clone());
+                        self.report.resent += 1;
+                    }
+                    Work::Piece(_) => {}
+                    Work::Check(id, indices) => {
+                        if let Some(at) = j.checks_out.iter().position(|(c, _)| c.id == *id) {
+                            let (c, _) = j.checks_out.swap_remove(at);
+                            j.checks.push_front(c);
+                            events.push(Event::Expired { evaluator: name.clone(), programs: indices.len() });
+                        }
+                    }
                 }
             }
         }
@@ -457,7 +871,12 @@ impl Schedule {
             let (Some(own), true) = (remote.rate.0, fastest > 0.0) else { continue };
             for busy in remote.slots.iter_mut() {
                 let Busy::Working {
-                    job, range, sent, expired: false, speculated: speculated @ false, ..
+                    job,
+                    work: Work::Piece(range),
+                    sent,
+                    expired: false,
+                    speculated: speculated @ false,
+                    ..
                 } = busy
                 else {
                     continue;
@@ -483,7 +902,8 @@ impl Schedule {
         events
     }
 
-    /// Idle evaluators get the next pieces.
+    /// Idle evaluators get the next work: when this host does not evaluate,
+    /// checks of other evaluators' costs first.
     pub fn assign(&mut self, now: Instant) -> Vec<Assignment> {
         let free: Vec<(String, usize)> = (self.remotes.iter())
             .filter(|(_, r)| r.seen && now >= r.ready_at && !r.late())
@@ -497,22 +917,43 @@ impl Schedule {
         for (name, slot) in free {
             let (rate, share) = self.share(Some(&name));
             let remote = &self.remotes[&name];
-            let known = remote.rate.0.is_some();
-            let Some(job) = self.jobs.iter_mut().find(|j| {
-                !j.unassigned.is_empty() && j.digest.as_ref().is_some_and(|d| !remote.refused.contains(d))
-            }) else {
-                continue;
+            let (me, known) = (remote.id, remote.rate.0.is_some());
+            let check = (!self.settings.local)
+                .then(|| {
+                    self.jobs.iter_mut().find_map(|j| {
+                        if j.digest.as_ref().is_none_or(|d| remote.refused.contains(d)) {
+                            return None;
+                        }
+                        let at = j.checks.iter().position(|c| c.of != me)?;
+                        let c = j.checks.remove(at)?;
+                        let work = Work::Check(c.id, c.indices.clone());
+                        j.checks_out.push((c, Some(me)));
+                        Some((j.id, work))
+                    })
+                })
+                .flatten();
+            let (job_id, work) = match check {
+                Some(found) => found,
+                None => {
+                    let Some(job) = self.jobs.iter_mut().find(|j| {
+                        !j.unassigned.is_empty()
+                            && j.digest.as_ref().is_some_and(|d| !remote.refused.contains(d))
+                    }) else {
+                        continue;
+                    };
+                    let cap =
+                        if known { (rate * self.settings.batch_seconds) as usize } else { PROBE_PROGRAMS };
+                    let Some(range) = job.take(share, cap) else { continue };
+                    (job.id, Work::Piece(range))
+                }
             };
-            let cap = if known { (rate * self.settings.batch_seconds) as usize } else { PROBE_PROGRAMS };
-            let Some(range) = job.take(share, cap) else { continue };
             // Queued behind the goal in the other slot: up to SLOTS times its own time.
-            let expected = if known { SLOTS as f64 * range.len() as f64 / rate } else { 0.0 };
+            let expected = if known { SLOTS as f64 * work.len() as f64 / rate } else { 0.0 };
             let allowed = self.settings.deadline + Duration::from_secs_f64(3.0 * expected);
-            let job_id = job.id;
             let remote = self.remotes.get_mut(&name).expect("listed above");
             remote.slots[slot] = Busy::Working {
                 job: job_id,
-                range: range.clone(),
+                work: work.clone(),
                 sent: now,
                 deadline: now + allowed,
                 expired: false,
@@ -522,88 +963,134 @@ impl Schedule {
                 evaluator: name,
                 slot,
                 job: job_id,
-                range,
+                work,
                 give_up: GIVE_UP_AFTER_DEADLINES * allowed,
             });
         }
         out
     }
 
-    /// An evaluator's answer: costs fill what is missing; a refusal or failure
-    /// puts the piece back (unless it had expired: then it went back already).
-    /// An evaluator given up meanwhile still has its answers taken.
+    /// An evaluator's answer: costs are checked, then fill what is missing
+    /// (some drawn to be checked); a refusal or failure puts the work back
+    /// (unless it had expired: then it went back already). An evaluator given
+    /// up meanwhile still has its answers taken; a dropped one has not.
     pub fn answer(
         &mut self,
         evaluator: &str,
         slot: usize,
         job: u64,
-        range: Range<usize>,
+        work: Work,
         answer: Answer,
         now: Instant,
-    ) -> Option<Event> {
+    ) -> Vec<Event> {
+        if self.report.dropped.contains_key(evaluator) {
+            return Vec::new();
+        }
         let was = self.remotes.get_mut(evaluator).map(|r| std::mem::replace(&mut r.slots[slot], Busy::Idle));
         let (sent, expired) = match was {
             // A piece run again elsewhere went back in line already, like an expired one.
             Some(Busy::Working { sent, expired, speculated, .. }) => (sent, expired || speculated),
             _ => (now, false),
         };
-        let j = self.jobs.iter_mut().find(|j| j.id == job);
+        let id = self.names.iter().position(|n| n == evaluator);
+        let requeue = |j: &mut Job, work: &Work| match work {
+            Work::Piece(range) => j.give_back(range.clone()),
+            Work::Check(c, _) => {
+                if let Some(at) = j.checks_out.iter().position(|(k, _)| k.id == *c) {
+                    let (k, _) = j.checks_out.swap_remove(at);
+                    j.checks.push_front(k);
+                }
+            }
+        };
         match answer {
             Answer::Costs(costs, bytes) => {
-                if let Some(remote) = self.remotes.get_mut(evaluator) {
-                    let from = remote.last_answer.map_or(sent, |last| last.max(sent));
-                    remote.rate.observe(range.len(), now.duration_since(from));
-                    remote.last_answer = Some(now);
+                if let Some(reason) = refusal(&costs, work.len()) {
+                    if let Some(j) = self.jobs.iter_mut().find(|j| j.id == job).filter(|_| !expired) {
+                        requeue(j, &work);
+                    }
+                    return vec![self.drop_evaluator(evaluator, reason)];
                 }
+                let Some(id) = id else { return Vec::new() };
+                let first = self.remotes.get_mut(evaluator).is_some_and(|remote| {
+                    let from = remote.last_answer.map_or(sent, |last| last.max(sent));
+                    remote.rate.observe(work.len(), now.duration_since(from));
+                    remote.last_answer = Some(now);
+                    !std::mem::replace(&mut remote.answered, true)
+                });
                 self.report.result_bytes += bytes as u64;
                 let tally = self.report.remote.entry(evaluator.to_string()).or_default();
                 tally.pieces += 1;
-                tally.programs += range.len() as u64;
-                let filled = j.map_or(0, |j| j.fill(range.clone(), &costs));
-                if filled < range.len() {
+                tally.programs += work.len() as u64;
+                let range = match work {
+                    Work::Check(check, _) => return self.checked(job, check, &costs, Some(id)),
+                    Work::Piece(range) => range,
+                };
+                let Some(j) = self.jobs.iter_mut().find(|j| j.id == job) else {
+                    self.report.late += 1;
+                    return Vec::new();
+                };
+                let filled = j.fill(range.clone(), &costs, By::Remote(id));
+                if filled.len() < range.len() {
                     self.report.late += 1;
                 }
-                None
+                let share = if first { 1.0 } else { self.settings.check_share };
+                let drawn: Vec<usize> = filled
+                    .into_iter()
+                    .filter(|_| rand::Rng::random_bool(&mut self.rng, share.clamp(0.0, 1.0)))
+                    .collect();
+                if drawn.is_empty() {
+                    return Vec::new();
+                }
+                let digest = self.jobs.iter().find(|j| j.id == job).and_then(|j| j.digest.clone());
+                if !self.can_check(id, digest.as_ref()) {
+                    self.report.unchecked += drawn.len() as u64;
+                    return Vec::new();
+                }
+                let j = self.jobs.iter_mut().find(|j| j.id == job).expect("found above");
+                let claimed = drawn.iter().map(|&i| j.costs[i].unwrap_or(f64::NAN)).collect();
+                j.checks.push_back(Check { id: self.next_check, of: id, indices: drawn, claimed });
+                self.next_check += 1;
+                Vec::new()
             }
             Answer::Refused => {
                 *self.report.refused.entry(evaluator.to_string()).or_default() += 1;
-                let j = j?;
+                let Some(j) = self.jobs.iter_mut().find(|j| j.id == job) else { return Vec::new() };
                 if let (Some(remote), Some(d)) = (self.remotes.get_mut(evaluator), &j.digest) {
                     remote.refused.insert(d.clone());
                 }
                 if !expired {
-                    j.give_back(range);
+                    requeue(j, &work);
                 }
-                Some(Event::Refused { evaluator: evaluator.to_string() })
+                vec![Event::Refused { evaluator: evaluator.to_string() }]
             }
             Answer::Aborted(reason) => {
                 let event = Event::Failed {
                     evaluator: evaluator.to_string(),
                     reason: reason.clone(),
-                    programs: range.len(),
+                    programs: work.len(),
                 };
-                if let Some(j) = j {
+                if let Some(j) = self.jobs.iter_mut().find(|j| j.id == job) {
                     self.report.resent += u64::from(!expired && j.missing > 0);
                     if !expired {
-                        j.give_back(range);
+                        requeue(j, &work);
                     }
                     j.aborts += 1;
                     if j.aborts >= ABORTS_BEFORE_FAILING && !self.settings.local {
                         j.error = Some(format!("three evaluators failed a batch; the last said: {reason}"));
                     }
                 }
-                Some(event)
+                vec![event]
             }
             Answer::Failed(reason) => {
-                if let Some(j) = j {
+                if let Some(j) = self.jobs.iter_mut().find(|j| j.id == job) {
                     self.report.resent += u64::from(!expired && j.missing > 0);
                     if !expired {
-                        j.give_back(range.clone());
+                        requeue(j, &work);
                     }
                 }
                 // Given up: its clients are made anew when discovery finds it again.
                 self.remotes.remove(evaluator);
-                Some(Event::Failed { evaluator: evaluator.to_string(), reason, programs: range.len() })
+                vec![Event::Failed { evaluator: evaluator.to_string(), reason, programs: work.len() }]
             }
         }
     }
@@ -613,8 +1100,29 @@ impl Schedule {
 mod tests {
     use super::*;
 
+    use rand::SeedableRng as _;
+
+    fn settings(local: bool, check_share: f64) -> ScheduleSettings {
+        ScheduleSettings { local, deadline: Duration::from_secs(10), batch_seconds: 1.0, check_share }
+    }
+
     fn schedule(local: bool) -> Schedule {
-        Schedule::new(ScheduleSettings { local, deadline: Duration::from_secs(10), batch_seconds: 1.0 })
+        Schedule::with_rng(settings(local, 0.0), rand::rngs::StdRng::seed_from_u64(7))
+    }
+
+    /// Every taker's true costs: a program's cost is its index.
+    fn truth(w: &Work) -> Vec<f64> {
+        w.indices().into_iter().map(|i| i as f64).collect()
+    }
+
+    /// Runs this host's share of `job` to its end, answering truly.
+    fn run_here(s: &mut Schedule, job: u64) -> Vec<Event> {
+        let mut events = Vec::new();
+        while let Some(w) = s.take_local(job, 1) {
+            let c = truth(&w);
+            events.extend(s.local_done(job, w, &c, Duration::from_millis(5)));
+        }
+        events
     }
 
     /// A schedule with evaluator `e` found at `t0` and ready.
@@ -631,12 +1139,12 @@ mod tests {
 
     #[test]
     fn pieces_shrink_toward_the_end_and_cover_every_program_once() {
-        let mut j = Job::new(0, 100, Some("d".into()));
+        let mut j = Job::new(0, 100, Some("d".into()), Vec::new(), 0);
         let mut sizes = Vec::new();
         while let Some(r) = j.take(0.5, 1000) {
             sizes.push(r.len());
             let c = costs(&r);
-            assert_eq!(j.fill(r, &c), c.len());
+            assert_eq!(j.fill(r, &c, By::Trusted).len(), c.len());
         }
         assert_eq!(j.missing, 0);
         assert_eq!(sizes.iter().sum::<usize>(), 100);
@@ -647,21 +1155,21 @@ mod tests {
 
     #[test]
     fn a_piece_given_back_is_taken_again_and_a_late_answer_fills_nothing_twice() {
-        let mut j = Job::new(0, 10, Some("d".into()));
+        let mut j = Job::new(0, 10, Some("d".into()), Vec::new(), 0);
         let a = j.take(1.0, 4).unwrap();
         assert_eq!(a, 0..4);
         let b = j.take(1.0, 4).unwrap();
         assert_eq!(b, 4..7, "half of what is left");
-        j.fill(b.clone(), &[1.0; 3]);
+        j.fill(b.clone(), &[1.0; 3], By::Trusted);
         j.give_back(a.clone());
         let again = j.take(1.0, 4).unwrap();
         assert_eq!(again, a);
-        assert_eq!(j.fill(again, &[2.0; 4]), 4);
-        assert_eq!(j.fill(a, &[9.0; 4]), 0);
+        assert_eq!(j.fill(again, &[2.0; 4], By::Trusted).len(), 4);
+        assert!(j.fill(a, &[9.0; 4], By::Trusted).is_empty());
         assert_eq!(j.costs[0], Some(2.0));
         let rest = j.take(1.0, 10).unwrap();
         assert_eq!(rest, 7..9);
-        j.fill(8..9, &[3.0]);
+        j.fill(8..9, &[3.0], By::Trusted);
         j.give_back(rest);
         assert_eq!(j.unassigned, VecDeque::from([7..8, 9..10]));
     }
@@ -670,37 +1178,37 @@ mod tests {
     fn a_new_evaluator_waits_for_matching_then_gets_one_small_probe() {
         let t0 = Instant::now();
         let (mut s, ready) = with_evaluator(false, t0);
-        let job = s.submit(100, Some("d".into()));
+        let job = s.submit(100, Some("d".into()), Vec::new(), 0);
         assert!(s.assign(t0).is_empty(), "no goal before matching had time");
         let first = s.assign(ready);
         assert_eq!(first.len(), 1, "one probe at a time: {first:?}");
-        assert_eq!(first[0].range, 0..PROBE_PROGRAMS);
+        assert_eq!(first[0].work, Work::Piece(0..PROBE_PROGRAMS));
         assert!(s.assign(ready).is_empty(), "the probe is still out");
         let answered = ready + Duration::from_millis(40);
         s.answer(
             "e",
             first[0].slot,
             job,
-            first[0].range.clone(),
-            Answer::Costs(costs(&first[0].range), 0),
+            first[0].work.clone(),
+            Answer::Costs(truth(&first[0].work), 0),
             answered,
         );
         // 4 programs in 40 ms: 100 per second, so pieces of up to a second's work, SLOTS at once.
         let next = s.assign(answered);
         assert_eq!(next.len(), SLOTS, "{next:?}");
-        assert!(next.iter().all(|a| a.range.len() <= 100));
+        assert!(next.iter().all(|a| a.work.len() <= 100));
     }
 
     #[test]
     fn a_batch_without_a_digest_stays_here_and_the_host_takes_it_all() {
         let t0 = Instant::now();
         let (mut s, ready) = with_evaluator(true, t0);
-        let job = s.submit(10, None);
+        let job = s.submit(10, None, Vec::new(), 0);
         assert!(s.assign(ready).is_empty());
         let mut covered = 0;
         while let Some(r) = s.take_local(job, 2) {
             covered += r.len();
-            s.local_done(job, r.clone(), &costs(&r), Duration::from_millis(10));
+            s.local_done(job, r.clone(), &truth(&r), Duration::from_millis(10));
         }
         assert_eq!(covered, 10);
         assert_eq!(s.status(job), Status::Done((0..10).map(|i| i as f64).collect()));
@@ -711,7 +1219,7 @@ mod tests {
     fn a_piece_past_its_deadline_goes_back_and_its_evaluator_gets_nothing_until_it_answers() {
         let t0 = Instant::now();
         let (mut s, ready) = with_evaluator(true, t0);
-        let job = s.submit(50, Some("d".into()));
+        let job = s.submit(50, Some("d".into()), Vec::new(), 0);
         let probe = s.assign(ready).remove(0);
         let give_up = probe.give_up;
         assert_eq!(give_up, GIVE_UP_AFTER_DEADLINES * s.settings().deadline);
@@ -721,20 +1229,20 @@ mod tests {
         assert!(s.assign(past).is_empty(), "a late evaluator gets nothing more");
         // This host takes everything, the expired piece first in line.
         let first = s.take_local(job, 1).unwrap();
-        assert_eq!(first.start, 0);
+        assert_eq!(first.indices()[0], 0);
         let mut r = Some(first);
         while let Some(piece) = r {
-            s.local_done(job, piece.clone(), &costs(&piece), Duration::from_millis(5));
+            s.local_done(job, piece.clone(), &truth(&piece), Duration::from_millis(5));
             r = s.take_local(job, 1);
         }
         assert!(matches!(s.status(job), Status::Done(_)));
         // The late answer fills nothing and is counted; then the evaluator is free again.
         let late = Answer::Costs(vec![99.0; PROBE_PROGRAMS], 0);
-        s.answer("e", probe.slot, job, probe.range, late, past + Duration::from_secs(1));
+        s.answer("e", probe.slot, job, probe.work, late, past + Duration::from_secs(1));
         assert_eq!(s.report().late, 1);
         assert_eq!(s.report().resent, 1);
         assert_eq!(s.status(job), Status::Done((0..50).map(|i| i as f64).collect()));
-        let next = s.submit(8, Some("d".into()));
+        let next = s.submit(8, Some("d".into()), Vec::new(), 0);
         assert_eq!(s.assign(past + Duration::from_secs(1)).len(), SLOTS);
         s.remove(next);
     }
@@ -744,16 +1252,16 @@ mod tests {
         let t0 = Instant::now();
         let (mut s, ready) = with_evaluator(true, t0);
         // The evaluator answers its probe at one program a second; this host is far faster.
-        let job = s.submit(40, Some("d".into()));
+        let job = s.submit(40, Some("d".into()), Vec::new(), 0);
         let probe = s.assign(ready).remove(0);
         let answered = ready + Duration::from_secs(PROBE_PROGRAMS as u64);
-        s.answer("e", probe.slot, job, probe.range.clone(), Answer::Costs(costs(&probe.range), 0), answered);
+        s.answer("e", probe.slot, job, probe.work.clone(), Answer::Costs(truth(&probe.work), 0), answered);
         let pieces = s.assign(answered);
         assert_eq!(pieces.len(), SLOTS);
         assert!(s.speculate(answered).is_empty(), "not while the batch has programs to hand out");
         let mut r = s.take_local(job, 1);
         while let Some(p) = r {
-            s.local_done(job, p.clone(), &costs(&p), Duration::from_millis(10));
+            s.local_done(job, p.clone(), &truth(&p), Duration::from_millis(10));
             r = s.take_local(job, 1);
         }
         assert_eq!(s.status(job), Status::Pending, "the slow pieces are still out");
@@ -765,12 +1273,12 @@ mod tests {
         // This host runs them again and finishes first; the slow answers fill nothing.
         let mut r = s.take_local(job, 1);
         while let Some(p) = r {
-            s.local_done(job, p.clone(), &costs(&p), Duration::from_millis(10));
+            s.local_done(job, p.clone(), &truth(&p), Duration::from_millis(10));
             r = s.take_local(job, 1);
         }
         assert_eq!(s.status(job), Status::Done((0..40).map(|i| i as f64).collect()));
         for p in &pieces {
-            s.answer("e", p.slot, job, p.range.clone(), Answer::Costs(vec![7.0; p.range.len()], 0), answered);
+            s.answer("e", p.slot, job, p.work.clone(), Answer::Costs(vec![7.0; p.work.len()], 0), answered);
         }
         assert_eq!(s.status(job), Status::Done((0..40).map(|i| i as f64).collect()));
         assert_eq!(s.report().late, SLOTS as u64);
@@ -782,19 +1290,15 @@ mod tests {
     fn a_failed_exchange_drops_the_evaluator_and_its_piece_goes_back() {
         let t0 = Instant::now();
         let (mut s, ready) = with_evaluator(true, t0);
-        let job = s.submit(20, Some("d".into()));
+        let job = s.submit(20, Some("d".into()), Vec::new(), 0);
         let a = s.assign(ready).remove(0);
-        let event = s.answer("e", a.slot, job, a.range.clone(), Answer::Failed("no answer".into()), ready);
+        let event = s.answer("e", a.slot, job, a.work.clone(), Answer::Failed("no answer".into()), ready);
         assert_eq!(
             event,
-            Some(Event::Failed {
-                evaluator: "e".into(),
-                reason: "no answer".into(),
-                programs: a.range.len()
-            })
+            vec![Event::Failed { evaluator: "e".into(), reason: "no answer".into(), programs: a.work.len() }]
         );
         assert!(!s.knows("e") && s.evaluators().is_empty());
-        assert_eq!(s.take_local(job, 1).map(|r| r.start), Some(0), "the piece is first in line");
+        assert_eq!(s.take_local(job, 1).map(|r| r.indices()[0]), Some(0), "the piece is first in line");
         // Discovery finds it again: it is new, and starts over with a probe.
         assert_eq!(s.discovered(&["e".into()]), vec!["e".to_string()]);
     }
@@ -803,15 +1307,15 @@ mod tests {
     fn an_evaluator_that_refuses_a_digest_gets_no_more_of_it_but_gets_others() {
         let t0 = Instant::now();
         let (mut s, ready) = with_evaluator(true, t0);
-        let job = s.submit(20, Some("d1".into()));
+        let job = s.submit(20, Some("d1".into()), Vec::new(), 0);
         let a = s.assign(ready).remove(0);
         assert_eq!(
-            s.answer("e", a.slot, job, a.range, Answer::Refused, ready),
-            Some(Event::Refused { evaluator: "e".into() })
+            s.answer("e", a.slot, job, a.work, Answer::Refused, ready),
+            vec![Event::Refused { evaluator: "e".into() }]
         );
         assert!(s.assign(ready).is_empty(), "not for d1 again");
         assert_eq!(s.report().refused["e"], 1);
-        let other = s.submit(20, Some("d2".into()));
+        let other = s.submit(20, Some("d2".into()), Vec::new(), 0);
         let b = s.assign(ready);
         assert_eq!(b.len(), 1);
         assert_eq!(b[0].job, other);
@@ -822,10 +1326,10 @@ mod tests {
         for local in [false, true] {
             let t0 = Instant::now();
             let (mut s, ready) = with_evaluator(local, t0);
-            let job = s.submit(20, Some("d".into()));
+            let job = s.submit(20, Some("d".into()), Vec::new(), 0);
             for _ in 0..ABORTS_BEFORE_FAILING {
                 let a = s.assign(ready).remove(0);
-                s.answer("e", a.slot, job, a.range, Answer::Aborted("bad".into()), ready);
+                s.answer("e", a.slot, job, a.work, Answer::Aborted("bad".into()), ready);
                 assert!(s.knows("e"), "an evaluator that aborts is kept");
             }
             match (local, s.status(job)) {
@@ -840,12 +1344,271 @@ mod tests {
     fn an_evaluator_discovery_no_longer_sees_gets_nothing() {
         let t0 = Instant::now();
         let (mut s, ready) = with_evaluator(false, t0);
-        s.submit(20, Some("d".into()));
+        s.submit(20, Some("d".into()), Vec::new(), 0);
         assert!(s.discovered(&[]).is_empty());
         assert!(s.assign(ready).is_empty());
         assert!(s.evaluators().is_empty());
         s.discovered(&["e".into()]);
         assert_eq!(s.assign(ready).len(), 1);
+    }
+
+    /// `names` found at `t0`, ready at the returned instant.
+    fn with_evaluators(names: &[&str], local: bool, check_share: f64) -> (Schedule, Instant) {
+        let t0 = Instant::now();
+        let mut s = Schedule::with_rng(settings(local, check_share), rand::rngs::StdRng::seed_from_u64(11));
+        let found: Vec<String> = names.iter().map(|n| n.to_string()).collect();
+        for n in s.discovered(&found) {
+            s.add(&n, t0);
+        }
+        (s, t0 + READY_AFTER_DISCOVERY)
+    }
+
+    fn keys(n: usize, seed: u64) -> Vec<MemoKey> {
+        (0..n).map(|i| memo_key("d", seed, 1, &format!("program {i}"))).collect()
+    }
+
+    fn dropped(events: &[Event], who: &str) -> bool {
+        events.iter().any(|e| matches!(e, Event::Dropped { evaluator, .. } if evaluator == who))
+    }
+
+    #[test]
+    fn an_answer_below_0_not_finite_or_of_the_wrong_length_drops_its_evaluator_for_the_run() {
+        let answers: [(&str, Vec<f64>); 5] = [
+            ("answered 3 costs for 4 programs", vec![0.0, 1.0, 2.0]),
+            ("cost NaN", vec![0.0, f64::NAN, 2.0, 3.0]),
+            ("cost inf", vec![0.0, 1.0, f64::INFINITY, 3.0]),
+            ("cost -inf", vec![f64::NEG_INFINITY, 1.0, 2.0, 3.0]),
+            ("cost -1000", vec![0.0, 1.0, 2.0, -1000.0]),
+        ];
+        for (why, costs) in answers {
+            let (mut s, ready) = with_evaluators(&["e"], true, 0.0);
+            let job = s.submit(20, Some("d".into()), keys(20, 1), 1);
+            let a = s.assign(ready).remove(0);
+            assert_eq!(a.work, Work::Piece(0..PROBE_PROGRAMS));
+            let events = s.answer("e", a.slot, job, a.work, Answer::Costs(costs, 0), ready);
+            assert!(dropped(&events, "e"), "{why}: {events:?}");
+            assert!(s.report().dropped["e"].contains(why), "{why}: {:?}", s.report().dropped);
+            assert!(!s.knows("e"));
+            assert!(s.discovered(&["e".into()]).is_empty(), "a dropped evaluator is never found again");
+            run_here(&mut s, job);
+            assert_eq!(s.status(job), Status::Done((0..20).map(|i| i as f64).collect()), "{why}");
+        }
+    }
+
+    #[test]
+    fn a_first_piece_is_checked_whole_and_a_forged_cost_in_it_drops_its_evaluator() {
+        let (mut s, ready) = with_evaluators(&["e"], true, 0.0);
+        let job = s.submit(20, Some("d".into()), keys(20, 1), 1);
+        let a = s.assign(ready).remove(0);
+        // One cost 1% below the truth: plausible, and wrong.
+        let forged = vec![0.0, 1.0, 2.0 * 0.99, 3.0];
+        assert!(s.answer("e", a.slot, job, a.work, Answer::Costs(forged, 0), ready).is_empty());
+        let check = s.take_local(job, 1).unwrap();
+        assert!(matches!(&check, Work::Check(_, i) if *i == vec![0, 1, 2, 3]), "{check:?}");
+        let c = truth(&check);
+        let events = s.local_done(job, check, &c, Duration::from_millis(1));
+        assert!(dropped(&events, "e"), "{events:?}");
+        assert!(s.report().dropped["e"].contains("cost 1.98 for a program this host evaluates to 2"));
+        run_here(&mut s, job);
+        assert_eq!(s.status(job), Status::Done((0..20).map(|i| i as f64).collect()));
+    }
+
+    #[test]
+    fn a_batchs_best_are_confirmed_before_it_is_answered() {
+        let (mut s, ready) = with_evaluators(&["e"], false, 0.0);
+        // This host does not evaluate and no other evaluator can check: nothing is.
+        let job = s.submit(4, Some("d".into()), Vec::new(), 2);
+        let mut now = ready;
+        while s.status(job) == Status::Pending {
+            for a in s.assign(now) {
+                let c = truth(&a.work);
+                s.answer("e", a.slot, job, a.work, Answer::Costs(c, 0), now);
+            }
+            now += Duration::from_millis(10);
+        }
+        assert!(matches!(s.status(job), Status::Done(_)));
+        let probe = PROBE_PROGRAMS.min(2); // half of the 4, the taker having all the farm's rate
+        assert_eq!(s.report().unchecked as usize, probe + 2, "the first piece, then the batch's best two");
+
+        let (mut s, ready) = with_evaluators(&["e"], true, 0.0);
+        let job = s.submit(40, Some("d".into()), Vec::new(), 3);
+        // e answers every piece it gets (its first is checked whole); this host does the rest.
+        let mut answered = 0;
+        for round in 0..10 {
+            let now = ready + Duration::from_millis(10 * round);
+            for a in s.assign(now) {
+                let c: Vec<f64> = a.work.indices().iter().map(|&i| 40.0 - i as f64).collect();
+                answered += a.work.len();
+                s.answer("e", a.slot, job, a.work, Answer::Costs(c, 0), now);
+            }
+            let local = s.take_local(job, 1);
+            if let Some(w) = local {
+                let c: Vec<f64> = w.indices().iter().map(|&i| 40.0 - i as f64).collect();
+                s.local_done(job, w, &c, Duration::from_millis(50));
+            }
+        }
+        assert!(answered > PROBE_PROGRAMS, "e took more than its probe: {answered}");
+        // The lowest costs are the last programs', whoever gave them: untrusted ones are checked now.
+        assert_eq!(s.status(job), Status::Pending);
+        let check = s.take_local(job, 1).unwrap();
+        let Work::Check(_, indices) = &check else { panic!("{check:?}") };
+        assert!(indices.iter().all(|&i| i >= 37), "{indices:?}");
+        let c: Vec<f64> = indices.iter().map(|&i| 40.0 - i as f64).collect();
+        s.local_done(job, check, &c, Duration::from_millis(1));
+        assert_eq!(s.status(job), Status::Done((0..40).map(|i| 40.0 - i as f64).collect()));
+        assert!(s.report().remote["e"].checked >= PROBE_PROGRAMS as u64);
+    }
+
+    #[test]
+    fn costs_a_dropped_evaluator_gave_answered_batches_are_withdrawn_and_the_rest_come_from_the_memo() {
+        let (mut s, ready) = with_evaluators(&["e"], true, 0.0);
+        // Batch 1: e's probe is honest (and checked); its next pieces forge the last program of each.
+        let first = s.submit(30, Some("d".into()), keys(30, 1), 0);
+        let forge = |w: &Work| -> Vec<f64> {
+            let idx = w.indices();
+            let last = idx.len() - 1;
+            idx.iter().enumerate().map(|(k, &i)| if k == last { i as f64 * 0.99 } else { i as f64 }).collect()
+        };
+        let probe = s.assign(ready).remove(0);
+        let c = truth(&probe.work);
+        s.answer("e", probe.slot, first, probe.work, Answer::Costs(c, 0), ready);
+        let mut now = ready;
+        while !matches!(s.status(first), Status::Done(_)) {
+            now += Duration::from_millis(20);
+            for a in s.assign(now) {
+                let c = forge(&a.work);
+                s.answer("e", a.slot, first, a.work, Answer::Costs(c, 0), now);
+            }
+            if let Some(w) = s.take_local(first, 1) {
+                let c = truth(&w);
+                s.local_done(first, w, &c, Duration::from_millis(40));
+            }
+        }
+        let Status::Done(once) = s.status(first) else { unreachable!() };
+        assert_ne!(
+            once,
+            (0..30).map(|i| i as f64).collect::<Vec<_>>(),
+            "e's forged costs got through unchecked"
+        );
+        s.remove(first);
+        assert_eq!(s.withdrawals(), 0);
+        // Batch 2 must confirm all its costs: e's forgery is caught, and what it gave batch 1 withdrawn.
+        let second = s.submit(8, Some("d".into()), keys(8, 2), usize::MAX);
+        let mut events = Vec::new();
+        while !matches!(s.status(second), Status::Done(_)) {
+            now += Duration::from_millis(20);
+            for a in s.assign(now) {
+                let c = forge(&a.work);
+                events.extend(s.answer("e", a.slot, second, a.work, Answer::Costs(c, 0), now));
+            }
+            if let Some(w) = s.take_local(second, 1) {
+                let c = truth(&w);
+                events.extend(s.local_done(second, w, &c, Duration::from_millis(40)));
+            }
+        }
+        assert!(dropped(&events, "e"), "{events:?}");
+        assert_eq!(s.status(second), Status::Done((0..8).map(|i| i as f64).collect()));
+        assert_eq!(s.withdrawals(), 1);
+        let withdrawn = s.report().withdrawn as usize;
+        assert!(withdrawn > 0);
+        // The run starts again: batch 1 comes from the memo but for what e gave it.
+        let local_before = s.report().local.programs;
+        let again = s.submit(30, Some("d".into()), keys(30, 1), 0);
+        run_here(&mut s, again);
+        assert_eq!(s.status(again), Status::Done((0..30).map(|i| i as f64).collect()));
+        assert_eq!((s.report().local.programs - local_before) as usize, withdrawn);
+    }
+
+    #[test]
+    fn without_this_host_another_evaluator_checks_and_a_disagreement_drops_both() {
+        for honest in [true, false] {
+            let (mut s, ready) = with_evaluators(&["e", "f"], false, 0.0);
+            let job = s.submit(40, Some("d".into()), Vec::new(), 0);
+            let (mut now, mut events, mut checks) = (ready, Vec::new(), Vec::new());
+            while s.status(job) == Status::Pending && !s.evaluators().is_empty() {
+                for a in s.assign(now) {
+                    let mut c = truth(&a.work);
+                    if let Work::Check(..) = a.work {
+                        checks.push((a.evaluator.clone(), a.work.len()));
+                        if !honest && a.evaluator == "f" {
+                            c[0] += 1.0;
+                        }
+                    }
+                    events.extend(s.answer(&a.evaluator, a.slot, job, a.work, Answer::Costs(c, 0), now));
+                }
+                now += Duration::from_millis(10);
+            }
+            // Each first piece is checked whole by the other evaluator.
+            assert!(checks.iter().any(|(by, _)| by == "e") || !honest, "{checks:?}");
+            assert!(checks.iter().any(|(by, _)| by == "f"), "{checks:?}");
+            if honest {
+                assert!(events.is_empty(), "{events:?}");
+                let checked = |who: &str| s.report().remote[who].checked;
+                assert!(checked("e") > 0 && checked("f") > 0, "{}", s.report());
+                assert_eq!(s.status(job), Status::Done((0..40).map(|i| i as f64).collect()));
+            } else {
+                assert!(dropped(&events, "e") && dropped(&events, "f"), "{events:?}");
+                assert!(s.report().dropped["e"].contains("this host does not evaluate"));
+            }
+        }
+    }
+
+    #[test]
+    fn an_evaluator_that_refused_a_batch_checks_none_of_it_and_the_batch_still_ends() {
+        let (mut s, ready) = with_evaluators(&["e", "f"], false, 0.5);
+        let job = s.submit(40, Some("d".into()), Vec::new(), 3);
+        let mut now = ready;
+        for _ in 0..200 {
+            if s.status(job) != Status::Pending {
+                break;
+            }
+            for a in s.assign(now) {
+                assert!(a.evaluator == "e" || matches!(a.work, Work::Piece(_)), "f got a check: {a:?}");
+                let answer =
+                    if a.evaluator == "f" { Answer::Refused } else { Answer::Costs(truth(&a.work), 0) };
+                s.answer(&a.evaluator, a.slot, job, a.work, answer, now);
+            }
+            now += Duration::from_millis(10);
+        }
+        assert_eq!(s.status(job), Status::Done((0..40).map(|i| i as f64).collect()));
+        assert!(s.report().unchecked > 0, "{}", s.report());
+    }
+
+    #[test]
+    fn the_checked_share_is_drawn_anew_by_every_schedule() {
+        let drawn = |s: &mut Schedule| {
+            let ready = Instant::now() + READY_AFTER_DISCOVERY;
+            let job = s.submit(4000, Some("d".into()), Vec::new(), 0);
+            let mut now = ready;
+            let mut checked = std::collections::BTreeSet::new();
+            while !matches!(s.status(job), Status::Done(_)) {
+                now += Duration::from_millis(10);
+                for a in s.assign(now) {
+                    let c = truth(&a.work);
+                    s.answer("e", a.slot, job, a.work, Answer::Costs(c, 0), now);
+                }
+                if let Some(w) = s.take_local(job, 1) {
+                    if let Work::Check(_, i) = &w {
+                        checked.extend(i.iter().copied().filter(|&i| i >= PROBE_PROGRAMS));
+                    }
+                    let c = truth(&w);
+                    s.local_done(job, w, &c, Duration::from_millis(100));
+                }
+            }
+            let remote = s.report().remote["e"].programs as usize - PROBE_PROGRAMS;
+            (checked, remote)
+        };
+        let mut one = Schedule::new(settings(true, 0.25));
+        let mut two = Schedule::new(settings(true, 0.25));
+        for s in [&mut one, &mut two] {
+            s.discovered(&["e".into()]);
+            s.add("e", Instant::now());
+        }
+        let (a, remote_a) = drawn(&mut one);
+        let (b, _) = drawn(&mut two);
+        let share = a.len() as f64 / remote_a as f64;
+        assert!(remote_a > 1000 && (0.2..0.3).contains(&share), "{} of {remote_a}", a.len());
+        assert_ne!(a, b, "two schedules checked the same programs");
     }
 
     #[test]

@@ -15,6 +15,10 @@
 //! - **sort**: the same membrane; every object must be accepted and end at the
 //!   +X end (value above 0.5) or the -X end (below). Cost: |x - goal x| plus 1 if
 //!   still on top, plus the break penalty.
+//!
+//! Every cost is finite and at least 0 ([`is_valid_cost`]): distances and
+//! counts are, and a task file's `break_penalty` must be. An evaluator's
+//! answer is checked against this contract before it counts.
 
 use crate::controller::Physics;
 use crate::lattice::{distance, Cell};
@@ -151,8 +155,8 @@ impl TaskSpec {
                         "a membrane needs width >= 2, depth, layers, gap and headroom >= 1, hole_period >= 0",
                     );
                 }
-                if !m.break_penalty.is_finite() {
-                    return bad("break_penalty must be finite");
+                if !m.break_penalty.is_finite() || m.break_penalty < 0.0 {
+                    return bad("break_penalty must be finite and at least 0 (no cost is below 0)");
                 }
             }
         }
@@ -325,6 +329,11 @@ impl TaskSpec {
     }
 }
 
+/// Whether `cost` keeps the tasks' contract: finite and at least 0 (-0.0 included).
+pub fn is_valid_cost(cost: f64) -> bool {
+    cost.is_finite() && cost >= 0.0
+}
+
 /// Costs of one fitness evaluation.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Evaluation {
@@ -395,6 +404,18 @@ fn membrane_world(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_negative_break_penalty_is_refused_and_costs_keep_the_contract() {
+        let membrane = |penalty: &str| {
+            format!("name: m\nticks: 5\ntrials: 1\ntask: {{kind: filter, width: 4, depth: 4, layers: 1, gap: 1, headroom: 2, hole_period: 0, break_penalty: {penalty}}}\n")
+        };
+        let e = TaskSpec::from_yaml(&membrane("-1.0")).unwrap_err().to_string();
+        assert!(e.contains("at least 0"), "{e}");
+        assert!(TaskSpec::from_yaml(&membrane("0.0")).is_ok());
+        assert!(is_valid_cost(0.0) && is_valid_cost(-0.0) && is_valid_cost(1e300));
+        assert!(![f64::NAN, f64::INFINITY, f64::NEG_INFINITY, -1e-300].into_iter().any(is_valid_cost));
+    }
 
     /// Oversized tasks are refused from their sizes, before a trial is laid out.
     #[test]

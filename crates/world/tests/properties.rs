@@ -62,6 +62,19 @@ proptest! {
         }
     }
 
+    /// The tasks' contract an evaluator's answer is checked against: every
+    /// cost finite and at least 0, whatever the program does.
+    #[test]
+    fn every_cost_is_finite_and_at_least_0(seed in any::<u64>(), which in 0usize..3) {
+        let mut spec = task(["tunnel", "filter", "sort"][which]);
+        spec.ticks = spec.ticks.min(60);
+        spec.trials = 2;
+        let e = spec.evaluate(&random_program(seed), seed, &mut Interpreter::new(500)).unwrap();
+        for c in e.costs.iter().chain([&e.mean]) {
+            prop_assert!(telecube_world::task::is_valid_cost(*c), "cost {}", c);
+        }
+    }
+
     #[test]
     fn a_refused_move_changes_nothing(seed in any::<u64>()) {
         // Moves into other modules (the whole block pushes inward) are all refused.

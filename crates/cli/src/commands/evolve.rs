@@ -145,20 +145,15 @@ pub fn evolve(setup: &RunSetup, resume: bool) -> Result<crate::runs::Outcome> {
     if state.generation > 0 {
         eprintln!("resuming {} at generation {}", setup.dir.display(), state.generation + 1);
     }
-    while !run.finished(&state) {
-        let stats = run.step(&mut state)?;
-        // Checkpoint before anything else: a failure to save stops the run here.
-        setup.save(&state)?;
-        match &bar {
-            Some(b) => {
-                b.set_position(state.generation as u64);
-                b.set_message(format!("best {:.2}  {:.0} evals/s", stats.best, stats.evaluations_per_second));
-            }
-            None => eprintln!("{}", describe(&stats, total)),
+    let outcome = setup.run_to_end(&mut state, run.validation_seed(), |state, stats| match &bar {
+        Some(b) => {
+            b.set_position(state.generation as u64);
+            b.set_message(format!("best {:.2}  {:.0} evals/s", stats.best, stats.evaluations_per_second));
         }
-    }
+        None => eprintln!("{}", describe(stats, total)),
+    });
     if let Some(b) = bar {
         b.finish_and_clear();
     }
-    setup.finish(&state, run.validation_seed())
+    outcome
 }

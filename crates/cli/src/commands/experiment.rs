@@ -219,15 +219,9 @@ fn run_experiment(a: RunArgs) -> Result<ExitCode> {
     let finished: Vec<Finished> = setups
         .par_iter()
         .map(|(c, setup)| {
-            let run = setup.run();
             let mut state = setup.start(a.resume)?;
             progress.resumed(state.generation as u64);
-            while !run.finished(&state) {
-                run.step(&mut state)?;
-                setup.save(&state)?;
-                progress.generation();
-            }
-            let outcome = setup.finish(&state, validation_seed)?;
+            let outcome = setup.run_to_end(&mut state, validation_seed, |_, _| progress.generation())?;
             progress.run_done();
             Ok(Finished { condition: *c, outcome, history: state.history })
         })

@@ -1,0 +1,88 @@
+"""An evaluator no farm should trust, in real rclpy (Jazzy), for
+tests/dds/evaluators.rs: it serves the Evaluate action at SERVE, has each goal
+evaluated by the honest evaluator at TARGET (outside the farm's namespace, so
+only this one is found) and answers as MODE says:
+
+  slow:DELAY  the true costs, but only DELAY seconds a program after the goal came
+  short       the true costs but the last (an answer of the wrong length)
+  nan, inf, -inf
+              the first cost replaced by NaN, +inf or -inf
+  negative    every cost -1000 (makes the doing-nothing program a winner if believed)
+  forged      plausible: 1% below the truth for some programs (a third of them,
+              by their text), the truth for the others
+  forged-after:N
+              honest for its first N answers, then forged
+  silent      accepts every goal and never answers
+
+usage: rclpy_rogue.py SERVE TARGET MODE
+"""
+import sys
+import threading
+import time
+import zlib
+
+import rclpy
+from rclpy.action import ActionClient, ActionServer
+from rclpy.callback_groups import ReentrantCallbackGroup
+from rclpy.executors import MultiThreadedExecutor
+from telecube_msgs.action import Evaluate
+
+
+def wait(future):
+    while not future.done():
+        time.sleep(0.005)
+    return future.result()
+
+
+def lie(mode, programs, costs):
+    """The answer MODE gives for these true costs."""
+    costs = list(costs)
+    if mode == "short":
+        return costs[:-1]
+    if mode in ("nan", "inf", "-inf"):
+        costs[0] = float(mode)
+        return costs
+    if mode == "negative":
+        return [-1000.0] * len(costs)
+    if mode.startswith("forged"):
+        return [c * 0.99 if zlib.crc32(p.encode()) % 3 == 0 and c > 0 else c for p, c in zip(programs, costs)]
+    return costs
+
+
+def main():
+    serve, target, mode = sys.argv[1], sys.argv[2], sys.argv[3]
+    delay = float(mode.split(":")[1]) if mode.startswith("slow:") else 0.0
+    rclpy.init()
+    node = rclpy.create_node("rogue")
+    group = ReentrantCallbackGroup()
+    behind = ActionClient(node, Evaluate, target, callback_group=group)
+    answered = [0]
+
+    def execute(handle):
+        came = time.monotonic()
+        if mode == "silent":
+            threading.Event().wait()
+        sent = wait(behind.send_goal_async(handle.request))
+        if not sent.accepted:
+            handle.abort()
+            return Evaluate.Result(error="the evaluator behind refused it")
+        answer = wait(sent.get_result_async()).result
+        time.sleep(max(0.0, delay * len(handle.request.programs) - (time.monotonic() - came)))
+        honest = mode.startswith("forged-after:") and answered[0] < int(mode.split(":")[1])
+        if not honest:
+            answer.costs = lie(mode, handle.request.programs, answer.costs)
+        answered[0] += 1
+        handle.succeed()
+        return answer
+
+    ActionServer(node, Evaluate, serve, execute_callback=execute, callback_group=group)
+    if not behind.wait_for_server(timeout_sec=30.0):
+        raise SystemExit(f"no evaluator at {target}")
+    print(f"rogue ready ({mode})", flush=True)
+    executor = MultiThreadedExecutor(num_threads=8)
+    executor.add_node(node)
+    executor.spin()
+
+
+if __name__ == "__main__":
+    main()
