@@ -81,7 +81,7 @@ for name in $names; do
   [ -n "$bytes" ] || bytes="- | -"
   # "by NAME: N programs in P pieces, C checked", summed over the evaluators.
   checked=$(grep -o "by [^:]*: [0-9]* programs in [0-9]* pieces, [0-9]* checked" "$err" \
-    | awk '{n += $3; c += $7} END {if (n) printf "%d of %d (%.1f%%)", c, n, 100 * c / n; else print "-"}' || true)
+    | awk '{n += $3; c += $8} END {if (n) printf "%d of %d (%.1f%%)", c, n, 100 * c / n; else print "-"}' || true)
   label=$(case $name in here) echo "this host (2 threads)";; one_remote) echo "1 evaluator (2 threads), none here";;
     here_and_one) echo "this host + 1 evaluator";; two_remote) echo "2 evaluators (1 thread each), none here";;
     here_and_two) echo "this host + 2 evaluators";;

@@ -84,6 +84,8 @@ pub struct RosArgs {
     /// Parameters: params files first, then `-p` (later wins, as in rcl).
     pub params: BTreeMap<String, Value>,
     pub log_level: Option<String>,
+    /// `--enclave`: the SROS2 enclave (`telecube_farm::security`).
+    pub enclave: Option<String>,
 }
 
 impl RosArgs {
@@ -134,9 +136,7 @@ impl RosArgs {
                 }
                 "--params-file" => files.push(value(&a)?),
                 "--log-level" => out.log_level = Some(value(&a)?),
-                "-e" | "--enclave" => {
-                    value(&a)?;
-                }
+                "-e" | "--enclave" => out.enclave = Some(value(&a)?),
                 other => bail!("unknown ROS argument {other:?}"),
             }
         }

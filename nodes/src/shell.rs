@@ -11,12 +11,13 @@ use crate::params::{ParamTable, Values};
 use crate::ros_args::{RosArgs, Value};
 use anyhow::{Context as _, Result};
 use ros2_client::{
-    ros2, Context, ContextOptions, MessageTypeName, Name, Node, NodeName, NodeOptions, ParameterValue,
-    Publisher, QosProfile, Subscription,
+    ros2, Context, MessageTypeName, Name, Node, NodeName, NodeOptions, ParameterValue, Publisher, QosProfile,
+    Subscription,
 };
 use std::collections::BTreeMap;
 use std::future::Future;
 use std::process::ExitCode;
+use telecube_farm::security::Security;
 use telecube_msgs::Interface;
 
 /// The installed share directory, `<prefix>/share/telecube_nodes/`, beside
@@ -32,11 +33,15 @@ pub fn read_file(path: &str) -> Result<String> {
     Ok(crate::files::read(path)?)
 }
 
-/// A node's identity after `--ros-args`.
+/// A node's identity after `--ros-args`, and its process's one DDS participant.
 pub struct NodeShell {
     pub args: RosArgs,
     pub namespace: String,
     pub name: String,
+    /// One participant a process (as rclcpp's one context): the node and
+    /// anything beside it (gp_node's farm) share it, so a process
+    /// authenticates once and its peers match one participant.
+    context: std::sync::OnceLock<Context>,
 }
 
 impl NodeShell {
@@ -44,7 +49,7 @@ impl NodeShell {
         let namespace =
             args.namespace.clone().unwrap_or_else(|| crate::ros_args::DEFAULT_NAMESPACE.to_string());
         let name = args.node_name.clone().unwrap_or_else(|| default_name.to_string());
-        NodeShell { args, namespace, name }
+        NodeShell { args, namespace, name, context: std::sync::OnceLock::new() }
     }
 
     pub fn node_name(&self) -> Result<NodeName> {
@@ -78,9 +83,19 @@ impl NodeShell {
             .map_err(|e| anyhow::anyhow!("service name {ns}/{}/{service}: {e:?}", self.name))
     }
 
-    /// A DDS context on the domain `ROS_DOMAIN_ID` names (default 0).
+    /// How the node joins the domain: SROS2 from `ROS_SECURITY_*` and `--enclave`.
+    pub fn security(&self) -> Result<Security> {
+        Security::from_env(self.args.enclave.as_deref())
+    }
+
+    /// The process's DDS context on the domain `ROS_DOMAIN_ID` names (default
+    /// 0), secured as [`NodeShell::security`] says; made once.
     pub fn context(&self) -> Result<Context> {
-        Ok(Context::with_options(ContextOptions::new().domain_id(domain_id()?))?)
+        if let Some(c) = self.context.get() {
+            return Ok(c.clone());
+        }
+        let made = telecube_farm::ros::context(&self.security()?)?;
+        Ok(self.context.get_or_init(|| made).clone())
     }
 }
 
@@ -181,6 +196,15 @@ pub fn start_node(
     REPORTING.set(false);
     let mut node = node?;
     tokio::spawn(node.spinner()?.spin());
+    match shell.security()? {
+        s @ Security::Enclave { .. } => {
+            say(&node, ros2::LogLevel::Info, &format!("{}: {}", shell.name, s.describe().unwrap_or_default()))
+        }
+        Security::Off { warning: Some(w) } => {
+            say(&node, ros2::LogLevel::Warn, &format!("{}: {w}", shell.name))
+        }
+        Security::Off { warning: None } => {}
+    }
     let log = node.logging_handle();
     tokio::spawn(async move {
         // One line a second at most for each parameter (with the count of

@@ -72,8 +72,20 @@ impl Proc {
 
     /// Like [`Proc::node`], in working directory `dir`.
     pub fn node_in(exe: &str, domain: u16, dir: &std::path::Path, args: &[&str]) -> Proc {
+        Proc::node_with(exe, domain, dir, &[], args)
+    }
+
+    /// Like [`Proc::node_in`], with `env` set too.
+    pub fn node_with(
+        exe: &str,
+        domain: u16,
+        dir: &std::path::Path,
+        env: &[(String, String)],
+        args: &[&str],
+    ) -> Proc {
         let child = Command::new(exe)
             .current_dir(dir)
+            .envs(env.iter().map(|(k, v)| (k, v)))
             .env("ROS_DOMAIN_ID", domain.to_string())
             .arg("--ros-args")
             .args(args)

@@ -37,9 +37,21 @@ pub fn simulated_trace(task: &str, program: &str, set: &str, seed: u64, trials: 
     lines
 }
 
+/// The environment and `--enclave` arguments that secure a node by `enclave` of `keystore`.
+pub fn secured(keystore: &std::path::Path, enclave: &str) -> (Vec<(String, String)>, Vec<String>) {
+    let env = [
+        ("ROS_SECURITY_ENABLE", "true".to_string()),
+        ("ROS_SECURITY_STRATEGY", "Enforce".to_string()),
+        ("ROS_SECURITY_KEYSTORE", keystore.display().to_string()),
+    ];
+    (env.map(|(k, v)| (k.to_string(), v)).to_vec(), vec!["--enclave".into(), enclave.into()])
+}
+
 /// Runs the world for `episodes` episodes against swarms of the given module
-/// ranges; returns the world's trace and its episode summaries.
-fn dds_trace(
+/// ranges, every node secured by its enclave of `keystore` when given
+/// (SROS2); returns the world's trace and its episode summaries.
+#[allow(clippy::too_many_arguments)]
+pub fn dds_trace_secured(
     domain: u16,
     task: &str,
     program: &str,
@@ -47,7 +59,9 @@ fn dds_trace(
     seed: u64,
     episodes: u32,
     swarms: &[&str],
+    keystore: Option<&std::path::Path>,
 ) -> (Vec<String>, Vec<EpisodeSummary>) {
+    let security = |enclave: &str| keystore.map(|k| secured(k, enclave)).unwrap_or_default();
     let trace = scratch("lockstep").join(format!("domain{domain}.jsonl"));
     // The world refuses to replace an existing trace (unless overwrite:=true).
     let _ = std::fs::remove_file(&trace);
@@ -55,43 +69,24 @@ fn dds_trace(
         .iter()
         .enumerate()
         .map(|(i, modules)| {
-            Proc::node(
-                SWARM,
-                domain,
-                &[
-                    "-r",
-                    &format!("__node:=swarm{i}"),
-                    "-p",
-                    &format!("task:={task}"),
-                    "-p",
-                    &format!("modules:={modules}"),
-                    "-p",
-                    &format!("program_file:={program}"),
-                    "-p",
-                    &format!("primitives:={set}"),
-                    // Generous: the two cores here run several tests at once.
-                    "-p",
-                    "wait_timeout:=30.0",
-                ],
-            )
+            let (env, enclave) = security("/telecube/swarm");
+            let node = format!("__node:=swarm{i}");
+            let (task, modules) = (format!("task:={task}"), format!("modules:={modules}"));
+            let (program, set) = (format!("program_file:={program}"), format!("primitives:={set}"));
+            let mut args = vec!["-r", &node, "-p", &task, "-p", &modules, "-p", &program, "-p", &set];
+            // Generous: the two cores here run several tests at once.
+            args.extend(["-p", "wait_timeout:=30.0"]);
+            args.extend(enclave.iter().map(String::as_str));
+            Proc::node_with(SWARM, domain, &root(), &env, &args)
         })
         .collect();
-    let world = Proc::node(
-        WORLD,
-        domain,
-        &[
-            "-p",
-            &format!("task:={task}"),
-            "-p",
-            &format!("seed:={seed}"),
-            "-p",
-            &format!("episodes:={episodes}"),
-            "-p",
-            &format!("trace:={}", trace.display()),
-            "-p",
-            "tick_deadline:=60.0",
-        ],
-    );
+    let (env, enclave) = security("/telecube/lattice_world");
+    let (task, seed) = (format!("task:={task}"), format!("seed:={seed}"));
+    let (episodes, trace_arg) = (format!("episodes:={episodes}"), format!("trace:={}", trace.display()));
+    let mut args =
+        vec!["-p", &task, "-p", &seed, "-p", &episodes, "-p", &trace_arg, "-p", "tick_deadline:=60.0"];
+    args.extend(enclave.iter().map(String::as_str));
+    let world = Proc::node_with(WORLD, domain, &root(), &env, &args);
     let (out, status) = world.finish(Duration::from_secs(240));
     assert!(status.success(), "lattice_world: {status}; {out:?}");
     let summaries = summaries(&out);
@@ -101,12 +96,24 @@ fn dds_trace(
 
 /// Returns the neighbour messages the world counted, over all trials.
 fn lockstep(domain: u16, task: &str, program: &str, set: &str, swarms: &[&str]) -> u64 {
+    lockstep_secured(domain, task, program, set, swarms, None)
+}
+
+/// [`lockstep`], every node secured by its enclave of `keystore` when given.
+pub fn lockstep_secured(
+    domain: u16,
+    task: &str,
+    program: &str,
+    set: &str,
+    swarms: &[&str],
+    keystore: Option<&std::path::Path>,
+) -> u64 {
     if !in_netns() {
         return 0;
     }
     let (seed, episodes) = (5, 2);
     let expected = simulated_trace(task, program, set, seed, episodes);
-    let (got, summaries) = dds_trace(domain, task, program, set, seed, episodes, swarms);
+    let (got, summaries) = dds_trace_secured(domain, task, program, set, seed, episodes, swarms, keystore);
     assert_eq!(summaries.len(), episodes as usize, "{summaries:?}");
     for s in &summaries {
         assert_eq!((s.missed, s.mismatches), (0, 0), "{s}");

@@ -79,8 +79,11 @@ impl EvaluatorArgs {
             ..FarmSettings::default()
         };
         let domain = telecube_farm::ros::domain_id()?;
-        let context =
-            ros2_client::Context::with_options(ros2_client::ContextOptions::new().domain_id(domain))?;
+        let security = telecube_farm::security::Security::from_env(None)?;
+        if let Some(how) = security.describe() {
+            eprintln!("--evaluators: {how}");
+        }
+        let context = telecube_farm::ros::context(&security)?;
         let farm = Farm::start(context, &format!("telecube_{}", std::process::id()), settings)?;
         eprintln!(
             "evaluating on {}every evaluator in {} (ROS_DOMAIN_ID {domain})",

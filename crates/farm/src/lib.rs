@@ -7,7 +7,8 @@
 //! - [`farm`]: [`Farm`], a [`telecube_evolve::Evaluator`]: the DDS shell
 //!   around the schedule (discovery, clients, goals, answers).
 //! - [`ros`]: the ROS 2 conventions it shares with the nodes: the domain
-//!   from `ROS_DOMAIN_ID`, rclpy's QoS profiles, [`ros::say`], the action type.
+//!   from `ROS_DOMAIN_ID`, rclpy's QoS profiles, [`ros::say`], the action type,
+//!   [`ros::context`] (a participant, secured as [`security`] says: SROS2).
 //!
 //! Used by `gp_node` (telecube_nodes) and by `telecube evolve/experiment
 //! --evaluators` (the CLI's `evaluators` feature), so no application depends
@@ -16,5 +17,6 @@
 pub mod farm;
 pub mod ros;
 pub mod schedule;
+pub mod security;
 
 pub use farm::{Farm, FarmSettings};

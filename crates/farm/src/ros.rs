@@ -20,6 +20,15 @@ pub fn domain_id() -> Result<u16> {
     }
 }
 
+/// A participant on the domain `ROS_DOMAIN_ID` names, secured as `security` says.
+pub fn context(security: &crate::security::Security) -> Result<ros2_client::Context> {
+    let options = security.options(ros2_client::ContextOptions::new().domain_id(domain_id()?))?;
+    ros2_client::Context::with_options(options).map_err(|e| match security.describe() {
+        Some(how) => anyhow::anyhow!("joining the DDS domain {how}: {e:?}"),
+        None => anyhow::anyhow!("joining the DDS domain: {e:?}"),
+    })
+}
+
 /// The DDS profile of what a writer offers ([`OfferedQos`], which a
 /// recording writes down too): reliable, transient local or volatile, keep-last.
 pub fn offered(qos: OfferedQos) -> QosProfile {

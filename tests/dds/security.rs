@@ -1,0 +1,231 @@
+//! SROS2 over real processes: a keystore made by `nodes/keystore.sh` from the
+//! suite's policy (`params/security/telecube.policy`), every node started with
+//! `ROS_SECURITY_ENABLE=true`, `ROS_SECURITY_STRATEGY=Enforce` and its enclave.
+//! The secured world and swarm stay in lockstep; a participant without
+//! credentials (real rclpy) sees none of the suite and changes nothing; an
+//! enclave without the permission cannot publish decisions; a secured gp_node
+//! uses secured evaluators only.
+
+use crate::common::{in_netns, rclpy, root, scratch, summaries, Proc};
+use crate::swarm::{lockstep_secured, secured, simulated_trace};
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::time::Duration;
+
+const WORLD: &str = env!("CARGO_BIN_EXE_lattice_world");
+const SWARM: &str = env!("CARGO_BIN_EXE_module_swarm");
+
+/// A keystore for every ROS domain with the suite's enclaves, and
+/// `/telecube/intruder`: authenticated, allowed all a swarm does but to
+/// publish `swarm/decisions`.
+fn keystore(name: &str) -> PathBuf {
+    let dir = scratch(name);
+    let policy = dir.join("policy");
+    let suite = std::fs::read_to_string(root().join("params/security/telecube.policy")).unwrap();
+    let intruder = "enclave /telecube/intruder
+  publish rt/telecube/swarm/gradients rt/telecube/swarm/messages rt/telecube/m[0-9]*/state rr/telecube/swarm*
+  subscribe rt/telecube/world/bodies rt/telecube/swarm/gradients rt/telecube/swarm/messages
+  subscribe rt/telecube/gp/winner rq/telecube/swarm*";
+    std::fs::write(&policy, format!("{suite}\n{intruder}\n")).unwrap();
+    let ks = dir.join("keystore");
+    let _ = std::fs::remove_dir_all(&ks);
+    let out = Command::new(root().join("nodes/keystore.sh"))
+        .arg(&ks)
+        .arg(&policy)
+        .env("SROS2_DOMAINS", "0-230")
+        .output()
+        .expect("keystore.sh runs");
+    assert!(out.status.success(), "keystore.sh: {}", String::from_utf8_lossy(&out.stderr));
+    for enclave in ["lattice_world", "swarm", "gp_node", "evaluator", "viewer", "intruder"] {
+        for file in telecube_farm::security::ENCLAVE_FILES {
+            assert!(ks.join("enclaves/telecube").join(enclave).join(file).is_file(), "{enclave}/{file}");
+        }
+    }
+    ks
+}
+
+/// A node secured by `enclave` of `ks`.
+fn secured_node(exe: &str, domain: u16, ks: &Path, enclave: &str, args: &[&str]) -> Proc {
+    let (env, enclave_args) = secured(ks, enclave);
+    let mut all: Vec<&str> = args.to_vec();
+    all.extend(enclave_args.iter().map(String::as_str));
+    Proc::node_with(exe, domain, &root(), &env, &all)
+}
+
+/// The lockstep check, world and swarm secured (two participants): the trace
+/// is the simulation's, line for line.
+#[test]
+fn a_secured_world_and_swarm_stay_in_lockstep() {
+    if !in_netns() {
+        return;
+    }
+    let ks = keystore("security_lockstep");
+    let messages = lockstep_secured(
+        106,
+        "params/tasks/tunnel.yaml",
+        "params/programs/tunnel-messaging.sexp",
+        "params/primitives/tunnel-messaging.yaml",
+        &["0-8"],
+        Some(&ks),
+    );
+    assert!(messages > 0, "no neighbour message was sent");
+}
+
+/// The same with the swarm split over two processes (three participants).
+#[test]
+#[ignore = "rustdds 0.15.1's DDS Security: with three secured participants one swarm process's decisions never reach the world (patches/wip/README.md)"]
+fn a_secured_world_and_a_swarm_split_over_two_processes_stay_in_lockstep() {
+    if !in_netns() {
+        return;
+    }
+    let ks = keystore("security_lockstep_split");
+    let messages = lockstep_secured(
+        110,
+        "params/tasks/tunnel.yaml",
+        "params/programs/tunnel-messaging.sexp",
+        "params/primitives/tunnel-messaging.yaml",
+        &["0-3", "4-8"],
+        Some(&ks),
+    );
+    assert!(messages > 0, "no neighbour message crossed between the secured processes");
+}
+
+/// The secured world runs while real rclpy, with no credentials, looks at the
+/// graph, listens, publishes decisions and calls the world's parameter
+/// services: it sees no topic and no node of the suite, gets no sample, no
+/// service answers, and the world's trace is the simulation's.
+#[test]
+fn an_unauthenticated_participant_sees_nothing_and_changes_nothing() {
+    let Some(python) = rclpy() else { return };
+    let ks = keystore("security_intruder");
+    let domain = 107;
+    let (task, program, set) = (
+        "params/tasks/tunnel.yaml",
+        "params/programs/tunnel-gradient.sexp",
+        "params/primitives/tunnel-gradient.yaml",
+    );
+    let trace = scratch("security_intruder").join("trace.jsonl");
+    let _ = std::fs::remove_file(&trace);
+    let program_arg = format!("program_file:={program}");
+    let _swarm = secured_node(
+        SWARM,
+        domain,
+        &ks,
+        "/telecube/swarm",
+        &["-p", &program_arg, "-p", &format!("primitives:={set}")],
+    );
+    // Slow enough that the intruder is there for most of it: 2 episodes at 20 ticks/s.
+    let trace_arg = format!("trace:={}", trace.display());
+    let world = secured_node(
+        WORLD,
+        domain,
+        &ks,
+        "/telecube/lattice_world",
+        &[
+            "-p",
+            &format!("task:={task}"),
+            "-p",
+            "seed:=5",
+            "-p",
+            "episodes:=2",
+            "-p",
+            "tick_rate:=20.0",
+            "-p",
+            &trace_arg,
+        ],
+    );
+    world.expect_line("secured by enclave /telecube/lattice_world (Enforce)", Duration::from_secs(20));
+    let out = scratch("security_intruder").join("intruder.json");
+    let status = Command::new(&python)
+        .current_dir(root())
+        .env("ROS_DOMAIN_ID", domain.to_string())
+        .args(["tests/interop/rclpy_intruder.py", "/telecube", "8"])
+        .arg(&out)
+        .status()
+        .unwrap();
+    assert!(status.success());
+    let got = crate::common::read_json(&out);
+    assert_eq!(
+        got["topics"],
+        serde_json::json!(["/telecube/swarm/decisions", "/telecube/world/bodies", "/telecube/world/state"]),
+        "{got}: only its own endpoints"
+    );
+    assert_eq!(got["nodes"], serde_json::json!(["/intruder"]), "{got}");
+    assert_eq!((got["bodies"].as_u64(), got["states"].as_u64()), (Some(0), Some(0)), "{got}");
+    assert_eq!(got["answered"], serde_json::json!({"list": false, "set": false}), "{got}");
+    assert_eq!(got["decision_subscribers"], 0, "{got}");
+    let (lines, status) = world.finish(Duration::from_secs(120));
+    assert!(status.success(), "{lines:?}");
+    assert!(summaries(&lines).iter().all(|s| s.missed == 0 && s.mismatches == 0), "{lines:?}");
+    let got: Vec<String> = std::fs::read_to_string(&trace).unwrap().lines().map(String::from).collect();
+    assert_eq!(got, simulated_trace(task, program, set, 5, 2), "the world's run was changed");
+}
+
+/// An authenticated swarm whose enclave may do all a swarm does but publish
+/// decisions: it cannot make that writer (rustdds checks its own
+/// permissions, as every DDS Security implementation must), so it never
+/// takes part.
+#[test]
+fn an_enclave_without_the_permission_cannot_publish_decisions() {
+    if !in_netns() {
+        return;
+    }
+    let ks = keystore("security_permission");
+    let domain = 108;
+    let intruder = secured_node(SWARM, domain, &ks, "/telecube/intruder", &["-r", "__node:=swarm_intruder"]);
+    let (lines, status) = intruder.finish(Duration::from_secs(30));
+    assert!(!status.success(), "the swarm ran without the permission: {lines:?}");
+    let said = lines.join("\n");
+    assert!(
+        said.contains("not allowed by security") && said.contains("rt/telecube/swarm/decisions"),
+        "{said}"
+    );
+}
+
+/// A secured gp_node beside a secured evaluator and an unsecured one: only
+/// the secured one is found and used.
+#[test]
+#[ignore = "rustdds 0.15.1's DDS Security: the Evaluate action's replies never decode between secured participants (\"Could not find a remote EndpointCryptoHandle\"; patches/wip/README.md)"]
+fn a_secured_gp_node_uses_only_secured_evaluators() {
+    if !in_netns() {
+        return;
+    }
+    let ks = keystore("security_evaluators");
+    let domain = 109;
+    let evaluator = env!("CARGO_BIN_EXE_evaluator");
+    let open = Proc::node(evaluator, domain, &["-r", "__node:=evaluator_open"]);
+    open.expect_line("evaluating on", Duration::from_secs(20));
+    let closed =
+        secured_node(evaluator, domain, &ks, "/telecube/evaluator", &["-r", "__node:=evaluator_closed"]);
+    closed.expect_line("evaluating on", Duration::from_secs(20));
+    let params = [
+        "population:=60",
+        "generations:=3",
+        "linger:=false",
+        "evaluate_locally:=false",
+        "wait_for_evaluators:=1",
+    ];
+    let mut args = vec!["--params-file", "params/nodes/gp_node.yaml"];
+    for p in &params {
+        args.extend(["-p", p]);
+    }
+    let gp = secured_node(env!("CARGO_BIN_EXE_gp_node"), domain, &ks, "/telecube/gp_node", &args);
+    let (lines, status) = gp.finish(Duration::from_secs(180));
+    assert!(status.success(), "gp_node: {lines:?}");
+    let said = lines.join("\n");
+    assert!(said.contains("found evaluator /telecube/evaluator_closed/evaluate"), "{said}");
+    assert!(!said.contains("evaluator_open"), "the unsecured evaluator was found: {said}");
+    let report =
+        lines.iter().find(|l| l.starts_with("evaluations: ")).expect("gp_node reports its evaluations");
+    assert!(
+        report.contains("evaluated here: 0 programs")
+            && report.contains("by /telecube/evaluator_closed/evaluate"),
+        "{report}"
+    );
+    for (p, secured) in [(open, false), (closed, true)] {
+        p.signal("INT");
+        let (out, _) = p.finish(Duration::from_secs(20));
+        let served_none = out.iter().any(|l| l.contains("served 0 batches"));
+        assert_eq!(served_none, !secured, "{out:?}");
+    }
+}
