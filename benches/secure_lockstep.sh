@@ -13,7 +13,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 if [ "${TELECUBE_IN_NETNS:-}" != 1 ]; then
-  patches/apply && cargo build --release --locked -p telecube_nodes >&2
+  patches/apply && cargo build --release --locked -p telecube_nodes --features security >&2
   exec nodes/netns-run "$0" "$@"
 fi
 bin=target/release

@@ -36,6 +36,7 @@ ARGUMENTS = [
     ("record", "", "a file to record the run to (rosbag2 MCAP: Foxglove, ros2 bag play); empty: none", (WORLD,)),
     ("overwrite", "", "true: replace an existing record file (else the world refuses to start); empty: the params file's", (WORLD,)),
     ("foxglove_port", "", "a port for the world's Foxglove WebSocket server (Foxglove, Lichtblick: ws://localhost:PORT); empty: the params file's (none)", (WORLD,)),
+    ("enclaves", "", "SROS2: each node runs with --enclave ENCLAVES/<node> (e.g. /telecube, as nodes/keystore.sh makes them; export ROS_SECURITY_ENABLE=true and ROS_SECURITY_KEYSTORE); empty: no enclave", ()),
 ]
 
 
@@ -67,9 +68,14 @@ def nodes(context, task):
         for node in targets:
             if given[name] != "":
                 overrides[node][name] = typed(given[name])
+    def secured(node):
+        enclaves = given["enclaves"].rstrip("/")
+        return {"ros_arguments": ["--enclave", f"{enclaves}/{node}"]} if enclaves else {}
+
     return [
         Node(package=PACKAGE, executable=exe, name=node, namespace=given["namespace"],
-             parameters=[params] + ([overrides[node]] if overrides[node] else []), output="screen")
+             parameters=[params] + ([overrides[node]] if overrides[node] else []), output="screen",
+             **secured(node))
         for exe, node in [("lattice_world", WORLD), ("module_swarm", SWARM), ("gp_node", GP)]
     ]
 

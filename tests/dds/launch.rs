@@ -252,6 +252,7 @@ fn launch_files_declare_their_arguments_and_pass_them_to_the_nodes() {
         "record",
         "overwrite",
         "foxglove_port",
+        "enclaves",
     ];
     assert_eq!(names, wanted);
     assert!(shown.iter().all(|a| a["description"].as_str().unwrap().len() > 10), "{shown:?}");
@@ -269,6 +270,7 @@ fn launch_files_declare_their_arguments_and_pass_them_to_the_nodes() {
         "record:=run.mcap",
         "overwrite:=true",
         "foxglove_port:=8765",
+        "enclaves:=/telecube/",
     ];
     for task in ["tunnel", "filter", "sort"] {
         let nodes = described(&python, env, &prefix, &format!("{task}.launch.py"), &given);
@@ -277,6 +279,7 @@ fn launch_files_declare_their_arguments_and_pass_them_to_the_nodes() {
             assert!(args.contains("-r __ns:=/lab"), "{name}: {args}");
             assert!(args.contains("--params-file /elsewhere/mine.yaml"), "{name}: {args}");
             assert!(args.contains("-p use_sim_time:=true"), "{name}: {args}");
+            assert!(args.contains(&format!("--ros-args --enclave /telecube/{name} ")), "{name}: {args}");
             let expected: &[&str] = match name.as_str() {
                 "lattice_world" => &[
                     "seed:=7",
@@ -299,7 +302,7 @@ fn launch_files_declare_their_arguments_and_pass_them_to_the_nodes() {
         }
         for (name, _, args) in described(&python, env, &prefix, &format!("{task}.launch.py"), &[]) {
             assert!(
-                !args.iter().any(|a| a == "-p"),
+                !args.iter().any(|a| a == "-p" || a == "--enclave"),
                 "{task} {name}: nothing given, nothing passed: {args:?}"
             );
         }

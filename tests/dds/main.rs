@@ -17,6 +17,7 @@ mod recording;
 mod refusals;
 mod replies;
 mod ros_user;
+#[cfg(feature = "security")]
 mod security;
 mod soak;
 mod swarm;

@@ -72,15 +72,17 @@ def value_text(v):
 
 class Node:
     def __init__(self, *, package, executable, name=None, namespace=None, parameters=(), arguments=(),
-                 remappings=(), output=None):
+                 remappings=(), ros_arguments=(), output=None):
         self.package, self.executable, self.name, self.namespace = package, executable, name, namespace
         self.parameters, self.arguments, self.remappings = list(parameters), list(arguments), list(remappings)
+        self.ros_arguments = list(ros_arguments)
 
     def command(self):
         exe = f"{get_package_prefix(self.package)}/lib/{self.package}/{self.executable}"
         if not (os.path.isfile(exe) and os.access(exe, os.X_OK)):
             fail(f"node {self.name}: executable {exe} is not in the install")
-        args = list(self.arguments) + ["--ros-args"]
+        # launch_ros puts ros_arguments right after --ros-args.
+        args = list(self.arguments) + ["--ros-args"] + self.ros_arguments
         if self.name:
             args += ["-r", f"__node:={self.name}"]
         if self.namespace:

@@ -30,25 +30,6 @@ if [ "$(cat "$venv/.requirements" 2>/dev/null)" != "$wanted" ] || ! "$venv/bin/p
   echo "$wanted" >"$venv/.requirements"
 fi
 
-# Cyclone DDS with DDS Security: the cyclonedds binding built against Debian's
-# libddsc 0.10.2, which has the builtin security plugins (the PyPI wheel
-# bundles a libddsc without them). Only where that library is installed
-# (.ci/packages installs it).
-secure_venv=$base/cyclone-secure
-if [ -e /usr/include/dds/dds.h ] && [ -d /usr/lib/x86_64-linux-gnu/libddsc0debian ]; then
-  if ! "$secure_venv/bin/python" -c "import cyclonedds.domain" 2>/dev/null; then
-    rm -rf "$secure_venv" "$base/cyclone-home"
-    # The binding's build looks for include/, lib/ and bin/ under CYCLONEDDS_HOME.
-    mkdir -p "$base/cyclone-home"
-    ln -s /usr/include "$base/cyclone-home/include"
-    ln -s /usr/lib/x86_64-linux-gnu "$base/cyclone-home/lib"
-    ln -s /usr/bin "$base/cyclone-home/bin"
-    python3 -m venv "$secure_venv"
-    CYCLONEDDS_HOME=$base/cyclone-home "$secure_venv/bin/pip" install --quiet --no-binary cyclonedds cyclonedds==0.10.2
-  fi
-  cyclone_secure="$secure_venv/bin/python"
-fi
-
 pyver=$("$venv/bin/python" -c "import sys; print(f'python{sys.version_info[0]}.{sys.version_info[1]}')")
 sources=$({ echo "$pyver"; cat tests/interop/requirements.txt tests/interop/setup.sh msgs/telecube_msgs/package.xml \
   msgs/telecube_msgs/CMakeLists.txt msgs/telecube_msgs/msg/* msgs/telecube_msgs/srv/* msgs/telecube_msgs/action/*; } | sha256sum | cut -d' ' -f1)
@@ -73,5 +54,4 @@ export AMENT_PREFIX_PATH="$prefix:$venv"
 export PYTHONPATH="$prefix/lib/$pyver/site-packages\${PYTHONPATH:+:\$PYTHONPATH}"
 export LD_LIBRARY_PATH="$prefix/lib:$venv/lib\${LD_LIBRARY_PATH:+:\$LD_LIBRARY_PATH}"
 export RMW_IMPLEMENTATION=rmw_fastrtps_cpp
-export TELECUBE_CYCLONE_SECURE_PYTHON="${cyclone_secure:-}"
 ENV

@@ -87,7 +87,7 @@ impl Security {
             #[cfg(not(feature = "security"))]
             Security::Enclave { enclave, .. } => bail!(
                 "ROS_SECURITY_ENABLE is true (enclave {enclave}) but this build has no DDS Security: \
-                 build it with the `security` feature (on by default for the nodes)"
+                 build it with `--features security` (needs libssl-dev and pkg-config)"
             ),
         }
     }
