@@ -6,7 +6,7 @@
 //! Behind the `evaluators` feature (on by default): a build without it links
 //! no DDS, and `--evaluators` then says how to get it.
 
-use anyhow::{Context as _, Result};
+use anyhow::Result;
 use std::sync::Arc;
 #[cfg(feature = "evaluators")]
 use telecube_farm::{Farm, FarmSettings};
@@ -41,7 +41,7 @@ pub struct EvaluatorArgs {
     deadline: f64,
     /// The chance each cost an evaluator answers (after its first piece, checked whole) is
     /// evaluated again here (or by another evaluator, with --evaluators-only) and compared.
-    #[arg(long, value_name = "SHARE", default_value_t = telecube_farm::schedule::CHECK_SHARE, requires = "evaluators")]
+    #[arg(long, value_name = "SHARE", default_value_t = 0.05, requires = "evaluators")]
     check_share: f64,
     /// Wait (up to a minute) until this many evaluators are found before the first generation.
     #[arg(long, value_name = "N", default_value_t = 0, requires = "evaluators")]
@@ -90,7 +90,10 @@ impl EvaluatorArgs {
             if self.evaluators_only { "" } else { "this host's cores and " },
             self.namespace,
         );
-        farm.wait_for(self.wait_for, std::time::Duration::from_secs(60)).context("--wait-for")?;
+        anyhow::Context::context(
+            farm.wait_for(self.wait_for, std::time::Duration::from_secs(60)),
+            "--wait-for",
+        )?;
         Ok(Some(Arc::new(farm)))
     }
 }
@@ -118,5 +121,24 @@ pub fn report(farm: &Option<Arc<Farm>>) {
                 r.result_bytes as f64 / remote as f64
             );
         }
+    }
+}
+
+#[cfg(all(test, feature = "evaluators"))]
+mod tests {
+    use super::EvaluatorArgs;
+    use clap::Parser;
+
+    #[derive(Parser)]
+    struct Args {
+        #[command(flatten)]
+        evaluators: EvaluatorArgs,
+    }
+
+    /// The CLI states the farm's default check share (a literal, so a build without the farm has it too).
+    #[test]
+    fn the_default_check_share_is_the_farms() {
+        let args = Args::parse_from(["telecube", "--evaluators"]);
+        assert_eq!(args.evaluators.check_share, telecube_farm::schedule::CHECK_SHARE);
     }
 }
