@@ -55,7 +55,6 @@ fn secured_node(exe: &str, domain: u16, ks: &Path, enclave: &str, args: &[&str])
 /// The lockstep check, world and swarm secured (two participants): the trace
 /// is the simulation's, line for line.
 #[test]
-#[ignore = "rustdds 0.15.1's DDS Security: a secured participant sometimes hangs making its endpoints while a peer authenticates (benches/secure_lockstep.sh; docs/NODES.md \"Security\"); run with --ignored"]
 fn a_secured_world_and_swarm_stay_in_lockstep() {
     if !in_netns() {
         return;
@@ -74,7 +73,6 @@ fn a_secured_world_and_swarm_stay_in_lockstep() {
 
 /// The same with the swarm split over two processes (three participants).
 #[test]
-#[ignore = "rustdds 0.15.1's DDS Security: with three secured participants one swarm process's decisions never reach the world (patches/wip/README.md)"]
 fn a_secured_world_and_a_swarm_split_over_two_processes_stay_in_lockstep() {
     if !in_netns() {
         return;
@@ -96,7 +94,6 @@ fn a_secured_world_and_a_swarm_split_over_two_processes_stay_in_lockstep() {
 /// services: it sees no topic and no node of the suite, gets no sample, no
 /// service answers, and the world's trace is the simulation's.
 #[test]
-#[ignore = "rustdds 0.15.1's DDS Security: a secured participant sometimes hangs making its endpoints while a peer authenticates (benches/secure_lockstep.sh; docs/NODES.md \"Security\"); run with --ignored"]
 fn an_unauthenticated_participant_sees_nothing_and_changes_nothing() {
     let Some(python) = rclpy() else { return };
     let ks = keystore("security_intruder");
@@ -168,7 +165,6 @@ fn an_unauthenticated_participant_sees_nothing_and_changes_nothing() {
 /// permissions, as every DDS Security implementation must), so it never
 /// takes part.
 #[test]
-#[ignore = "rustdds 0.15.1's DDS Security: a secured participant sometimes hangs making its endpoints while a peer authenticates (benches/secure_lockstep.sh; docs/NODES.md \"Security\"); run with --ignored"]
 fn an_enclave_without_the_permission_cannot_publish_decisions() {
     if !in_netns() {
         return;
@@ -188,7 +184,6 @@ fn an_enclave_without_the_permission_cannot_publish_decisions() {
 /// A secured gp_node beside a secured evaluator and an unsecured one: only
 /// the secured one is found and used.
 #[test]
-#[ignore = "rustdds 0.15.1's DDS Security: the Evaluate action's replies never decode between secured participants (\"Could not find a remote EndpointCryptoHandle\"; patches/wip/README.md)"]
 fn a_secured_gp_node_uses_only_secured_evaluators() {
     if !in_netns() {
         return;
