@@ -23,7 +23,7 @@ use anyhow::{Context as _, Result};
 use ros2_client::ros2;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
-use telecube_evolve::{GpConfig, Run};
+use telecube_evolve::{Driver, Flow, GenerationStats, GpConfig, Run, State};
 use telecube_farm::{Farm, FarmSettings};
 use telecube_msgs::protocol::gp_stats_message;
 use telecube_msgs::{GpStats, Winner};
@@ -136,15 +136,6 @@ impl Settings {
     }
 }
 
-/// How one pass of a run ended.
-enum Pass {
-    Finished(Winner),
-    /// Stopped, or nobody listens any more.
-    Stopped,
-    /// Costs it used were withdrawn: it starts again.
-    Withdrawn,
-}
-
 /// Runs the GP to the end on this (blocking) thread, reporting every
 /// generation; starts again when costs it used are withdrawn (an evaluator
 /// was found to answer wrong ones), its other costs remembered by the farm.
@@ -163,64 +154,72 @@ fn breed(
         f.wait_for(s.wait_for_evaluators, std::time::Duration::from_secs(60))
             .context("wait_for_evaluators")?;
     }
-    let mut seen = run.withdrawals();
-    loop {
-        match breed_once(s, &run, &events, stop, &mut seen)? {
-            Pass::Finished(w) => {
-                let _ = events.send(Event::Finished(w));
-                return Ok(());
-            }
-            Pass::Stopped => return Ok(()),
-            Pass::Withdrawn => {
-                let text = format!("costs an evaluator gave were withdrawn ({seen} times so far): the run starts again from generation 0, every other cost remembered");
-                if events.send(Event::StartedAgain(text)).is_err() {
-                    return Ok(());
-                }
-            }
-        }
+    let mut driver = Reporting { s, events: &events, stop, best_so_far: f64::INFINITY };
+    if let Some(Some(w)) = run.drive(&mut run.initial(), &mut driver)? {
+        let _ = events.send(Event::Finished(w));
     }
+    Ok(())
 }
 
-/// One pass of the run from generation 0, as long as no cost it used is withdrawn.
-fn breed_once(
-    s: &Settings,
-    run: &Run<'_>,
-    events: &mpsc::UnboundedSender<Event>,
-    stop: &AtomicBool,
-    seen: &mut u64,
-) -> Result<Pass> {
-    let mut state = run.initial();
-    let mut best_so_far = f64::INFINITY;
-    while !run.finished(&state) && !stop.load(Ordering::Relaxed) {
-        let stats = run.step(&mut state)?;
-        if run.start_again_if_withdrawn(&mut state, seen) {
-            return Ok(Pass::Withdrawn);
+/// Drives gp_node's run: each generation's statistics and each new best go
+/// to the node's task; the finish is the validated winner (none when
+/// shutting down). Stops when told to or when nobody listens any more.
+struct Reporting<'a> {
+    s: &'a Settings,
+    events: &'a mpsc::UnboundedSender<Event>,
+    stop: &'a AtomicBool,
+    /// The lowest generation best of this pass of the run.
+    best_so_far: f64,
+}
+
+impl Driver for Reporting<'_> {
+    type Output = Option<Winner>;
+    type Error = anyhow::Error;
+
+    fn before_generation(&mut self) -> Flow {
+        if self.stop.load(Ordering::Relaxed) {
+            Flow::Stop
+        } else {
+            Flow::Continue
         }
-        let Some((program, cost)) = state.best.clone() else { continue };
+    }
+
+    fn generation(&mut self, state: &State, stats: &GenerationStats) -> Result<Flow> {
+        let Some((program, cost)) = state.best.clone() else { return Ok(Flow::Continue) };
         // A new best: lower than any generation's best so far (NaN never counts).
-        let new_best = (cost < best_so_far).then(|| {
-            best_so_far = cost;
-            s.winner(program.to_string(), cost, f64::NAN, stats.generation)
+        let new_best = (cost < self.best_so_far).then(|| {
+            self.best_so_far = cost;
+            self.s.winner(program.to_string(), cost, f64::NAN, stats.generation)
         });
-        if events.send(Event::Generation(gp_stats_message(&stats), new_best)).is_err() {
-            return Ok(Pass::Stopped);
+        Ok(match self.events.send(Event::Generation(gp_stats_message(stats), new_best)) {
+            Ok(()) => Flow::Continue,
+            Err(_) => Flow::Stop,
+        })
+    }
+
+    fn started_again(&mut self, withdrawals: u64) -> Result<Flow> {
+        self.best_so_far = f64::INFINITY;
+        let text = format!("costs an evaluator gave were withdrawn ({withdrawals} times so far): the run starts again from generation 0, every other cost remembered");
+        Ok(match self.events.send(Event::StartedAgain(text)) {
+            Ok(()) => Flow::Continue,
+            Err(_) => Flow::Stop,
+        })
+    }
+
+    fn finish(&mut self, run: &Run<'_>, state: &State) -> Result<Option<Winner>> {
+        if self.stop.load(Ordering::Relaxed) {
+            return Ok(None); // Shutting down: no validation run.
         }
+        // The final winner: the finalist that does best on fresh selection trials.
+        let pick = run.select_winner(state)?;
+        let validation = run.validate(&pick.program, self.s.gp.validation_trials, run.validation_seed())?;
+        Ok(Some(self.s.winner(
+            pick.program.to_string(),
+            pick.generation_cost,
+            validation,
+            state.generation - 1,
+        )))
     }
-    if stop.load(Ordering::Relaxed) {
-        return Ok(Pass::Stopped); // Shutting down: no validation run.
-    }
-    // The final winner: the finalist that does best on fresh selection trials.
-    let pick = run.select_winner(&state)?;
-    let validation = run.validate(&pick.program, s.gp.validation_trials, run.validation_seed())?;
-    if run.start_again_if_withdrawn(&mut state, seen) {
-        return Ok(Pass::Withdrawn);
-    }
-    Ok(Pass::Finished(s.winner(
-        pick.program.to_string(),
-        pick.generation_cost,
-        validation,
-        state.generation - 1,
-    )))
 }
 
 pub async fn run(shell: NodeShell) -> Result<()> {

@@ -10,7 +10,7 @@ use crate::hosts::{two_hosts_or_skip, Host};
 use std::process::{Command, Stdio};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
-use telecube_evolve::{Batch, GpConfig, Run, Spec};
+use telecube_evolve::{Batch, Driver, Flow, GenerationStats, GpConfig, Run, RunError, Spec, State, Winner};
 use telecube_farm::{Farm, FarmSettings};
 use telecube_program::{parse, PrimitiveSet};
 use telecube_world::TaskSpec;
@@ -46,18 +46,23 @@ fn bits(xs: [f64; 4]) -> [u64; 4] {
 }
 
 fn outcome(run: &Run<'_>) -> Outcome {
-    let mut state = run.initial();
-    // Costs withdrawn meanwhile start the run again, as gp_node and the CLI do.
-    let (w, validation) = loop {
-        run.run_to_end(&mut state, |_, _| {}).unwrap();
-        let mut seen = run.withdrawals();
-        let w = run.select_winner(&state).unwrap();
-        let validation =
-            run.validate(&w.program, run.config.validation_trials, run.validation_seed()).unwrap();
-        if !run.start_again_if_withdrawn(&mut state, &mut seen) {
-            break (w, validation);
+    /// Selects and validates the winner, as gp_node and the CLI do: costs
+    /// withdrawn meanwhile start the run again.
+    struct Finish;
+    impl Driver for Finish {
+        type Output = (Winner, f64);
+        type Error = RunError;
+        fn generation(&mut self, _: &State, _: &GenerationStats) -> Result<Flow, RunError> {
+            Ok(Flow::Continue)
         }
-    };
+        fn finish(&mut self, run: &Run<'_>, state: &State) -> Result<(Winner, f64), RunError> {
+            let w = run.select_winner(state)?;
+            let validation = run.validate(&w.program, run.config.validation_trials, run.validation_seed())?;
+            Ok((w, validation))
+        }
+    }
+    let mut state = run.initial();
+    let (w, validation) = run.drive(&mut state, &mut Finish).unwrap().unwrap();
     Outcome {
         costs: state.history.iter().map(|s| bits([s.best, s.mean, s.median, s.worst])).collect(),
         population: state.population.iter().map(|p| p.to_string()).collect(),

@@ -14,7 +14,7 @@ use anyhow::{bail, Context, Result};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 use telecube_evolve::stats::any_f64;
-use telecube_evolve::{Checkpoint, GenerationStats, GpConfig, Run, State};
+use telecube_evolve::{Checkpoint, Driver, Flow, GenerationStats, GpConfig, Run, State};
 use telecube_program::PrimitiveSet;
 use telecube_render::plot::{line_plot, Series};
 use telecube_world::TaskSpec;
@@ -142,56 +142,24 @@ impl RunSetup {
     /// Runs every generation left, saving each (`each` is told of it), then
     /// validates the winner and writes the outcome. Costs an evaluator gave
     /// that are withdrawn meanwhile (it was found to answer wrong ones) start
-    /// the run again from generation 1, before anything of it is written as final.
+    /// the run again from generation 1, before anything of it is written as
+    /// final ([`Run::drive`]).
     pub fn run_to_end(
         &self,
         state: &mut State,
         validation_seed: u64,
-        mut each: impl FnMut(&State, &telecube_evolve::GenerationStats),
+        each: impl FnMut(&State, &GenerationStats),
     ) -> Result<Outcome> {
         let run = self.run();
-        let mut seen = run.withdrawals();
-        let again = || {
-            eprintln!(
-                "{}: costs an evaluator gave were withdrawn: the run starts again from generation 1 (every other cost is remembered)",
-                self.dir.display()
-            )
-        };
-        loop {
-            while !run.finished(state) {
-                let stats = run.step(state)?;
-                if run.start_again_if_withdrawn(state, &mut seen) {
-                    again();
-                    continue;
-                }
-                // Checkpoint before anything else: a failure to save stops the run here.
-                self.save(state)?;
-                each(state, &stats);
-            }
-            if let Some(outcome) = self.finish(state, validation_seed, &mut seen)? {
-                return Ok(outcome);
-            }
-            again();
-        }
+        let mut driver = Saving { setup: self, validation_seed, each };
+        let Some(finish) = run.drive(state, &mut driver)? else { bail!("the run stopped before its end") };
+        self.write_outcome(state, finish)
     }
 
-    /// Validates the winner, writes best.sexp, outcome.json and the fitness
-    /// plot; none if costs were withdrawn since `seen` (`state` then starts again).
-    fn finish(&self, state: &mut State, validation_seed: u64, seen: &mut u64) -> Result<Option<Outcome>> {
-        let run = self.run();
-        let Some((generation_best, generation_best_cost)) = state.best.clone() else {
-            bail!("the run has no evaluated generation")
-        };
-        let winner = run.select_winner(state)?;
-        let validation = run.validate(&winner.program, self.gp.validation_trials, validation_seed)?;
-        let generation_best_validation = if generation_best == winner.program {
-            validation
-        } else {
-            run.validate(&generation_best, self.gp.validation_trials, validation_seed)?
-        };
-        if run.start_again_if_withdrawn(state, seen) {
-            return Ok(None);
-        }
+    /// Writes best.sexp, outcome.json and the fitness plot of a finished run.
+    fn write_outcome(&self, state: &State, finish: Finish) -> Result<Outcome> {
+        let Finish { winner, validation, generation_best, generation_best_cost, generation_best_validation } =
+            finish;
         let outcome = Outcome {
             program: winner.program.to_string(),
             cost: winner.generation_cost,
@@ -233,7 +201,60 @@ impl RunSetup {
                 Ok(line_plot(p, &title, "generation", "cost", &series)?)
             })?;
         }
-        Ok(Some(outcome))
+        Ok(outcome)
+    }
+}
+
+/// What a finished run's costs decide: its winner and the validations.
+struct Finish {
+    winner: telecube_evolve::Winner,
+    validation: f64,
+    generation_best: telecube_program::Program,
+    generation_best_cost: f64,
+    generation_best_validation: f64,
+}
+
+/// Drives a run on disk: each generation is saved before `each` hears of it;
+/// the finish selects and validates the winner (written only once its costs
+/// stand).
+struct Saving<'s, F> {
+    setup: &'s RunSetup,
+    validation_seed: u64,
+    each: F,
+}
+
+impl<F: FnMut(&State, &GenerationStats)> Driver for Saving<'_, F> {
+    type Output = Finish;
+    type Error = anyhow::Error;
+
+    fn generation(&mut self, state: &State, stats: &GenerationStats) -> Result<Flow> {
+        // Checkpoint before anything else: a failure to save stops the run here.
+        self.setup.save(state)?;
+        (self.each)(state, stats);
+        Ok(Flow::Continue)
+    }
+
+    fn started_again(&mut self, _withdrawals: u64) -> Result<Flow> {
+        eprintln!(
+            "{}: costs an evaluator gave were withdrawn: the run starts again from generation 1 (every other cost is remembered)",
+            self.setup.dir.display()
+        );
+        Ok(Flow::Continue)
+    }
+
+    fn finish(&mut self, run: &Run<'_>, state: &State) -> Result<Finish> {
+        let Some((generation_best, generation_best_cost)) = state.best.clone() else {
+            bail!("the run has no evaluated generation")
+        };
+        let trials = self.setup.gp.validation_trials;
+        let winner = run.select_winner(state)?;
+        let validation = run.validate(&winner.program, trials, self.validation_seed)?;
+        let generation_best_validation = if generation_best == winner.program {
+            validation
+        } else {
+            run.validate(&generation_best, trials, self.validation_seed)?
+        };
+        Ok(Finish { winner, validation, generation_best, generation_best_cost, generation_best_validation })
     }
 }
 

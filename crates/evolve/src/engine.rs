@@ -34,6 +34,37 @@ pub struct Run<'a> {
     pub evaluator: &'a dyn Evaluator,
 }
 
+/// Whether a run goes on ([`Driver`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Flow {
+    Continue,
+    Stop,
+}
+
+/// What a run loop does besides breeding ([`Run::drive`]): it is told of each
+/// generation and of each start again, may stop the run, and makes the run's
+/// result once the last generation is bred (selection, validation: whatever
+/// costs the result needs, so that their withdrawal starts the run again too).
+pub trait Driver {
+    type Output;
+    type Error: From<RunError>;
+    /// Before each generation is bred: [`Flow::Stop`] stops the run (a
+    /// shutdown, say). Goes on by default.
+    fn before_generation(&mut self) -> Flow {
+        Flow::Continue
+    }
+    /// A generation was bred and its costs stand.
+    fn generation(&mut self, state: &State, stats: &GenerationStats) -> Result<Flow, Self::Error>;
+    /// Costs were withdrawn (`withdrawals` times in all so far): the run
+    /// starts again from generation 0. Goes on by default.
+    fn started_again(&mut self, withdrawals: u64) -> Result<Flow, Self::Error> {
+        let _ = withdrawals;
+        Ok(Flow::Continue)
+    }
+    /// The run's result, from its last state.
+    fn finish(&mut self, run: &Run<'_>, state: &State) -> Result<Self::Output, Self::Error>;
+}
+
 /// The state between generations: what a checkpoint holds.
 #[derive(Clone, Debug, PartialEq)]
 pub struct State {
@@ -122,7 +153,7 @@ impl<'a> Run<'a> {
         Ok(self.evaluator.costs(&batch)?)
     }
 
-    /// The evaluator's withdrawals so far: pass it to [`Run::start_again_if_withdrawn`].
+    /// How many times the evaluator has withdrawn costs so far.
     pub fn withdrawals(&self) -> u64 {
         self.evaluator.withdrawals()
     }
@@ -132,7 +163,7 @@ impl<'a> Run<'a> {
     /// memo answers every other cost at once, so the run comes again to where
     /// it was at the cost of the withdrawn evaluations only, and its result is
     /// the one the true costs give.
-    pub fn start_again_if_withdrawn(&self, state: &mut State, seen: &mut u64) -> bool {
+    fn start_again_if_withdrawn(&self, state: &mut State, seen: &mut u64) -> bool {
         let now = self.evaluator.withdrawals();
         if now == *seen {
             return false;
@@ -292,16 +323,62 @@ impl<'a> Run<'a> {
     pub fn run_to_end(
         &self,
         state: &mut State,
-        mut each: impl FnMut(&State, &GenerationStats),
+        each: impl FnMut(&State, &GenerationStats),
     ) -> Result<(), RunError> {
-        let mut seen = self.withdrawals();
-        while !self.finished(state) {
-            let stats = self.step(state)?;
-            if !self.start_again_if_withdrawn(state, &mut seen) {
-                each(state, &stats);
+        struct Each<F>(F);
+        impl<F: FnMut(&State, &GenerationStats)> Driver for Each<F> {
+            type Output = ();
+            type Error = RunError;
+            fn generation(&mut self, state: &State, stats: &GenerationStats) -> Result<Flow, RunError> {
+                (self.0)(state, stats);
+                Ok(Flow::Continue)
+            }
+            fn finish(&mut self, _: &Run<'_>, _: &State) -> Result<(), RunError> {
+                Ok(())
             }
         }
-        Ok(())
+        self.drive(state, &mut Each(each)).map(|_| ())
+    }
+
+    /// Runs every remaining generation and then `driver`'s finish (the
+    /// selection and validation of its winner), telling `driver` of each
+    /// generation; the result is `driver`'s finish, or none if `driver`
+    /// stopped the run.
+    ///
+    /// When the evaluator withdraws costs meanwhile (it was found to answer
+    /// wrong ones, and the run may have used them), `state` starts again from
+    /// generation 0 and `driver` is told so: its memo answers every other cost
+    /// at once, so the run comes back to where it was at the cost of the
+    /// withdrawn evaluations only, and its result is the one true costs give.
+    /// Nothing the run's costs decide (a generation told of, the finish) is
+    /// handed on once its costs may have been withdrawn: the withdrawals are
+    /// looked at after each generation and after the finish.
+    pub fn drive<D: Driver>(&self, state: &mut State, driver: &mut D) -> Result<Option<D::Output>, D::Error> {
+        let mut seen = self.withdrawals();
+        loop {
+            while !self.finished(state) {
+                if driver.before_generation() == Flow::Stop {
+                    return Ok(None);
+                }
+                let stats = self.step(state)?;
+                if self.start_again_if_withdrawn(state, &mut seen) {
+                    if driver.started_again(seen)? == Flow::Stop {
+                        return Ok(None);
+                    }
+                    continue;
+                }
+                if driver.generation(state, &stats)? == Flow::Stop {
+                    return Ok(None);
+                }
+            }
+            let output = driver.finish(self, state)?;
+            if !self.start_again_if_withdrawn(state, &mut seen) {
+                return Ok(Some(output));
+            }
+            if driver.started_again(seen)? == Flow::Stop {
+                return Ok(None);
+            }
+        }
     }
 
     /// The seed of the trials the finalists are re-evaluated on.

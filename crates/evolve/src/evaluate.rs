@@ -50,7 +50,7 @@ pub trait Evaluator: Sync {
     /// How many times costs this evaluator answered were withdrawn since it
     /// started (they came from an evaluator found to answer wrong ones): a
     /// run that began before the last withdrawal may have used them, and
-    /// starts again ([`crate::Run::start_again_if_withdrawn`]).
+    /// starts again ([`crate::Run::drive`]).
     fn withdrawals(&self) -> u64 {
         0
     }

@@ -23,6 +23,6 @@ pub mod operators;
 pub mod stats;
 
 pub use config::{ConfigError, GpConfig, Parsimony};
-pub use engine::{Checkpoint, Run, RunError, State, Winner};
+pub use engine::{Checkpoint, Driver, Flow, Run, RunError, State, Winner};
 pub use evaluate::{Batch, EvaluationError, Evaluator, OnThisHost, Spec};
 pub use stats::GenerationStats;
