@@ -1,7 +1,7 @@
 //! A run is a pure function of its settings and seed: the same on any number of
 //! threads, and the same when resumed from any generation's checkpoint.
 
-use telecube_evolve::{Batch, GenerationStats, GpConfig, Run, Spec, State};
+use telecube_evolve::{Batch, Driver, Flow, GenerationStats, GpConfig, Run, RunError, Spec, State};
 use telecube_program::PrimitiveSet;
 use telecube_world::TaskSpec;
 
@@ -234,4 +234,87 @@ fn a_checkpoint_from_before_finalists_is_refused_with_the_reason() {
     let cp: telecube_evolve::Checkpoint = serde_json::from_value(old).expect("an old checkpoint still reads");
     let e = run.restore(&cp).unwrap_err().to_string();
     assert!(e.contains("format 2 (expected 3)"), "{e}");
+}
+
+/// This host's costs, with a withdrawal announced once the `at`-th batch is
+/// answered, as a farm that caught a forger announces it (the costs the run
+/// got are the true ones, so its result must not change).
+struct WithdrawsAt {
+    at: usize,
+    batches: std::sync::atomic::AtomicUsize,
+}
+
+impl telecube_evolve::Evaluator for WithdrawsAt {
+    fn costs(&self, batch: &Batch<'_>) -> Result<Vec<f64>, telecube_evolve::EvaluationError> {
+        self.batches.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        telecube_evolve::OnThisHost.costs(batch)
+    }
+    fn withdrawals(&self) -> u64 {
+        u64::from(self.batches.load(std::sync::atomic::Ordering::Relaxed) >= self.at)
+    }
+}
+
+/// Records what `Run::drive` tells it; the finish selects and validates.
+#[derive(Default)]
+struct Recording {
+    generations: Vec<u32>,
+    restarts: Vec<u64>,
+    finishes: usize,
+    stop_after: Option<u32>,
+}
+
+impl Driver for Recording {
+    type Output = (String, u64);
+    type Error = RunError;
+    fn generation(&mut self, _: &State, stats: &GenerationStats) -> Result<Flow, RunError> {
+        self.generations.push(stats.generation);
+        Ok(if self.stop_after == Some(stats.generation) { Flow::Stop } else { Flow::Continue })
+    }
+    fn started_again(&mut self, withdrawals: u64) -> Result<Flow, RunError> {
+        self.restarts.push(withdrawals);
+        Ok(Flow::Continue)
+    }
+    fn finish(&mut self, run: &Run<'_>, state: &State) -> Result<(String, u64), RunError> {
+        self.finishes += 1;
+        let w = run.select_winner(state)?;
+        let validation = run.validate(&w.program, 2, run.validation_seed())?;
+        Ok((w.program.to_string(), validation.to_bits()))
+    }
+}
+
+fn drive(at: Option<usize>, stop_after: Option<u32>) -> (Option<(String, u64)>, Recording) {
+    let (task, set, config) = fixture();
+    let evaluator = WithdrawsAt { at: at.unwrap_or(usize::MAX), batches: 0.into() };
+    let run = Run::new(&task, &set, &config, 42).evaluated_by(&evaluator);
+    let mut driver = Recording { stop_after, ..Recording::default() };
+    let out = run.drive(&mut run.initial(), &mut driver).unwrap();
+    (out, driver)
+}
+
+#[test]
+fn a_withdrawal_mid_run_starts_it_again_and_changes_nothing() {
+    let (straight, told) = drive(None, None);
+    assert_eq!((told.generations, told.restarts, told.finishes), ((0..6).collect(), vec![], 1));
+    // The third batch is generation 2's: generations 0 and 1 were told of,
+    // generation 2 is not (its costs may be withdrawn), then all again from 0.
+    let (again, told) = drive(Some(3), None);
+    assert_eq!(told.restarts, vec![1]);
+    assert_eq!(told.generations, [0, 1].into_iter().chain(0..6).collect::<Vec<_>>());
+    assert_eq!((told.finishes, &again), (1, &straight));
+}
+
+#[test]
+fn a_withdrawal_during_the_finish_runs_the_finish_again() {
+    let (straight, _) = drive(None, None);
+    // Batch 7 is the selection of the finalists, after the 6 generations.
+    let (again, told) = drive(Some(7), None);
+    assert_eq!((told.restarts, told.finishes), (vec![1], 2));
+    assert_eq!(told.generations, (0..6).chain(0..6).collect::<Vec<_>>());
+    assert_eq!(again, straight);
+}
+
+#[test]
+fn a_driver_that_stops_the_run_gets_no_finish() {
+    let (out, told) = drive(None, Some(2));
+    assert_eq!((out, told.generations, told.finishes), (None, vec![0, 1, 2], 0));
 }
