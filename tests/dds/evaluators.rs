@@ -634,7 +634,7 @@ fn a_rogue_evaluator_is_named_and_the_run_is_the_local_run() {
     let local = local_outcome(population, generations, seed);
     let (task, set, gp) = fixture(population, generations);
     let modes = ["short", "nan", "inf", "-inf", "negative", "forged", "forged-after:6", "silent"];
-    for mode in modes {
+    let run = |mode: &str| {
         let _rogue = rogue(&python, domain, mode);
         // The patient forger is checked at half its costs: some of its honest
         // ones pass unchecked, and are withdrawn when it is caught.
@@ -647,27 +647,43 @@ fn a_rogue_evaluator_is_named_and_the_run_is_the_local_run() {
         let report = farm.report();
         eprintln!("{mode}: {report}");
         assert_eq!(got, local, "{mode}: the run differs from the local run; {report}");
+        report
+    };
+    for mode in modes {
+        let report = run(mode);
         if mode == "silent" {
             assert!(report.resent > 0, "{mode}: nothing was sent again: {report}");
             assert!(report.dropped.is_empty(), "{report}");
-        } else {
-            let why = report
-                .dropped
-                .get(ROGUE)
-                .unwrap_or_else(|| panic!("{mode}: the rogue was not dropped: {report}"));
-            if mode.starts_with("forged-after") {
-                assert!(report.withdrawn > 0 && report.remote[ROGUE].checked > 0, "{mode}: {report}");
+            continue;
+        }
+        let why = report
+            .dropped
+            .get(ROGUE)
+            .unwrap_or_else(|| panic!("{mode}: the rogue was not dropped: {report}"));
+        let expected = match mode {
+            "short" => "costs for",
+            m if m.starts_with("forged") => "this host evaluates to",
+            "negative" => "cost -1000 for",
+            "nan" => "cost NaN for",
+            "inf" => "cost inf for",
+            _ => "cost -inf for",
+        };
+        assert!(why.contains(expected), "{mode}: {why}");
+        assert!(report.to_string().contains(&format!("dropped {ROGUE}")), "{report}");
+        if mode.starts_with("forged-after") {
+            // Which costs are checked is drawn at random, unpredictably: the
+            // honest costs that passed unchecked may all still be in open
+            // batches when the forger is caught (they go back in line, and
+            // nothing needs withdrawing). Some run of three shows a withdrawal.
+            let mut report = report;
+            for _ in 0..2 {
+                if report.withdrawn > 0 {
+                    break;
+                }
+                report = run(mode);
+                assert!(report.dropped.contains_key(ROGUE), "{mode}: the rogue was not dropped: {report}");
             }
-            let expected = match mode {
-                "short" => "costs for",
-                m if m.starts_with("forged") => "this host evaluates to",
-                "negative" => "cost -1000 for",
-                "nan" => "cost NaN for",
-                "inf" => "cost inf for",
-                _ => "cost -inf for",
-            };
-            assert!(why.contains(expected), "{mode}: {why}");
-            assert!(report.to_string().contains(&format!("dropped {ROGUE}")), "{report}");
+            assert!(report.withdrawn > 0 && report.remote[ROGUE].checked > 0, "{mode}: {report}");
         }
     }
 }

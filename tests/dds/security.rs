@@ -4,7 +4,8 @@
 //! The secured world and swarm stay in lockstep; a participant without
 //! credentials (real rclpy) sees none of the suite and changes nothing; an
 //! enclave without the permission cannot publish decisions; a secured gp_node
-//! uses secured evaluators only.
+//! uses secured evaluators only; another vendor's DDS Security (Cyclone DDS)
+//! reads a secured topic with the same keystore.
 
 use crate::common::{in_netns, rclpy, root, scratch, summaries, Proc};
 use crate::swarm::{lockstep_secured, secured, simulated_trace};
@@ -158,6 +159,60 @@ fn an_unauthenticated_participant_sees_nothing_and_changes_nothing() {
     assert!(summaries(&lines).iter().all(|s| s.missed == 0 && s.mismatches == 0), "{lines:?}");
     let got: Vec<String> = std::fs::read_to_string(&trace).unwrap().lines().map(String::from).collect();
     assert_eq!(got, simulated_trace(task, program, set, 5, 2), "the world's run was changed");
+}
+
+/// Another vendor's DDS Security: Cyclone DDS (Debian's 0.10, a C reader,
+/// `tests/interop/cyclone_secure_reader.sh`) authenticated by the viewer
+/// enclave of the same keystore reads the secured world's cost, and every
+/// value it decoded is one the world traced.
+#[test]
+fn a_cyclone_dds_reader_with_the_viewer_enclave_reads_the_secured_cost() {
+    if !in_netns() {
+        return;
+    }
+    let ks = keystore("security_cyclone");
+    let domain = 110;
+    let trace = scratch("security_cyclone").join("trace.jsonl");
+    let _ = std::fs::remove_file(&trace);
+    let _swarm = secured_node(SWARM, domain, &ks, "/telecube/swarm", &["-p", "program:=(Move 0.8)"]);
+    let trace_arg = format!("trace:={}", trace.display());
+    let world = secured_node(
+        WORLD,
+        domain,
+        &ks,
+        "/telecube/lattice_world",
+        &["-p", "episodes:=0", "-p", "ticks:=100000", "-p", "tick_rate:=20.0", "-p", &trace_arg],
+    );
+    world.expect_line("secured by enclave /telecube/lattice_world (Enforce)", Duration::from_secs(20));
+    let viewer = ks.join("enclaves/telecube/viewer");
+    let out = Command::new(root().join("tests/interop/cyclone_secure_reader.sh"))
+        .arg(domain.to_string())
+        .arg("rt/telecube/world/cost")
+        .arg(&viewer)
+        .args(["5", "60"])
+        .output()
+        .expect("cyclone_secure_reader.sh runs");
+    let said = String::from_utf8_lossy(&out.stderr);
+    if out.status.code() == Some(2) {
+        let required = std::env::var("TELECUBE_REQUIRE_INTEROP").is_ok_and(|v| v == "1");
+        assert!(!required, "no Cyclone DDS to test with: {said}");
+        eprintln!("skipped: {said}");
+        return;
+    }
+    assert!(out.status.success(), "the Cyclone DDS reader got no secured sample: {said}");
+    let costs: Vec<f64> =
+        String::from_utf8_lossy(&out.stdout).lines().map(|l| l.parse().expect("a cost a line")).collect();
+    assert_eq!(costs.len(), 5, "{costs:?}");
+    std::thread::sleep(Duration::from_millis(300));
+    let traced: Vec<f64> = std::fs::read_to_string(&trace)
+        .unwrap()
+        .lines()
+        .filter_map(|l| serde_json::from_str::<serde_json::Value>(l).ok())
+        .filter_map(|l| l["state"]["cost"].as_f64())
+        .collect();
+    for c in costs {
+        assert!(traced.contains(&c), "cost {c} is not one the world traced");
+    }
 }
 
 /// An authenticated swarm whose enclave may do all a swarm does but publish
