@@ -45,6 +45,12 @@ fn keystore(name: &str) -> PathBuf {
     ks
 }
 
+/// [`keystore`] for a test that runs in a private network namespace only
+/// (None outside: DDS must not leave the machine).
+fn netns_keystore(name: &str) -> Option<PathBuf> {
+    in_netns().then(|| keystore(name))
+}
+
 /// A node secured by `enclave` of `ks`.
 fn secured_node(exe: &str, domain: u16, ks: &Path, enclave: &str, args: &[&str]) -> Proc {
     let (env, enclave_args) = secured(ks, enclave);
@@ -57,10 +63,7 @@ fn secured_node(exe: &str, domain: u16, ks: &Path, enclave: &str, args: &[&str])
 /// is the simulation's, line for line.
 #[test]
 fn a_secured_world_and_swarm_stay_in_lockstep() {
-    if !in_netns() {
-        return;
-    }
-    let ks = keystore("security_lockstep");
+    let Some(ks) = netns_keystore("security_lockstep") else { return };
     let messages = lockstep_secured(
         106,
         "params/tasks/tunnel.yaml",
@@ -75,10 +78,7 @@ fn a_secured_world_and_swarm_stay_in_lockstep() {
 /// The same with the swarm split over two processes (three participants).
 #[test]
 fn a_secured_world_and_a_swarm_split_over_two_processes_stay_in_lockstep() {
-    if !in_netns() {
-        return;
-    }
-    let ks = keystore("security_lockstep_split");
+    let Some(ks) = netns_keystore("security_lockstep_split") else { return };
     let messages = lockstep_secured(
         110,
         "params/tasks/tunnel.yaml",
@@ -167,11 +167,8 @@ fn an_unauthenticated_participant_sees_nothing_and_changes_nothing() {
 /// value it decoded is one the world traced.
 #[test]
 fn a_cyclone_dds_reader_with_the_viewer_enclave_reads_the_secured_cost() {
-    if !in_netns() {
-        return;
-    }
-    let ks = keystore("security_cyclone");
-    let domain = 110;
+    let Some(ks) = netns_keystore("security_cyclone") else { return };
+    let domain = 111;
     let trace = scratch("security_cyclone").join("trace.jsonl");
     let _ = std::fs::remove_file(&trace);
     let _swarm = secured_node(SWARM, domain, &ks, "/telecube/swarm", &["-p", "program:=(Move 0.8)"]);
@@ -221,10 +218,7 @@ fn a_cyclone_dds_reader_with_the_viewer_enclave_reads_the_secured_cost() {
 /// takes part.
 #[test]
 fn an_enclave_without_the_permission_cannot_publish_decisions() {
-    if !in_netns() {
-        return;
-    }
-    let ks = keystore("security_permission");
+    let Some(ks) = netns_keystore("security_permission") else { return };
     let domain = 108;
     let intruder = secured_node(SWARM, domain, &ks, "/telecube/intruder", &["-r", "__node:=swarm_intruder"]);
     let (lines, status) = intruder.finish(Duration::from_secs(30));
@@ -240,10 +234,7 @@ fn an_enclave_without_the_permission_cannot_publish_decisions() {
 /// the secured one is found and used.
 #[test]
 fn a_secured_gp_node_uses_only_secured_evaluators() {
-    if !in_netns() {
-        return;
-    }
-    let ks = keystore("security_evaluators");
+    let Some(ks) = netns_keystore("security_evaluators") else { return };
     let domain = 109;
     let evaluator = env!("CARGO_BIN_EXE_evaluator");
     let open = Proc::node(evaluator, domain, &["-r", "__node:=evaluator_open"]);
