@@ -106,6 +106,18 @@ impl Proc {
         Proc { child, lines }
     }
 
+    /// What each thread of the process is doing, for a test that gave up on
+    /// it (gdb's backtraces, when gdb is there): a node that hangs says where.
+    fn threads(&self) -> String {
+        let pid = self.child.id().to_string();
+        match Command::new("gdb").args(["-batch", "-ex", "thread apply all bt 40", "-p", &pid]).output() {
+            Ok(out) if out.status.success() => {
+                format!("\nits threads (gdb):\n{}", String::from_utf8_lossy(&out.stdout))
+            }
+            _ => String::new(),
+        }
+    }
+
     /// The first line containing `needle` within `timeout` (panics otherwise).
     pub fn expect_line(&self, needle: &str, timeout: Duration) -> String {
         self.expect_matching(|l| l.contains(needle), needle, timeout)
@@ -119,7 +131,7 @@ impl Proc {
             match self.lines.recv_timeout(left) {
                 Ok(l) if wanted(&l) => return l,
                 Ok(_) => continue,
-                Err(_) => panic!("no line with {what:?} within {timeout:?}"),
+                Err(_) => panic!("no line with {what:?} within {timeout:?}{}", self.threads()),
             }
         }
     }
@@ -133,7 +145,9 @@ impl Proc {
                 out.extend(self.lines.try_iter());
                 return (out, status);
             }
-            assert!(std::time::Instant::now() < end, "still running after {timeout:?}; output: {out:?}");
+            if std::time::Instant::now() >= end {
+                panic!("still running after {timeout:?}; output: {out:?}{}", self.threads());
+            }
             out.extend(self.lines.recv_timeout(Duration::from_millis(50)).ok());
         }
     }
