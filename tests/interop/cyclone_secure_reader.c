@@ -20,11 +20,15 @@ int main(int argc, char **argv)
 {
   if (argc != 6) {
     fprintf(stderr, "usage: %s DOMAIN TOPIC ENCLAVE_DIR COUNT SECONDS\n", argv[0]);
-    return 2;
+    return 64;
   }
   dds_domainid_t domain = (dds_domainid_t)atoi(argv[1]);
   const char *topic_name = argv[2], *enclave = argv[3];
   int wanted = atoi(argv[4]), seconds = atoi(argv[5]);
+  if (wanted <= 0 || seconds <= 0) {
+    fprintf(stderr, "COUNT and SECONDS must be positive numbers\n");
+    return 64;
+  }
 
   dds_qos_t *pqos = dds_create_qos();
   dds_qset_prop(pqos, "dds.sec.auth.library.path", "dds_security_auth");
@@ -76,7 +80,10 @@ int main(int argc, char **argv)
     }
     if (n > 0)
       dds_return_loan(reader, samples, n);
-    else
+    else if (n < 0) {
+      fprintf(stderr, "cyclone reader: take: %s\n", dds_strretcode(-n));
+      break;
+    } else
       dds_sleepfor(DDS_MSECS(10));
   }
   dds_delete(participant);
