@@ -214,8 +214,8 @@ impl Driver for Reporting<'_> {
             return Ok(None); // Shutting down: no validation run.
         }
         // The final winner: the finalist that does best on fresh selection trials.
-        let pick = run.select_winner(state)?;
-        let validation = run.validate(&pick.program, self.s.gp.validation_trials, run.validation_seed())?;
+        let (pick, validation) =
+            run.select_and_validate(state, self.s.gp.validation_trials, run.validation_seed())?;
         Ok(Some(self.s.winner(
             pick.program.to_string(),
             pick.generation_cost,

@@ -107,10 +107,13 @@ impl Proc {
     }
 
     /// What each thread of the process is doing, for a test that gave up on
-    /// it (gdb's backtraces, when gdb is there): a node that hangs says where.
+    /// it (gdb's backtraces, when gdb is there; .ci/packages installs it): a
+    /// node that hangs says where. gdb gets 30 s, so a failing test never
+    /// waits on it for longer.
     fn threads(&self) -> String {
         let pid = self.child.id().to_string();
-        match Command::new("gdb").args(["-batch", "-ex", "thread apply all bt 40", "-p", &pid]).output() {
+        let gdb = ["30", "gdb", "-batch", "-ex", "thread apply all bt 40", "-p", &pid];
+        match Command::new("timeout").args(gdb).stdin(Stdio::null()).output() {
             Ok(out) if out.status.success() => {
                 format!("\nits threads (gdb):\n{}", String::from_utf8_lossy(&out.stdout))
             }

@@ -56,9 +56,7 @@ fn outcome(run: &Run<'_>) -> Outcome {
             Ok(Flow::Continue)
         }
         fn finish(&mut self, run: &Run<'_>, state: &State) -> Result<(Winner, f64), RunError> {
-            let w = run.select_winner(state)?;
-            let validation = run.validate(&w.program, run.config.validation_trials, run.validation_seed())?;
-            Ok((w, validation))
+            run.select_and_validate(state, run.config.validation_trials, run.validation_seed())
         }
     }
     let mut state = run.initial();
@@ -633,11 +631,12 @@ fn a_rogue_evaluator_is_named_and_the_run_is_the_local_run() {
     let (population, generations, seed) = (200, 8, 5);
     let local = local_outcome(population, generations, seed);
     let (task, set, gp) = fixture(population, generations);
-    let modes = ["short", "nan", "inf", "-inf", "negative", "forged", "forged-after:6", "silent"];
+    let modes = ["short", "nan", "inf", "-inf", "negative", "forged", "forged-after:2", "silent"];
     let run = |mode: &str| {
         let _rogue = rogue(&python, domain, mode);
-        // The patient forger is checked at half its costs: some of its honest
-        // ones pass unchecked, and are withdrawn when it is caught.
+        // The patient forger (honest for two generations) is checked at half
+        // its costs: some of its honest ones pass unchecked into batches that
+        // close, and are withdrawn when it is caught.
         let share = if mode.starts_with("forged-after") { 0.5 } else { telecube_farm::schedule::CHECK_SHARE };
         let farm = farm_checking(domain, true, 0.5, share);
         wait_for_evaluators(&farm, 1);
@@ -671,10 +670,10 @@ fn a_rogue_evaluator_is_named_and_the_run_is_the_local_run() {
         assert!(why.contains(expected), "{mode}: {why}");
         assert!(report.to_string().contains(&format!("dropped {ROGUE}")), "{report}");
         if mode.starts_with("forged-after") {
-            // Which costs are checked is drawn at random, unpredictably: the
-            // honest costs that passed unchecked may all still be in open
-            // batches when the forger is caught (they go back in line, and
-            // nothing needs withdrawing). Some run of three shows a withdrawal.
+            // Which costs are checked is drawn at random, unpredictably: in a
+            // run where the forger got few pieces of its honest generations,
+            // all its honest costs may have been checked (nothing to
+            // withdraw). Some run of three shows a withdrawal.
             let mut report = report;
             for _ in 0..2 {
                 if report.withdrawn > 0 {

@@ -163,8 +163,8 @@ fn an_unauthenticated_participant_sees_nothing_and_changes_nothing() {
 
 /// Another vendor's DDS Security: Cyclone DDS (Debian's 0.10, a C reader,
 /// `tests/interop/cyclone_secure_reader.sh`) authenticated by the viewer
-/// enclave of the same keystore reads the secured world's cost, and every
-/// value it decoded is one the world traced.
+/// enclave of the same keystore reads the secured world's cost, and the
+/// values it decoded are costs the world traced, in the world's order.
 #[test]
 fn a_cyclone_dds_reader_with_the_viewer_enclave_reads_the_secured_cost() {
     let Some(ks) = netns_keystore("security_cyclone") else { return };
@@ -200,15 +200,19 @@ fn a_cyclone_dds_reader_with_the_viewer_enclave_reads_the_secured_cost() {
     let costs: Vec<f64> =
         String::from_utf8_lossy(&out.stdout).lines().map(|l| l.parse().expect("a cost a line")).collect();
     assert_eq!(costs.len(), 5, "{costs:?}");
-    std::thread::sleep(Duration::from_millis(300));
+    // A tick's trace line is written before its cost is published.
     let traced: Vec<f64> = std::fs::read_to_string(&trace)
         .unwrap()
         .lines()
         .filter_map(|l| serde_json::from_str::<serde_json::Value>(l).ok())
         .filter_map(|l| l["state"]["cost"].as_f64())
         .collect();
+    // In the world's order: each cost is one of a later tick than the one before.
+    let mut from = 0;
     for c in costs {
-        assert!(traced.contains(&c), "cost {c} is not one the world traced");
+        let at = traced[from..].iter().position(|t| *t == c);
+        let at = at.unwrap_or_else(|| panic!("cost {c} is not one the world traced after tick {from}"));
+        from += at + 1;
     }
 }
 

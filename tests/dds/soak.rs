@@ -45,7 +45,7 @@ fn a_hundred_modules_through_swaps_pauses_a_restart_and_a_flood() {
     let Some(python) = rclpy() else { return };
     let seconds: f64 =
         std::env::var("TELECUBE_SOAK_SECONDS").ok().and_then(|s| s.parse().ok()).unwrap_or(100.0);
-    let domain = 46;
+    let domain = 151;
     let dir = scratch("soak");
     std::fs::create_dir_all(&dir).unwrap();
     let task = dir.join("soak.yaml");

@@ -11,7 +11,9 @@ only this one is found) and answers as MODE says:
   forged      plausible: 1% below the truth for some programs (a third of them,
               by their text), the truth for the others
   forged-after:N
-              honest for its first N answers, then forged
+              honest for the goals of the first N generations it is sent
+              (N evaluation seeds), then forged: the costs it gave batches
+              that closed meanwhile must be withdrawn when it is caught
   silent      accepts every goal and never answers
 
 usage: rclpy_rogue.py SERVE TARGET MODE
@@ -56,7 +58,7 @@ def main():
     node = rclpy.create_node("rogue")
     group = ReentrantCallbackGroup()
     behind = ActionClient(node, Evaluate, target, callback_group=group)
-    answered = [0]
+    seeds = []  # the evaluation seeds of the goals it was sent, in order
 
     def execute(handle):
         came = time.monotonic()
@@ -68,10 +70,11 @@ def main():
             return Evaluate.Result(error="the evaluator behind refused it")
         answer = wait(sent.get_result_async()).result
         time.sleep(max(0.0, delay * len(handle.request.programs) - (time.monotonic() - came)))
-        honest = mode.startswith("forged-after:") and answered[0] < int(mode.split(":")[1])
+        if handle.request.seed not in seeds:
+            seeds.append(handle.request.seed)
+        honest = mode.startswith("forged-after:") and seeds.index(handle.request.seed) < int(mode.split(":")[1])
         if not honest:
             answer.costs = lie(mode, handle.request.programs, answer.costs)
-        answered[0] += 1
         handle.succeed()
         return answer
 

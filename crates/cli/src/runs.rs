@@ -247,8 +247,7 @@ impl<F: FnMut(&State, &GenerationStats)> Driver for Saving<'_, F> {
             bail!("the run has no evaluated generation")
         };
         let trials = self.setup.gp.validation_trials;
-        let winner = run.select_winner(state)?;
-        let validation = run.validate(&winner.program, trials, self.validation_seed)?;
+        let (winner, validation) = run.select_and_validate(state, trials, self.validation_seed)?;
         let generation_best_validation = if generation_best == winner.program {
             validation
         } else {

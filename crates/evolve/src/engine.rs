@@ -351,8 +351,10 @@ impl<'a> Run<'a> {
     /// at once, so the run comes back to where it was at the cost of the
     /// withdrawn evaluations only, and its result is the one true costs give.
     /// Nothing the run's costs decide (a generation told of, the finish) is
-    /// handed on once its costs may have been withdrawn: the withdrawals are
-    /// looked at after each generation and after the finish.
+    /// handed on once a withdrawal is seen: the withdrawals are looked at
+    /// after each generation and after the finish. (What was handed on before
+    /// the withdrawal came, gp_node's published generations say, stands: the
+    /// driver is told the run starts again.)
     pub fn drive<D: Driver>(&self, state: &mut State, driver: &mut D) -> Result<Option<D::Output>, D::Error> {
         let mut seen = self.withdrawals();
         loop {
@@ -398,6 +400,19 @@ impl<'a> Run<'a> {
             .ok_or(RunError::NoWinner)?;
         let (program, generation_cost) = state.finalists[rank].clone();
         Ok(Winner { program, generation_cost, selection_cost: costs[rank], rank })
+    }
+
+    /// What every run's end does: the winner ([`Run::select_winner`]) and its
+    /// cost on `trials` validation trials of `seed` ([`Run::validate`]).
+    pub fn select_and_validate(
+        &self,
+        state: &State,
+        trials: u32,
+        seed: u64,
+    ) -> Result<(Winner, f64), RunError> {
+        let winner = self.select_winner(state)?;
+        let validation = self.validate(&winner.program, trials, seed)?;
+        Ok((winner, validation))
     }
 
     /// The seed of this run's validation trials, which no generation sees.

@@ -260,33 +260,48 @@ struct Recording {
     generations: Vec<u32>,
     restarts: Vec<u64>,
     finishes: usize,
+    /// Stop once this generation is told of.
     stop_after: Option<u32>,
+    /// Stop before breeding once this many generations were told of.
+    stop_before: Option<usize>,
+    /// Stop when the run would start again.
+    stop_on_restart: bool,
 }
 
 impl Driver for Recording {
     type Output = (String, u64);
     type Error = RunError;
+    fn before_generation(&mut self) -> Flow {
+        if self.stop_before == Some(self.generations.len()) {
+            Flow::Stop
+        } else {
+            Flow::Continue
+        }
+    }
     fn generation(&mut self, _: &State, stats: &GenerationStats) -> Result<Flow, RunError> {
         self.generations.push(stats.generation);
         Ok(if self.stop_after == Some(stats.generation) { Flow::Stop } else { Flow::Continue })
     }
     fn started_again(&mut self, withdrawals: u64) -> Result<Flow, RunError> {
         self.restarts.push(withdrawals);
-        Ok(Flow::Continue)
+        Ok(if self.stop_on_restart { Flow::Stop } else { Flow::Continue })
     }
     fn finish(&mut self, run: &Run<'_>, state: &State) -> Result<(String, u64), RunError> {
         self.finishes += 1;
-        let w = run.select_winner(state)?;
-        let validation = run.validate(&w.program, 2, run.validation_seed())?;
+        let (w, validation) = run.select_and_validate(state, 2, run.validation_seed())?;
         Ok((w.program.to_string(), validation.to_bits()))
     }
 }
 
 fn drive(at: Option<usize>, stop_after: Option<u32>) -> (Option<(String, u64)>, Recording) {
+    drive_with(at, Recording { stop_after, ..Recording::default() })
+}
+
+/// Drives a run with `driver`, a withdrawal announced after batch `at`.
+fn drive_with(at: Option<usize>, mut driver: Recording) -> (Option<(String, u64)>, Recording) {
     let (task, set, config) = fixture();
     let evaluator = WithdrawsAt { at: at.unwrap_or(usize::MAX), batches: 0.into() };
     let run = Run::new(&task, &set, &config, 42).evaluated_by(&evaluator);
-    let mut driver = Recording { stop_after, ..Recording::default() };
     let out = run.drive(&mut run.initial(), &mut driver).unwrap();
     (out, driver)
 }
@@ -317,4 +332,20 @@ fn a_withdrawal_during_the_finish_runs_the_finish_again() {
 fn a_driver_that_stops_the_run_gets_no_finish() {
     let (out, told) = drive(None, Some(2));
     assert_eq!((out, told.generations, told.finishes), (None, vec![0, 1, 2], 0));
+}
+
+#[test]
+fn a_driver_that_stops_before_a_generation_gets_no_more() {
+    let (out, told) = drive_with(None, Recording { stop_before: Some(3), ..Recording::default() });
+    assert_eq!((out, told.generations, told.finishes), (None, vec![0, 1, 2], 0));
+}
+
+#[test]
+fn a_driver_that_stops_when_the_run_would_start_again_gets_no_finish() {
+    // A withdrawal mid-run: generation 2's costs are not told of, nor any after.
+    let (out, told) = drive_with(Some(3), Recording { stop_on_restart: true, ..Recording::default() });
+    assert_eq!((out, told.generations, told.restarts, told.finishes), (None, vec![0, 1], vec![1], 0));
+    // A withdrawal during the finish: the finish's output is not handed on.
+    let (out, told) = drive_with(Some(7), Recording { stop_on_restart: true, ..Recording::default() });
+    assert_eq!((out, told.restarts, told.finishes), (None, vec![1], 1));
 }
