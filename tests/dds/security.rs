@@ -5,7 +5,8 @@
 //! credentials (real rclpy) sees none of the suite and changes nothing; an
 //! enclave without the permission cannot publish decisions; a secured gp_node
 //! uses secured evaluators only; another vendor's DDS Security (Cyclone DDS)
-//! reads a secured topic with the same keystore.
+//! reads a secured topic with the same keystore; a secured swarm comes back
+//! from a pause and serves a secured world started again.
 
 use crate::common::{in_netns, rclpy, root, scratch, summaries, Proc};
 use crate::swarm::{lockstep_secured, secured, simulated_trace};
@@ -276,4 +277,43 @@ fn a_secured_gp_node_uses_only_secured_evaluators() {
         let served_none = out.iter().any(|l| l.contains("served 0 batches"));
         assert_eq!(served_none, !secured, "{out:?}");
     }
+}
+
+/// Faults under SROS2, as `tests/dds/faults.rs` has them unsecured: a secured
+/// swarm stopped for 2 s (SIGSTOP) answers again with the keys it had; the
+/// secured world, killed, is started again as a new participant, which
+/// authenticates with the swarm (still holding the dead one's state) and runs
+/// its whole episode without a missed decision.
+#[test]
+fn a_secured_swarm_comes_back_from_a_pause_and_serves_a_world_started_again() {
+    let Some(ks) = netns_keystore("security_faults") else { return };
+    let domain = 152;
+    let swarm = secured_node(SWARM, domain, &ks, "/telecube/swarm", &["-p", "program:=(Move 0.5)"]);
+    let trace = scratch("security_faults").join("trace.jsonl");
+    let _ = std::fs::remove_file(&trace);
+    let world = |episodes: &str, trace: Option<&Path>| {
+        let mut args = vec![format!("episodes:={episodes}"), "ticks:=300".into(), "tick_rate:=50.0".into()];
+        args.push("tick_deadline:=0.2".into());
+        args.extend(trace.map(|t| format!("trace:={}", t.display())));
+        let args: Vec<&str> = args.iter().flat_map(|a| ["-p", a.as_str()]).collect();
+        secured_node(WORLD, domain, &ks, "/telecube/lattice_world", &args)
+    };
+    let first = world("0", Some(&trace));
+    // In lockstep once the world has traced some ticks (authentication first).
+    let started = std::time::Instant::now();
+    while std::fs::read_to_string(&trace).map_or(0, |t| t.lines().count()) < 20 {
+        assert!(started.elapsed() < Duration::from_secs(30), "the secured world ran no tick in 30 s");
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    swarm.signal("STOP");
+    first.expect_line("missed the deadline", Duration::from_secs(5));
+    std::thread::sleep(Duration::from_secs(2));
+    swarm.signal("CONT");
+    first.expect_line("answers again", Duration::from_secs(10));
+    first.signal("KILL");
+    drop(first);
+    let (out, status) = world("1", None).finish(Duration::from_secs(60));
+    assert!(status.success(), "lattice_world: {status}: {out:#?}");
+    let summary = summaries(&out).pop().unwrap_or_else(|| panic!("no episode summary: {out:#?}"));
+    assert_eq!((summary.ticks, summary.missed), (300, 0), "{summary}");
 }
