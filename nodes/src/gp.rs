@@ -197,12 +197,12 @@ impl Driver for Reporting<'_> {
         })
     }
 
-    fn started_again(&mut self, withdrawals: u64) -> Result<Flow> {
+    fn started_again(&mut self, withdrawals: u64, from: &State) -> Result<Flow> {
         if self.before_generation() == Flow::Stop {
             return Ok(Flow::Stop); // Shutting down: no news of a run that will not come.
         }
         self.best_so_far = f64::INFINITY;
-        let text = format!("costs an evaluator gave were withdrawn ({withdrawals} times so far): the run starts again from generation 0, every other cost remembered");
+        let text = format!("costs an evaluator gave were withdrawn ({withdrawals} times so far): the run starts again from generation {}, every other cost remembered", from.generation);
         Ok(match self.events.send(Event::StartedAgain(text)) {
             Ok(()) => Flow::Continue,
             Err(_) => Flow::Stop,

@@ -142,8 +142,9 @@ impl RunSetup {
     /// Runs every generation left, saving each (`each` is told of it), then
     /// validates the winner and writes the outcome. Costs an evaluator gave
     /// that are withdrawn meanwhile (it was found to answer wrong ones) start
-    /// the run again from generation 1, before anything of it is written as
-    /// final ([`Run::drive`]).
+    /// the run again from where this call began it (generation 1, or the
+    /// checkpoint it resumed), before anything of it is written as final
+    /// ([`Run::drive`]).
     pub fn run_to_end(
         &self,
         state: &mut State,
@@ -234,10 +235,11 @@ impl<F: FnMut(&State, &GenerationStats)> Driver for Saving<'_, F> {
         Ok(Flow::Continue)
     }
 
-    fn started_again(&mut self, _withdrawals: u64) -> Result<Flow> {
+    fn started_again(&mut self, _withdrawals: u64, from: &State) -> Result<Flow> {
         eprintln!(
-            "{}: costs an evaluator gave were withdrawn: the run starts again from generation 1 (every other cost is remembered)",
-            self.setup.dir.display()
+            "{}: costs an evaluator gave were withdrawn: the run starts again from generation {} (every other cost is remembered)",
+            self.setup.dir.display(),
+            from.generation + 1
         );
         Ok(Flow::Continue)
     }

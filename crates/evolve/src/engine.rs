@@ -56,9 +56,10 @@ pub trait Driver {
     /// A generation was bred and its costs stand.
     fn generation(&mut self, state: &State, stats: &GenerationStats) -> Result<Flow, Self::Error>;
     /// Costs were withdrawn (`withdrawals` times in all so far): the run
-    /// starts again from generation 0. Goes on by default.
-    fn started_again(&mut self, withdrawals: u64) -> Result<Flow, Self::Error> {
-        let _ = withdrawals;
+    /// starts again from `from`, the state it was driven from (generation 0,
+    /// or the checkpoint it was resumed at). Goes on by default.
+    fn started_again(&mut self, withdrawals: u64, from: &State) -> Result<Flow, Self::Error> {
+        let _ = (withdrawals, from);
         Ok(Flow::Continue)
     }
     /// The run's result, from its last state.
@@ -159,17 +160,19 @@ impl<'a> Run<'a> {
     }
 
     /// When costs were withdrawn since `seen` (the run may have used them),
-    /// starts `state` again from generation 0 and says so; the evaluator's
-    /// memo answers every other cost at once, so the run comes again to where
-    /// it was at the cost of the withdrawn evaluations only, and its result is
-    /// the one the true costs give.
-    fn start_again_if_withdrawn(&self, state: &mut State, seen: &mut u64) -> bool {
+    /// starts `state` again from `from` and says so; the evaluator's memo
+    /// answers every other cost at once, so the run comes again to where it
+    /// was at the cost of the withdrawn evaluations only, and its result is
+    /// the one the true costs give. `from` is where this process began the
+    /// run: the costs before it (a resumed checkpoint's) were never this
+    /// evaluator's to withdraw.
+    fn start_again_if_withdrawn(&self, state: &mut State, from: &State, seen: &mut u64) -> bool {
         let now = self.evaluator.withdrawals();
         if now == *seen {
             return false;
         }
         *seen = now;
-        *state = self.initial();
+        *state = from.clone();
         true
     }
 
@@ -319,7 +322,7 @@ impl<'a> Run<'a> {
     }
 
     /// Runs every remaining generation, calling `each` after each one.
-    /// Starts again from generation 0 when costs are withdrawn meanwhile.
+    /// Starts again from `state` as given when costs are withdrawn meanwhile.
     pub fn run_to_end(
         &self,
         state: &mut State,
@@ -347,7 +350,8 @@ impl<'a> Run<'a> {
     ///
     /// When the evaluator withdraws costs meanwhile (it was found to answer
     /// wrong ones, and the run may have used them), `state` starts again from
-    /// generation 0 and `driver` is told so: its memo answers every other cost
+    /// what it was when given (generation 0, or a resumed checkpoint) and
+    /// `driver` is told so: its memo answers every other cost
     /// at once, so the run comes back to where it was at the cost of the
     /// withdrawn evaluations only, and its result is the one true costs give.
     /// Nothing the run's costs decide (a generation told of, the finish) is
@@ -357,14 +361,15 @@ impl<'a> Run<'a> {
     /// driver is told the run starts again.)
     pub fn drive<D: Driver>(&self, state: &mut State, driver: &mut D) -> Result<Option<D::Output>, D::Error> {
         let mut seen = self.withdrawals();
+        let from = state.clone();
         loop {
             while !self.finished(state) {
                 if driver.before_generation() == Flow::Stop {
                     return Ok(None);
                 }
                 let stats = self.step(state)?;
-                if self.start_again_if_withdrawn(state, &mut seen) {
-                    if driver.started_again(seen)? == Flow::Stop {
+                if self.start_again_if_withdrawn(state, &from, &mut seen) {
+                    if driver.started_again(seen, &from)? == Flow::Stop {
                         return Ok(None);
                     }
                     continue;
@@ -374,10 +379,10 @@ impl<'a> Run<'a> {
                 }
             }
             let output = driver.finish(self, state)?;
-            if !self.start_again_if_withdrawn(state, &mut seen) {
+            if !self.start_again_if_withdrawn(state, &from, &mut seen) {
                 return Ok(Some(output));
             }
-            if driver.started_again(seen)? == Flow::Stop {
+            if driver.started_again(seen, &from)? == Flow::Stop {
                 return Ok(None);
             }
         }

@@ -259,6 +259,8 @@ impl telecube_evolve::Evaluator for WithdrawsAt {
 struct Recording {
     generations: Vec<u32>,
     restarts: Vec<u64>,
+    /// The generation each restart starts from.
+    restarts_from: Vec<u32>,
     finishes: usize,
     /// Stop once this generation is told of.
     stop_after: Option<u32>,
@@ -282,8 +284,9 @@ impl Driver for Recording {
         self.generations.push(stats.generation);
         Ok(if self.stop_after == Some(stats.generation) { Flow::Stop } else { Flow::Continue })
     }
-    fn started_again(&mut self, withdrawals: u64) -> Result<Flow, RunError> {
+    fn started_again(&mut self, withdrawals: u64, from: &State) -> Result<Flow, RunError> {
         self.restarts.push(withdrawals);
+        self.restarts_from.push(from.generation);
         Ok(if self.stop_on_restart { Flow::Stop } else { Flow::Continue })
     }
     fn finish(&mut self, run: &Run<'_>, state: &State) -> Result<(String, u64), RunError> {
@@ -348,4 +351,26 @@ fn a_driver_that_stops_when_the_run_would_start_again_gets_no_finish() {
     // A withdrawal during the finish: the finish's output is not handed on.
     let (out, told) = drive_with(Some(7), Recording { stop_on_restart: true, ..Recording::default() });
     assert_eq!((out, told.restarts, told.finishes), (None, vec![1], 1));
+}
+
+#[test]
+fn a_resumed_run_starts_again_from_its_checkpoint_not_from_generation_0() {
+    let (straight, _) = drive(None, None);
+    let (task, set, config) = fixture();
+    // Two generations in an earlier process, checkpointed.
+    let earlier = Run::new(&task, &set, &config, 42);
+    let mut state = earlier.initial();
+    earlier.step(&mut state).unwrap();
+    earlier.step(&mut state).unwrap();
+    let checkpoint = serde_json::to_string(&earlier.checkpoint(&state)).unwrap();
+    // Resumed with an evaluator that withdraws after its second batch
+    // (generation 3's): the run goes back to generation 2, where it resumed.
+    let evaluator = WithdrawsAt { at: 2, batches: 0.into() };
+    let run = Run::new(&task, &set, &config, 42).evaluated_by(&evaluator);
+    let mut resumed = run.restore(&serde_json::from_str(&checkpoint).unwrap()).unwrap();
+    let mut told = Recording::default();
+    let out = run.drive(&mut resumed, &mut told).unwrap();
+    assert_eq!((told.restarts, told.restarts_from), (vec![1], vec![2]));
+    assert_eq!(told.generations, [2].into_iter().chain(2..6).collect::<Vec<_>>());
+    assert_eq!(out, straight);
 }
