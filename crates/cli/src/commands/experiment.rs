@@ -221,7 +221,15 @@ fn run_experiment(a: RunArgs) -> Result<ExitCode> {
         .map(|(c, setup)| {
             let mut state = setup.start(a.resume)?;
             progress.resumed(state.generation as u64);
-            let outcome = setup.run_to_end(&mut state, validation_seed, |_, _| progress.generation())?;
+            // A run that starts again (withdrawn costs) is told of its
+            // generations again: only those past the furthest count.
+            let mut furthest = state.generation;
+            let outcome = setup.run_to_end(&mut state, validation_seed, |state, _| {
+                if state.generation > furthest {
+                    furthest = state.generation;
+                    progress.generation();
+                }
+            })?;
             progress.run_done();
             Ok(Finished { condition: *c, outcome, history: state.history })
         })
