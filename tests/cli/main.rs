@@ -2,6 +2,7 @@
 
 mod cluster;
 mod evolve;
+mod paper;
 mod program;
 mod world;
 

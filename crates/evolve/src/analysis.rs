@@ -134,6 +134,37 @@ pub fn simplify(program: &Program, task: &TaskSpec, seed: u64, budget: u32) -> R
     Ok(Simplified { program: simplified, cost_before, cost_after })
 }
 
+/// Whether `program` moves some module at least one cell net (its cell at
+/// the end of a trial is not its cell at the start) in any of `trials` trials
+/// of evaluation seed `seed`: counted from the run itself, not from the text,
+/// so a Move that never succeeds and an arm sequence that slides both count
+/// for what they do.
+pub fn moves_a_module(
+    program: &Program,
+    task: &TaskSpec,
+    seed: u64,
+    trials: u32,
+    budget: u32,
+) -> Result<bool, TaskError> {
+    let mut interp = Interpreter::new(budget);
+    for k in 0..trials {
+        let mut start: Vec<[i32; 3]> = Vec::new();
+        let mut moved = false;
+        task.run_trial(program, k, seed, &mut interp, |trial, _| {
+            let cells = trial.world.modules.iter().map(|m| m.cell);
+            if start.is_empty() {
+                start = cells.collect();
+            } else {
+                moved = cells.zip(&start).any(|(now, was)| now != *was);
+            }
+        })?;
+        if moved {
+            return Ok(true);
+        }
+    }
+    Ok(false)
+}
+
 fn push_constant(nodes: &mut Vec<Node>, v: f64) {
     nodes.push(Node::constant(v));
 }
@@ -247,6 +278,17 @@ mod tests {
         let s = simplify(&p, &task, 1, telecube_program::DEFAULT_BUDGET).unwrap();
         assert_eq!(s.cost_before, s.cost_after);
         assert_eq!(s.program.to_string(), "(If (ReadSensorShouldPass 0.0) (Move 0.4) (SetReg 0.0 1.0))");
+    }
+
+    #[test]
+    fn moving_is_counted_from_the_run() {
+        let path = format!("{}/../../params/tasks/tunnel.yaml", env!("CARGO_MANIFEST_DIR"));
+        let task = TaskSpec::from_yaml(&std::fs::read_to_string(path).unwrap()).unwrap();
+        let moves = |src: &str| moves_a_module(&parse_any(src).unwrap(), &task, 1, 3, 10_000).unwrap();
+        assert!(moves("(Move (RandDir))"));
+        assert!(!moves("(SetReg 0 1)"));
+        // Arms that only extend and retract in place move no module.
+        assert!(!moves("(ProgN (ExtendArm 0.0) (RetractArm 0.0))"));
     }
 
     #[test]

@@ -13,11 +13,20 @@
 //!     primitives: ../primitives/tunnel-nocomm.yaml
 //! ```
 //!
+//! A condition may name its own GP settings (`gp:`) and task (`task:`), and
+//! may take its primitive set from an earlier condition's winners
+//! (`promote:`, [`Promote`]): the set it names gains, as a macro, the subtree
+//! of those winners that costs most to remove ([`crate::promote`]). Such a
+//! condition runs after the conditions it promotes from ([`ExperimentSpec::waves`]).
+//! `claims:` ([`crate::claims::Claim`]) say what the file expects of its
+//! conditions; each is decided by a test when the runs are done.
+//!
 //! An experiment is a list of (condition, run) pairs, condition-major
 //! ([`ExperimentSpec::pairs`]). A cluster runs it in shards: shard K of N
 //! ([`Shard`]) takes the pairs whose index is K modulo N, so every shard gets
 //! its share of each condition and the shards together take each pair once.
 
+use crate::claims::Claim;
 use serde::{Deserialize, Serialize};
 use telecube_world::seeds::mix;
 
@@ -38,6 +47,9 @@ pub struct ExperimentSpec {
     pub runs: u32,
     pub seed: u64,
     pub conditions: Vec<Condition>,
+    /// What the experiment expects of its conditions, decided when the runs are done.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub claims: Vec<Claim>,
 }
 
 /// One condition: a name and the primitive set its runs use.
@@ -49,6 +61,44 @@ pub struct Condition {
     /// Overrides the experiment's task for this condition.
     #[serde(default)]
     pub task: Option<String>,
+    /// Overrides the experiment's GP settings file for this condition.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gp: Option<String>,
+    /// Adds to `primitives` the subtree an earlier condition's winners rely on most, as a macro.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub promote: Option<Promote>,
+}
+
+/// Where a condition's promoted primitive comes from, and how it is judged.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Promote {
+    /// The condition whose winners it is taken from (run first).
+    pub from: String,
+    /// The macro's name in the new set.
+    #[serde(default = "default_macro_name")]
+    pub name: String,
+    /// Smallest and largest candidate subtree, in visible nodes.
+    #[serde(default = "default_min_size")]
+    pub min_size: usize,
+    #[serde(default = "default_max_size")]
+    pub max_size: usize,
+    /// Fresh trials (of the source condition's task) each knocked-out winner is judged on.
+    #[serde(default = "default_promote_trials")]
+    pub trials: u32,
+}
+
+fn default_macro_name() -> String {
+    "Promoted".into()
+}
+fn default_min_size() -> usize {
+    3
+}
+fn default_max_size() -> usize {
+    16
+}
+fn default_promote_trials() -> u32 {
+    20
 }
 
 impl ExperimentSpec {
@@ -76,7 +126,85 @@ impl ExperimentSpec {
                 e.name
             ));
         }
+        let index = |name: &str| e.conditions.iter().position(|c| c.name == name);
+        let names = || e.conditions.iter().map(|c| format!("\"{}\"", c.name)).collect::<Vec<_>>().join(", ");
+        for c in &e.conditions {
+            if let Some(p) = &c.promote {
+                if index(&p.from).is_none() {
+                    return Err(format!(
+                        "condition \"{}\" promotes from \"{}\", which is not a condition of this experiment (conditions: {})",
+                        c.name,
+                        p.from,
+                        names()
+                    ));
+                }
+                if p.min_size < 1 || p.min_size > p.max_size || p.trials == 0 || p.trials > 10_000 {
+                    return Err(format!(
+                        "condition \"{}\": promote needs 1 <= min_size <= max_size and 1 <= trials <= 10000",
+                        c.name
+                    ));
+                }
+            }
+        }
+        if e.conditions.iter().any(|c| c.promote.is_some()) && e.waves().is_none() {
+            return Err(format!("experiment \"{}\": conditions promote from each other in a cycle", e.name));
+        }
+        for claim in &e.claims {
+            claim.check()?;
+            for name in [Some(claim.subject()), claim.other()].into_iter().flatten() {
+                if index(name).is_none() {
+                    return Err(format!(
+                        "claim \"{}\" names \"{name}\", which is not a condition of this experiment (conditions: {})",
+                        claim.text(),
+                        names()
+                    ));
+                }
+            }
+            let a = index(claim.subject()).unwrap_or(0);
+            let b = claim.other().and_then(index).unwrap_or(a);
+            if e.task_of(a) != e.task_of(b) {
+                return Err(format!(
+                    "claim \"{}\" compares conditions of different tasks ({} and {}): their costs are not comparable",
+                    claim.text(),
+                    e.task_of(a),
+                    e.task_of(b)
+                ));
+            }
+        }
         Ok(e)
+    }
+
+    /// The task file (as written) of condition `c`.
+    pub fn task_of(&self, c: usize) -> &str {
+        self.conditions[c].task.as_deref().unwrap_or(&self.task)
+    }
+
+    /// The conditions in the order they can run: each wave only promotes
+    /// from conditions of earlier waves (None if promotions form a cycle).
+    pub fn waves(&self) -> Option<Vec<Vec<usize>>> {
+        let n = self.conditions.len();
+        let source = |c: usize| {
+            self.conditions[c]
+                .promote
+                .as_ref()
+                .and_then(|p| self.conditions.iter().position(|d| d.name == p.from))
+        };
+        let mut wave_of: Vec<Option<usize>> = vec![None; n];
+        for _ in 0..=n {
+            for c in 0..n {
+                if wave_of[c].is_none() {
+                    wave_of[c] = match source(c) {
+                        None => Some(0),
+                        Some(s) => wave_of[s].map(|w| w + 1),
+                    };
+                }
+            }
+        }
+        let last = wave_of.iter().map(|w| w.unwrap_or(usize::MAX)).max().unwrap_or(0);
+        if last == usize::MAX {
+            return None;
+        }
+        Some((0..=last).map(|w| (0..n).filter(|&c| wave_of[c] == Some(w)).collect()).collect())
     }
 
     /// The seed of run `r` of condition `c`: distinct for every pair, derived from the experiment seed.
@@ -201,6 +329,28 @@ mod tests {
         let unnamed = "name: \"/\"\ntask: t\nruns: 1\nseed: 1\nconditions: [{name: a, primitives: p}]\n";
         assert!(ExperimentSpec::from_yaml(unnamed).unwrap_err().contains("needs a letter or digit"));
         assert_eq!(ExperimentSpec::slug("/elsewhere/x"), "elsewhere-x", "a name never leaves out/");
+    }
+    #[test]
+    fn promotions_run_in_waves_and_claims_name_conditions() {
+        let base = "name: e\ntask: t\nruns: 1\nseed: 1\n";
+        let e = ExperimentSpec::from_yaml(&format!(
+            "{base}conditions:\n  - {{name: sort, primitives: s, promote: {{from: filter}}}}\n  - {{name: filter, primitives: f, task: u}}\n  - {{name: plain, primitives: s}}\n  - {{name: second, primitives: s, promote: {{from: sort}}}}\n"
+        ))
+        .unwrap();
+        assert_eq!(e.waves(), Some(vec![vec![1, 2], vec![0], vec![3]]));
+        assert_eq!(e.conditions[0].promote.as_ref().unwrap().name, "Promoted");
+        let cycle = format!(
+            "{base}conditions:\n  - {{name: a, primitives: s, promote: {{from: b}}}}\n  - {{name: b, primitives: s, promote: {{from: a}}}}\n"
+        );
+        assert!(ExperimentSpec::from_yaml(&cycle).unwrap_err().contains("cycle"));
+        let unknown = format!("{base}conditions:\n  - {{name: a, primitives: s, promote: {{from: z}}}}\n");
+        assert!(ExperimentSpec::from_yaml(&unknown).unwrap_err().contains("\"z\", which is not a condition"));
+        let two =
+            format!("{base}conditions: [{{name: a, primitives: s}}, {{name: b, primitives: s, task: u}}]\n");
+        let claim = |c: &str| ExperimentSpec::from_yaml(&format!("{two}claims: [{c}]\n"));
+        assert!(claim("{better: a, than: c}").unwrap_err().contains("\"c\", which is not a condition"));
+        assert!(claim("{better: a, than: b}").unwrap_err().contains("different tasks"));
+        assert!(claim("{better: a, than: a}").unwrap_err().contains("itself"));
     }
     use std::collections::HashSet;
 }

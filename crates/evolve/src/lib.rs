@@ -11,15 +11,19 @@
 //! - [`experiment`]: conditions x runs as described by `params/experiments/*.yaml`.
 //! - [`stats`]: per-generation statistics, summaries, the Mann-Whitney U test.
 //! - [`analysis`]: primitive usage, unused primitives, frequent subtrees, simplification.
+//! - [`claims`]: an experiment's claims about its conditions, decided by tests.
+//! - [`promote`]: the subtree of a stage's winners most worth a primitive of the next.
 //!
 //! Pure: no file or terminal I/O (the `telecube` binary does that), no DDS.
 
 pub mod analysis;
+pub mod claims;
 pub mod config;
 pub mod engine;
 pub mod evaluate;
 pub mod experiment;
 pub mod operators;
+pub mod promote;
 pub mod stats;
 
 pub use config::{ConfigError, GpConfig, Parsimony};

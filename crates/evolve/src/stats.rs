@@ -312,3 +312,44 @@ mod tests {
         assert!((same.p - 1.0).abs() < 1e-9);
     }
 }
+
+/// Two-sided Fisher's exact test of the 2x2 table [[a, b], [c, d]] (rows:
+/// two conditions; columns: with and without the property): the probability,
+/// with the margins fixed, of a table no more likely than the one seen.
+pub fn fisher_exact(a: usize, b: usize, c: usize, d: usize) -> f64 {
+    let ln_factorial = |n: usize| (1..=n).map(|k| (k as f64).ln()).sum::<f64>();
+    let (row1, col1, n) = (a + b, a + c, a + b + c + d);
+    let row2 = n - row1;
+    // The probability of the table whose top-left cell is x (hypergeometric).
+    let ln_p = |x: usize| {
+        ln_factorial(row1) + ln_factorial(row2) + ln_factorial(col1) + ln_factorial(n - col1)
+            - ln_factorial(n)
+            - ln_factorial(x)
+            - ln_factorial(row1 - x)
+            - ln_factorial(col1 - x)
+            - ln_factorial(row2 + x - col1)
+    };
+    let lo = col1.saturating_sub(row2);
+    let hi = row1.min(col1);
+    let seen = ln_p(a);
+    // Tables as likely as the one seen count, up to rounding.
+    let p: f64 = (lo..=hi).map(ln_p).filter(|&l| l <= seen + 1e-7).map(f64::exp).sum();
+    p.clamp(0.0, 1.0)
+}
+
+#[cfg(test)]
+mod fisher_tests {
+    use super::fisher_exact;
+
+    #[test]
+    fn fisher_matches_known_values() {
+        // R: fisher.test(matrix(c(3, 1, 1, 3), 2))$p.value = 0.4857143
+        assert!((fisher_exact(3, 1, 1, 3) - 0.485_714_3).abs() < 1e-6);
+        // R: fisher.test(matrix(c(10, 0, 0, 10), 2))$p.value = 1.082509e-05
+        assert!((fisher_exact(10, 0, 0, 10) - 1.082_509e-5).abs() < 1e-9);
+        // R: fisher.test(matrix(c(7, 3, 2, 8), 2))$p.value = 0.06978
+        assert!((fisher_exact(7, 3, 2, 8) - 0.069_779).abs() < 1e-5);
+        assert_eq!(fisher_exact(0, 5, 0, 5), 1.0);
+        assert_eq!(fisher_exact(0, 0, 0, 0), 1.0);
+    }
+}

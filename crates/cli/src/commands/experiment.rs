@@ -25,11 +25,14 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Instant;
+use telecube_evolve::claims::{decide, Verdict, WinnerMeasures};
 use telecube_evolve::experiment::{ExperimentSpec, Shard};
 use telecube_evolve::stats::{ci95, mann_whitney, mean_sd};
 use telecube_evolve::{GenerationStats, GpConfig};
 use telecube_render::plot::{line_plot, Series};
 use telecube_world::seeds::mix;
+
+mod promote;
 
 #[derive(clap::Args)]
 #[command(args_conflicts_with_subcommands = true, subcommand_negates_reqs = true)]
@@ -89,6 +92,8 @@ struct Finished {
     condition: usize,
     outcome: Outcome,
     history: Vec<GenerationStats>,
+    /// Whether the winner moves some module at least one cell net in a validation trial.
+    moving: bool,
 }
 
 /// What a shard's folder holds, as `shard.json`: the experiment it is a share
@@ -138,14 +143,33 @@ fn run_experiment(a: RunArgs) -> Result<ExitCode> {
     if let Some(r) = a.runs {
         spec.runs = r.max(1);
     }
-    let mut gp = gp_config(spec.gp.as_ref().map(|g| relative(&file, g)).as_deref())?;
-    if let Some(g) = a.generations.or(spec.generations) {
-        gp.generations = g;
-    }
-    if let Some(p) = a.population {
-        gp.population = p;
-    }
-    gp.validate()?;
+    // The experiment's GP settings, then each condition's (its own file, or the experiment's).
+    let settings = |path: Option<&String>| -> Result<GpConfig> {
+        let mut gp = gp_config(path.map(|g| relative(&file, g)).as_deref())?;
+        if let Some(g) = a.generations.or(spec.generations) {
+            gp.generations = g;
+        }
+        if let Some(p) = a.population {
+            gp.population = p;
+        }
+        gp.validate()?;
+        Ok(gp)
+    };
+    let gp = settings(spec.gp.as_ref())?;
+    let gps: Vec<GpConfig> = spec
+        .conditions
+        .iter()
+        .map(|c| match &c.gp {
+            None => Ok(gp.clone()),
+            Some(g) => settings(Some(g)).with_context(|| format!("condition \"{}\"", c.name)),
+        })
+        .collect::<Result<_>>()?;
+    let promotes = spec.conditions.iter().any(|c| c.promote.is_some());
+    ensure!(
+        !(promotes && a.shard.is_some()),
+        "experiment \"{}\" promotes primitives from one condition's winners to another's: its conditions run in stages, which --shard cannot split (run it whole)",
+        spec.name
+    );
     // Names become file names only through their slugs: `name: /elsewhere/x` stays under out/.
     let home = PathBuf::from("out").join(ExperimentSpec::slug(&spec.name));
     let out = a.out.clone().unwrap_or_else(|| match a.shard {
@@ -174,7 +198,7 @@ fn run_experiment(a: RunArgs) -> Result<ExitCode> {
         experiment: spec.clone(),
         generations: gp.generations,
         population: gp.population,
-        fingerprint: fingerprint(&spec, &gp, &tasks, &sets),
+        fingerprint: fingerprint(&spec, &gps, &tasks, &sets),
         shard,
         pairs: pairs.clone(),
         finished: false,
@@ -185,25 +209,11 @@ fn run_experiment(a: RunArgs) -> Result<ExitCode> {
     }
     let farm = a.evaluators.farm()?;
     let evaluator = crate::evaluators::evaluator(&farm);
-    let setups: Vec<(usize, RunSetup)> = pairs
-        .iter()
-        .map(|&(c, r)| {
-            let setup = RunSetup {
-                dir: run_dir(&out, &spec, c, r),
-                task: tasks[c].clone(),
-                set: sets[c].clone(),
-                gp: gp.clone(),
-                seed: spec.run_seed(c, r),
-                task_file: files[c].0.clone(),
-                primitives_file: files[c].1.clone(),
-                evaluator: evaluator.clone(),
-            };
-            (c, setup)
-        })
-        .collect();
     let share = a.shard.map(|s| format!(", shard {s}: {} of its {} runs", pairs.len(), spec.pairs().len()));
+    let own_gp =
+        if gps.iter().any(|g| g != &gp) { ", some conditions with GP settings of their own" } else { "" };
     eprintln!(
-        "experiment \"{}\": {} conditions x {} runs x {} generations (population {}){}, output in {}",
+        "experiment \"{}\": {} conditions x {} runs x {} generations (population {}){own_gp}{}, output in {}",
         spec.name,
         spec.conditions.len(),
         spec.runs,
@@ -212,32 +222,66 @@ fn run_experiment(a: RunArgs) -> Result<ExitCode> {
         share.unwrap_or_default(),
         out.display()
     );
-    let progress = Progress::new(setups.len() as u64, gp.generations);
+    let total_generations: u64 = pairs.iter().map(|&(c, _)| gps[c].generations as u64).sum();
+    let progress = Progress::new(pairs.len() as u64, total_generations);
     let validation_seed = mix(spec.seed, 0x7661_6c69_6461_7465);
     let started = Instant::now();
     let ticks_before = telecube_evolve::evaluate::ticks_here();
-    let finished: Vec<Finished> = setups
-        .par_iter()
-        .map(|(c, setup)| {
-            let mut state = setup.start(a.resume)?;
-            progress.resumed(state.generation as u64);
-            // A run that starts again (withdrawn costs) is told of its
-            // generations again: only those past the furthest count.
-            let mut furthest = state.generation;
-            let outcome = setup.run_to_end(&mut state, validation_seed, |state, _| {
-                if state.generation > furthest {
-                    furthest = state.generation;
-                    progress.generation();
-                }
-            })?;
-            progress.run_done();
-            Ok(Finished { condition: *c, outcome, history: state.history })
-        })
-        .collect::<Result<_>>()?;
+    let waves = spec.waves().expect("checked when the file was read");
+    let mut finished: Vec<Finished> = Vec::new();
+    for wave in &waves {
+        // Conditions that promote take their set from an earlier wave's winners.
+        for &c in wave {
+            if let Some(promote) = &spec.conditions[c].promote {
+                let (set, path) = promote::promote(&spec, c, promote, &out, &finished, &tasks, &sets, &gps)?;
+                sets[c] = set;
+                files[c].1 = path.display().to_string();
+            }
+        }
+        let setups: Vec<(usize, RunSetup)> = pairs
+            .iter()
+            .filter(|(c, _)| wave.contains(c))
+            .map(|&(c, r)| {
+                let setup = RunSetup {
+                    dir: run_dir(&out, &spec, c, r),
+                    task: tasks[c].clone(),
+                    set: sets[c].clone(),
+                    gp: gps[c].clone(),
+                    seed: spec.run_seed(c, r),
+                    task_file: files[c].0.clone(),
+                    primitives_file: files[c].1.clone(),
+                    evaluator: evaluator.clone(),
+                };
+                (c, setup)
+            })
+            .collect();
+        let done: Vec<Finished> = setups
+            .par_iter()
+            .map(|(c, setup)| {
+                let mut state = setup.start(a.resume)?;
+                progress.resumed(state.generation as u64);
+                // A run that starts again (withdrawn costs) is told of its
+                // generations again: only those past the furthest count.
+                let mut furthest = state.generation;
+                let outcome = setup.run_to_end(&mut state, validation_seed, |state, _| {
+                    if state.generation > furthest {
+                        furthest = state.generation;
+                        progress.generation();
+                    }
+                })?;
+                let moving = winner_moves(&setup.task, &setup.set, &setup.gp, &outcome, validation_seed)?;
+                progress.run_done();
+                Ok(Finished { condition: *c, outcome, history: state.history, moving })
+            })
+            .collect::<Result<_>>()?;
+        finished.extend(done);
+    }
+    // Condition-major, as the report and a merge of shards hold them.
+    finished.sort_by_key(|f| f.condition);
     progress.finish();
     let seconds = started.elapsed().as_secs_f64();
     crate::evaluators::report(&farm);
-    let throughput = Throughput::of(&finished, gp.population, seconds, ticks_before);
+    let throughput = Throughput::of(&finished, &gps, seconds, ticks_before);
     eprintln!("{}", throughput.line());
     match &mut manifest {
         Some(m) => {
@@ -256,20 +300,48 @@ fn run_experiment(a: RunArgs) -> Result<ExitCode> {
                 m.shard.count
             );
         }
-        None => report(&spec, &out, &finished, gp.generations, seconds, Some(&throughput))?,
+        None => {
+            let generations = gps.iter().map(|g| g.generations).max().unwrap_or(0);
+            report(&spec, &out, &finished, generations, seconds, Some(&throughput))?
+        }
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// Whether a run's winner moves some module at least one cell net in any of
+/// the experiment's validation trials (from the run, not from the text).
+fn winner_moves(
+    task: &telecube_world::TaskSpec,
+    set: &telecube_program::PrimitiveSet,
+    gp: &GpConfig,
+    outcome: &Outcome,
+    validation_seed: u64,
+) -> Result<bool> {
+    let program = telecube_program::parse(&outcome.program, set, telecube_program::ParseLimits::TOOLS)
+        .map_err(|e| anyhow::anyhow!("the winner {:?} does not parse: {e}", outcome.program))?;
+    Ok(telecube_evolve::analysis::moves_a_module(
+        &program,
+        task,
+        validation_seed,
+        gp.validation_trials,
+        gp.budget,
+    )?)
 }
 
 /// SHA-256 (hex) over everything an experiment's results depend on.
 fn fingerprint(
     spec: &ExperimentSpec,
-    gp: &GpConfig,
+    gps: &[GpConfig],
     tasks: &[telecube_world::TaskSpec],
     sets: &[telecube_program::PrimitiveSet],
 ) -> String {
     use sha2::Digest as _;
     let sets: Vec<_> = sets.iter().map(|s| s.to_file()).collect();
+    // One GP settings entry when the conditions share them (as fingerprints before per-condition settings).
+    let gp = match gps.iter().all(|g| g == &gps[0]) {
+        true => serde_json::to_value(&gps[0]).unwrap_or_default(),
+        false => serde_json::to_value(gps).unwrap_or_default(),
+    };
     let canonical = serde_json::json!({ "experiment": spec, "gp": gp, "tasks": tasks, "sets": sets });
     let hash = sha2::Sha256::digest(canonical.to_string().as_bytes());
     hash.iter().map(|b| format!("{b:02x}")).collect()
@@ -367,11 +439,12 @@ fn merge(a: MergeArgs) -> Result<ExitCode> {
         );
     }
     let spec = &first.experiment;
+    let validation_seed = mix(spec.seed, 0x7661_6c69_6461_7465);
     // Read back in the order the unsharded run holds them: condition-major.
     let mut runs: Vec<(usize, u32, Finished)> = Vec::new();
     for (m, dir) in manifests.iter().zip(&a.shards) {
         for &(c, r) in &m.pairs {
-            runs.push((c, r, load_finished(&run_dir(dir, spec, c, r), c)?));
+            runs.push((c, r, load_finished(&run_dir(dir, spec, c, r), c, validation_seed)?));
         }
     }
     runs.sort_by_key(|(c, r, _)| (*c, *r));
@@ -389,8 +462,9 @@ fn merge(a: MergeArgs) -> Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-/// A finished run as its folder holds it: outcome.json and stats.jsonl.
-fn load_finished(dir: &Path, condition: usize) -> Result<Finished> {
+/// A finished run as its folder holds it: outcome.json, stats.jsonl, and
+/// run.json for what its winner does on the validation trials.
+fn load_finished(dir: &Path, condition: usize, validation_seed: u64) -> Result<Finished> {
     let read = |name: &str| {
         crate::input::read_file(&dir.join(name))
             .with_context(|| format!("{}: the run has not finished (no readable {name})", dir.display()))
@@ -408,7 +482,12 @@ fn load_finished(dir: &Path, condition: usize) -> Result<Finished> {
         history.len(),
         outcome.generations
     );
-    Ok(Finished { condition, outcome, history })
+    let info: crate::runs::RunInfo =
+        serde_json::from_str(&read("run.json")?).with_context(|| format!("{}/run.json", dir.display()))?;
+    let set = telecube_program::PrimitiveSet::from_file(info.primitives)
+        .with_context(|| format!("{}/run.json", dir.display()))?;
+    let moving = winner_moves(&info.task, &set, &info.gp, &outcome, validation_seed)?;
+    Ok(Finished { condition, outcome, history, moving })
 }
 
 /// The progress of every run of an experiment: generations done of all, runs
@@ -423,8 +502,8 @@ struct Progress {
 }
 
 impl Progress {
-    fn new(runs: u64, generations: u32) -> Progress {
-        let total = runs * generations as u64;
+    /// `total`: the generations of all the runs together.
+    fn new(runs: u64, total: u64) -> Progress {
         let bar = ProgressBar::new(total);
         if std::io::stderr().is_terminal() {
             bar.set_style(
@@ -500,10 +579,11 @@ struct Throughput {
 }
 
 impl Throughput {
-    fn of(runs: &[Finished], population: usize, seconds: f64, ticks_before: (u64, u64)) -> Throughput {
-        let generations = runs.iter().flat_map(|r| &r.history);
+    fn of(runs: &[Finished], gps: &[GpConfig], seconds: f64, ticks_before: (u64, u64)) -> Throughput {
+        let generations =
+            runs.iter().flat_map(|r| r.history.iter().map(|s| (gps[r.condition].population, s)));
         let (mut evaluations, mut cache_hits, mut module_ticks) = (0u64, 0u64, 0.0f64);
-        for s in generations {
+        for (population, s) in generations {
             cache_hits += s.cache_hits;
             evaluations += (population as u64).saturating_sub(s.cache_hits);
             module_ticks += s.module_ticks_per_second * s.seconds;
@@ -571,6 +651,7 @@ fn report(
     let mut csv = String::from("condition,generation,mean_best,ci95,runs\n");
     let mut rows = Vec::new();
     let mut selection = Vec::new();
+    let mut measures: Vec<WinnerMeasures> = Vec::new();
     for (c, cond) in spec.conditions.iter().enumerate() {
         let mine: Vec<&Finished> = runs.iter().filter(|r| r.condition == c).collect();
         let mut points = Vec::new();
@@ -587,6 +668,10 @@ fn report(
         series.push(Series { name: cond.name.clone(), points });
         let finals: Vec<f64> = mine.iter().filter_map(|r| r.history.last().map(|s| s.best)).collect();
         let validations: Vec<f64> = mine.iter().map(|r| r.outcome.validation).collect();
+        measures.push(WinnerMeasures {
+            validations: validations.clone(),
+            moving: mine.iter().map(|r| r.moving).collect(),
+        });
         rows.push((cond.name.clone(), finals, validations));
         let o: Vec<&Outcome> = mine.iter().map(|r| &r.outcome).collect();
         let avg = |f: fn(&Outcome) -> f64| o.iter().map(|x| f(x)).sum::<f64>() / o.len().max(1) as f64;
@@ -617,26 +702,34 @@ fn report(
         spec.runs,
         seconds
     );
-    md.push_str("| condition | final best (mean ± sd) | winners on validation trials (mean ± sd) | best winner |\n|---|---|---|---|\n");
+    md.push_str("| condition | final best (mean ± sd) | winners on validation trials (mean ± sd) | best winner | perfect winners | winners moving a module |\n|---|---|---|---|---|---|\n");
     let mut json_rows = Vec::new();
-    for (name, finals, validations) in &rows {
+    for ((name, finals, validations), m) in rows.iter().zip(&measures) {
         let (fm, fsd) = mean_sd(finals);
         let (vm, vsd) = mean_sd(validations);
         let best = validations.iter().cloned().fold(f64::INFINITY, f64::min);
-        md.push_str(&format!("| {name} | {fm:.2} ± {fsd:.2} | {vm:.2} ± {vsd:.2} | {best:.2} |\n"));
+        let n = validations.len();
+        let (perfect, moving) = (m.perfect(), m.moving());
+        md.push_str(&format!(
+            "| {name} | {fm:.2} ± {fsd:.2} | {vm:.2} ± {vsd:.2} | {best:.2} | {perfect} of {n} | {moving} of {n} |\n"
+        ));
         // JSON has no NaN or infinity: such costs are written as text that reads back.
         let n = telecube_files::json_number;
         let all = |xs: &[f64]| xs.iter().map(|&x| n(x)).collect::<Vec<_>>();
         json_rows.push(
             serde_json::json!({"condition": name, "final_best_mean": n(fm), "final_best_sd": n(fsd),
             "validation_mean": n(vm), "validation_sd": n(vsd), "validation_best": n(best),
-            "validations": all(validations), "finals": all(finals)}),
+            "validations": all(validations), "finals": all(finals), "perfect": perfect, "moving": moving}),
         );
     }
     md.push_str("\nMann-Whitney U (two-sided, normal approximation) on the winners' validation costs:\n\n| A | B | U | z | p |\n|---|---|---|---|---|\n");
     let mut tests = Vec::new();
     for i in 0..rows.len() {
         for j in i + 1..rows.len() {
+            // Costs of different tasks are not comparable.
+            if spec.task_of(i) != spec.task_of(j) {
+                continue;
+            }
             let t = mann_whitney(&rows[i].2, &rows[j].2);
             md.push_str(&format!(
                 "| {} | {} | {:.1} | {:.2} | {:.4} |\n",
@@ -672,14 +765,43 @@ fn report(
         "\nPlot: {}.png (and .svg); per-generation means: curves.csv.\n",
         ExperimentSpec::slug(&spec.name)
     ));
+    let index = |name: &str| spec.conditions.iter().position(|c| c.name == name).expect("checked on reading");
+    let verdicts: Vec<Verdict> = spec
+        .claims
+        .iter()
+        .map(|claim| {
+            decide(claim, &measures[index(claim.subject())], claim.other().map(|o| &measures[index(o)]))
+        })
+        .collect();
+    if !verdicts.is_empty() {
+        md.push_str(
+            "\n## Claims\n\n| claim | the paper says | result | p | verdict |\n|---|---|---|---|---|\n",
+        );
+        for v in &verdicts {
+            md.push_str(&format!(
+                "| {} | {} | {} | {} | {} |\n",
+                v.claim,
+                v.says,
+                v.figures(),
+                if v.p.is_nan() { "(a count)".to_string() } else { format!("{:.4}", v.p) },
+                v.verdict()
+            ));
+        }
+    }
     write_in_run(&out.join("summary.md"), &md)?;
     let mut summary = serde_json::json!({"name": spec.name, "seconds": seconds, "conditions": json_rows,
         "tests": tests, "selection": selection});
+    if !verdicts.is_empty() {
+        summary["claims"] = serde_json::to_value(&verdicts)?;
+    }
     if let Some(t) = throughput {
         summary["throughput"] = serde_json::to_value(t)?;
     }
     write_in_run(&out.join("summary.json"), &serde_json::to_string_pretty(&summary)?)?;
     println!("{md}");
     println!("wrote {}", out.display());
+    for v in &verdicts {
+        println!("{}", v.line());
+    }
     Ok(())
 }
