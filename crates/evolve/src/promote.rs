@@ -53,12 +53,17 @@ pub struct Promotion {
 /// `program` with every occurrence of the subtree printed as `text` replaced by 0.
 fn knock_out(program: &Program, text: &str) -> Program {
     let zero = Program::from_nodes(vec![Node::constant(0.0)], Vec::new()).expect("a constant is a program");
-    let mut p = program.clone();
-    // Each splice removes one occurrence (and none inside it, as it is gone).
-    loop {
-        let Some(i) = p.visible_points().find(|&i| subtree_text(&p, i) == text) else { return p };
-        p = p.splice(i, &zero, 0);
+    // Occurrences in prefix order, none inside another (it goes with it).
+    let mut at = Vec::new();
+    let mut end = 0;
+    for i in program.visible_points() {
+        if i >= end && subtree_text(program, i) == text {
+            at.push(i);
+            end = i + program.subtree(i).len();
+        }
     }
+    // The last first: splicing there leaves the earlier indices where they were.
+    at.iter().rev().fold(program.clone(), |p, &i| p.splice(i, &zero, 0))
 }
 
 /// Ranks the subtrees of `winners` by what removing each costs on `task`.
@@ -126,6 +131,10 @@ mod tests {
         let p = parse_any("(ProgN (Move 0.2) (If 1.0 (Move 0.2) (Move 0.4)))").unwrap();
         assert_eq!(knock_out(&p, "(Move 0.2)").to_string(), "(ProgN 0.0 (If 1.0 0.0 (Move 0.4)))");
         assert_eq!(knock_out(&p, "(Move 0.8)"), p);
+        // Knocking out a zero leaves it (and ends).
+        assert_eq!(knock_out(&p, "0.0"), p);
+        let nested = parse_any("(ProgN (ProgN 1.0 1.0) (ProgN (ProgN 1.0 1.0) 0.2))").unwrap();
+        assert_eq!(knock_out(&nested, "(ProgN 1.0 1.0)").to_string(), "(ProgN 0.0 (ProgN 0.0 0.2))");
     }
 
     #[test]
