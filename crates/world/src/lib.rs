@@ -16,18 +16,22 @@
 //!   arbitrate, move, latches, messages, gradients, gravity.
 //!
 //! Imports point one way: lattice, neighbourhood <- controller <- sensing <-
-//! start <- mind <- world <- task.
-//! - [`task`]: tunnel, filtering and sorting membranes as YAML, trials and costs.
+//! start <- mind <- world <- scene, cost <- task.
+//! - [`scene`], [`cost`]: a task's scene (size, walls, bodies, objects) and
+//!   its cost (named, weighted terms), both data.
+//! - [`task`]: a task file (scene, cost, ticks, trials, physics), its trials and evaluation.
 //! - [`trace`]: serialisable snapshots of the world for traces and pictures.
 //! - [`seeds`]: seed derivation, so a run is a pure function of its seed.
 //!
 //! The crate is pure: no I/O, no threads, no DDS. docs/MODEL.md states every rule.
 
 pub mod controller;
+pub mod cost;
 pub mod lattice;
 pub mod limits;
 pub mod mind;
 pub mod neighbourhood;
+pub mod scene;
 pub mod seeds;
 pub mod sensing;
 pub mod start;
@@ -40,7 +44,9 @@ pub use lattice::{Cell, Lattice, Object, Occupant};
 pub use mind::{relayed_level, Decision, Envelope, ModuleMind};
 pub use sensing::Sensed;
 pub use start::{Bodies, Levelled, SharedStart};
-pub use task::{Evaluation, Goal, Membrane, TaskError, TaskKind, TaskSpec, Trial};
+pub use cost::{Goal, Region, Term};
+pub use scene::{Scene, Shape};
+pub use task::{Evaluation, TaskError, TaskSpec, Trial};
 pub use trace::{Snapshot, TraceError, TraceLine};
 pub use world::{RestState, TickReport, World, WorldError};
 

@@ -1,30 +1,24 @@
-//! The paper's tasks as data: how a trial's world is laid out from a seed, and
-//! what it costs at the end. A fitness evaluation averages K trials whose seeds
-//! derive from the evaluation seed.
+//! A task: a scene and a cost, both data (`params/tasks/*.yaml`; the schema
+//! is docs/MODEL.md, "Writing a task"), and how a trial is laid out from a
+//! seed and run. A fitness evaluation averages K trials whose seeds derive
+//! from the evaluation seed.
 //!
-//! - **tunnel**: a walled `size` world; a `block` of modules in the corner at the
-//!   origin; an object embedded at a random cell of one of the two long walls
-//!   (y = -1 or y = size.y). Cost: sum over modules of the Euclidean distance
-//!   from the module's cell to the object's cell.
-//! - **filter**: a porous slab of modules (`layers` thick, spanning the world's
-//!   `width` x `depth`) held `gap` cells above the floor; an object rests on top
-//!   above a module. Even trials carry a value above 0.5 (accept: it must leave
-//!   through the bottom, z < gap), odd trials a value below (reject: it must stay
-//!   on top, z >= gap + layers). Cost: cells from the goal region plus
-//!   `break_penalty` per extra piece the membrane has broken into.
-//! - **sort**: the same membrane; every object must be accepted and end at the
-//!   +X end (value above 0.5) or the -X end (below). Cost: |x - goal x| plus 1 if
-//!   still on top, plus the break penalty.
+//! The scene ([`crate::scene`]) says what a trial's world holds: its size
+//! and walls, bodies of modules, objects and their values per trial. The cost
+//! ([`crate::cost`]) is a sum of named, weighted terms read off the world at
+//! the end of the trial. The paper's tunnel, filtering and sorting membranes
+//! are three such files; a researcher poses a new problem in a new file.
 //!
-//! Every cost is finite and at least 0 ([`is_valid_cost`]): distances and
-//! counts are, and a task file's `break_penalty` must be. An evaluator's
-//! answer is checked against this contract before it counts.
+//! Every cost is finite and at least 0 ([`is_valid_cost`]): every term is,
+//! and a task file's weights must be. An evaluator's answer is checked
+//! against this contract before it counts.
 
 use crate::controller::Physics;
-use crate::lattice::{distance, Cell};
+use crate::cost::{Goal, Term, TERM_NAMES};
+use crate::scene::Scene;
 use crate::seeds::{mix, trial_seed};
 use crate::world::{RestState, TickReport, World, WorldError};
-use rand::{Rng, SeedableRng};
+use rand::SeedableRng;
 use rand_pcg::Pcg64Mcg;
 use serde::{Deserialize, Serialize};
 use telecube_program::{Compiled, Interpreter, Program};
@@ -42,36 +36,13 @@ pub struct TaskSpec {
     pub trials: u32,
     #[serde(default)]
     pub physics: Physics,
-    pub task: TaskKind,
-}
-
-/// The layout and cost of a task.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
-pub enum TaskKind {
-    Tunnel { size: [i32; 3], block: [i32; 3] },
-    Filter(Membrane),
-    Sort(Membrane),
-}
-
-/// A porous membrane between the floor and open space above.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Membrane {
-    /// Cells along X.
-    pub width: i32,
-    /// Cells along Y.
-    pub depth: i32,
-    /// Module layers.
-    pub layers: i32,
-    /// Empty cells between the floor and the membrane's bottom layer.
-    pub gap: i32,
-    /// Empty cells above the membrane's top layer.
-    pub headroom: i32,
-    /// Cell (x, y, layer) is a hole when (x + y + layer) % hole_period == 0; 0 for none.
-    pub hole_period: i32,
-    /// Cost per extra piece the membrane breaks into.
-    pub break_penalty: f64,
+    /// What a trial's world holds. Its shapes and placements are written as
+    /// one-key maps (`block: {...}`), not YAML tags.
+    #[serde(with = "serde_yaml_ng::with::singleton_map_recursive")]
+    pub scene: Scene,
+    /// The cost's terms, summed in order.
+    #[serde(with = "serde_yaml_ng::with::singleton_map_recursive")]
+    pub cost: Vec<Term>,
 }
 
 /// Why a task file was refused.
@@ -95,17 +66,6 @@ fn invalid_text(name: &str, problem: &str) -> String {
     }
 }
 
-/// What a trial must achieve, fixed when it is laid out.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub enum Goal {
-    /// Every module as close as possible to the object.
-    Gather { object: Cell },
-    /// The object below `bottom_z` when accepted, else at or above `top_z`.
-    Filter { accept: bool, bottom_z: i32, top_z: i32, pieces: usize, penalty: f64 },
-    /// The object at `goal_x`, no longer on top.
-    Sort { goal_x: i32, top_z: i32, pieces: usize, penalty: f64 },
-}
-
 /// A laid-out trial: the world at tick 0 and its goal.
 #[derive(Clone, Debug)]
 pub struct Trial {
@@ -121,100 +81,38 @@ impl TaskSpec {
     }
 
     fn validate(&self) -> Result<(), TaskError> {
-        let bad = |m: &str| Err(TaskError::Invalid { name: self.name.clone(), problem: m.to_string() });
+        let bad = |m: String| Err(TaskError::Invalid { name: self.name.clone(), problem: m });
         if self.trials == 0 {
-            return bad("trials must be at least 1");
-        }
-        match &self.task {
-            TaskKind::Tunnel { size, block } => {
-                if size.iter().any(|&s| s < 1) || (0..3).any(|i| block[i] < 1 || block[i] > size[i]) {
-                    return bad("the block must fit inside the world (every size at least 1)");
-                }
-                let cells = size.iter().map(|&s| i64::from(s)).product::<i64>();
-                if size.iter().any(|&s| s > crate::limits::MAX_SIDE) || cells > crate::limits::MAX_CELLS {
-                    return bad(&format!(
-                        "a world of {cells} cells is larger than the limit of {} (sides at most {})",
-                        crate::limits::MAX_CELLS,
-                        crate::limits::MAX_SIDE
-                    ));
-                }
-            }
-            TaskKind::Filter(m) | TaskKind::Sort(m) => {
-                if [m.width, m.depth, m.layers, m.gap, m.headroom, m.hole_period].iter().any(|&v| v > 65_536)
-                {
-                    return bad("membrane sizes must be at most 65536");
-                }
-                if m.width < 2
-                    || m.depth < 1
-                    || m.layers < 1
-                    || m.gap < 1
-                    || m.headroom < 1
-                    || m.hole_period < 0
-                {
-                    return bad(
-                        "a membrane needs width >= 2, depth, layers, gap and headroom >= 1, hole_period >= 0",
-                    );
-                }
-                if !m.break_penalty.is_finite() || m.break_penalty < 0.0 {
-                    return bad("break_penalty must be finite and at least 0 (no cost is below 0)");
-                }
-            }
+            return bad("trials must be at least 1".into());
         }
         // Checked before a trial is laid out, so an oversized task costs nothing.
-        let modules = self.max_modules();
-        if modules > crate::limits::MAX_MODULES as i64 {
-            return bad(&format!(
-                "up to {modules} modules is more than the limit of {}",
-                crate::limits::MAX_MODULES
-            ));
+        if let Err(problem) = self.scene.check_sizes() {
+            return bad(problem);
         }
-        // Building one trial checks the physics and the world size.
+        if self.cost.is_empty() {
+            return bad(format!("the cost has no terms (terms: {})", TERM_NAMES.join(", ")));
+        }
+        for (i, t) in self.cost.iter().enumerate() {
+            if let Err(problem) = t.check(i, self.scene.objects.len()) {
+                return bad(problem);
+            }
+        }
+        // Laying out one trial checks the physics, walls, bodies and objects.
         self.trial(0, 0).map(|_| ())
     }
 
     /// Lays out trial `k` from its own seed.
     pub fn trial(&self, k: u32, seed: u64) -> Result<Trial, TaskError> {
         let mut rng = Pcg64Mcg::seed_from_u64(mix(seed, 0x6c61_796f_7574));
-        match &self.task {
-            TaskKind::Tunnel { size, block } => {
-                let mut world = World::new(*size, self.physics)?;
-                world.reserve_modules(self.module_room());
-                for z in 0..block[2] {
-                    for y in 0..block[1] {
-                        for x in 0..block[0] {
-                            world.add_module([x, y, z], seed)?;
-                        }
-                    }
-                }
-                let x = rng.random_range(0..size[0]);
-                let z = rng.random_range(0..size[2]);
-                let y = if rng.random_bool(0.5) { -1 } else { size[1] };
-                world.add_object([x, y, z], 1.0, true)?;
-                Ok(Trial { world, goal: Goal::Gather { object: [x, y, z] } })
-            }
-            TaskKind::Filter(m) | TaskKind::Sort(m) => {
-                let (mut world, object_cell) =
-                    membrane_world(m, &self.physics, seed, &mut rng, self.module_room())?;
-                let accept = k.is_multiple_of(2);
-                let u: f64 = rng.random();
-                let value = if accept { 1.0 - 0.5 * u } else { 0.5 * u };
-                world.add_object(object_cell, value, false)?;
-                let pieces = world.components();
-                let top_z = m.gap + m.layers;
-                let goal = match self.task {
-                    TaskKind::Filter(_) => {
-                        Goal::Filter { accept, bottom_z: m.gap, top_z, pieces, penalty: m.break_penalty }
-                    }
-                    _ => Goal::Sort {
-                        goal_x: if value > 0.5 { m.width - 1 } else { 0 },
-                        top_z,
-                        pieces,
-                        penalty: m.break_penalty,
-                    },
-                };
-                Ok(Trial { world, goal })
-            }
+        if !self.physics.is_valid() {
+            return Err(WorldError::BadPhysics.into());
         }
+        let world = self
+            .scene
+            .lay_out(&self.physics, k, seed, &mut rng, self.module_room())
+            .map_err(|problem| TaskError::Invalid { name: self.name.clone(), problem })?;
+        let goal = Goal::resolve(&self.cost, k, &world);
+        Ok(Trial { world, goal })
     }
 
     /// Runs trial `k` of an evaluation seeded `seed`; `observe` sees tick 0 and every tick after.
@@ -303,15 +201,9 @@ impl TaskSpec {
         Ok((visited, total / self.trials.max(1) as f64))
     }
 
-    /// Modules in a trial of this task (the same in every trial).
     /// The most modules a trial can lay out, from the sizes alone.
     fn max_modules(&self) -> i64 {
-        match &self.task {
-            TaskKind::Tunnel { block, .. } => block.iter().map(|&b| i64::from(b)).product(),
-            TaskKind::Filter(m) | TaskKind::Sort(m) => {
-                i64::from(m.width) * i64::from(m.depth) * i64::from(m.layers)
-            }
-        }
+        self.scene.max_modules()
     }
 
     /// Room to reserve for a trial's modules (the most it can lay out, within the limit).
@@ -319,6 +211,7 @@ impl TaskSpec {
         self.max_modules().clamp(0, crate::limits::MAX_MODULES as i64) as usize
     }
 
+    /// Modules in a trial of this task (the same in every trial).
     pub fn modules(&self) -> usize {
         self.trial(0, 0).map(|t| t.world.modules.len()).unwrap_or(0)
     }
@@ -342,63 +235,6 @@ pub struct Evaluation {
     /// Ticks simulated over all trials (fewer than trials x ticks when worlds came to rest).
     #[serde(default)]
     pub ticks: u64,
-}
-
-impl Goal {
-    /// The cost of a world against this goal (lower is better, 0 is perfect for membranes).
-    pub fn cost(&self, world: &World) -> f64 {
-        let object = world.objects.first().map(|o| o.cell).unwrap_or([0, 0, 0]);
-        let broken = |pieces: usize, penalty: f64| penalty * world.components().saturating_sub(pieces) as f64;
-        match *self {
-            Goal::Gather { object } => world.modules.iter().map(|m| distance(m.cell, object)).sum(),
-            Goal::Filter { accept, bottom_z, top_z, pieces, penalty } => {
-                let off = if accept { object[2] - (bottom_z - 1) } else { top_z - object[2] };
-                off.max(0) as f64 + broken(pieces, penalty)
-            }
-            Goal::Sort { goal_x, top_z, pieces, penalty } => {
-                let on_top = if object[2] >= top_z { 1.0 } else { 0.0 };
-                (object[0] - goal_x).abs() as f64 + on_top + broken(pieces, penalty)
-            }
-        }
-    }
-}
-
-/// The membrane's modules (`room` reserved for them) and the cell the object starts in.
-fn membrane_world(
-    m: &Membrane,
-    physics: &Physics,
-    seed: u64,
-    rng: &mut Pcg64Mcg,
-    room: usize,
-) -> Result<(World, Cell), TaskError> {
-    let height = m.gap + m.layers + m.headroom;
-    let mut world = World::new([m.width, m.depth, height], *physics)?;
-    world.reserve_modules(room);
-    let hole = |x: i32, y: i32, layer: i32| m.hole_period > 0 && (x + y + layer) % m.hole_period == 0;
-    for layer in 0..m.layers {
-        for y in 0..m.depth {
-            for x in 0..m.width {
-                if !hole(x, y, layer) {
-                    world.add_module([x, y, m.gap + layer], seed)?;
-                }
-            }
-        }
-    }
-    // The object rests on a module of the top layer, away from the walls if possible.
-    let top = m.layers - 1;
-    let inner = |lo: i32, hi: i32| if hi - lo > 2 { (lo + 1, hi - 1) } else { (lo, hi) };
-    let (x0, x1) = inner(0, m.width);
-    let (y0, y1) = inner(0, m.depth);
-    let columns: Vec<(i32, i32)> =
-        (y0..y1).flat_map(|y| (x0..x1).map(move |x| (x, y))).filter(|&(x, y)| !hole(x, y, top)).collect();
-    if columns.is_empty() {
-        return Err(TaskError::Invalid {
-            name: String::new(),
-            problem: "the membrane's top layer has no module to rest an object on".into(),
-        });
-    }
-    let (x, y) = columns[rng.random_range(0..columns.len())];
-    Ok((world, [x, y, m.gap + m.layers]))
 }
 
 #[cfg(test)]
