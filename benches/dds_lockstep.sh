@@ -63,7 +63,8 @@ description: a dense tunnel block of $n modules (benchmark)
 ticks: ${ticks:-$t}
 trials: 1
 physics: { registers: 4, message_types: 2, sensor_range: 2, gradient_decay: 0.1, gradient_range: 5 }
-task: { kind: tunnel, size: [$w1, $w2, $w3], block: [$b1, $b2, $b3] }
+scene: {size: [$w1, $w2, $w3], bodies: [{block: {at: [0, 0, 0], size: [$b1, $b2, $b3]}}], objects: [{start: {in_wall: {axis: y}}}]}
+cost: [{term: module_distance_to_object}]
 EOT
   echo "$dir/tunnel-$n.yaml"
 }

@@ -32,7 +32,7 @@ physics='{ registers: 4, message_types: 2, sensor_range: 2, gradient_decay: 0.1,
 task() {
   local n=$1 f=$dir/$1.yaml
   case $n in
-    9) printf 'name: tunnel\nticks: 300000\ntrials: 3\nphysics: %s\ntask: { kind: tunnel, size: [40, 10, 2], block: [3, 3, 1] }\n' "$physics" >"$f" ;;
+    9) printf 'name: tunnel\nticks: 300000\ntrials: 3\nphysics: %s\nscene: {size: [40, 10, 2], bodies: [{block: {at: [0, 0, 0], size: [3, 3, 1]}}], objects: [{start: {in_wall: {axis: y}}}]}\ncost: [{term: module_distance_to_object}]\n' "$physics" >"$f" ;;
     membrane) sed -e 's/width: 8/width: 71/' -e 's/depth: 8/depth: 71/' -e 's/^ticks: .*/ticks: 300/' -e 's/^trials: .*/trials: 3/' params/tasks/filter.yaml >"$f" ;;
     *)
       local s ticks trials
@@ -40,7 +40,7 @@ task() {
       [ $((s * s * s)) = "$n" ] || { echo "$n is not a cube" >&2; exit 2; }
       # Trials (each laid out anew from the start) so that a run takes a second or more.
       case $n in 125) ticks=6000 trials=2 ;; 1000) ticks=600 trials=5 ;; *) ticks=300 trials=1 ;; esac
-      printf 'name: block\nticks: %d\ntrials: %d\nphysics: %s\ntask: { kind: tunnel, size: [%d, %d, %d], block: [%d, %d, %d] }\n' \
+      printf 'name: block\nticks: %d\ntrials: %d\nphysics: %s\nscene: {size: [%d, %d, %d], bodies: [{block: {at: [0, 0, 0], size: [%d, %d, %d]}}], objects: [{start: {in_wall: {axis: y}}}]}\ncost: [{term: module_distance_to_object}]\n' \
         "$ticks" "$trials" "$physics" $((4 * s)) $((2 * s)) $((s + 2)) "$s" "$s" "$s" >"$f" ;;
   esac
   echo "$f"

@@ -33,7 +33,8 @@ name: tunnel-$1
 ticks: $ticks
 trials: 1
 physics: { registers: 4, message_types: 2, sensor_range: 2, gradient_decay: 0.1, gradient_range: 5 }
-task: { kind: tunnel, size: $world, block: $block }
+scene: {size: $world, bodies: [{block: {at: [0, 0, 0], size: $block}}], objects: [{start: {in_wall: {axis: y}}}]}
+cost: [{term: module_distance_to_object}]
 EOT
   echo "$dir/tunnel-$1.yaml"
 }

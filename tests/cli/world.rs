@@ -159,7 +159,7 @@ fn bad_task_files_are_refused_with_their_name() {
     let bad = dir.join("bad.yaml");
     std::fs::write(
         &bad,
-        "name: x\nticks: 5\ntrials: 1\ntask: {kind: tunnel, size: [4, 4, 1], block: [5, 1, 1]}\n",
+        "name: x\nticks: 5\ntrials: 1\nscene: {size: [4, 4, 1], bodies: [{block: {at: [0, 0, 0], size: [5, 1, 1]}}], objects: [{start: {in_wall: {axis: y}}}]}\ncost: [{term: module_distance_to_object}]\n",
     )
     .unwrap();
     let o =
@@ -169,7 +169,7 @@ fn bad_task_files_are_refused_with_their_name() {
     // A gradient that grows as it spreads is not physics.
     std::fs::write(
         &bad,
-        "name: x\nticks: 5\ntrials: 1\nphysics: {registers: 4, message_types: 2, sensor_range: 2, gradient_decay: -1}\ntask: {kind: tunnel, size: [4, 4, 1], block: [1, 1, 1]}\n",
+        "name: x\nticks: 5\ntrials: 1\nphysics: {registers: 4, message_types: 2, sensor_range: 2, gradient_decay: -1}\nscene: {size: [4, 4, 1], bodies: [{block: {at: [0, 0, 0], size: [1, 1, 1]}}], objects: [{start: {in_wall: {axis: y}}}]}\ncost: [{term: module_distance_to_object}]\n",
     )
     .unwrap();
     let o =
@@ -217,7 +217,7 @@ fn inputs_past_the_limits_are_refused_without_reading_them_whole() {
     let huge = dir.join("huge.yaml");
     std::fs::write(
         &huge,
-        "name: huge\nticks: 5\ntrials: 1\ntask: {kind: tunnel, size: [65536, 1024, 1], block: [65536, 1024, 1]}\n",
+        "name: huge\nticks: 5\ntrials: 1\nscene: {size: [65536, 1024, 1], bodies: [{block: {at: [0, 0, 0], size: [65536, 1024, 1]}}], objects: [{start: {in_wall: {axis: y}}}]}\ncost: [{term: module_distance_to_object}]\n",
     )
     .unwrap();
     let o = telecube(&["run", "--task", huge.to_str().unwrap(), "--program", nothing], "");

@@ -51,12 +51,12 @@ fn files_a_peer_names_are_confined_bounded_and_never_repeated() {
     let huge = dir.join("huge.yaml");
     std::fs::write(
         &huge,
-        "name: huge\nticks: 5\ntrials: 1\ntask: {kind: tunnel, size: [65536, 1024, 1], block: [65536, 1024, 1]}\n",
+        "name: huge\nticks: 5\ntrials: 1\nscene: {size: [65536, 1024, 1], bodies: [{block: {at: [0, 0, 0], size: [65536, 1024, 1]}}], objects: [{start: {in_wall: {axis: y}}}]}\ncost: [{term: module_distance_to_object}]\n",
     )
     .unwrap();
     // A task that reads but cannot be laid out: its name must not come back.
     let unfit = dir.join("unfit.yaml");
-    std::fs::write(&unfit, "name: secret-name-xyz\nticks: 5\ntrials: 0\ntask: {kind: tunnel, size: [4, 4, 1], block: [1, 1, 1]}\n")
+    std::fs::write(&unfit, "name: secret-name-xyz\nticks: 5\ntrials: 0\nscene: {size: [4, 4, 1], bodies: [{block: {at: [0, 0, 0], size: [1, 1, 1]}}], objects: [{start: {in_wall: {axis: y}}}]}\ncost: [{term: module_distance_to_object}]\n")
         .unwrap();
     // A hard link inside a root: it could be any file of the file system.
     let (mine, linked) = (dir.join("mine.sexp"), dir.join("linked.sexp"));

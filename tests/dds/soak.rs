@@ -51,7 +51,7 @@ fn a_hundred_modules_through_swaps_pauses_a_restart_and_a_flood() {
     let task = dir.join("soak.yaml");
     std::fs::write(
         &task,
-        "name: soak\nticks: 200\ntrials: 4\ntask: {kind: tunnel, size: [30, 12, 2], block: [10, 10, 1]}\n",
+        "name: soak\nticks: 200\ntrials: 4\nscene: {size: [30, 12, 2], bodies: [{block: {at: [0, 0, 0], size: [10, 10, 1]}}], objects: [{start: {in_wall: {axis: y}}}]}\ncost: [{term: module_distance_to_object}]\n",
     )
     .unwrap();
     let task_arg = format!("task:={}", task.display());

@@ -30,7 +30,7 @@ pub fn simulated_trace(task: &str, program: &str, set: &str, seed: u64, trials: 
             if t > 0 {
                 trial.world.step(&program, &mut interp);
             }
-            let state = Snapshot::with_cost(&trial.world, trial.goal.cost(&trial.world));
+            let state = Snapshot::with_goal(&trial.world, &trial.goal);
             lines.push(TraceLine { trial: k, state }.to_line());
         }
     }
@@ -161,7 +161,7 @@ fn lockstep_a_thousand_module_block_across_three_processes() {
         &task,
         "name: block-1000\ndescription: a dense block of 1,000 modules\nticks: 15\ntrials: 2\n\
          physics: { registers: 4, message_types: 2, sensor_range: 2, gradient_decay: 0.1, gradient_range: 5 }\n\
-         task: { kind: tunnel, size: [40, 20, 12], block: [10, 10, 10] }\n",
+         scene: {size: [40, 20, 12], bodies: [{block: {at: [0, 0, 0], size: [10, 10, 10]}}], objects: [{start: {in_wall: {axis: y}}}]}\ncost: [{term: module_distance_to_object}]\n",
     )
     .unwrap();
     let messages = lockstep(
@@ -415,7 +415,7 @@ fn a_thousand_module_topics_fit_in_a_thousand_open_files() {
         &task,
         "name: block-1000\nticks: 5\ntrials: 1\n\
          physics: { registers: 4, message_types: 2, sensor_range: 2, gradient_decay: 0.1, gradient_range: 5 }\n\
-         task: { kind: tunnel, size: [40, 20, 12], block: [10, 10, 10] }\n",
+         scene: {size: [40, 20, 12], bodies: [{block: {at: [0, 0, 0], size: [10, 10, 10]}}], objects: [{start: {in_wall: {axis: y}}}]}\ncost: [{term: module_distance_to_object}]\n",
     )
     .unwrap();
     let task = format!("task:={}", task.display());

@@ -280,6 +280,8 @@ pub fn world_state_message(snap: &Snapshot, task: &str) -> WorldState {
 /// A snapshot from a world state message (the inverse of [`world_state_message`]).
 pub fn snapshot_from_world_state(m: &WorldState) -> Snapshot {
     Snapshot {
+        // The message carries the cost, not its terms (world/cost/<term> does).
+        terms: Vec::new(),
         tick: m.tick,
         size: m.size,
         modules: m.modules.iter().map(module_snapshot_from_message).collect(),

@@ -10,7 +10,7 @@ use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Through
 use rand::SeedableRng;
 use telecube_program::{parse_any, Compiled, Generator, Interpreter, Method, PrimitiveSet, Program};
 use telecube_world::seeds::trial_seed;
-use telecube_world::{Membrane, TaskKind, TaskSpec};
+use telecube_world::TaskSpec;
 
 fn params(path: &str) -> String {
     std::fs::read_to_string(format!("{}/../../params/{path}", env!("CARGO_MANIFEST_DIR")))
@@ -77,22 +77,15 @@ fn membranes(c: &mut Criterion) {
     g.sample_size(10);
     // Side lengths and layers giving about 10^2, 10^4 and 10^6 modules (2/3 of cells).
     for (side, layers) in [(6, 4), (50, 6), (250, 24)] {
-        let spec = TaskSpec {
-            name: "bench".into(),
-            description: String::new(),
-            ticks: 1,
-            trials: 1,
-            physics: Default::default(),
-            task: TaskKind::Filter(Membrane {
-                width: side,
-                depth: side,
-                layers,
-                gap: 2,
-                headroom: 2,
-                hole_period: 3,
-                break_penalty: 5.0,
-            }),
-        };
+        let spec = TaskSpec::from_yaml(&format!(
+            "name: bench\nticks: 1\ntrials: 1\n\
+             scene: {{size: [{side}, {side}, {}], bodies: [{{slab: {{at: [0, 0, 2], size: [{side}, {side}, {layers}], hole_period: 3}}}}], \
+             objects: [{{start: {{on_top_of: {{body: 0}}}}, value: {{even: \"(0.5, 1.0]\", odd: \"[0.0, 0.5)\"}}}}]}}\n\
+             cost: [{{term: object_outside, region: {{even: {{z: [null, 1]}}, odd: {{z: [{}, null]}}}}}}, {{term: extra_pieces, weight: 5.0}}]\n",
+            layers + 4,
+            layers + 2
+        ))
+        .expect("task");
         let mut world = spec.trial(0, 1).expect("lays out").world;
         let n = world.modules.len() as u64;
         let mut interp = Interpreter::default();
@@ -122,7 +115,7 @@ fn dense_blocks_after(c: &mut Criterion, group: &str, sides: &[i32], ticks: u32)
         let spec = TaskSpec::from_yaml(&format!(
             "name: block\nticks: 1\ntrials: 1\n\
              physics: {{ registers: 4, message_types: 2, sensor_range: 2, gradient_decay: 0.1, gradient_range: 5 }}\n\
-             task: {{ kind: tunnel, size: [{}, {}, {}], block: [{side}, {side}, {side}] }}\n",
+             scene: {{size: [{}, {}, {}], bodies: [{{block: {{at: [0, 0, 0], size: [{side}, {side}, {side}]}}}}], objects: [{{start: {{in_wall: {{axis: y}}}}}}]}}\ncost: [{{term: module_distance_to_object}}]\n",
             4 * side,
             2 * side,
             side + 2

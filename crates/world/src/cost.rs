@@ -230,14 +230,15 @@ impl Term {
             Term::ModulesOutsideTarget { target, .. } => Kind::OutsideTarget(target.cells().into_iter().collect()),
             Term::CentroidShortOf { axis, at, .. } => Kind::CentroidShortOf(axis.index(), *at),
         };
-        Resolved { name: self.name(), weight, kind }
+        Resolved { label: self.name().to_string(), weight, kind }
     }
 }
 
 /// A term fixed for one trial.
 #[derive(Clone, Debug, PartialEq)]
 struct Resolved {
-    name: &'static str,
+    /// The term's name, with `_<index>` when the cost names it more than once.
+    label: String,
     weight: f64,
     kind: Kind,
 }
@@ -294,7 +295,13 @@ pub struct Goal {
 impl Goal {
     /// The terms of `cost` for trial `k` of `world` as laid out.
     pub fn resolve(cost: &[Term], k: u32, world: &World) -> Goal {
-        Goal { terms: cost.iter().map(|t| t.resolve(k, world)).collect() }
+        let mut terms: Vec<Resolved> = cost.iter().map(|t| t.resolve(k, world)).collect();
+        for (i, t) in cost.iter().enumerate() {
+            if cost.iter().filter(|u| u.name() == t.name()).count() > 1 {
+                terms[i].label = format!("{}_{i}", t.name());
+            }
+        }
+        Goal { terms }
     }
 
     /// The cost of a world against this goal (lower is better): the weighted
@@ -307,9 +314,15 @@ impl Goal {
         total
     }
 
-    /// Each term's weighted share of the cost, in order, by name.
-    pub fn breakdown(&self, world: &World) -> Vec<(&'static str, f64)> {
-        self.terms.iter().map(|t| (t.name, t.weight * t.value(world))).collect()
+    /// Each term's weighted share of the cost, in order, by label (its name,
+    /// with `_<index>` when the cost names a term twice).
+    pub fn breakdown(&self, world: &World) -> Vec<(String, f64)> {
+        self.terms.iter().map(|t| (t.label.clone(), t.weight * t.value(world))).collect()
+    }
+
+    /// The labels [`Goal::breakdown`] gives, in order.
+    pub fn labels(&self) -> impl Iterator<Item = &str> {
+        self.terms.iter().map(|t| t.label.as_str())
     }
 }
 

@@ -47,7 +47,7 @@ pub use start::{Bodies, Levelled, SharedStart};
 pub use cost::{Goal, Region, Term};
 pub use scene::{Scene, Shape};
 pub use task::{Evaluation, TaskError, TaskSpec, Trial};
-pub use trace::{Snapshot, TraceError, TraceLine};
+pub use trace::{Snapshot, TermCost, TraceError, TraceLine};
 pub use world::{RestState, TickReport, World, WorldError};
 
 #[cfg(test)]

@@ -286,7 +286,7 @@ mod tests {
     fn a_dense_block_runs_identically_through_the_shared_start() {
         let task = "name: block\nticks: 20\ntrials: 1\n\
             physics: { registers: 4, message_types: 2, sensor_range: 2, gradient_decay: 0.1, gradient_range: 5 }\n\
-            task: { kind: tunnel, size: [24, 12, 10], block: [8, 8, 8] }\n";
+            scene: {size: [24, 12, 10], bodies: [{block: {at: [0, 0, 0], size: [8, 8, 8]}}], objects: [{start: {in_wall: {axis: y}}}]}\ncost: [{term: module_distance_to_object}]\n";
         for (program, set) in
             [("tunnel-gradient", "tunnel-gradient"), ("tunnel-messaging", "tunnel-messaging")]
         {

@@ -255,7 +255,7 @@ fn two_pushes_of_one_object_are_both_refused() {
 
 #[test]
 fn task_costs_follow_their_definitions() {
-    use crate::{Goal, TaskSpec};
+    use crate::{Goal, TaskSpec, Term};
     let path = format!("{}/../../params/tasks/filter.yaml", env!("CARGO_MANIFEST_DIR"));
     let spec = TaskSpec::from_yaml(&std::fs::read_to_string(path).unwrap()).unwrap();
     let accept = spec.trial(0, 3).unwrap();
@@ -266,5 +266,9 @@ fn task_costs_follow_their_definitions() {
     assert_eq!(reject.goal.cost(&reject.world), 0.0);
     // Tunnel: the sum of Euclidean distances to the object.
     let w = world([4, 1, 1], &[[0, 0, 0], [3, 0, 0]]);
-    assert_eq!(Goal::Gather { object: [0, -1, 0] }.cost(&w), 1.0 + 10f64.sqrt());
+    let mut w = w;
+    w.add_object([0, -1, 0], 1.0, true).unwrap();
+    let gather = Goal::resolve(&[Term::ModuleDistanceToObject { object: 0, weight: 1.0 }], 0, &w);
+    assert_eq!(gather.cost(&w), 1.0 + 10f64.sqrt());
+    assert_eq!(gather.breakdown(&w), vec![("module_distance_to_object".to_string(), 1.0 + 10f64.sqrt())]);
 }

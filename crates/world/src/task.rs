@@ -18,6 +18,8 @@ use crate::cost::{Goal, Term, TERM_NAMES};
 use crate::scene::Scene;
 use crate::seeds::{mix, trial_seed};
 use crate::world::{RestState, TickReport, World, WorldError};
+#[cfg(test)]
+use crate::lattice::Cell;
 use rand::SeedableRng;
 use rand_pcg::Pcg64Mcg;
 use serde::{Deserialize, Serialize};
@@ -241,14 +243,19 @@ pub struct Evaluation {
 mod tests {
     use super::*;
 
+    /// A task of `scene` and `cost` (YAML flow text).
+    fn task(scene: &str, cost: &str) -> Result<TaskSpec, String> {
+        TaskSpec::from_yaml(&format!("name: t\nticks: 5\ntrials: 2\nscene: {scene}\ncost: {cost}\n"))
+            .map_err(|e| e.to_string())
+    }
+
+    const BLOCK: &str = "{size: [6, 4, 3], bodies: [{block: {at: [0, 0, 0], size: [2, 2, 1]}}], objects: [{start: {in_wall: {axis: y}}}]}";
+
     #[test]
-    fn a_negative_break_penalty_is_refused_and_costs_keep_the_contract() {
-        let membrane = |penalty: &str| {
-            format!("name: m\nticks: 5\ntrials: 1\ntask: {{kind: filter, width: 4, depth: 4, layers: 1, gap: 1, headroom: 2, hole_period: 0, break_penalty: {penalty}}}\n")
-        };
-        let e = TaskSpec::from_yaml(&membrane("-1.0")).unwrap_err().to_string();
-        assert!(e.contains("at least 0"), "{e}");
-        assert!(TaskSpec::from_yaml(&membrane("0.0")).is_ok());
+    fn a_negative_weight_is_refused_and_costs_keep_the_contract() {
+        let e = task(BLOCK, "[{term: extra_pieces, weight: -1.0}]").unwrap_err();
+        assert!(e.contains("cost term 0 (extra_pieces): weight must be finite and at least 0"), "{e}");
+        assert!(task(BLOCK, "[{term: extra_pieces, weight: 0.0}]").is_ok());
         assert!(is_valid_cost(0.0) && is_valid_cost(-0.0) && is_valid_cost(1e300));
         assert!(![f64::NAN, f64::INFINITY, f64::NEG_INFINITY, -1e-300].into_iter().any(is_valid_cost));
     }
@@ -256,14 +263,111 @@ mod tests {
     /// Oversized tasks are refused from their sizes, before a trial is laid out.
     #[test]
     fn tasks_past_the_limits_are_refused_before_they_are_built() {
-        let refused = |yaml: &str| TaskSpec::from_yaml(yaml).unwrap_err().to_string();
-        let full = "name: big\nticks: 5\ntrials: 1\ntask: {kind: tunnel, size: [65536, 1024, 1], block: [65536, 1024, 1]}\n";
-        assert!(refused(full).contains("larger than the limit of 16777216"), "{}", refused(full));
-        let membrane = "name: m\nticks: 5\ntrials: 1\ntask: {kind: filter, width: 1500, depth: 1500, layers: 1, gap: 1, headroom: 1, hole_period: 0, break_penalty: 1.0}\n";
-        assert!(
-            refused(membrane).contains("up to 2250000 modules is more than the limit of 2097152"),
-            "{}",
-            refused(membrane)
+        let full = task(
+            "{size: [65536, 1024, 1], bodies: [{block: {at: [0, 0, 0], size: [65536, 1024, 1]}}]}",
+            "[{term: extra_pieces}]",
+        )
+        .unwrap_err();
+        assert!(full.contains("larger than the limit of 16777216"), "{full}");
+        let many = task(
+            "{size: [1500, 1500, 4], bodies: [{slab: {at: [0, 0, 1], size: [1500, 1500, 1], hole_period: 0}}]}",
+            "[{term: extra_pieces}]",
+        )
+        .unwrap_err();
+        assert!(many.contains("up to 2250000 modules is more than the limit of 2097152"), "{many}");
+    }
+
+    #[test]
+    fn scenes_that_cannot_be_laid_out_are_refused_by_name() {
+        let cost = "[{term: extra_pieces}]";
+        for (scene, says) in [
+            (
+                "{size: [4, 4, 2], bodies: [{block: {at: [0, 0, 0], size: [2, 2, 1]}}, {cells: [[1, 1, 0]]}]}",
+                "body 1: cell [1, 1, 0] overlaps body 0",
+            ),
+            ("{size: [4, 4, 2], bodies: [{block: {at: [3, 0, 0], size: [2, 1, 1]}}]}", "body 0: cell [4, 0, 0] is outside the world [4, 4, 2]"),
+            (
+                "{size: [4, 4, 2], walls: [{cells: [[0, 0, 0]]}], bodies: [{cells: [[0, 0, 0]]}]}",
+                "body 0: cell [0, 0, 0] overlaps a wall",
+            ),
+            ("{size: [4, 4, 2], bodies: []}", "no bodies"),
+            ("{size: [4, 4, 2], bodies: [{block: {at: [0, 0, 0], size: [0, 1, 1]}}]}", "body 0: every size must be at least 1"),
+            (
+                "{size: [4, 4, 2], bodies: [{cells: [[0, 0, 0]]}], objects: [{start: {on_top_of: {body: 3}}}]}",
+                "object 0: on_top_of body 3, but the scene has 1 bodies",
+            ),
+            (
+                "{size: [4, 4, 2], bodies: [{cells: [[0, 0, 0]]}], objects: [{start: {at: [0, 0, 0]}}]}",
+                "object 0: its cell [0, 0, 0] is not empty",
+            ),
+        ] {
+            let e = task(scene, cost).unwrap_err();
+            assert!(e.contains(says), "{scene}: {e}");
+        }
+        let e = task(BLOCK, "[{term: module_distance_to_object, object: 2}]").unwrap_err();
+        assert!(e.contains("object 2, but the scene has 1 objects"), "{e}");
+        let e = task(BLOCK, "[]").unwrap_err();
+        assert!(e.contains("the cost has no terms (terms: module_distance_to_object,"), "{e}");
+    }
+
+    #[test]
+    fn a_misspelt_field_or_term_says_where_and_what_would_do() {
+        let e = task(BLOCK, "[{term: centroid_to_line, axis: x, at: 3}]").unwrap_err();
+        assert!(e.contains("unknown variant `centroid_to_line`") && e.contains("centroid_short_of"), "{e}");
+        assert!(e.contains("line 5 column"), "{e}");
+        let e = task("{size: [4, 4, 2], bodies: [{blok: {at: [0, 0, 0], size: [1, 1, 1]}}]}", "[{term: extra_pieces}]")
+            .unwrap_err();
+        assert!(e.contains("blok") && e.contains("block") && e.contains("line 4"), "{e}");
+        let e = task(BLOCK, "[{term: object_outside, region: {w: [1, 2]}}]").unwrap_err();
+        assert!(e.contains("line 5"), "{e}");
+    }
+
+    #[test]
+    fn every_term_reads_the_world_as_documented() {
+        // A 2 x 2 x 1 block at the origin; the object in a wall.
+        let t = task(
+            BLOCK,
+            "[{term: centroid_short_of, axis: x, at: 4.0}, {term: empty_target_cells, target: {block: {at: [0, 0, 0], size: [1, 1, 3]}}}, \
+              {term: modules_outside_target, target: {block: {at: [0, 0, 0], size: [1, 1, 3]}}, weight: 0.5}, \
+              {term: extra_pieces, weight: 2.0}, {term: object_in_region, region: {y: [null, -1]}}]",
+        )
+        .unwrap();
+        let trial = t.trial(0, 7).unwrap();
+        let b = trial.goal.breakdown(&trial.world);
+        let names: Vec<&str> = b.iter().map(|x| x.0.as_str()).collect();
+        assert_eq!(
+            names,
+            ["centroid_short_of", "empty_target_cells", "modules_outside_target", "extra_pieces", "object_in_region"]
         );
+        // Centroid x 0.5: 3.5 short of x = 4; a column of 3 with one module: 2 empty;
+        // 3 modules outside it, weighed 0.5; one piece, as it started.
+        let values: Vec<f64> = b.iter().map(|x| x.1).collect();
+        assert_eq!(&values[..4], &[3.5, 2.0, 1.5, 0.0]);
+        let in_low_wall = trial.world.objects[0].cell[1] == -1;
+        assert_eq!(b[4].1, if in_low_wall { 1.0 } else { 0.0 });
+        assert_eq!(trial.goal.cost(&trial.world), b.iter().map(|x| x.1).sum::<f64>());
+    }
+
+    #[test]
+    fn a_term_named_twice_is_labelled_by_its_place() {
+        let t = task(BLOCK, "[{term: extra_pieces}, {term: centroid_short_of, axis: x, at: 1}, {term: extra_pieces}]").unwrap();
+        let trial = t.trial(0, 1).unwrap();
+        assert_eq!(trial.goal.labels().collect::<Vec<_>>(), ["extra_pieces_0", "centroid_short_of", "extra_pieces_2"]);
+        let snap = crate::Snapshot::with_goal(&trial.world, &trial.goal);
+        assert_eq!(snap.terms.len(), 3);
+        assert_eq!(snap.cost, Some(snap.terms.iter().map(|t| t.cost).sum()));
+    }
+
+    #[test]
+    fn pictures_lay_out_towers_and_arches() {
+        let t = task(
+            "{size: [5, 1, 4], bodies: [{picture: {at: [1, 0, 0], rows: [\"###\", \"#.#\", \"#.#\"]}}]}",
+            "[{term: extra_pieces}]",
+        )
+        .unwrap();
+        let w = t.trial(0, 1).unwrap().world;
+        let cells: Vec<Cell> = w.modules.iter().map(|m| m.cell).collect();
+        assert_eq!(cells.len(), 7);
+        assert!(cells.contains(&[2, 0, 2]) && !cells.contains(&[2, 0, 0]), "{cells:?}");
     }
 }

@@ -8,6 +8,7 @@
 //! a DDS run and one of the simulation compare byte for byte.
 
 use crate::lattice::{Cell, Occupant};
+use crate::cost::Goal;
 use crate::world::World;
 use serde::{Deserialize, Deserializer, Serialize};
 
@@ -64,6 +65,17 @@ pub struct Snapshot {
     /// Cost against the trial's goal, when known.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub cost: Option<f64>,
+    /// The cost's terms, weighted, in the task file's order (they sum to `cost`).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub terms: Vec<TermCost>,
+}
+
+/// One term's weighted share of a cost, by its label (the term's name, with
+/// `_<index>` when the task names one term twice).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TermCost {
+    pub term: String,
+    pub cost: f64,
 }
 
 /// One line of a trace: the state of trial `trial` at the end of a tick.
@@ -95,6 +107,12 @@ impl Snapshot {
         Snapshot { cost: Some(cost), ..Snapshot::of(world) }
     }
 
+    /// The world now with its cost against `goal` and each term's share.
+    pub fn with_goal(world: &World, goal: &Goal) -> Snapshot {
+        let terms = goal.breakdown(world).into_iter().map(|(term, cost)| TermCost { term, cost }).collect();
+        Snapshot { cost: Some(goal.cost(world)), terms, ..Snapshot::of(world) }
+    }
+
     pub fn of(world: &World) -> Snapshot {
         Snapshot {
             tick: world.tick,
@@ -119,6 +137,7 @@ impl Snapshot {
                 .collect(),
             walls: world.lattice.cells().filter(|(_, o)| *o == Occupant::Wall).map(|(c, _)| c).collect(),
             cost: None,
+            terms: Vec::new(),
         }
     }
 }

@@ -17,7 +17,7 @@
 //!   does exactly that: the latches and arms on the X faces stay.
 
 use telecube_program::{parse_any, Interpreter, Program, DEFAULT_BUDGET};
-use telecube_world::{Goal, Physics, TaskSpec, World};
+use telecube_world::{Physics, Shape, TaskSpec, World};
 
 fn read(rel: &str) -> String {
     let path = format!("{}/../../params/{rel}", env!("CARGO_MANIFEST_DIR"));
@@ -40,10 +40,13 @@ fn run(task: &TaskSpec, program: &Program, trials: u32, seed: u64) -> Vec<(f64, 
             let mut below = false;
             let cost = task
                 .run_trial(program, k, seed, &mut interp, |trial, _| {
-                    if let (Goal::Filter { bottom_z, .. }, Some(o)) =
-                        (&trial.goal, trial.world.objects.first())
-                    {
-                        below = o.cell[2] < *bottom_z;
+                    // Below the membrane: under the slab's bottom layer.
+                    let bottom_z = match &task.scene.bodies[0] {
+                        Shape::Slab { at, .. } | Shape::Block { at, .. } => at[2],
+                        _ => 0,
+                    };
+                    if let Some(o) = trial.world.objects.first() {
+                        below = o.cell[2] < bottom_z;
                     }
                 })
                 .expect("trial");

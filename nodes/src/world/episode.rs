@@ -170,7 +170,7 @@ impl Episode {
 
     /// The world now, with its cost: what the trace, the state and the markers show.
     pub fn snapshot(&self) -> Snapshot {
-        Snapshot::with_cost(&self.trial.world, self.cost())
+        Snapshot::with_goal(&self.trial.world, &self.trial.goal)
     }
 
     pub fn state_message(&self, snap: &Snapshot) -> WorldState {

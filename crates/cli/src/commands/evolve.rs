@@ -116,9 +116,7 @@ fn animate_winner(setup: &RunSetup, program: &str) -> Result<()> {
     let mut interp = Interpreter::new(setup.gp.budget);
     setup.task.run_trial(&program, 0, setup.run().validation_seed(), &mut interp, |trial, _| {
         if trial.world.tick % every == 0 || trial.world.tick == setup.task.ticks as u64 {
-            let mut snap = Snapshot::of(&trial.world);
-            snap.cost = Some(trial.goal.cost(&trial.world));
-            frames.push(snap);
+            frames.push(Snapshot::with_goal(&trial.world, &trial.goal));
         }
     })?;
     crate::outputs::picture(&setup.dir.join("winner.gif"), true, |p| {

@@ -94,7 +94,7 @@ pub fn run(a: Args) -> Result<ExitCode> {
             if trace.is_none() && recording.is_none() {
                 return;
             }
-            let state = Snapshot::with_cost(&trial.world, trial.goal.cost(&trial.world));
+            let state = Snapshot::with_goal(&trial.world, &trial.goal);
             if let Some(r) = recording.as_mut() {
                 if let Err(e) = r.tick(&state) {
                     record_error.get_or_insert(e);
@@ -185,6 +185,10 @@ impl Recording {
         self.out.write(markers, world_qos::MARKERS, ns, &world_markers(snap, "map", time.clone()))?;
         self.out.write(state, world_qos::STATE, ns, &world_state_message(snap, &self.task))?;
         self.out.write(cost, world_qos::COST, ns, &Float64 { data: snap.cost.unwrap_or(f64::NAN) })?;
+        // Each term of the cost beside it, so a viewer sees which dominates.
+        for t in &snap.terms {
+            self.out.write(&format!("{cost}/{}", t.term), world_qos::COST, ns, &Float64 { data: t.cost })?;
+        }
         if snap.tick > 0 {
             self.out.write("/clock", world_qos::CLOCK, ns, &Clock { clock: time })?;
         }

@@ -16,7 +16,12 @@ physics:
   sensor_range: 2       # cells along a face that sensors and messages reach
   gradient_decay: 0.1   # strength lost per hop; a source emits 1.0
   gradient_range: 5     # a gradient hop reaches modules up to 5 cells away (each axis)
-task:
-  kind: tunnel
+scene:
   size: [40, 10, 2]
-  block: [3, 3, 1]
+  bodies:
+    - block: {at: [0, 0, 0], size: [3, 3, 1]}
+  objects:
+    - start: {in_wall: {axis: y}}   # x, then z, then the side (y = -1 or y = 10)
+      value: 1.0
+cost:
+  - term: module_distance_to_object
