@@ -4,6 +4,7 @@ mod cluster;
 mod evolve;
 mod paper;
 mod program;
+mod tasks;
 mod world;
 
 use std::path::PathBuf;

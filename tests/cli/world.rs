@@ -114,8 +114,9 @@ fn a_recording_holds_the_trace_and_renders_as_it() {
         "",
     );
     assert!(o.status.success(), "{}", stderr(&o));
-    // Per trial: its start and 10 ticks of markers, state and cost; /clock at 0 and after each tick.
-    assert!(stderr(&o).contains(&format!("recorded {} messages", 2 * 11 * 3 + 1 + 20)), "{}", stderr(&o));
+    // Per trial: its start and 10 ticks of markers, state, cost and the cost's one term
+    // (world/cost/module_distance_to_object); /clock at 0 and after each tick.
+    assert!(stderr(&o).contains(&format!("recorded {} messages", 2 * 11 * 4 + 1 + 20)), "{}", stderr(&o));
     let bytes = std::fs::read(&mcap).unwrap();
     let states = telecube_msgs::recording::world_states(&bytes).unwrap();
     let traced: Vec<telecube_world::TraceLine> = std::fs::read_to_string(&trace)
@@ -126,8 +127,13 @@ fn a_recording_holds_the_trace_and_renders_as_it() {
     assert_eq!(states.len(), traced.len());
     for ((topic, state), line) in states.iter().zip(&traced) {
         assert_eq!(topic, "/telecube/world/state");
-        assert_eq!(&telecube_msgs::protocol::snapshot_from_world_state(state), &line.state);
+        // A WorldState carries the cost; its terms have their own topics (world/cost/<term>).
+        let without_terms = telecube_world::Snapshot { terms: Vec::new(), ..line.state.clone() };
+        assert_eq!(telecube_msgs::protocol::snapshot_from_world_state(state), without_terms);
+        assert_eq!(line.state.terms.len(), 1);
     }
+    let channel = b"/telecube/world/cost/module_distance_to_object";
+    assert!(bytes.windows(channel.len()).any(|w| w == channel), "the term's channel is recorded");
     // Episode 1 of the recording is trial 1 of the trace: the same picture.
     let mut pictures = Vec::new();
     for input in [&trace, &mcap] {
@@ -165,7 +171,12 @@ fn bad_task_files_are_refused_with_their_name() {
     let o =
         telecube(&["run", "--task", bad.to_str().unwrap(), "--program", "params/programs/nothing.sexp"], "");
     assert_eq!(o.status.code(), Some(1));
-    assert!(stderr(&o).contains("bad.yaml") && stderr(&o).contains("block must fit"), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("bad.yaml")
+            && stderr(&o).contains("body 0: cell [4, 0, 0] is outside the world [4, 4, 1]"),
+        "{}",
+        stderr(&o)
+    );
     // A gradient that grows as it spreads is not physics.
     std::fs::write(
         &bad,

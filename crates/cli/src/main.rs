@@ -45,6 +45,8 @@ enum Command {
     Analyse(commands::analyse::Args),
     /// Remove dead code from a program without changing its cost on a task.
     Simplify(commands::simplify::Args),
+    /// Check task files (every error, by file, line and column) and draw their scenes.
+    Task(commands::task::Args),
 }
 
 /// Output piped into `head` and closed early ends the command quietly, as
@@ -73,6 +75,7 @@ fn main() -> ExitCode {
         Command::Experiment(a) => commands::experiment::run(a),
         Command::Analyse(a) => commands::analyse::run(a),
         Command::Simplify(a) => commands::simplify::run(a),
+        Command::Task(a) => commands::task::run(a),
     };
     match result {
         Ok(code) => code,

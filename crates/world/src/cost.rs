@@ -122,7 +122,10 @@ impl Region {
         for (i, [lo, hi]) in self.bounds().into_iter().enumerate() {
             if let (Some(lo), Some(hi)) = (lo, hi) {
                 if lo > hi {
-                    return Err(format!("region: {} bounds [{lo}, {hi}] are the wrong way round", ["x", "y", "z"][i]));
+                    return Err(format!(
+                        "region: {} bounds [{lo}, {hi}] are the wrong way round",
+                        ["x", "y", "z"][i]
+                    ));
                 }
             }
         }
@@ -190,7 +193,9 @@ impl Term {
         let what = format!("cost term {i} ({})", self.name());
         let w = self.weight();
         if !w.is_finite() || w < 0.0 {
-            return Err(format!("{what}: weight must be finite and at least 0 (no cost is below 0), got {w}"));
+            return Err(format!(
+                "{what}: weight must be finite and at least 0 (no cost is below 0), got {w}"
+            ));
         }
         match self {
             Term::ModuleDistanceToObject { object, .. }
@@ -205,14 +210,19 @@ impl Term {
             }
             Term::EmptyTargetCells { target, .. } | Term::ModulesOutsideTarget { target, .. } => {
                 if target.max_cells() > crate::limits::MAX_CELLS {
-                    return Err(format!("{what}: the target has more cells than the limit of {}", crate::limits::MAX_CELLS));
+                    return Err(format!(
+                        "{what}: the target has more cells than the limit of {}",
+                        crate::limits::MAX_CELLS
+                    ));
                 }
                 if target.cells().is_empty() {
                     return Err(format!("{what}: the target shape has no cells"));
                 }
                 Ok(())
             }
-            Term::CentroidShortOf { at, .. } if !at.is_finite() => Err(format!("{what}: `at` must be finite, got {at}")),
+            Term::CentroidShortOf { at, .. } if !at.is_finite() => {
+                Err(format!("{what}: `at` must be finite, got {at}"))
+            }
             _ => Ok(()),
         }
     }
@@ -227,7 +237,9 @@ impl Term {
             Term::ObjectInRegion { object, region, .. } => Kind::Inside(*object, region.of(k).clone()),
             Term::ExtraPieces { .. } => Kind::ExtraPieces(world.components()),
             Term::EmptyTargetCells { target, .. } => Kind::EmptyTarget(target.cells()),
-            Term::ModulesOutsideTarget { target, .. } => Kind::OutsideTarget(target.cells().into_iter().collect()),
+            Term::ModulesOutsideTarget { target, .. } => {
+                Kind::OutsideTarget(target.cells().into_iter().collect())
+            }
             Term::CentroidShortOf { axis, at, .. } => Kind::CentroidShortOf(axis.index(), *at),
         };
         Resolved { label: self.name().to_string(), weight, kind }
@@ -273,7 +285,9 @@ impl Resolved {
             Kind::EmptyTarget(cells) => {
                 cells.iter().filter(|&&c| !matches!(world.lattice.get(c), Occupant::Module(_))).count() as f64
             }
-            Kind::OutsideTarget(cells) => world.modules.iter().filter(|m| !cells.contains(&m.cell)).count() as f64,
+            Kind::OutsideTarget(cells) => {
+                world.modules.iter().filter(|m| !cells.contains(&m.cell)).count() as f64
+            }
             Kind::CentroidShortOf(axis, at) => {
                 let n = world.modules.len();
                 if n == 0 {

@@ -40,12 +40,12 @@ pub mod trace;
 pub mod world;
 
 pub use controller::{Controller, Intent, Message, ModuleState, Physics, Surroundings};
+pub use cost::{Goal, Region, Term};
 pub use lattice::{Cell, Lattice, Object, Occupant};
 pub use mind::{relayed_level, Decision, Envelope, ModuleMind};
+pub use scene::{Scene, Shape};
 pub use sensing::Sensed;
 pub use start::{Bodies, Levelled, SharedStart};
-pub use cost::{Goal, Region, Term};
-pub use scene::{Scene, Shape};
 pub use task::{Evaluation, TaskError, TaskSpec, Trial};
 pub use trace::{Snapshot, TermCost, TraceError, TraceLine};
 pub use world::{RestState, TickReport, World, WorldError};

@@ -48,9 +48,9 @@ impl Shape {
     pub fn cells(&self) -> Vec<Cell> {
         match self {
             Shape::Block { at, size } => boxed(*at, *size, |_| true),
-            Shape::Slab { at, size, hole_period } => boxed(*at, *size, |[x, y, layer]| {
-                !(*hole_period > 0 && (x + y + layer) % hole_period == 0)
-            }),
+            Shape::Slab { at, size, hole_period } => {
+                boxed(*at, *size, |[x, y, layer]| !(*hole_period > 0 && (x + y + layer) % hole_period == 0))
+            }
             Shape::Cells(cells) => cells.clone(),
             Shape::Picture { at, rows } => {
                 let mut out = Vec::new();
@@ -141,7 +141,10 @@ pub enum ValueSpec {
     /// `"(a, b]"` (drawn as b - (b - a) u) or `"[a, b)"` (drawn as a + (b - a) u), u uniform in [0, 1).
     Drawn(Interval),
     /// Even trials (0, 2, ...) and odd trials draw from their own.
-    ByTrial { even: Box<ValueSpec>, odd: Box<ValueSpec> },
+    ByTrial {
+        even: Box<ValueSpec>,
+        odd: Box<ValueSpec>,
+    },
 }
 
 /// A half-open interval of values, written `"(a, b]"` or `"[a, b)"`.
@@ -222,7 +225,9 @@ impl ValueSpec {
 
     fn check(&self) -> Result<(), String> {
         match self {
-            ValueSpec::Fixed(v) if !v.is_finite() => Err(format!("an object's value must be finite, got {v}")),
+            ValueSpec::Fixed(v) if !v.is_finite() => {
+                Err(format!("an object's value must be finite, got {v}"))
+            }
             ValueSpec::ByTrial { even, odd } => even.check().and(odd.check()),
             _ => Ok(()),
         }

@@ -15,11 +15,11 @@
 
 use crate::controller::Physics;
 use crate::cost::{Goal, Term, TERM_NAMES};
+#[cfg(test)]
+use crate::lattice::Cell;
 use crate::scene::Scene;
 use crate::seeds::{mix, trial_seed};
 use crate::world::{RestState, TickReport, World, WorldError};
-#[cfg(test)]
-use crate::lattice::Cell;
 use rand::SeedableRng;
 use rand_pcg::Pcg64Mcg;
 use serde::{Deserialize, Serialize};
@@ -50,14 +50,21 @@ pub struct TaskSpec {
 /// Why a task file was refused.
 #[derive(Debug, thiserror::Error)]
 pub enum TaskError {
+    /// Not `#[source]`: its text is already in this one's (said once, not twice).
     #[error("not a valid task file: {0}")]
-    Yaml(#[from] serde_yaml_ng::Error),
+    Yaml(serde_yaml_ng::Error),
     /// The task `name` (from the file; empty when not known) cannot be laid
     /// out: `problem` says why.
     #[error("{}", invalid_text(.name, .problem))]
     Invalid { name: String, problem: String },
     #[error(transparent)]
     World(#[from] WorldError),
+}
+
+impl From<serde_yaml_ng::Error> for TaskError {
+    fn from(e: serde_yaml_ng::Error) -> TaskError {
+        TaskError::Yaml(e)
+    }
 }
 
 fn invalid_text(name: &str, problem: &str) -> String {
@@ -315,8 +322,11 @@ mod tests {
         let e = task(BLOCK, "[{term: centroid_to_line, axis: x, at: 3}]").unwrap_err();
         assert!(e.contains("unknown variant `centroid_to_line`") && e.contains("centroid_short_of"), "{e}");
         assert!(e.contains("line 5 column"), "{e}");
-        let e = task("{size: [4, 4, 2], bodies: [{blok: {at: [0, 0, 0], size: [1, 1, 1]}}]}", "[{term: extra_pieces}]")
-            .unwrap_err();
+        let e = task(
+            "{size: [4, 4, 2], bodies: [{blok: {at: [0, 0, 0], size: [1, 1, 1]}}]}",
+            "[{term: extra_pieces}]",
+        )
+        .unwrap_err();
         assert!(e.contains("blok") && e.contains("block") && e.contains("line 4"), "{e}");
         let e = task(BLOCK, "[{term: object_outside, region: {w: [1, 2]}}]").unwrap_err();
         assert!(e.contains("line 5"), "{e}");
@@ -337,7 +347,13 @@ mod tests {
         let names: Vec<&str> = b.iter().map(|x| x.0.as_str()).collect();
         assert_eq!(
             names,
-            ["centroid_short_of", "empty_target_cells", "modules_outside_target", "extra_pieces", "object_in_region"]
+            [
+                "centroid_short_of",
+                "empty_target_cells",
+                "modules_outside_target",
+                "extra_pieces",
+                "object_in_region"
+            ]
         );
         // Centroid x 0.5: 3.5 short of x = 4; a column of 3 with one module: 2 empty;
         // 3 modules outside it, weighed 0.5; one piece, as it started.
@@ -350,9 +366,16 @@ mod tests {
 
     #[test]
     fn a_term_named_twice_is_labelled_by_its_place() {
-        let t = task(BLOCK, "[{term: extra_pieces}, {term: centroid_short_of, axis: x, at: 1}, {term: extra_pieces}]").unwrap();
+        let t = task(
+            BLOCK,
+            "[{term: extra_pieces}, {term: centroid_short_of, axis: x, at: 1}, {term: extra_pieces}]",
+        )
+        .unwrap();
         let trial = t.trial(0, 1).unwrap();
-        assert_eq!(trial.goal.labels().collect::<Vec<_>>(), ["extra_pieces_0", "centroid_short_of", "extra_pieces_2"]);
+        assert_eq!(
+            trial.goal.labels().collect::<Vec<_>>(),
+            ["extra_pieces_0", "centroid_short_of", "extra_pieces_2"]
+        );
         let snap = crate::Snapshot::with_goal(&trial.world, &trial.goal);
         assert_eq!(snap.terms.len(), 3);
         assert_eq!(snap.cost, Some(snap.terms.iter().map(|t| t.cost).sum()));

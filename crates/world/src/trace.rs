@@ -7,8 +7,8 @@
 //! [`TraceLine::to_line`] and read it with [`TraceLine::parse`], so a trace of
 //! a DDS run and one of the simulation compare byte for byte.
 
-use crate::lattice::{Cell, Occupant};
 use crate::cost::Goal;
+use crate::lattice::{Cell, Occupant};
 use crate::world::World;
 use serde::{Deserialize, Deserializer, Serialize};
 

@@ -10,6 +10,7 @@ pub mod render;
 pub mod run;
 pub mod show;
 pub mod simplify;
+pub mod task;
 
 use clap::Args as ClapArgs;
 use std::path::PathBuf;
