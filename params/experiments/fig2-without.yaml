@@ -2,7 +2,7 @@
 # primitive", the GP "had to create a subtree testing for the acceptance
 # criterion", (LT (Add 0.4 0.1) (ReadObjectVal d)). Our Figure 2 "without"
 # runs never build it. What does it take? Four configurations of the
-# "without" set, ten runs each: Figure 2's settings; the constant 0.5 in the
+# "without" set (and a fifth, below), ten runs each: Figure 2's settings; the constant 0.5 in the
 # set (the threshold as one leaf); three times the population; twice the
 # trials per evaluation. (Ephemeral random constants with constant mutation
 # are not in the engine; see docs/EVOLUTION.md.)
@@ -23,6 +23,12 @@ conditions:
   - name: 16 trials
     primitives: ../primitives/membrane-no-shouldpass.yaml
     gp: ../gp/fig2-trials16.yaml
+  # Added after the four above ran (none found a perfect filter): eight
+  # times their budget, on the same runs' seeds scheme; the others' results
+  # are unchanged by it (a condition's seeds depend on its place only).
+  - name: population 400 for 100 generations
+    primitives: ../primitives/membrane-no-shouldpass.yaml
+    gp: ../gp/fig2-population400-g100.yaml
 claims:
   - some: as Figure 2
     on: perfect
@@ -34,6 +40,9 @@ claims:
     on: perfect
     says: the system could solve the problem without the primitive
   - some: 16 trials
+    on: perfect
+    says: the system could solve the problem without the primitive
+  - some: population 400 for 100 generations
     on: perfect
     says: the system could solve the problem without the primitive
   - better: with the constant 0.5

@@ -19,7 +19,7 @@ use std::collections::HashSet;
 #[serde(tag = "term", rename_all = "snake_case", deny_unknown_fields)]
 pub enum Term {
     /// Σ over modules of the Euclidean distance (cells) from the module to
-    /// object `object`'s starting cell.
+    /// object `object`'s cell at the end (an embedded object never moves).
     ModuleDistanceToObject {
         #[serde(default)]
         object: usize,
@@ -229,10 +229,9 @@ impl Term {
 
     /// The term for trial `k` of a world as laid out.
     fn resolve(&self, k: u32, world: &World) -> Resolved {
-        let object_at = |o: usize| world.objects.get(o).map(|o| o.cell).unwrap_or([0, 0, 0]);
         let weight = self.weight();
         let kind = match self {
-            Term::ModuleDistanceToObject { object, .. } => Kind::DistanceTo(object_at(*object)),
+            Term::ModuleDistanceToObject { object, .. } => Kind::DistanceTo(*object),
             Term::ObjectOutside { object, region, .. } => Kind::Outside(*object, region.of(k).clone()),
             Term::ObjectInRegion { object, region, .. } => Kind::Inside(*object, region.of(k).clone()),
             Term::ExtraPieces { .. } => Kind::ExtraPieces(world.components()),
@@ -257,7 +256,7 @@ struct Resolved {
 
 #[derive(Clone, Debug, PartialEq)]
 enum Kind {
-    DistanceTo(Cell),
+    DistanceTo(usize),
     Outside(usize, Region),
     Inside(usize, Region),
     /// The pieces the swarm started in.
@@ -272,7 +271,10 @@ impl Resolved {
     fn value(&self, world: &World) -> f64 {
         let object = |o: usize| world.objects.get(o).map(|o| o.cell).unwrap_or([0, 0, 0]);
         match &self.kind {
-            Kind::DistanceTo(cell) => world.modules.iter().map(|m| distance(m.cell, *cell)).sum(),
+            Kind::DistanceTo(o) => {
+                let cell = object(*o);
+                world.modules.iter().map(|m| distance(m.cell, cell)).sum()
+            }
             Kind::Outside(o, region) => region.cells_from(object(*o)) as f64,
             Kind::Inside(o, region) => {
                 if region.cells_from(object(*o)) == 0 {

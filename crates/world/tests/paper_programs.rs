@@ -99,9 +99,14 @@ fn holds_to(task_name: &str, reference: &str, ratio: f64) {
 
 #[test]
 fn reference_controllers_halve_the_cost_of_doing_nothing() {
-    for (task_name, reference) in
-        [("tunnel", "tunnel-gradient"), ("filter", "filter-shouldpass"), ("sort", "sort-push")]
-    {
+    for (task_name, reference) in [
+        ("tunnel", "tunnel-gradient"),
+        ("filter", "filter-shouldpass"),
+        ("sort", "sort-push"),
+        // Tasks written as files only (no Rust of their own).
+        ("locomotion", "locomotion-march"),
+        ("tower", "tower-stack"),
+    ] {
         holds_to(task_name, reference, 0.5);
     }
 }

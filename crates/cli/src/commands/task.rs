@@ -5,7 +5,7 @@
 //!   and what doing nothing costs), or its error with the file, line and
 //!   column, the field or term, and what would be valid; exit 1 if any is bad.
 //! - `telecube task show FILE --out start.png`: the start of a trial as
-//!   `telecube render` draws a trace, captioned with each cost term.
+//!   `telecube render` draws a trace; each cost term's value is printed.
 
 use crate::input;
 use anyhow::Result;
@@ -74,16 +74,18 @@ pub fn run(a: Args) -> Result<ExitCode> {
             let spec = super::run::task(&file)?;
             let laid = spec.trial(trial, telecube_world::seeds::trial_seed(seed, trial))?;
             let snap = Snapshot::with_goal(&laid.world, &laid.goal);
-            let terms: Vec<String> = snap.terms.iter().map(|t| format!("{} {:.2}", t.term, t.cost)).collect();
-            let label = format!("{} trial {trial}  ({})  ", spec.name, terms.join(", "));
+            let terms: Vec<String> = snap.terms.iter().map(|t| format!("{} {:.3}", t.term, t.cost)).collect();
+            // The caption is one line: the terms go to the terminal.
+            let label = format!("{} trial {trial}  ", spec.name);
             crate::outputs::picture(&out, false, |p| {
                 Ok(telecube_render::world::png(p, &snap, &label, width)?)
             })?;
             println!(
-                "wrote {} ({} modules, {} objects)",
+                "wrote {} ({} modules, {} objects); at the start: {}",
                 out.display(),
                 laid.world.modules.len(),
-                laid.world.objects.len()
+                laid.world.objects.len(),
+                terms.join(", ")
             );
             Ok(ExitCode::SUCCESS)
         }
@@ -96,17 +98,18 @@ fn check(file: &std::path::Path, trials: u32) -> Result<String> {
     let mut spec = telecube_world::TaskSpec::from_yaml(&text)?;
     let first = spec.trial(0, 0)?;
     let terms: Vec<&str> = first.goal.labels().collect();
+    let per_evaluation = spec.trials;
     spec.trials = trials;
     let nothing = parse_any("0.0").expect("a constant parses");
     let baseline = spec.evaluate(&nothing, 1, &mut Interpreter::new(DEFAULT_BUDGET))?.mean;
     Ok(format!(
-        "task \"{}\": {} modules, {} objects in a {:?} world, {} ticks x {} trials; cost = {}; doing nothing costs {baseline:.3} over {trials} trials",
+        "task \"{}\": {} modules, {} objects in a {:?} world, {} ticks x {} trials an evaluation; cost = {}; doing nothing costs {baseline:.3} over {trials} trials (--trials)",
         spec.name,
         first.world.modules.len(),
         first.world.objects.len(),
         spec.scene.size,
         spec.ticks,
-        spec.trials,
+        per_evaluation,
         terms.join(" + ")
     ))
 }
