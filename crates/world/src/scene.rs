@@ -331,6 +331,49 @@ impl Scene {
         rng: &mut Pcg64Mcg,
         room: usize,
     ) -> Result<World, String> {
+        let mut world = self.lay_out_bodies(physics, seed, room)?;
+        for (i, o) in self.objects.iter().enumerate() {
+            let (cell, embedded) = self.place(&o.start, rng).map_err(|e| format!("object {i}: {e}"))?;
+            let value = o.value.value(k, rng);
+            world.add_object(cell, value, embedded).map_err(|_| {
+                let why = if embedded { "is not a wall cell just outside the world" } else { "is not empty" };
+                format!("object {i}: its cell {cell:?} {why}")
+            })?;
+        }
+        Ok(world)
+    }
+
+    /// Checks that every cell any trial could start an object in is free:
+    /// inside the world, not a wall or a module, and no two free objects'
+    /// possible cells shared (a draw that collides would refuse that trial
+    /// only, long after the file was accepted).
+    pub fn check_object_starts(&self, physics: &Physics) -> Result<(), String> {
+        let world = self.lay_out_bodies(physics, 0, 0)?;
+        let mut taken: std::collections::HashMap<Cell, usize> = std::collections::HashMap::new();
+        for (i, o) in self.objects.iter().enumerate() {
+            let cells = match &o.start {
+                Placement::At(c) => vec![*c],
+                Placement::Among(cells) => cells.clone(),
+                // Always just outside the world, in the wall: embedded objects share cells freely.
+                Placement::InWall { .. } => continue,
+                Placement::OnTopOf { body } => self.columns_on_top(*body)?,
+            };
+            for c in cells {
+                if world.lattice.get(c) != crate::lattice::Occupant::Empty || !world.lattice.contains(c) {
+                    return Err(format!(
+                        "object {i} may start in cell {c:?}, which is not an empty cell of the world"
+                    ));
+                }
+                if let Some(j) = taken.insert(c, i).filter(|&j| j != i) {
+                    return Err(format!("objects {j} and {i} may both start in cell {c:?}"));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The world with its walls and bodies, no objects.
+    fn lay_out_bodies(&self, physics: &Physics, seed: u64, room: usize) -> Result<World, String> {
         let mut world = World::new(self.size, *physics).map_err(|e| e.to_string())?;
         let inside = |c: Cell| (0..3).all(|i| (0..self.size[i]).contains(&c[i]));
         for (i, wall) in self.walls.iter().enumerate() {
@@ -360,14 +403,6 @@ impl Scene {
                 }
             }
         }
-        for (i, o) in self.objects.iter().enumerate() {
-            let (cell, embedded) = self.place(&o.start, rng).map_err(|e| format!("object {i}: {e}"))?;
-            let value = o.value.value(k, rng);
-            world.add_object(cell, value, embedded).map_err(|_| {
-                let why = if embedded { "is not a wall cell just outside the world" } else { "is not empty" };
-                format!("object {i}: its cell {cell:?} {why}")
-            })?;
-        }
         Ok(world)
     }
 
@@ -381,6 +416,36 @@ impl Scene {
             }
         }
         self.bodies.len()
+    }
+
+    /// The cells just above body `body`'s top layer an object may rest in:
+    /// away from the body's rim when it is more than 2 cells across,
+    /// y-major; an error when there is none.
+    fn columns_on_top(&self, body: usize) -> Result<Vec<Cell>, String> {
+        let cells = self.bodies[body].cells();
+        let top = cells.iter().map(|c| c[2]).max().ok_or_else(|| format!("body {body} has no cells"))?;
+        // The body's extent along x and y, less its rim when wider than 2.
+        let inner = |i: usize| {
+            let lo = cells.iter().map(|c| c[i]).min().unwrap_or(0);
+            let hi = cells.iter().map(|c| c[i]).max().unwrap_or(0) + 1;
+            if hi - lo > 2 {
+                (lo + 1, hi - 1)
+            } else {
+                (lo, hi)
+            }
+        };
+        let ((x0, x1), (y0, y1)) = (inner(0), inner(1));
+        let on_top: std::collections::HashSet<(i32, i32)> =
+            cells.iter().filter(|c| c[2] == top).map(|c| (c[0], c[1])).collect();
+        let columns: Vec<Cell> = (y0..y1)
+            .flat_map(|y| (x0..x1).map(move |x| (x, y)))
+            .filter(|xy| on_top.contains(xy))
+            .map(|(x, y)| [x, y, top + 1])
+            .collect();
+        if columns.is_empty() {
+            return Err(format!("body {body}'s top layer has no module to rest an object on"));
+        }
+        Ok(columns)
     }
 
     /// The cell an object starts in and whether it is embedded in a wall.
@@ -400,30 +465,8 @@ impl Scene {
                 Ok((c, true))
             }
             Placement::OnTopOf { body } => {
-                let cells = self.bodies[*body].cells();
-                let top = cells.iter().map(|c| c[2]).max().ok_or("the body has no cells")?;
-                // The body's extent along x and y, less its rim when wider than 2.
-                let inner = |i: usize| {
-                    let lo = cells.iter().map(|c| c[i]).min().unwrap_or(0);
-                    let hi = cells.iter().map(|c| c[i]).max().unwrap_or(0) + 1;
-                    if hi - lo > 2 {
-                        (lo + 1, hi - 1)
-                    } else {
-                        (lo, hi)
-                    }
-                };
-                let ((x0, x1), (y0, y1)) = (inner(0), inner(1));
-                let on_top: std::collections::HashSet<(i32, i32)> =
-                    cells.iter().filter(|c| c[2] == top).map(|c| (c[0], c[1])).collect();
-                let columns: Vec<(i32, i32)> = (y0..y1)
-                    .flat_map(|y| (x0..x1).map(move |x| (x, y)))
-                    .filter(|xy| on_top.contains(xy))
-                    .collect();
-                if columns.is_empty() {
-                    return Err(format!("body {body}'s top layer has no module to rest an object on"));
-                }
-                let (x, y) = columns[rng.random_range(0..columns.len())];
-                Ok(([x, y, top + 1], false))
+                let columns = self.columns_on_top(*body)?;
+                Ok((columns[rng.random_range(0..columns.len())], false))
             }
         }
     }
