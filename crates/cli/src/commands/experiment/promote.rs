@@ -59,7 +59,7 @@ pub(super) fn promote(
         promote.trials
     );
     // Trials no generation, selection or validation of the source used.
-    let seed = mix(mix(spec.seed, 0x7072_6f6d_6f74_65), c as u64 + 1);
+    let seed = mix(mix(spec.seed, 0x0070_726f_6d6f_7465), c as u64 + 1);
     let settings = PromotionSettings {
         min_size: promote.min_size,
         max_size: promote.max_size,
