@@ -99,6 +99,8 @@ fn a_recording_holds_what_rclpy_saw_live() {
     for (topic, ty) in [
         ("/telecube/world/state", "telecube_msgs/msg/WorldState"),
         ("/telecube/world/cost", "std_msgs/msg/Float64"),
+        // The cost's one term (the tunnel's), recorded beside it.
+        ("/telecube/world/cost/module_distance_to_object", "std_msgs/msg/Float64"),
         ("/telecube/world/markers", "visualization_msgs/msg/MarkerArray"),
         ("/clock", "rosgraph_msgs/msg/Clock"),
         ("/telecube/m000/state", "telecube_msgs/msg/ModuleState"),

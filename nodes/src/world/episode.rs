@@ -147,6 +147,11 @@ impl Episode {
         self.trial.goal.cost(&self.trial.world)
     }
 
+    /// Each term of the cost, weighted, as the task file orders them.
+    pub fn cost_terms(&self) -> Vec<(String, f64)> {
+        self.trial.goal.breakdown(&self.trial.world)
+    }
+
     /// This tick's bodies with each module's own part, once for all modules.
     /// Modules silent for [`SILENT_AFTER`] ticks in a row (not one late
     /// answer since): the world waits for them briefly only (its

@@ -176,7 +176,15 @@ impl Endpoints {
         }
     }
 
-    async fn publish_cost(&self, cost: f64) {
+    /// The cost on world/cost; the recording also gets each term of it on
+    /// world/cost/<term> (a recording's channels are made as they come; the
+    /// DDS topics and the live view's are the node's fixed set).
+    async fn publish_cost(&self, cost: f64, terms: &[(String, f64)]) {
+        if let Some(r) = &self.recording {
+            for (term, value) in terms {
+                r.write(&format!("{}/{term}", self.names[COST]), world_qos::COST, &Float64 { data: *value });
+            }
+        }
         let cost = Float64 { data: cost };
         self.tap(&self.names[COST], world_qos::COST, &cost);
         if let Err(e) = self.cost.async_publish(cost).await {
@@ -347,7 +355,7 @@ impl Loop {
             let snap = self.episode.snapshot();
             self.publish_state(node, io, &snap, io.state_wanted(node)).await;
         }
-        io.publish_cost(self.episode.cost()).await;
+        io.publish_cost(self.episode.cost(), &self.episode.cost_terms()).await;
     }
 
     /// Paused: the latched state and markers show the tick the world stands
@@ -701,7 +709,7 @@ pub async fn run(shell: NodeShell) -> Result<()> {
                 w.publish_state(&node, &io, &snap, wanted.unwrap_or_default()).await;
             }
         }
-        io.publish_cost(w.episode.cost()).await;
+        io.publish_cost(w.episode.cost(), &w.episode.cost_terms()).await;
         clock_ticks += 1;
         io.publish_clock(clock_ticks, w.s.tick_period).await;
         others.check(&node, &bodies_topic);
