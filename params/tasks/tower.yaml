@@ -14,6 +14,9 @@ scene:
     - block: {at: [0, 0, 0], size: [6, 1, 1]}
 cost:
   - term: empty_target_cells
-    target: {picture: {at: [5, 0, 0], rows: ["#", "#", "#", "#", "#", "#"]}}
+    target: &tower {picture: {at: [5, 0, 0], rows: ["#", "#", "#", "#", "#", "#"]}}
   - term: modules_outside_target
-    target: {picture: {at: [5, 0, 0], rows: ["#", "#", "#", "#", "#", "#"]}}
+    target: *tower
+  - term: modules_distance_to_target
+    target: *tower
+    weight: 0.1

@@ -60,6 +60,14 @@ pub enum Term {
         #[serde(default = "one")]
         weight: f64,
     },
+    /// Σ over modules of the Euclidean distance (cells) from the module to
+    /// the nearest cell of `target` (0 for a module in it): a slope toward a
+    /// shape where the counts above are flat.
+    ModulesDistanceToTarget {
+        target: Shape,
+        #[serde(default = "one")]
+        weight: f64,
+    },
     /// How far the swarm's centroid is short of the plane `axis` = `at`:
     /// max(0, at - mean coordinate of the modules along `axis`).
     CentroidShortOf {
@@ -75,13 +83,14 @@ fn one() -> f64 {
 }
 
 /// The term names, as a task file writes them (for error messages and docs).
-pub const TERM_NAMES: [&str; 7] = [
+pub const TERM_NAMES: [&str; 8] = [
     "module_distance_to_object",
     "object_outside",
     "object_in_region",
     "extra_pieces",
     "empty_target_cells",
     "modules_outside_target",
+    "modules_distance_to_target",
     "centroid_short_of",
 ];
 
@@ -172,7 +181,8 @@ impl Term {
             Term::ExtraPieces { .. } => TERM_NAMES[3],
             Term::EmptyTargetCells { .. } => TERM_NAMES[4],
             Term::ModulesOutsideTarget { .. } => TERM_NAMES[5],
-            Term::CentroidShortOf { .. } => TERM_NAMES[6],
+            Term::ModulesDistanceToTarget { .. } => TERM_NAMES[6],
+            Term::CentroidShortOf { .. } => TERM_NAMES[7],
         }
     }
 
@@ -184,6 +194,7 @@ impl Term {
             | Term::ExtraPieces { weight }
             | Term::EmptyTargetCells { weight, .. }
             | Term::ModulesOutsideTarget { weight, .. }
+            | Term::ModulesDistanceToTarget { weight, .. }
             | Term::CentroidShortOf { weight, .. } => weight,
         }
     }
@@ -208,7 +219,9 @@ impl Term {
             Term::ObjectOutside { region, .. } | Term::ObjectInRegion { region, .. } => {
                 region.both().iter().try_for_each(|r| r.check()).map_err(|e| format!("{what}: {e}"))
             }
-            Term::EmptyTargetCells { target, .. } | Term::ModulesOutsideTarget { target, .. } => {
+            Term::EmptyTargetCells { target, .. }
+            | Term::ModulesOutsideTarget { target, .. }
+            | Term::ModulesDistanceToTarget { target, .. } => {
                 if target.max_cells() > crate::limits::MAX_CELLS {
                     return Err(format!(
                         "{what}: the target has more cells than the limit of {}",
@@ -239,6 +252,7 @@ impl Term {
             Term::ModulesOutsideTarget { target, .. } => {
                 Kind::OutsideTarget(target.cells().into_iter().collect())
             }
+            Term::ModulesDistanceToTarget { target, .. } => Kind::DistanceToTarget(target.cells()),
             Term::CentroidShortOf { axis, at, .. } => Kind::CentroidShortOf(axis.index(), *at),
         };
         Resolved { label: self.name().to_string(), weight, kind }
@@ -263,6 +277,7 @@ enum Kind {
     ExtraPieces(usize),
     EmptyTarget(Vec<Cell>),
     OutsideTarget(HashSet<Cell>),
+    DistanceToTarget(Vec<Cell>),
     CentroidShortOf(usize, f64),
 }
 
@@ -290,6 +305,11 @@ impl Resolved {
             Kind::OutsideTarget(cells) => {
                 world.modules.iter().filter(|m| !cells.contains(&m.cell)).count() as f64
             }
+            Kind::DistanceToTarget(cells) => world
+                .modules
+                .iter()
+                .map(|m| cells.iter().map(|&c| distance(m.cell, c)).fold(f64::INFINITY, f64::min))
+                .sum(),
             Kind::CentroidShortOf(axis, at) => {
                 let n = world.modules.len();
                 if n == 0 {

@@ -346,7 +346,8 @@ mod tests {
             BLOCK,
             "[{term: centroid_short_of, axis: x, at: 4.0}, {term: empty_target_cells, target: {block: {at: [0, 0, 0], size: [1, 1, 3]}}}, \
               {term: modules_outside_target, target: {block: {at: [0, 0, 0], size: [1, 1, 3]}}, weight: 0.5}, \
-              {term: extra_pieces, weight: 2.0}, {term: object_in_region, region: {y: [null, -1]}}]",
+              {term: extra_pieces, weight: 2.0}, {term: object_in_region, region: {y: [null, -1]}}, \
+              {term: modules_distance_to_target, target: {cells: [[0, 0, 0], [4, 1, 0]]}}]",
         )
         .unwrap();
         let trial = t.trial(0, 7).unwrap();
@@ -359,7 +360,8 @@ mod tests {
                 "empty_target_cells",
                 "modules_outside_target",
                 "extra_pieces",
-                "object_in_region"
+                "object_in_region",
+                "modules_distance_to_target"
             ]
         );
         // Centroid x 0.5: 3.5 short of x = 4; a column of 3 with one module: 2 empty;
@@ -368,6 +370,8 @@ mod tests {
         assert_eq!(&values[..4], &[3.5, 2.0, 1.5, 0.0]);
         let in_low_wall = trial.world.objects[0].cell[1] == -1;
         assert_eq!(b[4].1, if in_low_wall { 1.0 } else { 0.0 });
+        // Modules at (0,0), (1,0), (0,1), (1,1): to the nearer of (0,0,0) and (4,1,0).
+        assert_eq!(b[5].1, 0.0 + 1.0 + 1.0 + 2f64.sqrt());
         assert_eq!(trial.goal.cost(&trial.world), b.iter().map(|x| x.1).sum::<f64>());
     }
 
