@@ -111,4 +111,20 @@ fn bad_claims_and_promotions_are_refused_before_anything_runs() {
         assert!(stderr(&o).contains(says), "{extra}: {}", stderr(&o));
         assert!(!dir.join("o").join("a").exists(), "nothing ran");
     }
+    // No run count that makes nothing, or a billion.
+    for runs in ["0", "1000000000"] {
+        let o = telecube(
+            &[
+                "experiment",
+                "params/experiments/movement.yaml",
+                "--runs",
+                runs,
+                "--out",
+                dir.join("r").to_str().unwrap(),
+            ],
+            "",
+        );
+        assert_eq!(o.status.code(), Some(1), "--runs {runs}");
+        assert!(stderr(&o).contains("--runs must be 1 to 10000"), "{}", stderr(&o));
+    }
 }

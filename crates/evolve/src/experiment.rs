@@ -30,6 +30,11 @@ use crate::claims::Claim;
 use serde::{Deserialize, Serialize};
 use telecube_world::seeds::mix;
 
+/// Most runs per condition, conditions and claims an experiment file may have.
+pub const MAX_RUNS: u32 = 10_000;
+pub const MAX_CONDITIONS: usize = 256;
+pub const MAX_CLAIMS: usize = 256;
+
 /// An experiment file.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -107,6 +112,16 @@ impl ExperimentSpec {
             serde_yaml_ng::from_str(text).map_err(|e| format!("not a valid experiment file: {e}"))?;
         if e.runs == 0 || e.conditions.is_empty() {
             return Err(format!("experiment \"{}\" needs at least one run and one condition", e.name));
+        }
+        // Refused by name before anything of their size is made (pairs, folders, progress).
+        if e.runs > MAX_RUNS || e.conditions.len() > MAX_CONDITIONS || e.claims.len() > MAX_CLAIMS {
+            return Err(format!(
+                "experiment \"{}\": {} runs, {} conditions and {} claims; the limits are {MAX_RUNS}, {MAX_CONDITIONS} and {MAX_CLAIMS}",
+                e.name,
+                e.runs,
+                e.conditions.len(),
+                e.claims.len()
+            ));
         }
         if Self::slug(&e.name).is_empty() {
             return Err(format!("experiment name {:?} needs a letter or digit (it names files)", e.name));
@@ -351,6 +366,10 @@ mod tests {
         assert!(claim("{better: a, than: c}").unwrap_err().contains("\"c\", which is not a condition"));
         assert!(claim("{better: a, than: b}").unwrap_err().contains("different tasks"));
         assert!(claim("{better: a, than: a}").unwrap_err().contains("itself"));
+        let huge = "name: e\ntask: t\nruns: 1000000000\nseed: 1\nconditions: [{name: a, primitives: s}]\n";
+        assert!(ExperimentSpec::from_yaml(huge)
+            .unwrap_err()
+            .contains("1000000000 runs, 1 conditions and 0 claims; the limits are 10000"));
     }
     use std::collections::HashSet;
 }

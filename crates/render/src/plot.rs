@@ -48,6 +48,22 @@ fn draw<DB: DrawingBackend>(
 ) -> Result<(), RenderError> {
     let e = RenderError::draw;
     root.fill(&WHITE).map_err(e)?;
+    // Points that are not finite are left out (a band that is not, drawn as
+    // none): an infinite cost has no place on an axis, and plotters' key
+    // points never end on an infinite range.
+    let finite: Vec<Series> = series
+        .iter()
+        .map(|s| Series {
+            name: s.name.clone(),
+            points: s
+                .points
+                .iter()
+                .filter(|(x, y, _)| x.is_finite() && y.is_finite())
+                .map(|&(x, y, b)| (x, y, if b.is_finite() { b } else { 0.0 }))
+                .collect(),
+        })
+        .collect();
+    let series = &finite[..];
     let pts = series.iter().flat_map(|s| s.points.iter());
     let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
     for &(x, y, b) in pts {
@@ -107,4 +123,30 @@ fn draw<DB: DrawingBackend>(
         .draw()
         .map_err(e)?;
     root.present().map_err(e)
+}
+
+#[cfg(test)]
+mod finite_tests {
+    use super::*;
+
+    #[test]
+    fn costs_that_are_not_finite_are_left_out_and_the_plot_ends() {
+        let dir = std::env::temp_dir().join(format!("telecube-plot-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("inf.png");
+        let series = [Series {
+            name: "costs".into(),
+            points: vec![
+                (0.0, 1.0, f64::INFINITY),
+                (1.0, f64::INFINITY, 0.0),
+                (2.0, f64::NAN, 0.0),
+                (3.0, 2.0, 0.5),
+            ],
+        }];
+        line_plot(&path, "t", "x", "y", &series).unwrap();
+        assert!(std::fs::metadata(&path).unwrap().len() > 0);
+        let none = [Series { name: "none".into(), points: vec![(0.0, f64::INFINITY, 0.0)] }];
+        assert!(matches!(line_plot(&path, "t", "x", "y", &none), Err(RenderError::Empty)));
+        let _ = std::fs::remove_dir_all(&dir);
+    }
 }

@@ -203,9 +203,10 @@ impl Term {
     pub fn check(&self, i: usize, objects: usize) -> Result<(), String> {
         let what = format!("cost term {i} ({})", self.name());
         let w = self.weight();
-        if !w.is_finite() || w < 0.0 {
+        let most = crate::limits::MAX_TERM_WEIGHT;
+        if !(0.0..=most).contains(&w) {
             return Err(format!(
-                "{what}: weight must be finite and at least 0 (no cost is below 0), got {w}"
+                "{what}: weight must be between 0 and {most:e} (no cost is below 0, none overflows), got {w}"
             ));
         }
         match self {
@@ -233,8 +234,8 @@ impl Term {
                 }
                 Ok(())
             }
-            Term::CentroidShortOf { at, .. } if !at.is_finite() => {
-                Err(format!("{what}: `at` must be finite, got {at}"))
+            Term::CentroidShortOf { at, .. } if !(at.abs() <= f64::from(crate::limits::MAX_SIDE)) => {
+                Err(format!("{what}: `at` must be a coordinate within {}, got {at}", crate::limits::MAX_SIDE))
             }
             _ => Ok(()),
         }

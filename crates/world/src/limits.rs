@@ -13,6 +13,12 @@ pub const MAX_CELLS: i64 = 1 << 24;
 /// membrane has 10^6).
 pub const MAX_MODULES: usize = 1 << 21;
 
+/// Largest weight of a task's cost term, and most terms a cost may have:
+/// with them every cost stays finite (a term is at most about 2^43: a
+/// distance across the largest world times the most modules).
+pub const MAX_TERM_WEIGHT: f64 = 1e6;
+pub const MAX_COST_TERMS: usize = 64;
+
 /// Most neighbour messages one module may send in one tick (a decision's
 /// `message_to`; the swarm's mailbox per module and tick holds as many).
 pub const MAX_MESSAGES_PER_TICK: usize = 4096;

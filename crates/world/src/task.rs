@@ -101,6 +101,13 @@ impl TaskSpec {
         if self.cost.is_empty() {
             return bad(format!("the cost has no terms (terms: {})", TERM_NAMES.join(", ")));
         }
+        if self.cost.len() > crate::limits::MAX_COST_TERMS {
+            return bad(format!(
+                "the cost has {} terms; the limit is {}",
+                self.cost.len(),
+                crate::limits::MAX_COST_TERMS
+            ));
+        }
         for (i, t) in self.cost.iter().enumerate() {
             if let Err(problem) = t.check(i, self.scene.objects.len()) {
                 return bad(problem);
@@ -268,7 +275,16 @@ mod tests {
     #[test]
     fn a_negative_weight_is_refused_and_costs_keep_the_contract() {
         let e = task(BLOCK, "[{term: extra_pieces, weight: -1.0}]").unwrap_err();
-        assert!(e.contains("cost term 0 (extra_pieces): weight must be finite and at least 0"), "{e}");
+        assert!(e.contains("cost term 0 (extra_pieces): weight must be between 0 and 1e6"), "{e}");
+        // The last round's break_penalty of 1e308 made every cost infinite: no weight may.
+        for w in ["1.0e308", ".inf", ".nan", "1000000.5"] {
+            let e = task(BLOCK, &format!("[{{term: extra_pieces, weight: {w}}}]")).unwrap_err();
+            assert!(e.contains("weight must be between 0 and 1e6"), "{w}: {e}");
+        }
+        let e = task(BLOCK, "[{term: centroid_short_of, axis: x, at: 1.0e300}]").unwrap_err();
+        assert!(e.contains("`at` must be a coordinate within 65536"), "{e}");
+        let many = format!("[{}]", vec!["{term: extra_pieces}"; 65].join(", "));
+        assert!(task(BLOCK, &many).unwrap_err().contains("the cost has 65 terms; the limit is 64"));
         assert!(task(BLOCK, "[{term: extra_pieces, weight: 0.0}]").is_ok());
         assert!(is_valid_cost(0.0) && is_valid_cost(-0.0) && is_valid_cost(1e300));
         assert!(![f64::NAN, f64::INFINITY, f64::NEG_INFINITY, -1e-300].into_iter().any(is_valid_cost));

@@ -141,7 +141,9 @@ fn run_experiment(a: RunArgs) -> Result<ExitCode> {
     let mut spec =
         ExperimentSpec::from_yaml(&text).map_err(anyhow::Error::msg).context(file.display().to_string())?;
     if let Some(r) = a.runs {
-        spec.runs = r.max(1);
+        let most = telecube_evolve::experiment::MAX_RUNS;
+        ensure!((1..=most).contains(&r), "--runs must be 1 to {most}, got {r}");
+        spec.runs = r;
     }
     // The experiment's GP settings, then each condition's (its own file, or the experiment's).
     let settings = |path: Option<&String>| -> Result<GpConfig> {
