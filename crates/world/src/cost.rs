@@ -234,7 +234,10 @@ impl Term {
                 }
                 Ok(())
             }
-            Term::CentroidShortOf { at, .. } if !(at.abs() <= f64::from(crate::limits::MAX_SIDE)) => {
+            Term::CentroidShortOf { at, .. }
+                if !(-f64::from(crate::limits::MAX_SIDE)..=f64::from(crate::limits::MAX_SIDE))
+                    .contains(at) =>
+            {
                 Err(format!("{what}: `at` must be a coordinate within {}, got {at}", crate::limits::MAX_SIDE))
             }
             _ => Ok(()),
