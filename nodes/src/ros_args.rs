@@ -184,6 +184,7 @@ pub fn section_applies(key: &str, fqn: &str) -> bool {
 /// section that applies to it ([`section_applies`]), in the file's order;
 /// nested maps flatten with dots.
 pub fn params_file(text: &str, fqn: &str) -> Result<BTreeMap<String, Value>> {
+    telecube_program::yaml_depth::check_yaml_nesting(text).map_err(anyhow::Error::msg)?;
     let doc: serde_yaml_ng::Value = serde_yaml_ng::from_str(text)?;
     let map = doc.as_mapping().context("a params file is a map of node names")?;
     let mut out = BTreeMap::new();
@@ -252,6 +253,10 @@ mod tests {
         assert_eq!(p["seed"], Value::Integer(3));
         assert_eq!(p["gp.population"], Value::Integer(20));
         assert!(params_file("/**/gp_node: {}\n", "/telecube/gp_node").is_err());
+        // 100,000 brackets hung a node in the YAML scanner for over 20 s: refused before parsing.
+        let deep = format!("/**:\n  ros__parameters:\n    seed: {}\n", "[".repeat(100_000));
+        let e = params_file(&deep, "/telecube/gp_node").unwrap_err().to_string();
+        assert!(e.contains("100000 brackets deep; the limit is 128"), "{e}");
     }
 
     #[test]

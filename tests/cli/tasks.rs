@@ -52,6 +52,30 @@ fn a_bad_task_file_is_refused_with_where_and_what_would_do() {
 }
 
 #[test]
+fn a_file_nested_deep_is_refused_before_it_is_parsed() {
+    // 100,000 brackets took the YAML scanner 13 s; every reader now counts first.
+    let dir = tempdir("deep-yaml");
+    let deep = "[".repeat(100_000);
+    for (args, name) in [
+        (vec!["task", "check"], "task.yaml"),
+        (vec!["check", "--primitives"], "set.yaml"),
+        (vec!["experiment"], "experiment.yaml"),
+    ] {
+        let file = dir.join(name);
+        std::fs::write(&file, format!("name: {deep}\n")).unwrap();
+        let mut args = args.clone();
+        args.push(file.to_str().unwrap());
+        if args[0] == "check" {
+            args.push("-");
+        }
+        let o = telecube(&args, "0.0");
+        let said = format!("{}{}", stdout(&o), stderr(&o));
+        assert_eq!(o.status.code(), Some(1), "{name}: {said}");
+        assert!(said.contains("100000 brackets deep; the limit is 128"), "{name}: {said}");
+    }
+}
+
+#[test]
 fn show_draws_the_start_of_a_trial() {
     let dir = tempdir("task-show");
     let png = dir.join("start.png");

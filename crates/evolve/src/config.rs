@@ -89,6 +89,7 @@ pub enum ConfigError {
 
 impl GpConfig {
     pub fn from_yaml(text: &str) -> Result<GpConfig, ConfigError> {
+        telecube_program::yaml_depth::check_yaml_nesting(text).map_err(ConfigError::Invalid)?;
         let c: GpConfig = serde_yaml_ng::from_str(text)?;
         c.validate()?;
         Ok(c)

@@ -108,8 +108,9 @@ fn default_promote_trials() -> u32 {
 
 impl ExperimentSpec {
     pub fn from_yaml(text: &str) -> Result<ExperimentSpec, String> {
-        let e: ExperimentSpec =
-            serde_yaml_ng::from_str(text).map_err(|e| format!("not a valid experiment file: {e}"))?;
+        let e: ExperimentSpec = telecube_program::yaml_depth::check_yaml_nesting(text)
+            .and_then(|()| serde_yaml_ng::from_str(text).map_err(|e| e.to_string()))
+            .map_err(|e| format!("not a valid experiment file: {e}"))?;
         if e.runs == 0 || e.conditions.is_empty() {
             return Err(format!("experiment \"{}\" needs at least one run and one condition", e.name));
         }

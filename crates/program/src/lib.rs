@@ -30,6 +30,7 @@ pub mod primset;
 pub mod print;
 pub mod setfile;
 pub mod tree;
+pub mod yaml_depth;
 
 #[cfg(test)]
 mod testing;

@@ -26,6 +26,8 @@ use serde::{Deserialize, Serialize};
 pub enum PrimitiveSetError {
     #[error("not a valid primitive-set file: {0}")]
     Yaml(#[from] serde_yaml_ng::Error),
+    #[error("not a valid primitive-set file: {0}")]
+    TooDeep(String),
     #[error("unknown primitive \"{name}\"{}", .suggestion.as_ref().map(|s| format!(" (did you mean \"{s}\"?)")).unwrap_or_default())]
     UnknownPrimitive { name: String, suggestion: Option<String> },
     #[error("constant {0} is not a finite number")]
@@ -84,6 +86,7 @@ fn default_progn() -> [u8; 2] {
 impl PrimitiveSet {
     /// Parses and checks a primitive-set YAML document.
     pub fn from_yaml(text: &str) -> Result<PrimitiveSet, PrimitiveSetError> {
+        crate::yaml_depth::check_yaml_nesting(text).map_err(PrimitiveSetError::TooDeep)?;
         let file: PrimitiveSetFile = serde_yaml_ng::from_str(text)?;
         PrimitiveSet::from_file(file)
     }

@@ -84,6 +84,8 @@ pub struct Trial {
 
 impl TaskSpec {
     pub fn from_yaml(text: &str) -> Result<TaskSpec, TaskError> {
+        telecube_program::yaml_depth::check_yaml_nesting(text)
+            .map_err(|problem| TaskError::Invalid { name: String::new(), problem })?;
         let spec: TaskSpec = serde_yaml_ng::from_str(text)?;
         spec.validate()?;
         Ok(spec)
