@@ -209,6 +209,39 @@ fn promote_writes_a_macro_into_a_primitive_set() {
 }
 
 #[test]
+fn a_run_cannot_be_resumed_shorter_than_it_is() {
+    let dir = tempdir("shorter");
+    let out = dir.join("run");
+    let args = |generations: &str| {
+        let o = out.to_str().unwrap().to_string();
+        telecube(
+            &[
+                "evolve",
+                "--no-gif",
+                "--out",
+                &o,
+                "--generations",
+                generations,
+                "--population",
+                "12",
+                "--trials",
+                "1",
+                "--resume",
+            ],
+            "",
+        )
+    };
+    let o = args("3");
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = args("2");
+    assert_eq!(o.status.code(), Some(1), "{}", stdout(&o));
+    assert!(stderr(&o).contains("holds a run of 3 generations, more than the 2 asked for"), "{}", stderr(&o));
+    // The same or more still resume (a finished run, extended).
+    assert!(args("3").status.success());
+    assert!(args("4").status.success());
+}
+
+#[test]
 fn resuming_a_run_whose_checkpoint_is_gone_is_refused() {
     let dir = tempdir("resume-gone").join("run");
     let args = evolve_args(&dir);

@@ -125,7 +125,18 @@ impl RunSetup {
                 .with_context(|| format!("cannot read {}", cp_path.display()))?;
             let cp: Checkpoint = serde_json::from_str(&text)
                 .with_context(|| format!("{} is not a checkpoint", cp_path.display()))?;
-            return run.restore(&cp).with_context(|| cp_path.display().to_string());
+            let state = run.restore(&cp).with_context(|| cp_path.display().to_string())?;
+            // Fewer generations than the run has would return the longer run's result as if it were theirs.
+            if state.generation > self.gp.generations {
+                bail!(
+                    "{} holds a run of {} generations, more than the {} asked for: a run cannot be shortened (ask for {} or more, or choose another --out)",
+                    self.dir.display(),
+                    state.generation,
+                    self.gp.generations,
+                    state.generation
+                );
+            }
+            return Ok(state);
         }
         write_in_run(&info_path, &info_text)?;
         Ok(run.initial())
