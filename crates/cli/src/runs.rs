@@ -59,6 +59,14 @@ pub struct Outcome {
     pub generations: u32,
 }
 
+impl Outcome {
+    /// The winner as a program of `set` (the run's own set, which its text was printed from).
+    pub fn winner(&self, set: &PrimitiveSet) -> Result<telecube_program::Program> {
+        telecube_program::parse(&self.program, set, telecube_program::ParseLimits::TOOLS)
+            .map_err(|e| anyhow::anyhow!("the winner {:?} does not parse: {e}", self.program))
+    }
+}
+
 /// Everything a run needs, loaded and checked.
 pub struct RunSetup {
     pub dir: PathBuf,

@@ -223,6 +223,12 @@ impl ExperimentSpec {
         Some((0..=last).map(|w| (0..n).filter(|&c| wave_of[c] == Some(w)).collect()).collect())
     }
 
+    /// The seed of the validation trials every run's winner is scored on
+    /// (one for all runs, so the conditions are compared on the same trials).
+    pub fn validation_seed(&self) -> u64 {
+        mix(self.seed, 0x7661_6c69_6461_7465)
+    }
+
     /// The seed of run `r` of condition `c`: distinct for every pair, derived from the experiment seed.
     pub fn run_seed(&self, c: usize, r: u32) -> u64 {
         mix(mix(self.seed, c as u64 + 1), r as u64 + 1)

@@ -118,9 +118,6 @@ impl TaskSpec {
         // Laying out one trial checks the physics, walls, bodies and objects;
         // every cell an object may start in is checked too (trial 0 draws one).
         self.trial(0, 0)?;
-        if !self.physics.is_valid() {
-            return Err(WorldError::BadPhysics.into());
-        }
         self.scene
             .check_object_starts(&self.physics)
             .map_err(|problem| TaskError::Invalid { name: self.name.clone(), problem })

@@ -9,7 +9,7 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use telecube_evolve::analysis::{frequent_subtrees, primitive_usage, unused};
-use telecube_program::{parse, ParseLimits, PrimitiveSet, Program};
+use telecube_program::{PrimitiveSet, Program};
 
 #[derive(clap::Args)]
 pub struct Args {
@@ -72,9 +72,7 @@ fn load(dir: &Path) -> Result<BTreeMap<String, Group>> {
             serde_json::from_str(&std::fs::read_to_string(run.join("outcome.json"))?)
                 .with_context(|| format!("{}/outcome.json", run.display()))?;
         let set = PrimitiveSet::from_file(info.primitives)?;
-        let limits = ParseLimits::TOOLS;
-        let program = parse(&outcome.program, &set, limits)
-            .map_err(|e| anyhow::anyhow!("{}: {e}", run.join("outcome.json").display()))?;
+        let program = outcome.winner(&set).with_context(|| run.join("outcome.json").display().to_string())?;
         // Group by the whole set, not its name: two sets may share a name.
         let key = serde_json::to_string(&set.to_file())?;
         groups.entry(key).or_insert_with(|| Group { set, winners: Vec::new() }).winners.push(program);

@@ -30,7 +30,6 @@ use telecube_evolve::experiment::{ExperimentSpec, Shard};
 use telecube_evolve::stats::{ci95, mann_whitney, mean_sd};
 use telecube_evolve::{GenerationStats, GpConfig};
 use telecube_render::plot::{line_plot, Series};
-use telecube_world::seeds::mix;
 
 mod promote;
 
@@ -226,7 +225,7 @@ fn run_experiment(a: RunArgs) -> Result<ExitCode> {
     );
     let total_generations: u64 = pairs.iter().map(|&(c, _)| gps[c].generations as u64).sum();
     let progress = Progress::new(pairs.len() as u64, total_generations);
-    let validation_seed = mix(spec.seed, 0x7661_6c69_6461_7465);
+    let validation_seed = spec.validation_seed();
     let started = Instant::now();
     let ticks_before = telecube_evolve::evaluate::ticks_here();
     let waves = spec.waves().expect("checked when the file was read");
@@ -319,10 +318,8 @@ fn winner_moves(
     outcome: &Outcome,
     validation_seed: u64,
 ) -> Result<bool> {
-    let program = telecube_program::parse(&outcome.program, set, telecube_program::ParseLimits::TOOLS)
-        .map_err(|e| anyhow::anyhow!("the winner {:?} does not parse: {e}", outcome.program))?;
     Ok(telecube_evolve::analysis::moves_a_module(
-        &program,
+        &outcome.winner(set)?,
         task,
         validation_seed,
         gp.validation_trials,
@@ -441,7 +438,7 @@ fn merge(a: MergeArgs) -> Result<ExitCode> {
         );
     }
     let spec = &first.experiment;
-    let validation_seed = mix(spec.seed, 0x7661_6c69_6461_7465);
+    let validation_seed = spec.validation_seed();
     // Read back in the order the unsharded run holds them: condition-major.
     let mut runs: Vec<(usize, u32, Finished)> = Vec::new();
     for (m, dir) in manifests.iter().zip(&a.shards) {

@@ -14,7 +14,7 @@ use std::path::{Path, PathBuf};
 use telecube_evolve::experiment::{ExperimentSpec, Promote};
 use telecube_evolve::promote::{rank_subtrees, PromotionSettings};
 use telecube_evolve::GpConfig;
-use telecube_program::{parse, ParseLimits, PrimitiveSet};
+use telecube_program::PrimitiveSet;
 use telecube_world::seeds::mix;
 use telecube_world::TaskSpec;
 
@@ -39,10 +39,7 @@ pub(super) fn promote(
     let winners = finished
         .iter()
         .filter(|f| f.condition == source)
-        .map(|f| {
-            parse(&f.outcome.program, &sets[source], ParseLimits::TOOLS)
-                .map_err(|e| anyhow::anyhow!("a winner of \"{}\" does not parse: {e}", promote.from))
-        })
+        .map(|f| f.outcome.winner(&sets[source]).with_context(|| format!("a winner of \"{}\"", promote.from)))
         .collect::<Result<Vec<_>>>()?;
     if winners.is_empty() {
         bail!(
