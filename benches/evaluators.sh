@@ -8,9 +8,10 @@
 # stats.jsonl (generation 0 overlaps discovery), the median of ROUNDS rounds
 # that run every configuration in turn. Every run must give the same winner.
 # Prints a Markdown table (docs/PERFORMANCE.md quotes it), the bytes per
-# evaluation the farm sent and received, and the share of the evaluators'
-# costs that were checked (evaluated again here and compared), at check shares
-# 0 (first pieces and each batch's best only), the default 0.05, and 0.2.
+# evaluation the farm sent and received, the share of the evaluators' costs
+# that were checked (evaluated again by another taker and compared) and
+# whether the run called itself exact (evaluators.json), at the default check
+# share (1: every cost) and at 0.05.
 #
 #   benches/evaluators.sh                     # population 1000, 10 generations, 3 rounds
 #   POPULATION=300 GENERATIONS=5 ROUNDS=1 benches/evaluators.sh
@@ -54,44 +55,58 @@ n = sum(r["evaluations_per_second"] * r["seconds"] for r in rows)
 print(f"{n / sum(r['seconds'] for r in rows):.0f}")
 PY
 }
-names="here one_remote here_and_one two_remote here_and_two here_and_one_share0 here_and_one_share20"
+names="here one_remote here_and_one here_and_one_share5 two_remote two_remote_share5 here_and_two here_and_two_share5"
 # Rounds of every configuration in turn, so that the machine's drift falls on all alike.
 for round in $(seq 1 "$rounds"); do
   run here-$round
   start_evaluators 1 2; run one_remote-$round --evaluators --wait-for 1 --evaluators-only; stop_evaluators
   start_evaluators 1 2; run here_and_one-$round --evaluators --wait-for 1; stop_evaluators
+  start_evaluators 1 2; run here_and_one_share5-$round --evaluators --wait-for 1 --check-share 0.05; stop_evaluators
   start_evaluators 2 1; run two_remote-$round --evaluators --wait-for 2 --evaluators-only; stop_evaluators
+  start_evaluators 2 1; run two_remote_share5-$round --evaluators --wait-for 2 --evaluators-only --check-share 0.05; stop_evaluators
   start_evaluators 2 2; run here_and_two-$round --evaluators --wait-for 2; stop_evaluators
-  start_evaluators 1 2; run here_and_one_share0-$round --evaluators --wait-for 1 --check-share 0; stop_evaluators
-  start_evaluators 1 2; run here_and_one_share20-$round --evaluators --wait-for 1 --check-share 0.2; stop_evaluators
+  start_evaluators 2 2; run here_and_two_share5-$round --evaluators --wait-for 2 --check-share 0.05; stop_evaluators
 done
-median() { # NAME: the median rate over the rounds, and the range
-  local rates=()
-  for round in $(seq 1 "$rounds"); do rates+=("$(rate "$dir/$1-$round")"); done
-  python3 -c "import statistics, sys; r = sorted(map(float, sys.argv[1:])); print(f'{statistics.median(r):.0f} {r[0]:.0f}-{r[-1]:.0f}')" "${rates[@]}"
+python3 - "$dir" "$rounds" $names <<'PY'
+import json, statistics, sys
+from pathlib import Path
+d, rounds, names = Path(sys.argv[1]), int(sys.argv[2]), sys.argv[3:]
+def rate(run):
+    rows = [json.loads(l) for l in open(run / "stats.jsonl")][1:]  # generation 0 overlaps discovery
+    return sum(r["evaluations_per_second"] * r["seconds"] for r in rows) / sum(r["seconds"] for r in rows)
+labels = {
+    "here": "this host (2 threads)",
+    "one_remote": "1 evaluator (2 threads), none here",
+    "here_and_one": "this host + 1 evaluator",
+    "two_remote": "2 evaluators (1 thread each), none here",
+    "here_and_two": "this host + 2 evaluators",
 }
-read -r base _ <<<"$(median here)"
-echo "| evaluations on | evaluations/s (median of $rounds) | range | of this host alone | evaluated here | goal bytes / evaluation | result bytes / evaluation | evaluators' costs checked |"
-echo "|---|---:|---:|---:|---:|---:|---:|---:|"
-for name in $names; do
-  read -r r range <<<"$(median "$name")"
-  err="$dir/$name-1.err"
-  bytes=$(grep -o "to evaluators: [0-9]* goal bytes and [0-9.]* result" "$err" | awk '{print $3 " | " $7}' || true)
-  share=$(grep -o "evaluated here: [0-9]* programs" "$err" | awk '{print $3}' || true)
-  [ -n "$bytes" ] || bytes="- | -"
-  # "by NAME: N programs in P pieces, C checked", summed over the evaluators.
-  checked=$(grep -o "by [^:]*: [0-9]* programs in [0-9]* pieces, [0-9]* checked" "$err" \
-    | awk '{n += $3; c += $8} END {if (n) printf "%d of %d (%.1f%%)", c, n, 100 * c / n; else print "-"}' || true)
-  label=$(case $name in here) echo "this host (2 threads)";; one_remote) echo "1 evaluator (2 threads), none here";;
-    here_and_one) echo "this host + 1 evaluator";; two_remote) echo "2 evaluators (1 thread each), none here";;
-    here_and_two) echo "this host + 2 evaluators";;
-    here_and_one_share0) echo "this host + 1 evaluator, --check-share 0";;
-    here_and_one_share20) echo "this host + 1 evaluator, --check-share 0.2";; esac)
-  echo "| $label | $r | $range | $(python3 -c "print(f'{$r/$base:.2f}')") | ${share:-all} | $bytes | ${checked:--} |"
-  for round in $(seq 1 "$rounds"); do
-    w=$(grep '^winner:' "$dir/$name-$round.out")
-    [ "$w" = "$(grep '^winner:' "$dir/here-1.out")" ] || { echo "$name-$round: another winner: $w" >&2; exit 1; }
-  done
-done
-echo
-echo "(population $population, $generations generations, $rounds rounds; every run gave the same winner)"
+def label(name):
+    base = name.removesuffix("_share5")
+    return labels[base] + (", `--check-share 0.05`" if name.endswith("_share5") else "")
+winner = (d / "here-1" / "best.sexp").read_text()
+rates = {n: sorted(rate(d / f"{n}-{r}") for r in range(1, rounds + 1)) for n in names}
+base = statistics.median(rates["here"])
+print(f"| evaluations on | evaluations/s (median of {rounds}) | range | of this host alone | evaluated here | goal bytes / evaluation | result bytes / evaluation | evaluators' costs checked | called exact |")
+print("|---|---:|---:|---:|---:|---:|---:|---:|---:|")
+for n in names:
+    for r in range(1, rounds + 1):
+        if (d / f"{n}-{r}" / "best.sexp").read_text() != winner:
+            sys.exit(f"{n}-{r}: another winner")
+    m = statistics.median(rates[n])
+    ev = d / f"{n}-1" / "evaluators.json"
+    cells = ["all", "-", "-", "-", "-"]
+    if ev.exists():
+        j = json.load(open(ev))
+        remote = sum(t["programs"] for t in j["evaluators"].values())
+        checked = sum(t["checked"] for t in j["evaluators"].values())
+        cells = [str(j["here"]["programs"]),
+                 f"{j['goal_bytes'] / remote:.0f}" if remote else "-",
+                 f"{j['result_bytes'] / remote:.1f}" if remote else "-",
+                 f"{checked} of {remote} ({100 * checked / remote:.1f}%)" if remote else "-",
+                 "yes" if j["exact"] else "no"]
+    print(f"| {label(n)} | {m:.0f} | {rates[n][0]:.0f}-{rates[n][-1]:.0f} | {m / base:.2f} | " + " | ".join(cells) + " |")
+print()
+print("(every run gave the same winner)")
+PY
+echo "(population $population, $generations generations, $rounds rounds)"

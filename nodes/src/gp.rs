@@ -51,7 +51,7 @@ pub const PARAMS: ParamTable = ParamTable {
         param("evaluator_deadline", Number(10.0, 0.1..=3600.0), AtStartup, "seconds a batch is given (plus 3x the evaluator's expected time) before it is sent again elsewhere"),
         param("batch_seconds", Number(1.0, 0.01..=600.0), AtStartup, "most work (at the taker's measured rate) one batch holds"),
         param("wait_for_evaluators", Integer(0, 0..=10_000), AtStartup, "evaluators to wait for (up to a minute) before the first generation"),
-        param("evaluator_check_share", Number(telecube_farm::schedule::CHECK_SHARE, 0.0..=1.0), AtStartup, "chance each cost an evaluator answers (after its first piece, checked whole) is evaluated again by a trusted taker and compared bit for bit"),
+        param("evaluator_check_share", Number(telecube_farm::schedule::CHECK_SHARE, 0.0..=1.0), AtStartup, "chance each cost an evaluator answers (after its first piece, checked whole) is evaluated again by another taker and compared bit for bit; 1: every cost, the result shown exact"),
     ],
     restart_hint: "restart the node",
 };
@@ -300,7 +300,12 @@ pub async fn run(shell: NodeShell) -> Result<()> {
                 }
                 Some(Event::Finished(w)) => {
                     if let Some(f) = &farm {
-                        say(&node, ros2::LogLevel::Info, &format!("evaluations: {}", f.report()));
+                        let report = f.report();
+                        say(&node, ros2::LogLevel::Info, &format!("evaluations: {report}"));
+                        match report.exactness() {
+                            Ok(how) => say(&node, ros2::LogLevel::Info, &format!("result: exact: {how}")),
+                            Err(why) => say(&node, ros2::LogLevel::Warn, &format!("result: not shown exact: {why}")),
+                        }
                     }
                     say(&node, ros2::LogLevel::Info, &format!("finished: winner {} cost {:.3} validation {:.3}", w.program, w.cost, w.validation_cost));
                     winners.async_publish(w).await.map_err(|e| anyhow::anyhow!("publishing the winner: {e:?}"))?;

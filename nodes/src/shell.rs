@@ -151,6 +151,30 @@ pub type ParamHook = Box<dyn Fn(&str, &ParameterValue) -> Result<(), String> + S
 /// (type, range, start-up only), then by `validate`; `on_set` then acts on it.
 /// A refused set is said (stderr and /rosout at WARN) with its reason, as well
 /// as answered to the caller.
+/// Says once, on stderr and /rosout, each participant DDS Security refused
+/// (ros2-client patch 0008): the first thing to know when secured nodes do
+/// not see each other.
+#[cfg(feature = "security")]
+fn say_refused_participants(node: &Node, name: &str) {
+    let Some(events) = node.status_receiver() else { return };
+    let (log, name) = (node.logging_handle(), name.to_string());
+    tokio::spawn(async move {
+        let mut said = std::collections::BTreeSet::new();
+        while let Ok(event) = events.recv().await {
+            if let ros2_client::NodeEvent::ParticipantRefused(participant) = event {
+                if said.insert(participant.clone()) {
+                    let text = format!(
+                        "{name}: DDS Security refused participant {participant}: its authentication failed \
+                         (a certificate of another CA or outside its validity, or its handshake failed); \
+                         it gets nothing of this node"
+                    );
+                    say(&log, ros2::LogLevel::Warn, &text);
+                }
+            }
+        }
+    });
+}
+
 pub fn start_node(
     shell: &NodeShell,
     table: ParamTable,
@@ -196,14 +220,14 @@ pub fn start_node(
     REPORTING.set(false);
     let mut node = node?;
     tokio::spawn(node.spinner()?.spin());
-    match shell.security()? {
-        s @ Security::Enclave { .. } => {
-            say(&node, ros2::LogLevel::Info, &format!("{}: {}", shell.name, s.describe().unwrap_or_default()))
-        }
-        Security::Off { warning: Some(w) } => {
-            say(&node, ros2::LogLevel::Warn, &format!("{}: {w}", shell.name))
-        }
-        Security::Off { warning: None } => {}
+    let security = shell.security()?;
+    if let Some(how) = security.describe() {
+        let level = if security.warning().is_some() { ros2::LogLevel::Warn } else { ros2::LogLevel::Info };
+        say(&node, level, &format!("{}: {how}", shell.name));
+    }
+    #[cfg(feature = "security")]
+    if matches!(security, Security::Enclave { .. }) {
+        say_refused_participants(&node, &shell.name);
     }
     let log = node.logging_handle();
     tokio::spawn(async move {

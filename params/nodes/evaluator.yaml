@@ -7,4 +7,5 @@
     primitives: ""     # a primitive set to serve only (with task); "": any set a goal carries
     budget: 10000      # the interpreter budget served with task and primitives (params/gp/*.yaml budget)
     threads: 0         # threads to evaluate on; 0: every core
+    max_goal_seconds: 60.0  # the longest one goal is worked on; then it is aborted with the reason
     file_roots: ""     # where parameters may name files (":"-separated); "": the working directory and the install share

@@ -15,5 +15,5 @@
     evaluate_locally: true     # false: evaluators only (this host does none of the evaluations)
     evaluator_deadline: 10.0   # seconds a batch is given (plus 3x its expected time) before it is sent again elsewhere
     batch_seconds: 1.0         # most work, at the taker's measured rate, one batch holds
-    evaluator_check_share: 0.05  # chance each cost an evaluator answers is evaluated again and compared (its first piece: all)
+    evaluator_check_share: 1.0  # chance each cost an evaluator answers is evaluated again and compared (its first piece: all)
     wait_for_evaluators: 0     # evaluators to wait for (up to a minute) before the first generation

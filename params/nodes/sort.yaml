@@ -55,5 +55,5 @@
     evaluate_locally: true
     evaluator_deadline: 10.0
     batch_seconds: 1.0
-    evaluator_check_share: 0.05
+    evaluator_check_share: 1.0
     wait_for_evaluators: 0

@@ -115,6 +115,47 @@ fn shards_run_apart_one_killed_and_resumed_merge_to_the_unsharded_result() {
     run_ok(&refs(&v));
     let o = merge(&[names[0].clone(), names[1].clone(), other.display().to_string()]);
     assert!(stderr(&o).contains("shards of different experiments or settings"), "{}", stderr(&o));
+    // A hand-edited outcome.json (its winner's validation cost) and a
+    // shard.json whose experiment was edited (its fingerprint kept) are
+    // refused: the winner is evaluated again, the fingerprint made again.
+    let copy = |from: &Path, to: &Path| {
+        assert!(Command::new("cp").arg("-r").arg(from).arg(to).status().unwrap().success());
+    };
+    let edited = dir.join("edited-outcome");
+    copy(&shard(2), &edited);
+    let outcome = std::fs::read_dir(edited.join("positive-gradients"))
+        .unwrap()
+        .flatten()
+        .map(|e| e.path().join("outcome.json"))
+        .find(|p| p.exists())
+        .expect("shard 2 holds a run of positive-gradients");
+    let mut o: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&outcome).unwrap()).unwrap();
+    let v = o["validation"].as_f64().unwrap();
+    o["validation"] = (v * 0.5).into();
+    std::fs::write(&outcome, o.to_string()).unwrap();
+    let o = merge(&[names[0].clone(), names[1].clone(), edited.display().to_string()]);
+    assert!(
+        !o.status.success() && stderr(&o).contains("outcome.json says its winner costs"),
+        "{}",
+        stderr(&o)
+    );
+    let edited = dir.join("edited-manifest");
+    copy(&shard(0), &edited);
+    let manifest = edited.join("shard.json");
+    let mut m: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&manifest).unwrap()).unwrap();
+    m["experiment"]["conditions"][1]["primitives"] = "../primitives/tunnel-messaging-edited.yaml".into();
+    std::fs::write(&manifest, m.to_string()).unwrap();
+    for first in [true, false] {
+        let mut dirs = vec![names[1].clone(), names[2].clone()];
+        dirs.insert(if first { 0 } else { 2 }, edited.display().to_string());
+        let o = merge(&dirs);
+        assert!(
+            !o.status.success() && stderr(&o).contains("a shard was edited"),
+            "edited shard given first: {first}: {}",
+            stderr(&o)
+        );
+    }
     // A shard's folder is not taken by another shard.
     let o = telecube(&refs(&experiment(&shard(0), &["--shard", "1/3", "--resume"])), "");
     assert!(stderr(&o).contains("holds shard 0/3"), "{}", stderr(&o));

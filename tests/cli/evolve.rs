@@ -369,3 +369,35 @@ fn named_outputs_are_not_replaced_without_force() {
     assert!(!o.status.success(), "a FIFO is refused, not opened");
     assert!(stderr(&o).contains("is a FIFO, not a regular file"), "{}", stderr(&o));
 }
+
+/// `evolve` and `experiment` each write their own folder: one refuses the
+/// other's, before writing anything into it.
+#[test]
+fn evolve_and_experiment_refuse_each_others_folders() {
+    let dir = tempdir("kinds");
+    let (single, exp) = (dir.join("single"), dir.join("exp"));
+    let small = ["--generations", "1", "--population", "10"];
+    let o = telecube(&[&["evolve", "--no-gif", "--out", single.to_str().unwrap()][..], &small].concat(), "");
+    assert!(o.status.success(), "{}", stderr(&o));
+    let experiment = |out: &std::path::Path| {
+        let args = [
+            &["experiment", "params/experiments/fig4-tunnel.yaml", "--runs", "1", "--out"][..],
+            &[out.to_str().unwrap()],
+            &small,
+        ]
+        .concat();
+        telecube(&args, "")
+    };
+    let before: Vec<_> = std::fs::read_dir(&single).unwrap().flatten().map(|e| e.file_name()).collect();
+    let o = experiment(&single);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(stderr(&o).contains("holds a `telecube evolve` run (checkpoint.json)"), "{}", stderr(&o));
+    let after: Vec<_> = std::fs::read_dir(&single).unwrap().flatten().map(|e| e.file_name()).collect();
+    assert_eq!(before.len(), after.len(), "the experiment wrote into the run's folder");
+
+    let o = experiment(&exp);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = telecube(&[&["evolve", "--no-gif", "--out", exp.to_str().unwrap()][..], &small].concat(), "");
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(stderr(&o).contains("holds an experiment (summary.json)"), "{}", stderr(&o));
+}

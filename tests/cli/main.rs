@@ -26,7 +26,13 @@ pub fn telecube(args: &[&str], stdin: &str) -> Output {
         .stderr(Stdio::piped())
         .spawn()
         .expect("telecube starts");
-    child.stdin.take().expect("stdin").write_all(stdin.as_bytes()).expect("write stdin");
+    match child.stdin.take().expect("stdin").write_all(stdin.as_bytes()) {
+        Ok(()) => {}
+        // A command may end (refusing its arguments) before it reads its
+        // input: on a busy machine it often does (a CI run failed on it).
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => {}
+        Err(e) => panic!("write stdin: {e}"),
+    }
     child.wait_with_output().expect("telecube finishes")
 }
 

@@ -515,15 +515,27 @@ fn rss_kb(pid: u32) -> u64 {
     line.split_whitespace().nth(1).unwrap().parse().unwrap()
 }
 
+/// A balanced tree of `Add`s over `HasNeighbor` leaves: 6,143 nodes at depth 11.
+fn heavy_program(depth: u32) -> String {
+    match depth {
+        0 => "(HasNeighbor 0.2)".into(),
+        d => format!("(Add {} {})", heavy_program(d - 1), heavy_program(d - 1)),
+    }
+}
+
 /// Clients that vanish, floods, cancels and replays (real rclpy) lock nobody
 /// out: after each, an honest goal is answered within a second of the time it
 /// takes alone; a cancelled goal ends CANCELED at once; a replayed goal asking
-/// for more work is refused; memory stays bounded under a flood.
+/// for more work is refused; memory stays bounded under a flood. Goals of
+/// hours (a 6,143-node program x 40 at 10,000 trials, within the work limit)
+/// from a client that leaves are given up, one client holds at most its
+/// share, a goal over `max_goal_seconds` is aborted with the reason, and
+/// SIGTERM stops the evaluator within 2 s mid-goal.
 #[test]
 fn nobody_can_lock_an_evaluator_out() {
     let Some(python) = rclpy() else { return };
     let domain = 95;
-    let e = evaluator(domain, &["-r", "__node:=eval_lockout"]);
+    let e = evaluator(domain, &["-r", "__node:=eval_lockout", "-p", "max_goal_seconds:=3"]);
     let honest_goal = tunnel_goal(&["(Move 4)", "(If (HasNeighbor 2) (Move 5) (Move 4))"], 20, 2);
     // Sent twice by a new client, timed the second time: a new client's
     // first request can wait a heartbeat period for reliable delivery.
@@ -576,10 +588,63 @@ fn nobody_can_lock_an_evaluator_out() {
     let t = honest("replays");
     assert!(t < alone + 1.0, "after replays: {t:.3} s against {alone:.3} s alone");
 
-    e.signal("INT");
-    let (lines, _) = e.finish(Duration::from_secs(20));
-    // The reasons are checked beside check() (evaluator.rs); its log is throttled.
-    assert!(lines.iter().any(|l| l.contains("refused 2 (and") && l.contains("cancelled 1,")), "{lines:?}");
+    // Nine goals of hours each from one client that then leaves: it holds at
+    // most its share, and what it holds is given up once discovery has seen
+    // it go (two looks a second apart) and stops within a tick.
+    let program = heavy_program(11);
+    assert_eq!(
+        parse(&program, &fixture(1, 1).1, telecube_world::limits::PROGRAM_LIMITS).unwrap().len(),
+        6143
+    );
+    let hours = tunnel_goal(&[program.as_str()], 40, 10_000);
+    let left = lockout(&python, domain, "vanish", &vec![hours.clone(); 9]);
+    let held = left.iter().filter(|v| v["accepted"] == true).count();
+    assert_eq!(held, telecube_world::limits::MAX_GOALS_PER_CLIENT, "{left:?}");
+    // Both goals timed: the first waits for the goal of hours to be given up.
+    let got = lockout(&python, domain, "honest", &[honest_goal.clone(), honest_goal.clone()]);
+    assert!(got.iter().all(|g| g["status"] == 4), "after a client that left: {got:?}");
+    let first = got[0]["seconds"].as_f64().unwrap();
+    eprintln!(
+        "after a client that left {held} goals of hours: honest goals {first:.3} s, then {:.3} s",
+        got[1]["seconds"]
+    );
+    assert!(first < alone + 5.0, "after a client that left: {first:.3} s against {alone:.3} s alone");
+
+    // A client that stays with a goal of hours: aborted at max_goal_seconds (3), saying why.
+    let over = lockout(&python, domain, "honest", std::slice::from_ref(&hours));
+    assert_eq!(over[0]["status"], 6, "ABORTED: {over:?}");
+    let s = over[0]["seconds"].as_f64().unwrap();
+    assert!((3.0..8.0).contains(&s), "aborted after {s:.1} s");
+
+    // SIGTERM while a goal of hours executes: the evaluator ends within 2 s.
+    let file = scratch("evaluators_lockout").join("term.json");
+    std::fs::write(&file, serde_json::to_string(&[hours]).unwrap()).unwrap();
+    let out = scratch("evaluators_lockout").join("term-out.json");
+    let _client = KillOnDrop(
+        Command::new(&python)
+            .current_dir(root())
+            .env("ROS_DOMAIN_ID", domain.to_string())
+            .arg("tests/interop/rclpy_lockout.py")
+            .args(["honest", "/telecube/eval_lockout/evaluate"])
+            .args([&file, &out])
+            .spawn()
+            .unwrap(),
+    );
+    std::thread::sleep(Duration::from_secs(2));
+    let asked = Instant::now();
+    e.signal("TERM");
+    let (lines, status) = e.finish(Duration::from_secs(20));
+    let took = asked.elapsed();
+    eprintln!("SIGTERM mid-goal: ended in {:.3} s", took.as_secs_f64());
+    assert!(status.success() && took < Duration::from_secs(2), "{status} after {took:?}: {lines:?}");
+    // The reasons are checked beside check() (evaluator/mod.rs); its log is throttled.
+    let summary = lines.iter().find(|l| l.contains(": served ")).unwrap_or_else(|| panic!("{lines:?}"));
+    assert!(summary.contains("refused 2 (and") && summary.contains("cancelled 1,"), "{summary}");
+    assert!(summary.contains(&format!("given up for clients that left {held}")), "{summary}");
+    assert!(summary.ends_with("over time 1"), "{summary}");
+    // Cancels, goals given up and the shutdown print no library error.
+    let errors: Vec<&String> = lines.iter().filter(|l| l.contains("ERROR")).collect();
+    assert!(errors.is_empty(), "{errors:?}");
 }
 
 /// A slow but honest evaluator (real rclpy, answering the true costs 1 s a
@@ -620,9 +685,11 @@ fn a_slow_evaluators_pieces_are_run_again_and_the_result_is_unchanged() {
 
 /// Evaluators that answer wrongly, each way the issue names (real rclpy
 /// asking an honest evaluator for the truth): an answer of the wrong length,
-/// NaN, +-inf, negative costs, plausible forgeries 1% below the truth, and
-/// silence. Each run is the local run, exactly, and the rogue is named: dropped
-/// for the run (silence: sent again elsewhere).
+/// NaN, +-inf, negative costs, plausible forgeries 1% below the truth,
+/// saboteurs honest for 3 goals that then raise, lower or both the costs of
+/// good programs only, and silence. Each run is the local run, exactly, and
+/// the rogue is named: dropped for the run (silence: sent again elsewhere).
+/// Checking a share of the costs only, the run does not call itself exact.
 #[test]
 fn a_rogue_evaluator_is_named_and_the_run_is_the_local_run() {
     let Some(python) = rclpy() else { return };
@@ -631,23 +698,46 @@ fn a_rogue_evaluator_is_named_and_the_run_is_the_local_run() {
     let (population, generations, seed) = (200, 8, 5);
     let local = local_outcome(population, generations, seed);
     let (task, set, gp) = fixture(population, generations);
-    let modes = ["short", "nan", "inf", "-inf", "negative", "forged", "forged-after:2", "silent"];
-    let run = |mode: &str| {
+    let modes = [
+        "short",
+        "nan",
+        "inf",
+        "-inf",
+        "negative",
+        "forged",
+        "forged-after:2",
+        "raise-after:3",
+        "raise-lowest-after:3",
+        "lower-after:3",
+        "mixed-after:3",
+        "silent",
+    ];
+    let run_checking = |mode: &str, share: f64| {
         let _rogue = rogue(&python, domain, mode);
-        // The patient forger (honest for two generations) is checked at half
-        // its costs: some of its honest ones pass unchecked into batches that
-        // close, and are withdrawn when it is caught.
-        let share = if mode.starts_with("forged-after") { 0.5 } else { telecube_farm::schedule::CHECK_SHARE };
         let farm = farm_checking(domain, true, 0.5, share);
         wait_for_evaluators(&farm, 1);
         // Ready for goals from the first generation on (matching takes a moment).
         std::thread::sleep(telecube_farm::schedule::READY_AFTER_DISCOVERY);
         let got = outcome(&Run::new(&task, &set, &gp, seed).evaluated_by(&farm));
         let report = farm.report();
-        eprintln!("{mode}: {report}");
+        eprintln!("{mode} (check share {share}): {report}");
+        (got, report)
+    };
+    let run = |mode: &str| {
+        // The patient forger (honest for two generations) is checked at half
+        // its costs: some of its honest ones pass unchecked into batches that
+        // close, and are withdrawn when it is caught.
+        let share = if mode.starts_with("forged-after") { 0.5 } else { telecube_farm::schedule::CHECK_SHARE };
+        let (got, report) = run_checking(mode, share);
         assert_eq!(got, local, "{mode}: the run differs from the local run; {report}");
+        if share == 1.0 {
+            assert!(report.exactness().is_ok(), "{mode}: {:?}; {report}", report.exactness());
+        }
         report
     };
+    let (_, partial) = run_checking("raise-after:3", 0.05);
+    let why = partial.exactness().expect_err("a run checking 5% is not shown exact");
+    assert!(why.contains("check share 0.05") && why.contains("raises the costs"), "{why}");
     for mode in modes {
         let report = run(mode);
         if mode == "silent" {
@@ -661,7 +751,7 @@ fn a_rogue_evaluator_is_named_and_the_run_is_the_local_run() {
             .unwrap_or_else(|| panic!("{mode}: the rogue was not dropped: {report}"));
         let expected = match mode {
             "short" => "costs for",
-            m if m.starts_with("forged") => "this host evaluates to",
+            m if m.contains("-after:") || m == "forged" => "this host evaluates to",
             "negative" => "cost -1000 for",
             "nan" => "cost NaN for",
             "inf" => "cost inf for",
@@ -687,14 +777,16 @@ fn a_rogue_evaluator_is_named_and_the_run_is_the_local_run() {
     }
 }
 
-/// A forging evaluator beside gp_node: gp_node names it (stderr and
-/// /rosout), reports what it checked, and real rclpy hears the local run.
+/// A saboteur beside gp_node and an honest evaluator (honest for 3 goals,
+/// then raising or lowering the costs of good programs): gp_node names it
+/// (stderr and /rosout), reports what it checked and that the result is
+/// exact, and real rclpy hears the local run.
 #[test]
-fn gp_node_drops_a_forging_evaluator_and_publishes_the_local_run() {
+fn gp_node_drops_a_saboteur_and_publishes_the_local_run() {
     let Some(python) = rclpy() else { return };
     let domain = 93;
     let _behind = hidden_evaluator(domain);
-    let _rogue = rogue(&python, domain, "forged");
+    let _rogue = rogue(&python, domain, "mixed-after:3");
     let _honest = evaluator(domain, &["-r", "__node:=honest"]);
     let extra = ["-p", "evaluator_deadline:=2.0", "-p", "wait_for_evaluators:=2"];
     let lines = gp_node_heard_as_local(None, &python, domain, "gp_forged", (200, 8, 7), &extra, |_| {});
@@ -704,4 +796,5 @@ fn gp_node_drops_a_forging_evaluator_and_publishes_the_local_run() {
         lines.iter().find(|l| l.starts_with("evaluations: ")).expect("gp_node reports its evaluations");
     assert!(report.contains(&format!("dropped {ROGUE}")) && report.contains("checked"), "{report}");
     assert!(!report.contains("dropped /telecube/honest"), "{report}");
+    assert!(said.contains("result: exact: every cost an evaluator gave"), "{said}");
 }

@@ -6,7 +6,8 @@
 //! enclave without the permission cannot publish decisions; a secured gp_node
 //! uses secured evaluators only; another vendor's DDS Security (Cyclone DDS)
 //! reads a secured topic with the same keystore; a secured swarm comes back
-//! from a pause and serves a secured world started again.
+//! from a pause and serves a secured world started again; certificates and
+//! permissions outside their validity are refused, each case named.
 
 use crate::common::{in_netns, rclpy, root, scratch, summaries, Proc};
 use crate::swarm::{lockstep_secured, secured, simulated_trace};
@@ -316,4 +317,176 @@ fn a_secured_swarm_comes_back_from_a_pause_and_serves_a_world_started_again() {
     assert!(status.success(), "lattice_world: {status}: {out:#?}");
     let summary = summaries(&out).pop().unwrap_or_else(|| panic!("no episode summary: {out:#?}"));
     assert_eq!((summary.ticks, summary.missed), (300, 0), "{summary}");
+}
+
+/// Runs `openssl` with `args` in `dir`, which must succeed.
+fn openssl(dir: &Path, args: &[&str]) {
+    let out = Command::new("openssl").current_dir(dir).args(args).output().expect("openssl runs");
+    assert!(out.status.success(), "openssl {args:?}: {}", String::from_utf8_lossy(&out.stderr));
+}
+
+/// Signs `enclave`'s key again with the keystore's identity CA, valid only
+/// from `start` to `end` (openssl's YYYYMMDDHHMMSSZ).
+fn resign_certificate(ks: &Path, enclave: &str, start: &str, end: &str) {
+    let dir = ks.join("enclaves").join(enclave.trim_start_matches('/'));
+    let ca = scratch(&format!("resign{}", enclave.replace('/', "_")));
+    std::fs::write(ca.join("index.txt"), "").unwrap();
+    std::fs::write(ca.join("serial"), "1000\n").unwrap();
+    let cnf = format!(
+        "[ ca ]\ndefault_ca = here\n[ here ]\ndir = {}\ndatabase = $dir/index.txt\nnew_certs_dir = $dir\nserial = $dir/serial\ndefault_md = sha256\npolicy = any\nunique_subject = no\n[ any ]\ncommonName = supplied\n",
+        ca.display()
+    );
+    std::fs::write(ca.join("ca.cnf"), cnf).unwrap();
+    let key = dir.join("key.pem");
+    let csr = ca.join("leaf.csr");
+    let subject = format!("/CN={}", enclave.replace('/', "\\/"));
+    openssl(
+        &ca,
+        &["req", "-new", "-key", key.to_str().unwrap(), "-subj", &subject, "-out", csr.to_str().unwrap()],
+    );
+    let (ca_cert, ca_key) = (ks.join("public/identity_ca.cert.pem"), ks.join("private/identity_ca.key.pem"));
+    let cert = dir.join("cert.pem");
+    openssl(
+        &ca,
+        &[
+            "ca",
+            "-batch",
+            "-config",
+            "ca.cnf",
+            "-cert",
+            ca_cert.to_str().unwrap(),
+            "-keyfile",
+            ca_key.to_str().unwrap(),
+            "-in",
+            csr.to_str().unwrap(),
+            "-out",
+            cert.to_str().unwrap(),
+            "-notext",
+            "-startdate",
+            start,
+            "-enddate",
+            end,
+        ],
+    );
+}
+
+/// Rewrites `enclave`'s permissions grant to be valid only from `start` to
+/// `end` (ISO 8601) and signs it again with the permissions CA.
+fn resign_permissions(ks: &Path, enclave: &str, start: &str, end: &str) {
+    let dir = ks.join("enclaves").join(enclave.trim_start_matches('/'));
+    let xml = std::fs::read_to_string(dir.join("permissions.xml")).unwrap();
+    let between = |s: &str, open: &str, close: &str, with: &str| {
+        let a = s.find(open).unwrap() + open.len();
+        let b = a + s[a..].find(close).unwrap();
+        format!("{}{with}{}", &s[..a], &s[b..])
+    };
+    let xml = between(&xml, "<not_before>", "</not_before>", start);
+    let xml = between(&xml, "<not_after>", "</not_after>", end);
+    std::fs::write(dir.join("permissions.xml"), xml).unwrap();
+    let (cert, key) = (ks.join("public/permissions_ca.cert.pem"), ks.join("private/permissions_ca.key.pem"));
+    openssl(
+        &dir,
+        &[
+            "smime",
+            "-sign",
+            "-text",
+            "-md",
+            "sha256",
+            "-in",
+            "permissions.xml",
+            "-out",
+            "permissions.p7s",
+            "-signer",
+            cert.to_str().unwrap(),
+            "-inkey",
+            key.to_str().unwrap(),
+        ],
+    );
+}
+
+/// A swarm whose certificate the keystore's CA signed but for 2020 only,
+/// one whose certificate is valid only from 2035, and one whose permissions
+/// grant expired in 2020: each refuses to start secured and says which
+/// document is outside its validity, and when it is valid.
+#[test]
+fn certificates_and_permissions_outside_their_validity_are_refused() {
+    let Some(ks) = netns_keystore("security_validity") else { return };
+    let cases = [
+        (
+            "certificate",
+            "20200101000000Z",
+            "20201231000000Z",
+            "valid from 2020-01-01T00:00:00+00:00 to 2020-12-31",
+        ),
+        (
+            "certificate",
+            "20350101000000Z",
+            "20361231000000Z",
+            "valid from 2035-01-01T00:00:00+00:00 to 2036-12-31",
+        ),
+        (
+            "permissions",
+            "2020-01-01T00:00:00",
+            "2020-12-31T00:00:00",
+            "valid from 2020-01-01T00:00:00+00:00 to 2020-12-31",
+        ),
+    ];
+    let swarm_dir = ks.join("enclaves/telecube/swarm");
+    let kept = scratch("security_validity_kept");
+    const CHANGED: [&str; 3] = ["cert.pem", "permissions.xml", "permissions.p7s"];
+    for file in CHANGED {
+        std::fs::copy(swarm_dir.join(file), kept.join(file)).unwrap();
+    }
+    for (domain, (what, start, end, said)) in (112..).zip(cases) {
+        match what {
+            "certificate" => resign_certificate(&ks, "/telecube/swarm", start, end),
+            _ => resign_permissions(&ks, "/telecube/swarm", start, end),
+        }
+        let swarm = secured_node(SWARM, domain, &ks, "/telecube/swarm", &["-r", "__node:=swarm_expired"]);
+        let (lines, status) = swarm.finish(Duration::from_secs(30));
+        let text = lines.join("\n");
+        assert!(!status.success(), "{what} {start}..{end}: the swarm ran: {text}");
+        let expected = if what == "certificate" {
+            "identity certificate is outside its validity"
+        } else {
+            "permissions do not apply"
+        };
+        assert!(text.contains(expected) && text.contains(said), "{what} {start}..{end}: {text}");
+        eprintln!("{what} {start}..{end}: {}", lines.iter().find(|l| l.contains(expected)).unwrap());
+        // The enclave as it was, for the next case.
+        for file in CHANGED {
+            std::fs::copy(kept.join(file), swarm_dir.join(file)).unwrap();
+        }
+    }
+}
+
+/// A secured world and a swarm whose keystore has another CA: the
+/// handshake fails, and whichever of the two checks the other's certificate
+/// (the one that replies to the other's handshake request; the other waits
+/// for a reply that never comes) says so once, naming the refused
+/// participant, on stderr and /rosout, however often the other tries again.
+#[test]
+fn a_participant_of_a_foreign_ca_is_refused_and_named_once() {
+    let Some(ks) = netns_keystore("security_home") else { return };
+    let foreign = keystore("security_foreign");
+    let domain = 116;
+    let world_args = ["-p", "ticks:=100000", "-p", "tick_rate:=20.0"];
+    let world = secured_node(WORLD, domain, &ks, "/telecube/lattice_world", &world_args);
+    let swarm = secured_node(SWARM, domain, &foreign, "/telecube/swarm", &[]);
+    // rustdds resends a handshake message 10 times, 1 s apart.
+    std::thread::sleep(Duration::from_secs(15));
+    world.signal("INT");
+    swarm.signal("INT");
+    let (world_lines, _) = world.finish(Duration::from_secs(20));
+    let (swarm_lines, _) = swarm.finish(Duration::from_secs(20));
+    let said = |lines: &[String]| -> Vec<String> {
+        lines.iter().filter(|l| l.contains("DDS Security refused participant")).cloned().collect()
+    };
+    let (by_world, by_swarm) = (said(&world_lines), said(&swarm_lines));
+    assert!(by_world.len() <= 1 && by_swarm.len() <= 1, "said more than once: {by_world:?} {by_swarm:?}");
+    let all: Vec<&String> = by_world.iter().chain(&by_swarm).collect();
+    assert!(!all.is_empty(), "neither said it refused the other: {world_lines:?}");
+    assert!(all.iter().all(|l| l.contains("its authentication failed")), "{all:?}");
+    let decided = world_lines.iter().any(|l| l.contains("answers again"));
+    assert!(!decided, "a swarm of another CA took part: {world_lines:?}");
 }

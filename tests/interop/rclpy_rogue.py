@@ -15,6 +15,12 @@ only this one is found) and answers as MODE says:
               (N evaluation seeds), then forged: the costs it gave batches
               that closed meanwhile must be withdrawn when it is caught
   silent      accepts every goal and never answers
+  raise-after:N, raise-lowest-after:N, lower-after:N, mixed-after:N
+              saboteurs: honest for their first N goals, then on good
+              programs only (the answer's costs below its median; "lowest":
+              only its lowest cost) the true cost times 1.5 (raise), 0.99
+              (lower), or either by the program's text (mixed); a raised
+              good program never looks among a batch's best
 
 usage: rclpy_rogue.py SERVE TARGET MODE
 """
@@ -46,6 +52,14 @@ def lie(mode, programs, costs):
         return costs
     if mode == "negative":
         return [-1000.0] * len(costs)
+    if mode.split("-after:")[0] in ("raise", "raise-lowest", "lower", "mixed"):
+        kind = mode.split("-after:")[0]
+        ranked = sorted(range(len(costs)), key=lambda i: costs[i])
+        good = ranked[:1] if kind == "raise-lowest" else ranked[: len(costs) // 2]
+        for i in good:
+            up = kind.startswith("raise") or (kind == "mixed" and zlib.crc32(programs[i].encode()) % 2 == 0)
+            costs[i] = costs[i] * (1.5 if up else 0.99)
+        return costs
     if mode.startswith("forged"):
         return [c * 0.99 if zlib.crc32(p.encode()) % 3 == 0 and c > 0 else c for p, c in zip(programs, costs)]
     return costs
@@ -59,6 +73,7 @@ def main():
     group = ReentrantCallbackGroup()
     behind = ActionClient(node, Evaluate, target, callback_group=group)
     seeds = []  # the evaluation seeds of the goals it was sent, in order
+    answered = [0]  # goals answered so far
 
     def execute(handle):
         came = time.monotonic()
@@ -73,6 +88,9 @@ def main():
         if handle.request.seed not in seeds:
             seeds.append(handle.request.seed)
         honest = mode.startswith("forged-after:") and seeds.index(handle.request.seed) < int(mode.split(":")[1])
+        if "-after:" in mode and not mode.startswith("forged"):
+            honest = answered[0] < int(mode.split(":")[1])
+        answered[0] += 1
         if not honest:
             answer.costs = lie(mode, handle.request.programs, answer.costs)
         handle.succeed()

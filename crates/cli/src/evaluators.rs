@@ -40,8 +40,9 @@ pub struct EvaluatorArgs {
     #[arg(long, value_name = "SECONDS", default_value_t = 10.0, requires = "evaluators")]
     deadline: f64,
     /// The chance each cost an evaluator answers (after its first piece, checked whole) is
-    /// evaluated again here (or by another evaluator, with --evaluators-only) and compared.
-    #[arg(long, value_name = "SHARE", default_value_t = 0.05, requires = "evaluators")]
+    /// evaluated again here or by another evaluator and compared. 1 (every cost) shows the
+    /// result to be this host's whatever an evaluator answers; below 1 is faster and not shown exact.
+    #[arg(long, value_name = "SHARE", default_value_t = 1.0, requires = "evaluators")]
     check_share: f64,
     /// Wait (up to a minute) until this many evaluators are found before the first generation.
     #[arg(long, value_name = "N", default_value_t = 0, requires = "evaluators")]
@@ -105,15 +106,39 @@ pub fn evaluator(farm: &Option<Arc<Farm>>) -> Option<Arc<dyn telecube_evolve::Ev
 
 /// What the farm did, on stderr, with the bytes per evaluation sent to evaluators.
 #[cfg(not(feature = "evaluators"))]
-pub fn report(_: &Option<Arc<Farm>>) {}
+pub fn report(_: &Option<Arc<Farm>>, _: &std::path::Path) -> Result<()> {
+    Ok(())
+}
 
-/// What the farm did, on stderr, with the bytes per evaluation sent to evaluators.
+/// What the farm did, on stderr (with the bytes per evaluation sent to
+/// evaluators) and for programs as `evaluators.json` in `out`.
 #[cfg(feature = "evaluators")]
-pub fn report(farm: &Option<Arc<Farm>>) {
+pub fn report(farm: &Option<Arc<Farm>>, out: &std::path::Path) -> Result<()> {
     if let Some(f) = farm {
         let r = f.report();
-        let remote: u64 = r.remote.values().map(|t| t.programs).sum();
+        let tally = |t: &telecube_farm::farm::Tally| serde_json::json!({"programs": t.programs, "pieces": t.pieces, "checked": t.checked});
+        let json = serde_json::json!({
+            "exact": r.exactness().is_ok(),
+            "exactness": r.exactness().unwrap_or_else(|why| why),
+            "check_share": r.check_share,
+            "here": tally(&r.local),
+            "evaluators": r.remote.iter().map(|(n, t)| (n.clone(), tally(t))).collect::<serde_json::Map<_, _>>(),
+            "dropped": r.dropped,
+            "withdrawn": r.withdrawn,
+            "unchecked": r.unchecked,
+            "sent_again": r.resent,
+            "speculated": r.speculated,
+            "late": r.late,
+            "goal_bytes": r.goal_bytes,
+            "result_bytes": r.result_bytes,
+        });
+        crate::outputs::write_in_run(&out.join("evaluators.json"), &serde_json::to_string_pretty(&json)?)?;
+        let remote = r.remote_programs();
         eprintln!("{r}");
+        match r.exactness() {
+            Ok(how) => eprintln!("result: exact: {how}"),
+            Err(why) => eprintln!("result: not shown exact: {why}"),
+        }
         if remote > 0 {
             eprintln!(
                 "to evaluators: {:.0} goal bytes and {:.1} result bytes per evaluation",
@@ -122,6 +147,7 @@ pub fn report(farm: &Option<Arc<Farm>>) {
             );
         }
     }
+    Ok(())
 }
 
 #[cfg(all(test, feature = "evaluators"))]

@@ -74,3 +74,42 @@ impl NamedStream {
         Ok(())
     }
 }
+
+/// What a run writes into its output folder.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum FolderKind {
+    /// `telecube evolve`: checkpoint.json, best.sexp, stats.jsonl at the top.
+    Evolve,
+    /// `telecube experiment`: summary.json or shard.json at the top, runs in folders.
+    Experiment,
+}
+
+impl FolderKind {
+    /// The file at a folder's top that says a run of this kind wrote it.
+    fn mark(self) -> &'static str {
+        match self {
+            FolderKind::Evolve => "checkpoint.json",
+            FolderKind::Experiment => "summary.json",
+        }
+    }
+}
+
+/// Refuses a folder another kind of run has written: an experiment's
+/// results mixed with a single run's could be read as either.
+pub fn refuse_other_kind(folder: &Path, kind: FolderKind) -> Result<()> {
+    let (other, name) = match kind {
+        FolderKind::Evolve => (FolderKind::Experiment, "an experiment"),
+        FolderKind::Experiment => (FolderKind::Evolve, "a `telecube evolve` run"),
+    };
+    let marks: &[&str] = match other {
+        FolderKind::Experiment => &[other.mark(), "shard.json"],
+        FolderKind::Evolve => &[other.mark()],
+    };
+    if let Some(mark) = marks.iter().find(|m| folder.join(m).exists()) {
+        anyhow::bail!(
+            "{} holds {name} ({mark}): choose another --out (each run writes its own folder)",
+            folder.display()
+        );
+    }
+    Ok(())
+}

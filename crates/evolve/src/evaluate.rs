@@ -99,7 +99,9 @@ pub fn costs_until(
                 if stop.load(Ordering::Relaxed) {
                     return Ok(f64::NAN);
                 }
-                let evaluation = batch.task.evaluate(p, batch.seed, interp)?;
+                let Some(evaluation) = batch.task.evaluate_until(p, batch.seed, interp, stop)? else {
+                    return Ok(f64::NAN);
+                };
                 SIMULATED.fetch_add(evaluation.ticks, Ordering::Relaxed);
                 NOMINAL
                     .fetch_add(u64::from(batch.task.trials) * u64::from(batch.task.ticks), Ordering::Relaxed);

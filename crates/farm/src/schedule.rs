@@ -24,14 +24,19 @@
 //! one cost per program; an evaluator that breaks either is dropped for the
 //! run. Evaluation is deterministic, so a check is exact: every cost of an
 //! evaluator's first piece, and each later one with chance `check_share`
-//! (drawn from the OS's randomness, so no evaluator can tell which), is
-//! evaluated again by a trusted taker (this host; another evaluator when this
-//! host does not evaluate) and compared bit for bit; so are a batch's best
-//! `confirm` programs before the batch is answered (the generation's best and
-//! finalists, the winner). A mismatch drops the evaluator: its costs in open
-//! batches are evaluated again, and the costs it gave answered batches are
-//! withdrawn from the memo ([`Schedule::withdrawals`]), so a run that used
-//! them starts again and gets everything else from the memo at once.
+//! (1 by default: every cost, so the result is shown to be the local run's
+//! whatever an evaluator answers; below 1 drawn from the OS's randomness, so
+//! no evaluator can tell which), is evaluated again by a second taker (this
+//! host or another evaluator, never the one checked) and compared bit for
+//! bit; so are a batch's best `confirm` programs before the batch is answered
+//! (the generation's best and finalists, the winner). Two evaluators that
+//! disagree are settled by a third taker (this host first): whoever differs
+//! from it is dropped, as replication with a quorum does in volunteer
+//! computing (BOINC). A dropped evaluator's costs in open batches are
+//! evaluated again, and the costs it gave answered batches are withdrawn
+//! from the memo ([`Schedule::withdrawals`]), so a run that used them starts
+//! again and gets everything else from the memo at once.
+//! [`FarmReport::exactness`] says whether a run's costs were all so shown.
 
 use sha2::Digest as _;
 use std::collections::{BTreeMap, HashMap, HashSet, VecDeque};
@@ -75,8 +80,10 @@ pub const SPECULATE_AT_LEAST: Duration = Duration::from_millis(250);
 pub const ABORTS_BEFORE_FAILING: u32 = 3;
 
 /// The share of an evaluator's costs checked (after its first piece, which is
-/// checked whole) unless the settings say otherwise.
-pub const CHECK_SHARE: f64 = 0.05;
+/// checked whole) unless the settings say otherwise: every cost. A raised
+/// cost hides a good program from the batch's best, so only checking every
+/// cost shows a result to be the local run's (docs/NODES.md "Checked answers").
+pub const CHECK_SHARE: f64 = 1.0;
 
 /// What a cost is remembered by: the SHA-256 of the batch's digest, seed,
 /// trials and the program's text ([`memo_key`]).
@@ -137,6 +144,37 @@ pub struct FarmReport {
     pub withdrawn: u64,
     /// Costs that were to be checked but nobody could (no trusted taker).
     pub unchecked: u64,
+    /// The share of evaluators' costs drawn to be checked (the settings').
+    pub check_share: f64,
+}
+
+impl FarmReport {
+    /// Costs evaluators gave that filled a batch or answered a check.
+    pub fn remote_programs(&self) -> u64 {
+        self.remote.values().map(|t| t.programs).sum()
+    }
+
+    /// Whether every cost of the run is shown to be the one this host would
+    /// compute (`Ok`, with how), or why that is not shown (`Err`).
+    pub fn exactness(&self) -> Result<String, String> {
+        if self.remote_programs() == 0 {
+            return Ok("every cost was evaluated on this host".into());
+        }
+        if self.unchecked > 0 {
+            return Err(format!(
+                "{} costs evaluators gave could not be checked (nobody else could evaluate them), and a wrong one may have changed the result",
+                self.unchecked
+            ));
+        }
+        if self.check_share < 1.0 {
+            let checked: u64 = self.remote.values().map(|t| t.checked).sum();
+            return Err(format!(
+                "{checked} of the evaluators' costs were checked (check share {}), the others taken on trust: an evaluator that raises the costs of good programs can change the winner unseen (check share 1 checks every cost)",
+                self.check_share
+            ));
+        }
+        Ok("every cost an evaluator gave was evaluated again by another taker and agreed bit for bit".into())
+    }
 }
 
 impl std::fmt::Display for FarmReport {
@@ -182,6 +220,25 @@ struct Check {
     of: usize,
     indices: Vec<usize>,
     claimed: Vec<f64>,
+    /// A disagreement to settle: evaluator `.0` answered `.1` for the same
+    /// programs when it checked them.
+    against: Option<(usize, Vec<f64>)>,
+}
+
+impl Check {
+    fn new(id: u64, of: usize, indices: Vec<usize>, claimed: Vec<f64>) -> Check {
+        Check { id, of, indices, claimed, against: None }
+    }
+
+    /// Evaluators whose answers this check compares: none of them may take it.
+    fn parties(&self) -> Vec<usize> {
+        std::iter::once(self.of).chain(self.against.as_ref().map(|(a, _)| *a)).collect()
+    }
+}
+
+/// The first cost of `claimed` whose bits differ from `truth`'s: (claimed, truth).
+fn first_difference(claimed: &[f64], truth: &[f64]) -> Option<(f64, f64)> {
+    claimed.iter().zip(truth).find(|(c, t)| c.to_bits() != t.to_bits()).map(|(c, t)| (*c, *t))
 }
 
 /// Programs of a batch to evaluate: a piece of it, or a check of some costs.
@@ -311,6 +368,10 @@ impl Job {
             self.give_back(r);
         }
         self.checks.retain(|c| c.of != of);
+        // A disagreement with `of` leaves an ordinary check of the other's costs.
+        for c in self.checks.iter_mut().filter(|c| c.against.as_ref().is_some_and(|(a, _)| *a == of)) {
+            c.against = None;
+        }
         // A check `of` was to pass, or one it was making, is moot (a taken check goes back in line).
         let (moot, kept): (Vec<_>, Vec<_>) =
             std::mem::take(&mut self.checks_out).into_iter().partition(|(c, _)| c.of == of);
@@ -505,6 +566,7 @@ impl Schedule {
 
     /// A schedule whose checks are drawn from `rng` (tests).
     pub fn with_rng(settings: ScheduleSettings, rng: rand::rngs::StdRng) -> Schedule {
+        let check_share = settings.check_share;
         Schedule {
             settings,
             jobs: Vec::new(),
@@ -513,7 +575,7 @@ impl Schedule {
             remotes: BTreeMap::new(),
             names: Vec::new(),
             local_rate: Rate::default(),
-            report: FarmReport::default(),
+            report: FarmReport { check_share, ..FarmReport::default() },
             memo: HashMap::new(),
             withdrawals: 0,
             rng,
@@ -587,7 +649,7 @@ impl Schedule {
         let (takeable, orphans): (VecDeque<Check>, VecDeque<Check>) =
             std::mem::take(&mut self.jobs[at].checks)
                 .into_iter()
-                .partition(|c| self.can_check(c.of, digest.as_ref()));
+                .partition(|c| self.can_check(&c.parties(), digest.as_ref()));
         self.report.unchecked += orphans.iter().map(|c| c.indices.len() as u64).sum::<u64>();
         self.jobs[at].checks = takeable;
         let j = &self.jobs[at];
@@ -605,7 +667,7 @@ impl Schedule {
             }
             let mut checks = Vec::new();
             for (of, indices) in by_owner {
-                if self.can_check(of, digest.as_ref()) {
+                if self.can_check(&[of], digest.as_ref()) {
                     checks.push((of, indices));
                 } else {
                     self.report.unchecked += indices.len() as u64;
@@ -617,7 +679,7 @@ impl Schedule {
             let pending = !checks.is_empty();
             for (of, indices) in checks {
                 let claimed = indices.iter().map(|&i| j.costs[i].unwrap_or(f64::NAN)).collect();
-                j.checks.push_back(Check { id: self.next_check, of, indices, claimed });
+                j.checks.push_back(Check::new(self.next_check, of, indices, claimed));
                 self.next_check += 1;
             }
             if pending {
@@ -628,12 +690,13 @@ impl Schedule {
         Status::Done(j.costs.iter().flatten().copied().collect())
     }
 
-    /// Whether anyone trusted can check evaluator `of`'s costs of a batch of
-    /// `digest`: this host, or another evaluator in use that has not refused it.
-    fn can_check(&self, of: usize, digest: Option<&String>) -> bool {
+    /// Whether anyone can check the answers of evaluators `parties` for a
+    /// batch of `digest`: this host, or another evaluator in use that has not
+    /// refused it.
+    fn can_check(&self, parties: &[usize], digest: Option<&String>) -> bool {
         self.settings.local
             || (self.remotes.values())
-                .any(|r| r.seen && r.id != of && digest.is_some_and(|d| !r.refused.contains(d)))
+                .any(|r| r.seen && !parties.contains(&r.id) && digest.is_some_and(|d| !r.refused.contains(d)))
     }
 
     /// Evaluators in use now (action names).
@@ -739,44 +802,126 @@ impl Schedule {
         let Some(j) = self.jobs.iter_mut().find(|j| j.id == job) else { return Vec::new() };
         let Some(at) = j.checks_out.iter().position(|(c, _)| c.id == id) else { return Vec::new() };
         let (check, _) = j.checks_out.swap_remove(at);
-        let differs = (check.indices.iter().zip(&check.claimed).zip(costs))
-            .find(|((_, claimed), truth)| claimed.to_bits() != truth.to_bits());
-        let Some(((&i, claimed), truth)) = differs else {
+        let wrong = first_difference(&check.claimed, costs);
+        let Some((second, second_claimed)) = check.against.clone() else {
+            return match (wrong, checker) {
+                (None, _) => {
+                    self.trust(job, &check);
+                    Vec::new()
+                }
+                (Some((claimed, truth)), None) => {
+                    let reason =
+                        format!("it answered cost {claimed} for a program this host evaluates to {truth}");
+                    let event = self.drop_evaluator(&self.names[check.of].clone(), reason);
+                    self.fill_trusted(job, &check.indices, costs);
+                    vec![event]
+                }
+                (Some(difference), Some(other)) => {
+                    self.dispute(job, check, other, costs.to_vec(), difference)
+                }
+            };
+        };
+        // A disagreement settled: whoever differs from this third taker is wrong.
+        let second_wrong = first_difference(&second_claimed, costs);
+        let names = (self.names[check.of].clone(), self.names[second].clone());
+        let judge = checker.map_or("this host".to_string(), |c| self.names[c].clone());
+        let mut events = Vec::new();
+        let mut drop_liar = |s: &mut Schedule,
+                             who: &str,
+                             (claimed, truth): (f64, f64),
+                             agrees: Option<&str>| {
+            let reason = match (checker, agrees) {
+                (None, _) => format!("it answered cost {claimed} for a program this host evaluates to {truth}"),
+                (Some(_), Some(other)) => format!(
+                    "it answered cost {claimed} for a program {other} and {judge} both evaluate to {truth}"
+                ),
+                (Some(_), None) => format!(
+                    "it answered cost {claimed} for a program {judge} evaluates to {truth}, and no two of {}, {} and {judge} agree",
+                    names.0, names.1
+                ),
+            };
+            events.push(s.drop_evaluator(who, reason));
+        };
+        match (wrong, second_wrong) {
+            (None, None) => self.trust(job, &check),
+            (None, Some(w)) => {
+                drop_liar(self, &names.1, w, Some(&names.0));
+                self.trust(job, &check);
+            }
+            (Some(w), None) => {
+                drop_liar(self, &names.0, w, Some(&names.1));
+                self.fill_trusted(job, &check.indices, costs);
+            }
+            (Some(w), Some(v)) => {
+                drop_liar(self, &names.0, w, None);
+                drop_liar(self, &names.1, v, None);
+                match checker {
+                    // This host's costs are the truth.
+                    None => self.fill_trusted(job, &check.indices, costs),
+                    // No two agree: the judge is not believed either.
+                    Some(c) => {
+                        let judge = self.names[c].clone();
+                        let reason = format!(
+                            "it settled a disagreement between {} and {} with costs neither answered",
+                            names.0, names.1
+                        );
+                        events.push(self.drop_evaluator(&judge, reason));
+                    }
+                }
+            }
+        }
+        events
+    }
+
+    /// Two evaluators disagree about `check`'s programs (`other` answered
+    /// `costs`; the first cost that differs, `of`'s and `other`'s): a third
+    /// taker settles it, or, with none, both are dropped.
+    fn dispute(
+        &mut self,
+        job: u64,
+        mut check: Check,
+        other: usize,
+        costs: Vec<f64>,
+        (claimed, truth): (f64, f64),
+    ) -> Vec<Event> {
+        let digest = self.jobs.iter().find(|j| j.id == job).and_then(|j| j.digest.clone());
+        if self.can_check(&[check.of, other], digest.as_ref()) {
+            check.against = Some((other, costs));
+            if let Some(j) = self.jobs.iter_mut().find(|j| j.id == job) {
+                j.checks.push_front(check);
+            }
+            return Vec::new();
+        }
+        let (of, other) = (self.names[check.of].clone(), self.names[other].clone());
+        let reason = |who: &str, c: f64, d: f64| {
+            format!("it answered cost {c} for a program {who} evaluates to {d}, and nobody else can evaluate it to tell which is right")
+        };
+        vec![
+            self.drop_evaluator(&of, reason(&other, claimed, truth)),
+            self.drop_evaluator(&other, reason(&of, truth, claimed)),
+        ]
+    }
+
+    /// `check.of`'s costs passed: they count as trusted.
+    fn trust(&mut self, job: u64, check: &Check) {
+        if let Some(j) = self.jobs.iter_mut().find(|j| j.id == job) {
             for &i in &check.indices {
                 if j.by[i] == By::Remote(check.of) {
                     j.by[i] = By::Trusted;
                 }
             }
-            let name = &self.names[check.of];
-            self.report.remote.entry(name.clone()).or_default().checked += check.indices.len() as u64;
-            return Vec::new();
-        };
-        let of = self.names[check.of].clone();
-        let mut events = Vec::new();
-        match checker {
-            None => {
-                let reason =
-                    format!("it answered cost {claimed} for a program this host evaluates to {truth}");
-                events.push(self.drop_evaluator(&of, reason));
-                // This host's costs are the truth: they fill what the dropped one gave.
-                if let Some(j) = self.jobs.iter_mut().find(|j| j.id == job) {
-                    for (&i, &c) in check.indices.iter().zip(costs) {
-                        j.fill(i..i + 1, &[c], By::Trusted);
-                    }
-                }
-            }
-            Some(other) => {
-                // Two evaluators disagree and this host does not evaluate: neither is trusted.
-                let other = self.names[other].clone();
-                let _ = i;
-                let reason = |who: &str, c: f64, d: f64| {
-                    format!("it answered cost {c} for a program {who} evaluates to {d}, and this host does not evaluate to tell which is right")
-                };
-                events.push(self.drop_evaluator(&of, reason(&other, *claimed, *truth)));
-                events.push(self.drop_evaluator(&other, reason(&of, *truth, *claimed)));
+        }
+        let name = &self.names[check.of];
+        self.report.remote.entry(name.clone()).or_default().checked += check.indices.len() as u64;
+    }
+
+    /// Costs shown true fill what a dropped evaluator gave.
+    fn fill_trusted(&mut self, job: u64, indices: &[usize], costs: &[f64]) {
+        if let Some(j) = self.jobs.iter_mut().find(|j| j.id == job) {
+            for (&i, &c) in indices.iter().zip(costs) {
+                j.fill(i..i + 1, &[c], By::Trusted);
             }
         }
-        events
     }
 
     /// Drops `name` for the run: its work in flight and its costs in open
@@ -902,8 +1047,8 @@ impl Schedule {
         events
     }
 
-    /// Idle evaluators get the next work: when this host does not evaluate,
-    /// checks of other evaluators' costs first.
+    /// Idle evaluators get the next work: checks of other evaluators' costs
+    /// first (a disagreement it is not party to included).
     pub fn assign(&mut self, now: Instant) -> Vec<Assignment> {
         let free: Vec<(String, usize)> = (self.remotes.iter())
             .filter(|(_, r)| r.seen && now >= r.ready_at && !r.late())
@@ -918,20 +1063,16 @@ impl Schedule {
             let (rate, share) = self.share(Some(&name));
             let remote = &self.remotes[&name];
             let (me, known) = (remote.id, remote.rate.0.is_some());
-            let check = (!self.settings.local)
-                .then(|| {
-                    self.jobs.iter_mut().find_map(|j| {
-                        if j.digest.as_ref().is_none_or(|d| remote.refused.contains(d)) {
-                            return None;
-                        }
-                        let at = j.checks.iter().position(|c| c.of != me)?;
-                        let c = j.checks.remove(at)?;
-                        let work = Work::Check(c.id, c.indices.clone());
-                        j.checks_out.push((c, Some(me)));
-                        Some((j.id, work))
-                    })
-                })
-                .flatten();
+            let check = self.jobs.iter_mut().find_map(|j| {
+                if j.digest.as_ref().is_none_or(|d| remote.refused.contains(d)) {
+                    return None;
+                }
+                let at = j.checks.iter().position(|c| !c.parties().contains(&me))?;
+                let c = j.checks.remove(at)?;
+                let work = Work::Check(c.id, c.indices.clone());
+                j.checks_out.push((c, Some(me)));
+                Some((j.id, work))
+            });
             let (job_id, work) = match check {
                 Some(found) => found,
                 None => {
@@ -1042,13 +1183,13 @@ impl Schedule {
                     return Vec::new();
                 }
                 let digest = self.jobs.iter().find(|j| j.id == job).and_then(|j| j.digest.clone());
-                if !self.can_check(id, digest.as_ref()) {
+                if !self.can_check(&[id], digest.as_ref()) {
                     self.report.unchecked += drawn.len() as u64;
                     return Vec::new();
                 }
                 let j = self.jobs.iter_mut().find(|j| j.id == job).expect("found above");
                 let claimed = drawn.iter().map(|&i| j.costs[i].unwrap_or(f64::NAN)).collect();
-                j.checks.push_back(Check { id: self.next_check, of: id, indices: drawn, claimed });
+                j.checks.push_back(Check::new(self.next_check, id, drawn, claimed));
                 self.next_check += 1;
                 Vec::new()
             }
@@ -1548,9 +1689,126 @@ mod tests {
                 assert_eq!(s.status(job), Status::Done((0..40).map(|i| i as f64).collect()));
             } else {
                 assert!(dropped(&events, "e") && dropped(&events, "f"), "{events:?}");
-                assert!(s.report().dropped["e"].contains("this host does not evaluate"));
+                assert!(s.report().dropped["e"].contains("nobody else can evaluate it"), "{}", s.report());
             }
         }
+    }
+
+    /// Runs `job` to its end: every evaluator answers as `answer` says (its
+    /// name, the work, the true costs), this host (if it evaluates) truly.
+    fn drive(
+        s: &mut Schedule,
+        ready: Instant,
+        job: u64,
+        answer: impl Fn(&str, &Work, Vec<f64>) -> Vec<f64>,
+    ) -> Vec<Event> {
+        let (mut now, mut events, mut out) = (ready, Vec::new(), Vec::new());
+        for _ in 0..2000 {
+            if s.status(job) != Status::Pending {
+                break;
+            }
+            // Goals sent one step ago are answered now.
+            for a in std::mem::take(&mut out) {
+                let a: Assignment = a;
+                let c = answer(&a.evaluator, &a.work, truth(&a.work));
+                events.extend(s.answer(&a.evaluator, a.slot, job, a.work, Answer::Costs(c, 0), now));
+            }
+            out = s.assign(now);
+            if let Some(w) = s.take_local(job, 1) {
+                let c = truth(&w);
+                events.extend(s.local_done(job, w, &c, Duration::from_millis(20)));
+            }
+            now += Duration::from_millis(10);
+        }
+        events
+    }
+
+    /// A saboteur that is honest for its first piece and then raises the
+    /// lowest cost of each answer by half (the raised program never looks
+    /// among the best, so confirming the best cannot catch it): every cost
+    /// is checked by default, so it is caught and the batch is the truth.
+    #[test]
+    fn by_default_every_cost_is_checked_and_a_raising_evaluator_is_dropped() {
+        assert_eq!(CHECK_SHARE, 1.0);
+        for local in [true, false] {
+            let names: &[&str] = if local { &["e"] } else { &["e", "f", "g"] };
+            let (mut s, ready) = with_evaluators(names, local, CHECK_SHARE);
+            let first = std::cell::Cell::new(true);
+            let job = s.submit(200, Some("d".into()), Vec::new(), 1);
+            let events = drive(&mut s, ready, job, |who, _, mut c| {
+                if who == "e" && !first.replace(false) {
+                    let low = (0..c.len()).min_by(|&a, &b| c[a].total_cmp(&c[b])).unwrap();
+                    c[low] = c[low] * 1.5 + 1.0;
+                }
+                c
+            });
+            let st = s.status(job);
+            assert!(dropped(&events, "e"), "local {local}: {events:?} {} {st:?}", s.report());
+            assert!(!names[1..].iter().any(|n| dropped(&events, n)), "{events:?}");
+            assert_eq!(s.status(job), Status::Done((0..200).map(|i| i as f64).collect()));
+            let why = &s.report().dropped["e"];
+            let expected = if local { "this host evaluates to" } else { "both evaluate to" };
+            assert!(why.contains(expected), "{why}");
+            assert!(s.report().exactness().is_ok(), "{:?}", s.report().exactness());
+        }
+    }
+
+    /// A saboteur may lie when it checks: the disagreement goes to a third
+    /// taker (this host, else another evaluator), and only the liar is dropped.
+    #[test]
+    fn a_disagreement_between_two_evaluators_is_settled_by_a_third_taker() {
+        for local in [true, false] {
+            let names: &[&str] = if local { &["e", "f"] } else { &["e", "f", "g"] };
+            let (mut s, ready) = with_evaluators(names, local, CHECK_SHARE);
+            let job = s.submit(300, Some("d".into()), Vec::new(), 0);
+            let f_checked = std::cell::Cell::new(0);
+            let events = drive(&mut s, ready, job, |who, w, mut c| {
+                if who == "f" && matches!(w, Work::Check(..)) {
+                    f_checked.set(f_checked.get() + 1);
+                    c[0] += 0.5;
+                }
+                c
+            });
+            assert!(f_checked.get() > 0, "local {local}: f never checked");
+            assert!(dropped(&events, "f") && !dropped(&events, "e"), "local {local}: {events:?}");
+            assert!(!dropped(&events, "g"), "{events:?}");
+            assert_eq!(s.status(job), Status::Done((0..300).map(|i| i as f64).collect()));
+            assert!(s.report().exactness().is_ok(), "{:?}", s.report().exactness());
+        }
+        // With nobody else to ask, neither is believed.
+        let (mut s, ready) = with_evaluators(&["e", "f"], false, CHECK_SHARE);
+        let job = s.submit(100, Some("d".into()), Vec::new(), 0);
+        let events = drive(&mut s, ready, job, |who, w, mut c| {
+            if who == "f" && matches!(w, Work::Check(..)) {
+                c[0] += 0.5;
+            }
+            c
+        });
+        assert!(dropped(&events, "e") && dropped(&events, "f"), "{events:?}");
+        assert!(s.report().dropped["e"].contains("nobody else can evaluate it"), "{}", s.report());
+    }
+
+    #[test]
+    fn the_report_says_whether_every_cost_was_shown_true() {
+        let honest = |_: &str, _: &Work, c: Vec<f64>| c;
+        let (mut s, ready) = with_evaluators(&["e"], true, 0.05);
+        let job = s.submit(400, Some("d".into()), Vec::new(), 0);
+        drive(&mut s, ready, job, honest);
+        assert!(s.report().remote_programs() > 0);
+        let why = s.report().exactness().unwrap_err();
+        assert!(why.contains("check share 0.05") && why.contains("raises the costs"), "{why}");
+
+        let (mut s, ready) = with_evaluators(&["e"], false, CHECK_SHARE);
+        let job = s.submit(40, Some("d".into()), Vec::new(), 0);
+        drive(&mut s, ready, job, honest);
+        let why = s.report().exactness().unwrap_err();
+        assert!(why.contains("could not be checked"), "{why}");
+
+        let (mut s, ready) = with_evaluators(&["e", "f"], false, CHECK_SHARE);
+        let job = s.submit(40, Some("d".into()), Vec::new(), 0);
+        drive(&mut s, ready, job, honest);
+        assert!(s.report().exactness().unwrap().contains("agreed bit for bit"));
+        assert!(schedule(true).report().exactness().unwrap().contains("on this host"));
     }
 
     #[test]

@@ -31,8 +31,9 @@ pub const ENCLAVE_FILES: [&str; 6] = [
 pub enum Security {
     /// Unsecured: security is off, or permissive and without its files (`warning` says why).
     Off { warning: Option<String> },
-    /// Secured by `enclave`, whose files are in `dir`.
-    Enclave { enclave: String, dir: PathBuf, enforce: bool },
+    /// Secured by `enclave`, whose files are in `dir`; `warning` says what
+    /// is amiss but does not stop it (a key others may read).
+    Enclave { enclave: String, dir: PathBuf, enforce: bool, warning: Option<String> },
 }
 
 impl Security {
@@ -43,8 +44,17 @@ impl Security {
 
     /// From `env` (a variable's value, if set) and `--enclave`.
     pub fn from(env: impl Fn(&str) -> Option<String>, enclave_arg: Option<&str>) -> Result<Security> {
-        if env("ROS_SECURITY_ENABLE").as_deref() != Some("true") {
-            return Ok(Security::Off { warning: None });
+        match env("ROS_SECURITY_ENABLE") {
+            Some(v) if v == "true" => {}
+            // rcl reads only the exact "true": say so to whoever meant it.
+            Some(v) if ["true", "1", "yes", "on"].contains(&v.trim().to_ascii_lowercase().as_str()) => {
+                return Ok(Security::Off {
+                    warning: Some(format!(
+                        "ROS_SECURITY_ENABLE is {v:?}, not \"true\": security is off (ROS 2 turns it on for the exact \"true\" only)"
+                    )),
+                })
+            }
+            _ => return Ok(Security::Off { warning: None }),
         }
         let enforce = env("ROS_SECURITY_STRATEGY").as_deref() == Some("Enforce");
         let enclave = (env("ROS_SECURITY_ENCLAVE_OVERRIDE").filter(|e| !e.is_empty()))
@@ -74,7 +84,7 @@ impl Security {
         if !missing.is_empty() {
             return problem(format!("the enclave {} lacks {}", dir.display(), missing.join(", ")));
         }
-        Ok(Security::Enclave { enclave, dir, enforce })
+        Ok(Security::Enclave { warning: key_warning(&dir.join("key.pem")), enclave, dir, enforce })
     }
 
     /// The context options for a participant so secured.
@@ -96,12 +106,33 @@ impl Security {
     pub fn describe(&self) -> Option<String> {
         match self {
             Security::Off { warning } => warning.clone(),
-            Security::Enclave { enclave, enforce, .. } => Some(format!(
-                "secured by enclave {enclave} ({})",
-                if *enforce { "Enforce" } else { "Permissive" }
+            Security::Enclave { enclave, enforce, warning, .. } => Some(format!(
+                "secured by enclave {enclave} ({}){}",
+                if *enforce { "Enforce" } else { "Permissive" },
+                warning.as_ref().map_or(String::new(), |w| format!("; WARNING: {w}"))
             )),
         }
     }
+
+    /// What is amiss with how it joins, if anything (the log says it as a warning).
+    pub fn warning(&self) -> Option<&str> {
+        match self {
+            Security::Off { warning } | Security::Enclave { warning, .. } => warning.as_deref(),
+        }
+    }
+}
+
+/// A warning if the private key at `key` may be read by others than its owner.
+fn key_warning(key: &Path) -> Option<String> {
+    use std::os::unix::fs::PermissionsExt as _;
+    let mode = std::fs::metadata(key).ok()?.permissions().mode();
+    (mode & 0o077 != 0).then(|| {
+        format!(
+            "the private key {} may be read by others (mode {:o}): `chmod 600` it",
+            key.display(),
+            mode & 0o777
+        )
+    })
 }
 
 #[cfg(test)]
@@ -127,12 +158,12 @@ mod tests {
     #[test]
     fn security_is_on_only_for_true_and_the_enclave_comes_from_the_override_then_the_argument() {
         assert_eq!(with(&[], Some("/a")).unwrap(), Security::Off { warning: None });
-        assert_eq!(with(&[("ROS_SECURITY_ENABLE", "1")], None).unwrap(), Security::Off { warning: None });
+        assert_eq!(with(&[("ROS_SECURITY_ENABLE", "0")], None).unwrap(), Security::Off { warning: None });
         let ks = keystore_with("/telecube/w", &ENCLAVE_FILES);
         let ks = ks.to_str().unwrap();
         let on = [("ROS_SECURITY_ENABLE", "true"), ("ROS_SECURITY_KEYSTORE", ks)];
         match with(&on, Some("/telecube/w")).unwrap() {
-            Security::Enclave { enclave, dir, enforce: false } => {
+            Security::Enclave { enclave, dir, enforce: false, .. } => {
                 assert_eq!(enclave, "/telecube/w");
                 assert!(dir.ends_with("enclaves/telecube/w"));
             }
@@ -152,6 +183,28 @@ mod tests {
         assert!(e.contains("unable to find a folder matching the name '/nowhere'"), "{e}");
         assert!(with(&on, Some("/../etc")).is_err());
         assert!(with(&on, Some("relative")).is_err());
+    }
+
+    #[test]
+    fn a_true_that_is_not_the_exact_true_and_a_key_others_may_read_are_warned_of() {
+        use std::os::unix::fs::PermissionsExt as _;
+        for v in ["True", "TRUE", "1", "yes"] {
+            let off = with(&[("ROS_SECURITY_ENABLE", v)], None).unwrap();
+            let w = off.warning().unwrap_or_default().to_string();
+            assert!(
+                matches!(off, Security::Off { .. }) && w.contains("not \"true\": security is off"),
+                "{v}: {w}"
+            );
+        }
+        assert_eq!(with(&[("ROS_SECURITY_ENABLE", "false")], None).unwrap().warning(), None);
+        let ks = keystore_with("/telecube/k", &ENCLAVE_FILES);
+        let key = ks.join("enclaves/telecube/k/key.pem");
+        let on = [("ROS_SECURITY_ENABLE", "true"), ("ROS_SECURITY_KEYSTORE", ks.to_str().unwrap())];
+        std::fs::set_permissions(&key, std::fs::Permissions::from_mode(0o644)).unwrap();
+        let s = with(&on, Some("/telecube/k")).unwrap();
+        assert!(s.describe().unwrap().contains("may be read by others (mode 644)"), "{s:?}");
+        std::fs::set_permissions(&key, std::fs::Permissions::from_mode(0o600)).unwrap();
+        assert_eq!(with(&on, Some("/telecube/k")).unwrap().warning(), None);
     }
 
     #[test]

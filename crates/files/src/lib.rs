@@ -19,7 +19,8 @@
 //!   instead, once the writer has decided to run: a new file, never an old
 //!   one truncated.
 //! - An output folder is locked while a run writes it ([`FolderLock`]): a
-//!   second writer is refused, with the holder's pid.
+//!   second writer is refused, with the holder's pid. The holder sweeps the
+//!   `.partial` files that killed writers left in it (their pid is gone).
 //! - JSON is written only if it reads back as what was written ([`to_json`]).
 //!
 //! Paths in errors are shortened ([`shown`]): a peer that names a path of a
@@ -359,7 +360,37 @@ pub fn lock_folder(folder: &Path) -> Result<FolderLock, OutputError> {
     let said =
         file.set_len(0).and_then(|_| file.rewind()).and_then(|_| write!(file, "{}", std::process::id()));
     said.map_err(|e| io_error(&path, e))?;
+    sweep_partials(folder, 3);
     Ok(FolderLock { _file: file })
+}
+
+/// The pid in a temporary file's name (`.<stem>.partial-<pid>.<ext>`), if it is one.
+fn partial_pid(name: &str) -> Option<i32> {
+    let rest = name.strip_prefix('.')?.split_once(".partial-")?.1;
+    let digits: String = rest.chars().take_while(char::is_ascii_digit).collect();
+    digits.parse().ok().filter(|&pid| pid > 0)
+}
+
+/// Removes, in `folder` and its folders `depth` deep, the temporary files of
+/// writers that are gone (killed before their commit): the folder's lock
+/// holder is the only writer now, and a live pid's file is left alone.
+fn sweep_partials(folder: &Path, depth: u32) {
+    let Ok(entries) = std::fs::read_dir(folder) else { return };
+    for entry in entries.flatten().take(100_000) {
+        let Ok(kind) = entry.file_type() else { continue };
+        let path = entry.path();
+        if kind.is_dir() && depth > 0 {
+            sweep_partials(&path, depth - 1);
+        } else if kind.is_file() {
+            let Some(pid) = entry.file_name().to_str().and_then(partial_pid) else { continue };
+            // SAFETY: kill with signal 0 only asks whether the process exists.
+            let gone = unsafe { libc::kill(pid, 0) } != 0
+                && std::io::Error::last_os_error().raw_os_error() == Some(libc::ESRCH);
+            if gone {
+                let _ = std::fs::remove_file(&path);
+            }
+        }
+    }
 }
 
 #[cfg(test)]
@@ -374,6 +405,30 @@ mod tests {
     }
 
     const REFUSE: Existing = Existing::Refuse { hint: "pass --force" };
+
+    /// kill -9 between a write's start and its commit leaves a `.partial`
+    /// file; the next run that locks the folder removes it, and only it.
+    #[test]
+    fn the_next_lock_holder_sweeps_the_partial_files_of_killed_writers() {
+        let dir = scratch("sweep");
+        let mut child = std::process::Command::new("true").spawn().unwrap();
+        let dead = child.id();
+        child.wait().unwrap();
+        std::fs::create_dir_all(dir.join("run-0")).unwrap();
+        let stale =
+            [dir.join(format!(".stats.partial-{dead}.jsonl")), dir.join(format!("run-0/.x.partial-{dead}"))];
+        let live = dir.join(format!(".best.partial-{}.sexp", std::process::id()));
+        let other = dir.join("notes.partial-1.txt");
+        for p in stale.iter().chain([&live, &other]) {
+            std::fs::write(p, b"half").unwrap();
+        }
+        let _lock = lock_folder(&dir).unwrap();
+        assert!(stale.iter().all(|p| !p.exists()), "{stale:?}");
+        assert!(live.exists() && other.exists());
+        assert_eq!(partial_pid(".a.partial-12.json"), Some(12));
+        assert_eq!(partial_pid("a.partial-12.json"), None);
+        assert_eq!(partial_pid(".a.partial-x.json"), None);
+    }
 
     #[test]
     fn an_existing_file_is_refused_unless_replaced_and_never_touched_before_the_commit() {

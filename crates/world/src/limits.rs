@@ -57,6 +57,16 @@ pub const MAX_GOAL_PROGRAM_BYTES: usize = 4 << 20;
 /// refused as busy (a farm keeps two in flight per evaluator).
 pub const MAX_QUEUED_GOALS: usize = 8;
 
+/// Goals one client (a DDS participant) may hold at an evaluator, waiting
+/// and executing together; one more is refused as busy. A farm keeps two in
+/// flight per evaluator, and a goal it gave up on may still be there.
+pub const MAX_GOALS_PER_CLIENT: usize = 4;
+
+/// The longest an evaluator works on one goal unless its `max_goal_seconds`
+/// says otherwise: then the goal is aborted with the reason (a farm's pieces
+/// are about a second of work).
+pub const DEFAULT_MAX_GOAL_SECONDS: f64 = 60.0;
+
 /// Finished results an evaluator keeps for clients that have not asked for
 /// them yet, and for how long (a client asks as soon as its goal is
 /// accepted; one that vanished never does).

@@ -169,6 +169,21 @@ impl TaskSpec {
         seed: u64,
         interp: &mut Interpreter,
     ) -> Result<Evaluation, TaskError> {
+        let never = std::sync::atomic::AtomicBool::new(false);
+        Ok(self.evaluate_until(program, seed, interp, &never)?.expect("never stopped"))
+    }
+
+    /// [`TaskSpec::evaluate`], given up (`None`) as soon as `stop` is set: it
+    /// is looked at every tick, so a long evaluation ends within one tick of
+    /// a cancel, a time limit or a shutdown.
+    pub fn evaluate_until(
+        &self,
+        program: &Program,
+        seed: u64,
+        interp: &mut Interpreter,
+        stop: &std::sync::atomic::AtomicBool,
+    ) -> Result<Option<Evaluation>, TaskError> {
+        use std::sync::atomic::Ordering::Relaxed;
         // Run thousands of times (modules x ticks x trials): compile it once
         // (folded, then flat code), unless the budget could stop it.
         let compiled = Compiled::within(program, interp.budget());
@@ -183,6 +198,9 @@ impl TaskSpec {
                 // late at most, and the copy is rarely made.
                 let mut still = true;
                 for _ in 0..self.ticks {
+                    if stop.load(Relaxed) {
+                        return Ok(f64::NAN);
+                    }
                     if still {
                         trial.world.capture(&mut rest);
                     }
@@ -199,8 +217,11 @@ impl TaskSpec {
                 Ok(trial.goal.cost(&trial.world))
             })
             .collect::<Result<Vec<f64>, TaskError>>()?;
+        if stop.load(Relaxed) {
+            return Ok(None);
+        }
         let mean = costs.iter().sum::<f64>() / costs.len().max(1) as f64;
-        Ok(Evaluation { costs, mean, ticks })
+        Ok(Some(Evaluation { costs, mean, ticks }))
     }
 
     /// Which nodes of `program` any module evaluates in any of the evaluation's

@@ -74,6 +74,7 @@ pub fn run(a: Args) -> Result<ExitCode> {
     };
     // One run writes a folder at a time: a second is refused by name.
     let _lock = crate::outputs::lock_folder(&a.out)?;
+    crate::outputs::refuse_other_kind(&a.out, crate::outputs::FolderKind::Evolve)?;
     let farm = a.evaluators.farm()?;
     let evaluator = crate::evaluators::evaluator(&farm);
     let setup =
@@ -83,7 +84,7 @@ pub fn run(a: Args) -> Result<ExitCode> {
         setup.task.name, setup.set.name, setup.gp.generations, setup.gp.population, setup.seed
     );
     let outcome = evolve(&setup, a.resume)?;
-    crate::evaluators::report(&farm);
+    crate::evaluators::report(&farm, &a.out)?;
     if !a.no_gif {
         animate_winner(&setup, &outcome.program)?;
     }

@@ -179,6 +179,7 @@ fn run_experiment(a: RunArgs) -> Result<ExitCode> {
     });
     // One run of the command writes a folder at a time: a second is refused by name.
     let _lock = crate::outputs::lock_folder(&out)?;
+    crate::outputs::refuse_other_kind(&out, crate::outputs::FolderKind::Experiment)?;
     // Load and check everything before starting any run.
     let mut tasks = Vec::new();
     let mut sets = Vec::new();
@@ -281,7 +282,7 @@ fn run_experiment(a: RunArgs) -> Result<ExitCode> {
     finished.sort_by_key(|f| f.condition);
     progress.finish();
     let seconds = started.elapsed().as_secs_f64();
-    crate::evaluators::report(&farm);
+    crate::evaluators::report(&farm, &out)?;
     let throughput = Throughput::of(&finished, &gps, seconds, ticks_before);
     eprintln!("{}", throughput.line());
     match &mut manifest {
@@ -404,6 +405,16 @@ fn merge(a: MergeArgs) -> Result<ExitCode> {
             first.shard
         );
     }
+    // Every shard's experiment as the first's: the fingerprint is made again from it below.
+    let experiment = serde_json::to_string(&first.experiment)?;
+    for (m, dir) in manifests.iter().zip(&a.shards) {
+        ensure!(
+            serde_json::to_string(&m.experiment)? == experiment,
+            "{}: its shard.json holds another experiment than {}'s under the same fingerprint: a shard was edited",
+            dir.display(),
+            a.shards[0].display()
+        );
+    }
     let count = first.shard.count;
     let mut by_index: Vec<Option<&Path>> = vec![None; count as usize];
     for (m, dir) in manifests.iter().zip(&a.shards) {
@@ -441,11 +452,51 @@ fn merge(a: MergeArgs) -> Result<ExitCode> {
     let validation_seed = spec.validation_seed();
     // Read back in the order the unsharded run holds them: condition-major.
     let mut runs: Vec<(usize, u32, Finished)> = Vec::new();
+    // What each condition ran on, as its runs recorded it (run.json).
+    let mut setups: Vec<Option<(String, crate::runs::RunInfo)>> = vec![None; spec.conditions.len()];
     for (m, dir) in manifests.iter().zip(&a.shards) {
         for &(c, r) in &m.pairs {
-            runs.push((c, r, load_finished(&run_dir(dir, spec, c, r), c, validation_seed)?));
+            let run = run_dir(dir, spec, c, r);
+            let (finished, info) = load_finished(&run, c, validation_seed)?;
+            ensure!(
+                info.seed == spec.run_seed(c, r),
+                "{}: run.json says seed {}, the experiment gives this run seed {}",
+                run.display(),
+                info.seed,
+                spec.run_seed(c, r)
+            );
+            let what = serde_json::json!({"task": info.task, "gp": info.gp, "primitives": info.primitives})
+                .to_string();
+            match &setups[c] {
+                Some((seen, _)) => ensure!(
+                    *seen == what,
+                    "{}: its task, primitive set or GP settings differ from the other runs of condition \"{}\"",
+                    run.display(),
+                    spec.conditions[c].name
+                ),
+                None => setups[c] = Some((what, info)),
+            }
+            runs.push((c, r, finished));
         }
     }
+    // The fingerprint made again from what the runs hold: a shard.json whose
+    // experiment was edited, or runs of other settings, do not merge.
+    let mut tasks = Vec::new();
+    let (mut sets, mut gps) = (Vec::new(), Vec::new());
+    for (c, setup) in setups.into_iter().enumerate() {
+        let (_, info) = setup
+            .with_context(|| format!("no run of condition \"{}\" in any shard", spec.conditions[c].name))?;
+        tasks.push(info.task);
+        sets.push(telecube_program::PrimitiveSet::from_file(info.primitives)?);
+        gps.push(info.gp);
+    }
+    let made = fingerprint(spec, &gps, &tasks, &sets);
+    ensure!(
+        made == first.fingerprint,
+        "the shards say fingerprint {}, but what they hold (shard.json's experiment, each run's run.json) gives {}: a shard was edited or holds runs of other settings",
+        &first.fingerprint[..12],
+        &made[..12]
+    );
     runs.sort_by_key(|(c, r, _)| (*c, *r));
     let finished: Vec<Finished> = runs.into_iter().map(|(_, _, f)| f).collect();
     let seconds = manifests.iter().map(|m| m.seconds).sum::<f64>();
@@ -462,8 +513,14 @@ fn merge(a: MergeArgs) -> Result<ExitCode> {
 }
 
 /// A finished run as its folder holds it: outcome.json, stats.jsonl, and
-/// run.json for what its winner does on the validation trials.
-fn load_finished(dir: &Path, condition: usize, validation_seed: u64) -> Result<Finished> {
+/// run.json for what its winner does on the validation trials. The winner's
+/// validation cost is evaluated again: an outcome.json whose winner or cost
+/// was edited is refused.
+fn load_finished(
+    dir: &Path,
+    condition: usize,
+    validation_seed: u64,
+) -> Result<(Finished, crate::runs::RunInfo)> {
     let read = |name: &str| {
         crate::input::read_file(&dir.join(name))
             .with_context(|| format!("{}: the run has not finished (no readable {name})", dir.display()))
@@ -483,10 +540,21 @@ fn load_finished(dir: &Path, condition: usize, validation_seed: u64) -> Result<F
     );
     let info: crate::runs::RunInfo =
         serde_json::from_str(&read("run.json")?).with_context(|| format!("{}/run.json", dir.display()))?;
-    let set = telecube_program::PrimitiveSet::from_file(info.primitives)
+    let set = telecube_program::PrimitiveSet::from_file(info.primitives.clone())
         .with_context(|| format!("{}/run.json", dir.display()))?;
-    let moving = winner_moves(&info.task, &set, &info.gp, &outcome, validation_seed)?;
-    Ok(Finished { condition, outcome, history, moving })
+    let winner = outcome.winner(&set)?;
+    let (trials, budget) = (info.gp.validation_trials, info.gp.budget);
+    let moving =
+        telecube_evolve::analysis::moves_a_module(&winner, &info.task, validation_seed, trials, budget)?;
+    let run = telecube_evolve::Run::new(&info.task, &set, &info.gp, info.seed);
+    let validation = run.validate(&winner, trials, validation_seed)?;
+    ensure!(
+        validation.to_bits() == outcome.validation.to_bits(),
+        "{}/outcome.json says its winner costs {} on the validation trials, and it evaluates to {validation}: the file was edited or is another run's",
+        dir.display(),
+        outcome.validation
+    );
+    Ok((Finished { condition, outcome, history, moving }, info))
 }
 
 /// The progress of every run of an experiment: generations done of all, runs

@@ -14,17 +14,21 @@
 //! count, the set and the budget), when the evaluator was started with a task
 //! and primitive set (`task`, `primitives`) and the goal is for others, when a
 //! program does not parse or a size is over its limit (the work, programs x
-//! trials x ticks x modules, included: `limits.rs`), or when
-//! [`MAX_QUEUED_GOALS`] goals already wait (busy). A goal is accepted as soon
-//! as it is checked and evaluated in turn, one at a time in the order
-//! accepted; each uses every thread.
+//! trials x ticks x modules, included: `limits.rs`), or when its client holds
+//! [`MAX_GOALS_PER_CLIENT`] goals here or [`MAX_QUEUED_GOALS`] goals already
+//! wait (busy). A goal is accepted as soon as it is checked; goals are
+//! evaluated one at a time, each on every thread, the clients served in turn
+//! ([`queue::FairQueue`]).
 //!
 //! Nobody can lock the others out: a result is sent when its client asks,
 //! without anyone waiting for that (ros2-client patch 0004); results nobody
 //! asked for are kept at most [`KEPT_RESULT_SECONDS`] and
-//! [`MAX_KEPT_RESULTS`] of them. A cancel request is answered at once and
-//! honoured: a queued goal is not evaluated, an executing one stops after the
-//! programs under way (the result is CANCELED).
+//! [`MAX_KEPT_RESULTS`] of them. A goal runs at most `max_goal_seconds`
+//! (then it is aborted with the reason); the goals of a client that has left
+//! the domain (no writer of its participant in discovery for two checks a
+//! second apart) are given up; a cancel request is answered at once and
+//! honoured. A stopped goal stops within one tick of the simulation
+//! (`TaskSpec::evaluate_until`), and SIGTERM or SIGINT stops every goal so.
 //!
 //! The default name is unique (`evaluator_<host>_<pid>`): several evaluators on
 //! one domain each serve their own action, which `gp_node` and `telecube
@@ -32,11 +36,15 @@
 //! Parameters: [`PARAMS`]; a params file sets them under `/**:` (the name is
 //! not known in advance).
 
+pub mod queue;
+
 use crate::params::{param, Acts::*, Kind::*, ParamTable, Values};
 use crate::shell::{data_qos, latched_qos, say, shutdown_signal, start_node, NodeShell, Throttle};
 use anyhow::{Context as _, Result};
+use queue::FairQueue;
 use ros2_client::action::{AcceptedGoalHandle, ActionServerQosPolicies, AsyncActionServer, GoalEndStatus};
 use ros2_client::action::{ExecutingGoalHandle, GoalId, ResultRetention};
+use ros2_client::dds::rustdds::GUID;
 use ros2_client::{ros2, ServiceMapping};
 use std::collections::BTreeMap;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
@@ -47,9 +55,11 @@ use telecube_evolve::{Batch, Spec};
 use telecube_msgs::{EvaluateFeedback, EvaluateGoal, EvaluateResult};
 use telecube_program::{parse, PrimitiveSet, Program};
 use telecube_world::limits::{
-    KEPT_RESULT_SECONDS, MAX_FILE_BYTES, MAX_GOAL_MODULE_TICKS, MAX_GOAL_PROGRAM_BYTES, MAX_KEPT_RESULTS,
-    MAX_PROGRAM_BYTES, MAX_QUEUED_GOALS,
+    DEFAULT_MAX_GOAL_SECONDS, KEPT_RESULT_SECONDS, MAX_FILE_BYTES, MAX_GOAL_MODULE_TICKS,
+    MAX_GOAL_PROGRAM_BYTES, MAX_KEPT_RESULTS, MAX_PROGRAM_BYTES,
 };
+#[cfg(doc)]
+use telecube_world::limits::{MAX_GOALS_PER_CLIENT, MAX_QUEUED_GOALS};
 use telecube_world::TaskSpec;
 
 pub const NODE: &str = "evaluator";
@@ -67,6 +77,7 @@ pub const PARAMS: ParamTable = ParamTable {
         param("primitives", Text(""), AtStartup, "primitive set this evaluator serves only (with task); empty: any set a goal carries"),
         param("budget", Integer(telecube_program::DEFAULT_BUDGET as i64, 1..=u32::MAX as i64), AtStartup, "interpreter budget served, with task and primitives (the GP settings' budget)"),
         param("threads", Integer(0, 0..=telecube_world::limits::MAX_THREADS as i64), AtStartup, "threads to evaluate on; 0: every core"),
+        param("max_goal_seconds", Number(DEFAULT_MAX_GOAL_SECONDS, 1.0..=86_400.0), AtStartup, "longest one goal is worked on; then it is aborted with the reason"),
         param("file_roots", Text(""), AtStartup, "directories parameters may name files in, ':'-separated; empty: the working directory and the install's share/telecube_nodes"),
     ],
     restart_hint: "restart the evaluator",
@@ -92,7 +103,7 @@ struct Pinned {
     what: String,
 }
 
-/// A goal checked and parsed, ready to evaluate; `cancel` is set by a cancel request.
+/// A goal checked and parsed, ready to evaluate.
 struct Work {
     goal: AcceptedGoalHandle<EvaluateGoal>,
     task: Arc<TaskSpec>,
@@ -102,11 +113,47 @@ struct Work {
     programs: Vec<Program>,
     /// Module-ticks the goal simulates (checked against the work limit).
     module_ticks: u64,
-    cancel: Arc<AtomicBool>,
+    stop: Arc<Stop>,
 }
 
-/// The cancel flags of the goals accepted and not yet answered.
-type Cancels = Arc<Mutex<BTreeMap<GoalId, Arc<AtomicBool>>>>;
+/// Why a goal stops before its end.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum StopWhy {
+    Cancelled,
+    ClientLeft,
+    OverTime,
+    Shutdown,
+}
+
+/// A goal's stop flag (looked at every tick) and the first reason it was set.
+#[derive(Default)]
+struct Stop {
+    flag: AtomicBool,
+    why: Mutex<Option<StopWhy>>,
+}
+
+impl Stop {
+    fn set(&self, why: StopWhy) {
+        self.why.lock().expect("stop").get_or_insert(why);
+        self.flag.store(true, Ordering::Relaxed);
+    }
+
+    fn why(&self) -> Option<StopWhy> {
+        *self.why.lock().expect("stop")
+    }
+}
+
+/// A client of the action: the DDS participant (its GUID prefix) that sent the goal.
+type Client = [u8; 12];
+
+fn participant_of(guid: GUID) -> Client {
+    let mut c = [0; 12];
+    c.copy_from_slice(&guid.prefix.as_ref()[..12]);
+    c
+}
+
+/// The goals accepted and not yet answered: their client and stop flag.
+type Goals = Arc<Mutex<BTreeMap<GoalId, (Client, Arc<Stop>)>>>;
 
 /// The last task and set goals carried, parsed: a run sends the same ones
 /// batch after batch.
@@ -228,6 +275,8 @@ struct Served {
     refused: u64,
     busy_refused: u64,
     cancelled: u64,
+    client_left: u64,
+    over_time: u64,
     failed: u64,
     module_ticks: u64,
     busy: Duration,
@@ -236,22 +285,28 @@ struct Served {
 /// Evaluates one accepted goal: feedback while it runs, then the result
 /// (ABORTED with the error if the task cannot be laid out, CANCELED if a
 /// cancel request came first). The result is sent when its client asks.
-async fn execute(server: &Server, work: Work, cores: u32, served: &Mutex<Served>) -> Result<()> {
+async fn execute(
+    server: &Server,
+    work: Work,
+    cores: u32,
+    limit: Duration,
+    served: &Mutex<Served>,
+) -> Result<()> {
     let executing = server
         .start_executing_goal(work.goal)
         .await
         .map_err(|e| anyhow::anyhow!("starting a goal: {e:?}"))?;
     let total = work.programs.len() as u32;
     let feedback = |done: u32| EvaluateFeedback { done, total, cores };
-    if work.cancel.load(Ordering::Relaxed) {
-        return finish(server, executing, Outcome::Cancelled, cores, served, Duration::ZERO).await;
+    if let Some(why) = work.stop.why() {
+        return finish(server, executing, Outcome::Stopped(why, limit), cores, served, Duration::ZERO).await;
     }
     let _ = server.publish_feedback(executing.clone(), feedback(0)).await;
     let started = Instant::now();
     let done = Arc::new(AtomicUsize::new(0));
     let mut job = {
         let done = done.clone();
-        let cancel = work.cancel.clone();
+        let stop = work.stop.clone();
         tokio::task::spawn_blocking(move || {
             let batch = Batch {
                 task: &work.task,
@@ -262,22 +317,26 @@ async fn execute(server: &Server, work: Work, cores: u32, served: &Mutex<Served>
                 // It evaluates everything itself: nothing to confirm.
                 confirm: 0,
             };
-            costs_until(&batch, Some(&done), &cancel).map(|costs| costs.map(|c| (c, work.module_ticks)))
+            costs_until(&batch, Some(&done), &stop.flag).map(|costs| costs.map(|c| (c, work.module_ticks)))
         })
     };
     let mut every = tokio::time::interval(Duration::from_millis(250));
     every.tick().await;
+    let over_time = tokio::time::sleep(limit);
+    tokio::pin!(over_time);
     let outcome = loop {
         tokio::select! {
             finished = &mut job => break finished,
-            _ = every.tick() => {
+            _ = &mut over_time, if work.stop.why().is_none() => work.stop.set(StopWhy::OverTime),
+            // A goal being stopped is no longer executing (ros2-client would log an error).
+            _ = every.tick(), if work.stop.why().is_none() => {
                 let _ = server.publish_feedback(executing.clone(), feedback(done.load(Ordering::Relaxed) as u32)).await;
             }
         }
     };
     let outcome = match outcome {
         Ok(Ok(Some((costs, module_ticks)))) => Outcome::Costs(costs, module_ticks),
-        Ok(Ok(None)) => Outcome::Cancelled,
+        Ok(Ok(None)) => Outcome::Stopped(work.stop.why().unwrap_or(StopWhy::Cancelled), limit),
         Ok(Err(e)) => Outcome::Failed(e.to_string()),
         Err(e) => Outcome::Failed(format!("evaluation failed: {e}")),
     };
@@ -287,7 +346,8 @@ async fn execute(server: &Server, work: Work, cores: u32, served: &Mutex<Served>
 /// How a goal ended.
 enum Outcome {
     Costs(Vec<f64>, u64),
-    Cancelled,
+    /// Stopped before its end, and why (with the time limit, to say it).
+    Stopped(StopWhy, Duration),
     Failed(String),
 }
 
@@ -313,9 +373,27 @@ async fn finish(
                     EvaluateResult { costs, module_ticks, cores, error: String::new() },
                 )
             }
-            Outcome::Cancelled => {
-                s.cancelled += 1;
-                let error = "cancelled".to_string();
+            Outcome::Stopped(StopWhy::OverTime, limit) => {
+                s.over_time += 1;
+                let error = format!(
+                    "it took over {:.0} s, this evaluator's limit for one goal (max_goal_seconds): send fewer programs or trials a goal",
+                    limit.as_secs_f64()
+                );
+                (GoalEndStatus::Aborted, EvaluateResult { cores, error, ..Default::default() })
+            }
+            Outcome::Stopped(why, _) => {
+                let error = match why {
+                    StopWhy::ClientLeft => {
+                        s.client_left += 1;
+                        "given up: its client has left"
+                    }
+                    StopWhy::Shutdown => "the evaluator is shutting down",
+                    _ => {
+                        s.cancelled += 1;
+                        "cancelled"
+                    }
+                };
+                let error = error.to_string();
                 (GoalEndStatus::Canceled, EvaluateResult { cores, error, ..Default::default() })
             }
             Outcome::Failed(error) => {
@@ -332,17 +410,17 @@ async fn finish(
 
 /// Answers cancel requests for as long as it runs: the goals named that are
 /// still accepted or executing are cancelled (their flag set), the others not.
-async fn serve_cancels(server: Arc<Server>, cancels: Cancels, log: ros2_client::NodeLoggingHandle) {
+async fn serve_cancels(server: Arc<Server>, goals: Goals, log: ros2_client::NodeLoggingHandle) {
     let mut said = Throttle::default();
     loop {
         let Ok(request) = server.receive_cancel_request().await else { continue };
         let goals: Vec<GoalId> = {
-            let cancels = cancels.lock().expect("cancels");
+            let goals = goals.lock().expect("goals");
             request
                 .goals()
-                .filter(|g| match cancels.get(g) {
-                    Some(flag) => {
-                        flag.store(true, Ordering::Relaxed);
+                .filter(|g| match goals.get(g) {
+                    Some((_, stop)) => {
+                        stop.set(StopWhy::Cancelled);
                         true
                     }
                     None => false,
@@ -355,6 +433,42 @@ async fn serve_cancels(server: Arc<Server>, cancels: Cancels, log: ros2_client::
             }
         } else if let Some(more) = said.may_say() {
             say(&log, ros2::LogLevel::Info, &format!("cancelled {} goals on request{more}", goals.len()));
+        }
+    }
+}
+
+/// How often the evaluator looks for the clients of its goals in discovery.
+const CLIENT_CHECK_PERIOD: Duration = Duration::from_secs(1);
+
+/// Gives up the goals of clients that have left the domain: a client none of
+/// whose participant's writers discovery knows, two looks in a row (a
+/// participant that leaves says so; one that dies is forgotten when its
+/// lease ends).
+async fn give_up_for_clients_gone(participant: ros2_client::dds::rustdds::DomainParticipant, goals: Goals) {
+    let mut missed: BTreeMap<Client, u32> = BTreeMap::new();
+    let mut every = tokio::time::interval(CLIENT_CHECK_PERIOD);
+    loop {
+        every.tick().await;
+        let clients: std::collections::BTreeSet<Client> =
+            goals.lock().expect("goals").values().map(|(c, _)| *c).collect();
+        if clients.is_empty() {
+            missed.clear();
+            continue;
+        }
+        let present: std::collections::BTreeSet<Client> = participant
+            .discovered_writers()
+            .iter()
+            .map(|w| participant_of(w.writer_proxy.remote_writer_guid))
+            .collect();
+        missed.retain(|c, _| clients.contains(c));
+        for c in clients {
+            let n = missed.entry(c).or_default();
+            *n = if present.contains(&c) { 0 } else { *n + 1 };
+        }
+        for (client, stop) in goals.lock().expect("goals").values() {
+            if missed.get(client).is_some_and(|&n| n >= 2) {
+                stop.set(StopWhy::ClientLeft);
+            }
         }
     }
 }
@@ -402,8 +516,10 @@ pub async fn run(shell: NodeShell) -> Result<()> {
         max_count: MAX_KEPT_RESULTS,
     });
     let served = Arc::new(Mutex::new(Served::default()));
-    let cancels: Cancels = Arc::default();
-    let (queue, mut accepted) = tokio::sync::mpsc::channel::<Work>(MAX_QUEUED_GOALS);
+    let goals: Goals = Arc::default();
+    let queue: Arc<Mutex<FairQueue<Client, Work>>> = Arc::default();
+    let queued = Arc::new(tokio::sync::Notify::new());
+    let limit = Duration::from_secs_f64(values.number("max_goal_seconds")?);
     let mut helpers = tokio::task::JoinSet::new();
     {
         let server = server.clone();
@@ -412,23 +528,36 @@ pub async fn run(shell: NodeShell) -> Result<()> {
             let _ = server.serve_result_requests().await;
         });
     }
-    helpers.spawn(serve_cancels(server.clone(), cancels.clone(), node.logging_handle()));
-    {
-        let (server, served, cancels, log) =
-            (server.clone(), served.clone(), cancels.clone(), node.logging_handle());
-        helpers.spawn(async move {
+    helpers.spawn(serve_cancels(server.clone(), goals.clone(), node.logging_handle()));
+    helpers.spawn(give_up_for_clients_gone(shell.context()?.domain_participant(), goals.clone()));
+    let executor = {
+        let (server, served, goals, queue, queued, log) = (
+            server.clone(),
+            served.clone(),
+            goals.clone(),
+            queue.clone(),
+            queued.clone(),
+            node.logging_handle(),
+        );
+        tokio::spawn(async move {
             let mut trouble = Throttle::default();
-            while let Some(work) = accepted.recv().await {
+            loop {
+                let next = queue.lock().expect("queue").pop();
+                let Some((client, work)) = next else {
+                    queued.notified().await;
+                    continue;
+                };
                 let id = work.goal.goal_id();
-                if let Err(e) = execute(&server, work, cores, &served).await {
+                if let Err(e) = execute(&server, work, cores, limit, &served).await {
                     if let Some(more) = trouble.may_say() {
                         say(&log, ros2::LogLevel::Warn, &format!("{e:#}{more}"));
                     }
                 }
-                cancels.lock().expect("cancels").remove(&id);
+                queue.lock().expect("queue").finished(&client);
+                goals.lock().expect("goals").remove(&id);
             }
-        });
-    }
+        })
+    };
     let mut parsed = Parsed::default();
     let mut refusals = Throttle::default();
     let mut shutdown = Box::pin(shutdown_signal());
@@ -446,13 +575,15 @@ pub async fn run(shell: NodeShell) -> Result<()> {
                     }
                 };
                 let Some(goal) = server.get_new_goal(handle.clone()) else { continue };
-                // A place in the queue first: a busy evaluator refuses before any parsing.
-                let checked = match queue.try_reserve() {
-                    Ok(place) => check(&goal, pinned.as_ref(), &mut parsed).map(|c| (place, c)),
-                    Err(_) => Err(format!("busy: {MAX_QUEUED_GOALS} goals wait already")),
+                let client = participant_of(GUID::from(handle.request_id().writer_gid));
+                // Room for its client first: a busy evaluator refuses before any parsing.
+                let busy = queue.lock().expect("queue").refusal(&client);
+                let checked = match busy {
+                    None => check(&goal, pinned.as_ref(), &mut parsed),
+                    Some(reason) => Err(reason),
                 };
                 match checked {
-                    Ok((place, (task, set, programs, module_ticks))) => {
+                    Ok((task, set, programs, module_ticks)) => {
                         // Accepted at once, as ROS 2 expects; evaluated in turn.
                         let accepted = match server.accept_goal(handle).await {
                             Ok(a) => a,
@@ -461,9 +592,11 @@ pub async fn run(shell: NodeShell) -> Result<()> {
                                 continue;
                             }
                         };
-                        let cancel = Arc::new(AtomicBool::new(false));
-                        cancels.lock().expect("cancels").insert(accepted.goal_id(), cancel.clone());
-                        place.send(Work { goal: accepted, task, set, budget: goal.budget, seed: goal.seed, programs, module_ticks, cancel });
+                        let stop = Arc::new(Stop::default());
+                        goals.lock().expect("goals").insert(accepted.goal_id(), (client, stop.clone()));
+                        let work = Work { goal: accepted, task, set, budget: goal.budget, seed: goal.seed, programs, module_ticks, stop };
+                        queue.lock().expect("queue").push(client, work);
+                        queued.notify_one();
                     }
                     Err(reason) => {
                         {
@@ -479,13 +612,24 @@ pub async fn run(shell: NodeShell) -> Result<()> {
             }
         }
     }
+    // Every goal stops within a tick; the one executing answers CANCELED.
+    for (_, stop) in goals.lock().expect("goals").values() {
+        stop.set(StopWhy::Shutdown);
+    }
+    let _ = tokio::time::timeout(Duration::from_secs(1), async {
+        while !goals.lock().expect("goals").is_empty() {
+            tokio::time::sleep(Duration::from_millis(20)).await;
+        }
+    })
+    .await;
+    executor.abort();
     helpers.abort_all();
     let s = served.lock().expect("served");
     say(
         &node,
         ros2::LogLevel::Info,
         &format!(
-            "{}: served {} batches, {} programs ({:.0} programs/s while busy, {:.2e} module-ticks), refused {} (and {} while busy), cancelled {}, failed {}",
+            "{}: served {} batches, {} programs ({:.0} programs/s while busy, {:.2e} module-ticks), refused {} (and {} while busy), cancelled {}, failed {}, given up for clients that left {}, over time {}",
             shell.name,
             s.goals,
             s.programs,
@@ -494,7 +638,9 @@ pub async fn run(shell: NodeShell) -> Result<()> {
             s.refused,
             s.busy_refused,
             s.cancelled,
-            s.failed
+            s.failed,
+            s.client_left,
+            s.over_time
         ),
     );
     Ok(())
@@ -527,10 +673,10 @@ mod tests {
     use super::*;
 
     fn goal(programs: &[&str]) -> EvaluateGoal {
-        let mut task = TaskSpec::from_yaml(include_str!("../../params/tasks/tunnel.yaml")).unwrap();
+        let mut task = TaskSpec::from_yaml(include_str!("../../../params/tasks/tunnel.yaml")).unwrap();
         task.trials = 2;
         let set =
-            PrimitiveSet::from_yaml(include_str!("../../params/primitives/tunnel-gradient.yaml")).unwrap();
+            PrimitiveSet::from_yaml(include_str!("../../../params/primitives/tunnel-gradient.yaml")).unwrap();
         let spec = Spec::of(&task, &set, 500);
         EvaluateGoal {
             task: spec.task_yaml,
@@ -564,10 +710,10 @@ mod tests {
         // The digest covers the trials; a goal over the work limit is refused before it is parsed.
         assert!(refused(&EvaluateGoal { trials: 3, ..ok.clone() }, None)
             .contains("not that of the task (at 3 trials)"));
-        let mut task = TaskSpec::from_yaml(include_str!("../../params/tasks/tunnel.yaml")).unwrap();
+        let mut task = TaskSpec::from_yaml(include_str!("../../../params/tasks/tunnel.yaml")).unwrap();
         task.trials = MAX_TRIALS;
         let set =
-            PrimitiveSet::from_yaml(include_str!("../../params/primitives/tunnel-gradient.yaml")).unwrap();
+            PrimitiveSet::from_yaml(include_str!("../../../params/primitives/tunnel-gradient.yaml")).unwrap();
         let huge = EvaluateGoal {
             trials: MAX_TRIALS,
             digest: Spec::digest(&task, &set, 500),
