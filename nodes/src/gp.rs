@@ -17,10 +17,10 @@
 //! selection trials (`Run::select_winner`), with its validation cost.
 //! Parameters: [`PARAMS`]. Honours ROS_DOMAIN_ID, `--ros-args` and logs to /rosout.
 
-use crate::params::{param, Acts::*, Kind::*, ParamTable, Values};
-use crate::shell::{data_qos, latched_qos, publisher, say, shutdown_signal, start_node, NodeShell};
+use crate::lifecycle::{Role, Stop};
 use anyhow::{Context as _, Result};
 use ros2_client::ros2;
+use ros2_client::{Node, Publisher};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use telecube_evolve::{Driver, Flow, GenerationStats, GpConfig, Run, State};
@@ -28,6 +28,8 @@ use telecube_farm::{Farm, FarmSettings};
 use telecube_msgs::protocol::gp_stats_message;
 use telecube_msgs::{GpStats, Winner};
 use telecube_program::PrimitiveSet;
+use telecube_ros::params::{param, Acts::*, Kind::*, ParamTable, Values};
+use telecube_ros::{data_qos, latched_qos, publisher, say, NodeShell};
 use telecube_world::TaskSpec;
 use tokio::sync::mpsc;
 
@@ -83,7 +85,7 @@ impl Settings {
     /// The settings `v` gives a node in `namespace` (where its evaluators are looked for).
     pub fn from(v: &Values, namespace: &str) -> Result<Settings> {
         let (task_file, set_file, gp_file) = (v.text("task")?, v.text("primitives")?, v.text("gp")?);
-        let read = crate::shell::read_file;
+        let read = telecube_ros::node::read_file;
         let task = TaskSpec::from_yaml(&read(&task_file)?).with_context(|| task_file.clone())?;
         let set = PrimitiveSet::from_yaml(&read(&set_file)?).with_context(|| set_file.clone())?;
         let mut gp = if gp_file.is_empty() {
@@ -225,110 +227,144 @@ impl Driver for Reporting<'_> {
     }
 }
 
-pub async fn run(shell: NodeShell) -> Result<()> {
-    let values = PARAMS.read(&shell.args.params)?;
-    crate::files::set_roots(&values.text("file_roots")?)?;
-    let s = Arc::new(Settings::from(&values, &shell.namespace)?);
-    let name = shell.name.clone();
-    let mut node = start_node(&shell, PARAMS, &values, None, None)?;
+/// The GP node: the run breeds on a blocking thread; the node publishes what
+/// it reports.
+pub struct GpNode {
+    s: Arc<Settings>,
+    stats_pub: Publisher<GpStats>,
+    winners: Publisher<Winner>,
+    farm: Option<Arc<Farm>>,
+    events: mpsc::UnboundedReceiver<Event>,
+    /// Tells the GP thread to stop (it looks between generations).
+    stop_gp: Arc<AtomicBool>,
+    gp: Option<tokio::task::JoinHandle<()>>,
+}
 
-    let stats_pub = publisher::<GpStats>(&mut node, &shell, "gp/stats", data_qos(10))?;
-    // One writer for the run: a reader that follows gets every winner in
-    // order, one that joins late the latest only (rustdds patch 0005: a
-    // keep-last writer owes a late reader its depth only).
-    let winners = publisher::<Winner>(&mut node, &shell, "gp/winner", latched_qos())?;
-    let (stats_name, winner_name) = (shell.topic("gp/stats")?, shell.topic("gp/winner")?);
+impl Role for GpNode {
+    type Settings = Settings;
+    const PARAMS: ParamTable = PARAMS;
 
-    say(
-        &node,
-        ros2::LogLevel::Info,
-        &format!(
-            "{name}: breeding for task {} with primitives {}: {} generations x {} programs, seed {}; publishing on {stats_name} and {winner_name}",
-            s.task.name, s.set.name, s.gp.generations, s.gp.population, s.seed
-        ),
-    );
-    // Optionally let a statistics subscriber match first: volatile samples sent
-    // before matching are never delivered.
-    let waited = std::time::Instant::now();
-    while s.wait_for_subscribers > 0.0
-        && stats_pub.get_subscription_count(&node) == 0
-        && waited.elapsed().as_secs_f64() < s.wait_for_subscribers
-    {
-        tokio::time::sleep(std::time::Duration::from_millis(50)).await;
+    fn default_name() -> String {
+        NODE.to_string()
     }
 
-    let farm = match &s.farm {
-        Some(settings) => {
-            let local = if settings.local { "this host's cores and " } else { "" };
-            say(
-                &node,
-                ros2::LogLevel::Info,
-                &format!("{name}: evaluating on {local}every evaluator in {}", settings.namespace),
-            );
-            Some(Arc::new(Farm::start(shell.context()?, &format!("{name}_farm"), settings.clone())?))
+    fn settings(values: &Values, shell: &NodeShell) -> Result<Settings> {
+        Settings::from(values, &shell.namespace)
+    }
+
+    async fn start(node: &mut Node, shell: &NodeShell, s: Settings) -> Result<GpNode> {
+        let s = Arc::new(s);
+        let name = &shell.name;
+        let stats_pub = publisher::<GpStats>(node, shell, "gp/stats", data_qos(10))?;
+        // One writer for the run: a reader that follows gets every winner in
+        // order, one that joins late the latest only (rustdds patch 0005: a
+        // keep-last writer owes a late reader its depth only).
+        let winners = publisher::<Winner>(node, shell, "gp/winner", latched_qos())?;
+        let (stats_name, winner_name) = (shell.topic("gp/stats")?, shell.topic("gp/winner")?);
+        say(
+            node,
+            ros2::LogLevel::Info,
+            &format!(
+                "{name}: breeding for task {} with primitives {}: {} generations x {} programs, seed {}; publishing on {stats_name} and {winner_name}",
+                s.task.name, s.set.name, s.gp.generations, s.gp.population, s.seed
+            ),
+        );
+        // Optionally let a statistics subscriber match first: volatile samples
+        // sent before matching are never delivered.
+        let waited = std::time::Instant::now();
+        while s.wait_for_subscribers > 0.0
+            && stats_pub.get_subscription_count(node) == 0
+            && waited.elapsed().as_secs_f64() < s.wait_for_subscribers
+        {
+            tokio::time::sleep(std::time::Duration::from_millis(50)).await;
         }
-        None => None,
-    };
-    let (tx, mut rx) = mpsc::unbounded_channel();
-    let stop = Arc::new(AtomicBool::new(false));
-    let gp = {
-        let (s, stop, farm) = (s.clone(), stop.clone(), farm.clone());
-        tokio::task::spawn_blocking(move || {
-            if let Err(e) = breed(&s, farm.as_deref(), tx.clone(), &stop) {
-                let _ = tx.send(Event::Failed(format!("{e:#}")));
+        let farm = match &s.farm {
+            Some(settings) => {
+                let local = if settings.local { "this host's cores and " } else { "" };
+                let text = format!("{name}: evaluating on {local}every evaluator in {}", settings.namespace);
+                say(node, ros2::LogLevel::Info, &text);
+                Some(Arc::new(Farm::start(shell.context()?, &format!("{name}_farm"), settings.clone())?))
             }
-        })
-    };
-    let mut shutdown = Box::pin(shutdown_signal());
-    let mut finished = false;
-    // Whatever ends the loop (a signal, the end, an error), the GP thread is
-    // told to stop before the runtime waits for it.
-    let outcome: Result<()> = async {
-    loop {
-        tokio::select! {
-            _ = &mut shutdown => {
-                say(&node, ros2::LogLevel::Info, &format!("{name}: shutting down"));
-                break;
-            }
-            event = rx.recv(), if !finished => match event {
-                Some(Event::Generation(stats, new_best)) => {
-                    say(&node, ros2::LogLevel::Info, &format!("generation {} best {:.3} mean {:.3}", stats.generation, stats.best, stats.mean));
-                    stats_pub.async_publish(stats).await.map_err(|e| anyhow::anyhow!("publishing stats: {e:?}"))?;
-                    if let Some(w) = new_best {
-                        winners.async_publish(w).await.map_err(|e| anyhow::anyhow!("publishing a winner: {e:?}"))?;
-                    }
+            None => None,
+        };
+        let (tx, events) = mpsc::unbounded_channel();
+        let stop_gp = Arc::new(AtomicBool::new(false));
+        let gp = {
+            let (s, stop, farm) = (s.clone(), stop_gp.clone(), farm.clone());
+            tokio::task::spawn_blocking(move || {
+                if let Err(e) = breed(&s, farm.as_deref(), tx.clone(), &stop) {
+                    let _ = tx.send(Event::Failed(format!("{e:#}")));
                 }
-                Some(Event::Finished(w)) => {
-                    if let Some(f) = &farm {
-                        let report = f.report();
-                        say(&node, ros2::LogLevel::Info, &format!("evaluations: {report}"));
-                        match report.exactness() {
-                            Ok(how) => say(&node, ros2::LogLevel::Info, &format!("result: exact: {how}")),
-                            Err(why) => say(&node, ros2::LogLevel::Warn, &format!("result: not shown exact: {why}")),
+            })
+        };
+        Ok(GpNode { s, stats_pub, winners, farm, events, stop_gp, gp: Some(gp) })
+    }
+
+    async fn run(&mut self, node: &mut Node, shell: &NodeShell, stop: &Stop) -> Result<()> {
+        let mut finished = false;
+        loop {
+            tokio::select! {
+                _ = stop.wait() => {
+                    say(node, ros2::LogLevel::Info, &format!("{}: shutting down", shell.name));
+                    return Ok(());
+                }
+                event = self.events.recv(), if !finished => match event {
+                    Some(Event::Generation(stats, new_best)) => self.generation(node, stats, new_best).await?,
+                    Some(Event::Finished(w)) => {
+                        self.finished(node, w).await?;
+                        finished = true;
+                        if !self.s.linger {
+                            // Give reliable delivery a moment before the writer goes away.
+                            tokio::time::sleep(std::time::Duration::from_millis(500)).await;
+                            return Ok(());
                         }
                     }
-                    say(&node, ros2::LogLevel::Info, &format!("finished: winner {} cost {:.3} validation {:.3}", w.program, w.cost, w.validation_cost));
-                    winners.async_publish(w).await.map_err(|e| anyhow::anyhow!("publishing the winner: {e:?}"))?;
-                    finished = true;
-                    if !s.linger {
-                        // Give reliable delivery a moment before the writer goes away.
-                        tokio::time::sleep(std::time::Duration::from_millis(500)).await;
-                        break;
-                    }
-                }
-                Some(Event::StartedAgain(text)) => say(&node, ros2::LogLevel::Warn, &format!("{name}: {text}")),
-                Some(Event::Failed(e)) => anyhow::bail!("the GP run failed: {e}"),
-                None => finished = true,
-            },
+                    Some(Event::StartedAgain(text)) => say(node, ros2::LogLevel::Warn, &format!("{}: {text}", shell.name)),
+                    Some(Event::Failed(e)) => anyhow::bail!("the GP run failed: {e}"),
+                    None => finished = true,
+                },
+            }
         }
     }
-    Ok(())
+
+    /// Whatever ended the loop (a signal, the end, an error), the GP thread is
+    /// told to stop before the node waits for it.
+    async fn finish(mut self, _node: &Node, _shell: &NodeShell) -> Result<()> {
+        self.stop_gp.store(true, Ordering::Relaxed);
+        if let Some(f) = &self.farm {
+            f.stop();
+        }
+        if let Some(gp) = self.gp.take() {
+            let _ = gp.await;
+        }
+        Ok(())
     }
-    .await;
-    stop.store(true, Ordering::Relaxed);
-    if let Some(f) = &farm {
-        f.stop();
+}
+
+impl GpNode {
+    async fn generation(&self, node: &Node, stats: GpStats, new_best: Option<Winner>) -> Result<()> {
+        let text = format!("generation {} best {:.3} mean {:.3}", stats.generation, stats.best, stats.mean);
+        say(node, ros2::LogLevel::Info, &text);
+        self.stats_pub.async_publish(stats).await.map_err(|e| anyhow::anyhow!("publishing stats: {e:?}"))?;
+        if let Some(w) = new_best {
+            self.winners.async_publish(w).await.map_err(|e| anyhow::anyhow!("publishing a winner: {e:?}"))?;
+        }
+        Ok(())
     }
-    let _ = gp.await;
-    outcome
+
+    /// The run's end: what the farm did and whether its result is exact, the winner.
+    async fn finished(&self, node: &Node, w: Winner) -> Result<()> {
+        if let Some(f) = &self.farm {
+            let report = f.report();
+            say(node, ros2::LogLevel::Info, &format!("evaluations: {report}"));
+            match report.exactness() {
+                Ok(how) => say(node, ros2::LogLevel::Info, &format!("result: exact: {how}")),
+                Err(why) => say(node, ros2::LogLevel::Warn, &format!("result: not shown exact: {why}")),
+            }
+        }
+        let text =
+            format!("finished: winner {} cost {:.3} validation {:.3}", w.program, w.cost, w.validation_cost);
+        say(node, ros2::LogLevel::Info, &text);
+        self.winners.async_publish(w).await.map_err(|e| anyhow::anyhow!("publishing the winner: {e:?}"))
+    }
 }

@@ -20,24 +20,19 @@
 //! between their types and messages live in `telecube_msgs::protocol`.
 
 pub mod evaluator;
-pub mod files;
 pub mod gp;
-pub mod params;
-pub mod ros_args;
-pub mod shell;
+pub mod lifecycle;
 pub mod stamp;
 pub mod swarm;
 pub mod world;
-
-pub use shell::{data_qos, latched_qos, run_main, shutdown_signal, NodeShell};
 
 #[cfg(test)]
 mod tables_tests {
     //! Each node's parameter table against the params files that set them and
     //! the docs that list them: neither can drift from the table.
 
-    use crate::params::ParamTable;
     use ros2_client::ParameterValue;
+    use telecube_ros::params::ParamTable;
 
     const TABLES: [(&str, ParamTable); 4] = [
         ("lattice_world", crate::world::PARAMS),
@@ -56,8 +51,12 @@ mod tables_tests {
             yaml[node]["ros__parameters"].as_mapping().unwrap_or_else(|| panic!("{file}: no {node}:"));
         let mut names: Vec<&str> = params.keys().filter_map(|k| k.as_str()).collect();
         names.sort_unstable();
-        let mut expected: Vec<&str> =
-            table.params.iter().filter(|p| p.acts != crate::params::Acts::Reported).map(|p| p.name).collect();
+        let mut expected: Vec<&str> = table
+            .params
+            .iter()
+            .filter(|p| p.acts != telecube_ros::params::Acts::Reported)
+            .map(|p| p.name)
+            .collect();
         expected.sort_unstable();
         assert_eq!(names, expected, "{file}: {node}'s parameters");
         for (k, v) in params {

@@ -55,7 +55,7 @@ fn stopped_participant() {
         let mut a = ca.new_node(NodeName::new("/repro", "writer").unwrap(), NodeOptions::new()).unwrap();
         let mut b = cb.new_node(NodeName::new("/repro", "reader").unwrap(), NodeOptions::new()).unwrap();
         let ty = MessageTypeName::new("std_msgs", "Float64");
-        let qos = telecube_nodes::shell::data_qos(10);
+        let qos = telecube_ros::data_qos(10);
         let name = Name::new("/repro", "value").unwrap();
         let ta = a.create_topic(&name, ty.clone(), &qos).unwrap();
         let tb = b.create_topic(&name, ty, &qos).unwrap();

@@ -216,7 +216,7 @@ fn a_keep_last_1_writer_hands_a_follower_everything_and_a_late_reader_the_latest
         let mut b = cb.new_node(NodeName::new("/repro", "follower").unwrap(), NodeOptions::new()).unwrap();
         let mut c = cc.new_node(NodeName::new("/repro", "late").unwrap(), NodeOptions::new()).unwrap();
         let ty = MessageTypeName::new("telecube_msgs", "Winner");
-        let qos = telecube_nodes::latched_qos();
+        let qos = telecube_ros::latched_qos();
         let name = Name::new("/repro", "winner").unwrap();
         let ta = a.create_topic(&name, ty.clone(), &qos).unwrap();
         let writer = a.create_publisher::<telecube_msgs::Winner>(&ta, None).unwrap();

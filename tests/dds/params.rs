@@ -3,7 +3,7 @@
 //! for it, patches/README.md: upstream answers "description missing" for all).
 
 use crate::common::{rclpy, rclpy_peer, Proc};
-use telecube_nodes::params::{Acts, Kind, ParamTable};
+use telecube_ros::params::{Acts, Kind, ParamTable};
 
 #[test]
 fn every_parameter_is_described_with_its_range_and_read_only_flag() {

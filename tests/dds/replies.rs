@@ -8,7 +8,7 @@ use ros2_client::{
 };
 use serde::{Deserialize, Serialize};
 use std::time::Duration;
-use telecube_farm::ros::data_qos;
+use telecube_ros::data_qos;
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
 struct SizeRequest {

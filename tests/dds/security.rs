@@ -40,7 +40,7 @@ fn keystore(name: &str) -> PathBuf {
         .expect("keystore.sh runs");
     assert!(out.status.success(), "keystore.sh: {}", String::from_utf8_lossy(&out.stderr));
     for enclave in ["lattice_world", "swarm", "gp_node", "evaluator", "viewer", "intruder"] {
-        for file in telecube_farm::security::ENCLAVE_FILES {
+        for file in telecube_ros::security::ENCLAVE_FILES {
             assert!(ks.join("enclaves/telecube").join(enclave).join(file).is_file(), "{enclave}/{file}");
         }
     }

@@ -79,12 +79,12 @@ impl EvaluatorArgs {
             check_share: self.check_share,
             ..FarmSettings::default()
         };
-        let domain = telecube_farm::ros::domain_id()?;
-        let security = telecube_farm::security::Security::from_env(None)?;
+        let domain = telecube_ros::domain_id()?;
+        let security = telecube_ros::security::Security::from_env(None)?;
         if let Some(how) = security.describe() {
             eprintln!("--evaluators: {how}");
         }
-        let context = telecube_farm::ros::context(&security)?;
+        let context = telecube_ros::conventions::context(&security)?;
         let farm = Farm::start(context, &format!("telecube_{}", std::process::id()), settings)?;
         eprintln!(
             "evaluating on {}every evaluator in {} (ROS_DOMAIN_ID {domain})",

@@ -36,7 +36,6 @@
 //! whose goal service is `<namespace>/<name>/evaluate` with the Evaluate
 //! type, found in DDS discovery (as `ros2 action list` finds them).
 
-use crate::ros::{action_type, data_qos, latched_qos, say};
 use crate::schedule::{memo_key, Answer, Assignment, Event, Schedule, ScheduleSettings, Status, Work};
 use anyhow::Result;
 use ros2_client::action::{ActionClient, ActionClientQosPolicies};
@@ -49,7 +48,9 @@ use std::sync::{Arc, Condvar, Mutex};
 use std::time::{Duration, Instant};
 use telecube_evolve::evaluate::costs_here;
 use telecube_evolve::{Batch, EvaluationError, Evaluator, Spec};
+use telecube_msgs::evaluate_action_type as action_type;
 use telecube_msgs::{EvaluateFeedback, EvaluateGoal, EvaluateResult};
+use telecube_ros::{data_qos, latched_qos, say};
 
 pub use crate::schedule::{FarmReport, Tally};
 

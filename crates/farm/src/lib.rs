@@ -6,17 +6,15 @@
 //!   late answers), with no DDS; its tuning numbers are named and explained there.
 //! - [`farm`]: [`Farm`], a [`telecube_evolve::Evaluator`]: the DDS shell
 //!   around the schedule (discovery, clients, goals, answers).
-//! - [`ros`]: the ROS 2 conventions it shares with the nodes: the domain
-//!   from `ROS_DOMAIN_ID`, rclpy's QoS profiles, [`ros::say`], the action type,
-//!   [`ros::context`] (a participant, secured as [`security`] says: SROS2).
+//!
+//! It stands on `telecube_ros` (participant, QoS, SROS2, [`telecube_ros::say`])
+//! like the nodes.
 //!
 //! Used by `gp_node` (telecube_nodes) and by `telecube evolve/experiment
 //! --evaluators` (the CLI's `evaluators` feature), so no application depends
 //! on another.
 
 pub mod farm;
-pub mod ros;
 pub mod schedule;
-pub mod security;
 
 pub use farm::{Farm, FarmSettings};

@@ -323,6 +323,13 @@ message!(
     }
 );
 
+/// The evaluator's action type, `telecube_msgs/action/Evaluate` (its goal,
+/// result and feedback are [`EvaluateGoal`], [`EvaluateResult`], [`EvaluateFeedback`]).
+#[cfg(feature = "ros2")]
+pub fn evaluate_action_type() -> ros2_client::ActionTypeName {
+    ros2_client::ActionTypeName::new("telecube_msgs", "Evaluate")
+}
+
 message!(
     /// `Evaluate` action goal: a batch of programs and what they are evaluated on.
     EvaluateGoal {

@@ -1,5 +1,5 @@
 //! `evaluator`: fitness evaluation as a ROS 2 action (telecube_nodes::evaluator).
 
 fn main() -> std::process::ExitCode {
-    telecube_nodes::run_main(&telecube_nodes::evaluator::default_name(), telecube_nodes::evaluator::run)
+    telecube_nodes::lifecycle::main::<telecube_nodes::evaluator::Evaluator>()
 }

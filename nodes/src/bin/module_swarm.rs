@@ -1,5 +1,5 @@
 //! `module_swarm`: Telecube modules as ROS 2 tasks, one per module (telecube_nodes::swarm).
 
 fn main() -> std::process::ExitCode {
-    telecube_nodes::run_main(telecube_nodes::swarm::NODE, telecube_nodes::swarm::run)
+    telecube_nodes::lifecycle::main::<telecube_nodes::swarm::Swarm>()
 }

@@ -27,7 +27,6 @@
 use super::board::Heard;
 use super::exchange::{Answer, Exchange};
 use super::module::{Ask, Reply, TickBodies};
-use crate::shell::{Rate, Throttle};
 use crate::stamp::Stamp;
 use std::collections::BTreeMap;
 use std::sync::Arc;
@@ -35,6 +34,7 @@ use std::time::Duration;
 use telecube_msgs::protocol::{bodies_from_message, own_part};
 use telecube_msgs::{Gradient, ModuleView, WorldBodies};
 use telecube_program::Runnable;
+use telecube_ros::{RateLimit, Throttle};
 use telecube_world::{relayed_level, Envelope, Levelled, SharedStart};
 use tokio::sync::{mpsc, watch};
 
@@ -50,6 +50,19 @@ struct TickPlan {
     expected: BTreeMap<u32, BTreeMap<u32, usize>>,
 }
 
+/// A module's own part of its view: its cell, and its arms' and latches' state.
+type Part = (telecube_world::Cell, u8, u8);
+
+/// Which tick a phase asks about.
+#[derive(Clone, Copy)]
+struct Asked {
+    stamp: Stamp,
+    /// The tick before, when this one follows it.
+    previous: Option<Stamp>,
+    follows: bool,
+    phase: u64,
+}
+
 pub struct Conductor {
     /// The process's modules, by id.
     modules: BTreeMap<u32, mpsc::UnboundedSender<Ask>>,
@@ -58,7 +71,7 @@ pub struct Conductor {
     programs: watch::Receiver<Arc<Runnable>>,
     /// Whether modules publish `mNNN/state`, and how often.
     module_topics: bool,
-    state_rate: Rate,
+    state_rate: RateLimit,
     /// Tags asks, so a reply that comes after its phase gave up is not taken for the next's.
     phase: u64,
     /// The last two ticks run, newest last, with what they sent.
@@ -95,7 +108,7 @@ impl Conductor {
             exchange,
             programs,
             module_topics,
-            state_rate: Rate::new(state_rate),
+            state_rate: RateLimit::new(state_rate),
             phase: 0,
             answered: Vec::new(),
             waits_timed_out: false,
@@ -255,6 +268,9 @@ impl Conductor {
         }
     }
 
+    /// One tick of this process's modules: last tick's levels and mail
+    /// waited for, this tick's levels worked out, every module asked, the
+    /// answers gathered.
     async fn run_tick(
         &mut self,
         stamp: Stamp,
@@ -264,26 +280,35 @@ impl Conductor {
     ) -> Answer {
         let until = tokio::time::Instant::now() + self.exchange.wait;
         let previous = stamp.previous().filter(|_| follows);
-        let program = self.programs.borrow().clone();
-        let TickPlan { mine, sensed, awaited, expected } = self.plan(tick, views);
-        let start = &tick.start;
-        let n = start.modules() as u32;
+        let plan = self.plan(tick, views);
         if let Some(p) = previous {
-            self.wait_for_last_tick(stamp, p, &awaited, &expected, until).await;
+            self.wait_for_last_tick(stamp, p, &plan.awaited, &plan.expected, until).await;
         }
         let heard: Vec<Option<Heard>> =
             previous.map_or_else(Vec::new, |p| self.exchange.board().levels(p).to_vec());
-        let before = Arc::new(Levelled::new(
-            start.clone(),
-            &heard.iter().map(|h| h.map(|h| h.level)).collect::<Vec<_>>(),
-        ));
+        let (parts, now) = self.levels_now(tick, &plan, &heard);
+        let phase = self.next_phase();
+        let asked = Asked { stamp, previous, follows, phase };
+        let levels = self.ask_modules(tick, &plan, &parts, now, asked);
+        self.gather(phase, levels, until).await
+    }
 
-        // Every module's level of this tick, by the gradient rule from last
-        // tick's levels and emissions: ours and the others' that ours sense,
-        // here at once (each of ours takes its own, as its mind would work it out).
-        let mut now: Vec<Option<[f64; 2]>> = vec![None; n as usize];
+    /// Every module's level of this tick, by the gradient rule from last
+    /// tick's levels and emissions: ours and the others' that ours sense,
+    /// here at once (each of ours takes its own, as its mind would work it
+    /// out). Also each of ours' own part of its view (refused views said).
+    fn levels_now(
+        &mut self,
+        tick: &TickBodies,
+        plan: &TickPlan,
+        heard: &[Option<Heard>],
+    ) -> (BTreeMap<u32, Part>, Vec<Option<[f64; 2]>>) {
+        let start = &tick.start;
+        let before =
+            Levelled::new(start.clone(), &heard.iter().map(|h| h.map(|h| h.level)).collect::<Vec<_>>());
+        let mut now: Vec<Option<[f64; 2]>> = vec![None; start.modules()];
         let mut parts = BTreeMap::new();
-        for (&id, view) in &mine {
+        for (&id, view) in &plan.mine {
             match own_part(view, start) {
                 Ok(part) => {
                     parts.insert(id, part);
@@ -297,20 +322,31 @@ impl Conductor {
         }
         let emitted = |id: u32| heard.get(id as usize).copied().flatten().map_or([false; 2], |h| h.emits);
         let ours = parts.iter().map(|(&id, part)| (id, part.0));
-        let theirs = sensed.iter().filter_map(|&id| start.cell_of(id).map(|cell| (id, cell)));
+        let theirs = plan.sensed.iter().filter_map(|&id| start.cell_of(id).map(|cell| (id, cell)));
         for (id, cell) in ours.chain(theirs) {
             now[id as usize] = Some(relayed_level(&before, id, cell, emitted(id), &start.physics));
         }
+        (parts, now)
+    }
 
-        // Decisions, with this tick's levels and last tick's mail from the
-        // senders the world accepted (a late sender's messages are dropped
-        // with the rest of its action).
-        let phase = self.next_phase();
-        let now_levels = Arc::new(Levelled::new(start.clone(), &now));
+    /// Asks each of ours to decide, with this tick's levels and last tick's
+    /// mail from the senders the world accepted (a late sender's messages
+    /// are dropped with the rest of its action). Returns each one's level,
+    /// its emissions to be filled in once it has decided.
+    fn ask_modules(
+        &mut self,
+        tick: &Arc<TickBodies>,
+        plan: &TickPlan,
+        parts: &BTreeMap<u32, Part>,
+        now: Vec<Option<[f64; 2]>>,
+        asked: Asked,
+    ) -> BTreeMap<u32, Gradient> {
+        let program = self.programs.borrow().clone();
         let publish_state = self.module_topics && self.state_rate.due();
+        let now_levels = Arc::new(Levelled::new(tick.start.clone(), &now));
         let mut levels = BTreeMap::new();
-        for (&id, &part) in &parts {
-            let mail: Vec<Envelope> = match (previous, expected.get(&id)) {
+        for (&id, &part) in parts {
+            let mail: Vec<Envelope> = match (asked.previous, plan.expected.get(&id)) {
                 (Some(p), Some(from)) => self
                     .exchange
                     .board()
@@ -320,35 +356,33 @@ impl Conductor {
                 _ => Vec::new(),
             };
             let level = now[id as usize].unwrap_or_default();
-            levels.insert(
-                id,
-                Gradient {
-                    episode: stamp.episode,
-                    tick: stamp.tick,
-                    module_id: id,
-                    cell: mine[&id].cell,
-                    positive: level[0],
-                    negative: level[1],
-                    // What it emits this tick is known once it has decided.
-                    emits_positive: false,
-                    emits_negative: false,
-                },
-            );
-            self.ask(
-                id,
-                Ask {
-                    phase,
-                    tick: tick.clone(),
-                    part,
-                    level,
-                    follows,
-                    now: now_levels.clone(),
-                    mail,
-                    program: program.clone(),
-                    publish_state,
-                },
-            );
+            let gradient = Gradient {
+                episode: asked.stamp.episode,
+                tick: asked.stamp.tick,
+                module_id: id,
+                cell: plan.mine[&id].cell,
+                positive: level[0],
+                negative: level[1],
+                // What it emits this tick is known once it has decided.
+                emits_positive: false,
+                emits_negative: false,
+            };
+            levels.insert(id, gradient);
+            let (tick, now, program) = (tick.clone(), now_levels.clone(), program.clone());
+            let follows = asked.follows;
+            let ask = Ask { phase: asked.phase, tick, part, level, follows, now, mail, program, publish_state };
+            self.ask(id, ask);
         }
+        levels
+    }
+
+    /// The decisions of `phase`, on the board and in the process's answer.
+    async fn gather(
+        &mut self,
+        phase: u64,
+        mut levels: BTreeMap<u32, Gradient>,
+        until: tokio::time::Instant,
+    ) -> Answer {
         let mut decided = BTreeMap::new();
         for reply in self.collect(phase, levels.len(), until).await {
             decided.insert(reply.id, (reply.messages, reply.decision));

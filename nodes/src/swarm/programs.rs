@@ -6,12 +6,12 @@
 //! `program_file` (the file, or empty) and `program_source`.
 
 use super::settings::{parse_program, parse_program_file};
-use crate::shell::{report, say};
 use ros2_client::{ros2, Node, ParameterValue, Subscription};
 use std::sync::Arc;
 use std::time::Duration;
 use telecube_msgs::Winner;
 use telecube_program::{PrimitiveSet, Runnable, DEFAULT_BUDGET};
+use telecube_ros::{report, say};
 use tokio::sync::{mpsc, watch};
 
 /// A program change from a parameter.

@@ -1,10 +1,10 @@
 //! `module_swarm`'s parameters (its table) and the settings read from them.
 
-use crate::params::{param, Acts::*, Kind::*, ParamTable, Values};
 use anyhow::{Context as _, Result};
 use ros2_client::ParameterValue;
 use std::time::Duration;
 use telecube_program::{ParseLimits, PrimitiveSet, Program};
+use telecube_ros::params::{param, Acts::*, Kind::*, ParamTable, Values};
 use telecube_world::TaskSpec;
 
 #[rustfmt::skip]
@@ -53,7 +53,7 @@ pub fn parse_program(text: &str, set: &PrimitiveSet) -> Result<Program, String> 
 /// and kind, never the text: any peer may name a file, its contents are not
 /// theirs to read.
 pub fn parse_program_file(file: &str, set: &PrimitiveSet) -> Result<Program, String> {
-    let text = crate::shell::read_file(file).map_err(|e| format!("{e:#}"))?;
+    let text = telecube_ros::node::read_file(file).map_err(|e| format!("{e:#}"))?;
     telecube_program::parse(&text, set, ParseLimits::default())
         .map_err(|e| format!("{file}: {}", e.redacted()))
 }
@@ -78,7 +78,7 @@ pub fn module_list(spec: &str) -> Result<Vec<u32>> {
 impl Settings {
     pub fn from(v: &Values) -> Result<Settings> {
         let set_file = v.text("primitives")?;
-        let set = PrimitiveSet::from_yaml(&crate::shell::read_file(&set_file)?)
+        let set = PrimitiveSet::from_yaml(&telecube_ros::node::read_file(&set_file)?)
             .with_context(|| set_file.clone())?;
         let program_file = v.text("program_file")?;
         let mut program_text = v.text("program")?;
@@ -99,7 +99,7 @@ impl Settings {
         let modules_spec = v.text("modules")?;
         let modules = if modules_spec.trim().is_empty() {
             let task_file = v.text("task")?;
-            let text = crate::shell::read_file(&task_file)?;
+            let text = telecube_ros::node::read_file(&task_file)?;
             let n = TaskSpec::from_yaml(&text).with_context(|| task_file.clone())?.modules() as u32;
             (0..n).collect()
         } else {

@@ -37,9 +37,7 @@ pub use services::SERVICES;
 pub use settings::{Settings, PARAMS};
 pub use summary::{EpisodeSummary, NotASummary};
 
-use crate::shell::{
-    data_qos, offered, publisher, say, shutdown_signal, start_node, subscription, NodeShell, Rate, Throttle,
-};
+use crate::lifecycle::{Role, Stop};
 use crate::stamp::Stamp;
 use anyhow::{Context as _, Result};
 use live_view::{LiveView, ViewTopic};
@@ -47,8 +45,7 @@ use record::LiveRecording;
 use ros2_client::{ros2, Node, Publisher, Subscription};
 use services::Command;
 use std::io::Write;
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::Arc;
+use std::sync::atomic::Ordering;
 use std::time::{Duration, Instant};
 use telecube_msgs::recording::{world_qos, OfferedQos};
 use telecube_msgs::standard::{Clock, Time};
@@ -56,6 +53,8 @@ use telecube_msgs::{
     Float64, MarkerArray, ModuleDecisions, ResetResponse, StepResponse, TriggerResponse, WorldBodies,
     WorldState,
 };
+use telecube_ros::params::{ParamTable, Values};
+use telecube_ros::{data_qos, offered, publisher, say, subscription, NodeShell, RateLimit, Throttle};
 use telecube_world::TraceLine;
 use tokio::sync::oneshot;
 
@@ -283,6 +282,24 @@ struct Loop {
 }
 
 impl Loop {
+    /// The loop at the start of `episode`, its start state traced.
+    fn new(s: Settings, episode: Episode, trace_file: Option<Trace>) -> Result<Loop> {
+        let mut w = Loop {
+            fresh: true,
+            refused_resets: Throttle::default(),
+            shown: None,
+            viewed: (false, false),
+            paused: s.paused,
+            s,
+            episode,
+            stepping: None,
+            episode_started: Instant::now(),
+            trace: trace_file,
+        };
+        trace(&mut w.trace, &w.episode, &w.episode.snapshot())?;
+        Ok(w)
+    }
+
     /// Acts on a service request between ticks.
     fn command(&mut self, node: &Node, command: Command) -> Result<()> {
         let tick = self.episode.trial.world.tick;
@@ -435,7 +452,7 @@ async fn collect_decisions(
     node: &Node,
     io: &Endpoints,
     w: &Loop,
-    stopping: &AtomicBool,
+    stop: &Stop,
     heard: &mut Heard,
 ) -> Lockstep {
     let stamp = w.episode.stamp();
@@ -457,7 +474,7 @@ async fn collect_decisions(
     // a bigger task than the swarm serves, a swarm not started yet).
     let mut tell_at =
         (w.episode.first && wait > Duration::from_secs(1)).then(|| Instant::now() + Duration::from_secs(1));
-    while !lockstep.complete() && !stopping.load(Ordering::Relaxed) {
+    while !lockstep.complete() && !stop.is_set() {
         if !waiting_for_silent && !w.episode.first && lockstep.complete_but_silent() {
             waiting_for_silent = true;
             deadline = deadline.min(Instant::now() + started.elapsed().max(SILENT_WAIT));
@@ -512,11 +529,11 @@ async fn collect_decisions(
 
 /// Waits for the next tick's slot at `tick_rate` ticks a second (0: no
 /// waiting); a world late by more than a second does not race to catch up.
-async fn pace(next_tick_at: &mut Instant, tick_rate: f64, stopping: &AtomicBool) {
+async fn pace(next_tick_at: &mut Instant, tick_rate: f64, stop: &Stop) {
     if tick_rate <= 0.0 {
         return;
     }
-    while Instant::now() < *next_tick_at && !stopping.load(Ordering::Relaxed) {
+    while Instant::now() < *next_tick_at && !stop.is_set() {
         tokio::time::sleep_until((*next_tick_at).min(Instant::now() + Duration::from_millis(100)).into())
             .await;
     }
@@ -551,140 +568,174 @@ impl OtherWorlds {
     }
 }
 
-pub async fn run(shell: NodeShell) -> Result<()> {
-    let values = PARAMS.read(&shell.args.params)?;
-    crate::files::set_roots(&values.text("file_roots")?)?;
-    let s = Settings::from(&values)?;
-    let mut node = start_node(&shell, PARAMS, &values, None, None)?;
-    let mut io = Endpoints::new(&mut node, &shell, s.queue_depth, s.publish_clock)?;
-    let mut commands = services::serve_all(&mut node, &shell)?;
+/// The world node: its endpoints, the tick loop's state, and what it keeps
+/// across episodes.
+pub struct World {
+    io: Endpoints,
+    commands: tokio::sync::mpsc::UnboundedReceiver<Command>,
+    w: Loop,
+    bodies_topic: String,
+    /// Simulated time: every tick applied since the node started, across
+    /// episodes and resets, so it never runs backwards.
+    clock_ticks: u64,
+    next_tick_at: Instant,
+    episodes_done: u32,
+    heard: Heard,
+    state_rate: RateLimit,
+    others: OtherWorlds,
+}
 
-    let stopping = Arc::new(AtomicBool::new(false));
-    {
-        let stopping = stopping.clone();
-        tokio::spawn(async move {
-            shutdown_signal().await;
-            stopping.store(true, Ordering::Relaxed);
-        });
+impl Role for World {
+    type Settings = Settings;
+    const PARAMS: ParamTable = PARAMS;
+
+    fn default_name() -> String {
+        NODE.to_string()
     }
-    // Outputs are checked now (an existing file, a FIFO, a path outside
-    // file_roots is refused before anything runs). The recording goes to a
-    // temporary file (renamed when complete) and starts now, so it misses
-    // nothing of the others' first samples; the trace is created once this
-    // world has decided to run. A world refused below leaves every file as it
-    // found it.
-    if let Some(path) = &s.trace {
-        crate::files::check_output(path, s.overwrite).context("trace")?;
+
+    fn settings(values: &Values, _shell: &NodeShell) -> Result<Settings> {
+        Settings::from(values)
     }
-    let recording_file = s
-        .record
-        .as_deref()
-        .map(|path| crate::files::output(path, s.overwrite))
-        .transpose()
-        .context("record")?;
-    let episode = Episode::new(s.task.clone(), s.seed, first_episode_number(), 0, s.ticks)?;
-    let bodies_topic = shell.topic("world/bodies")?.to_string();
-    say(
-        &node,
-        ros2::LogLevel::Info,
-        &format!(
-            "{}: task {} ({} modules), seed {}, {} ticks per episode; bodies and views on {}, decisions on {}",
-            shell.name,
-            s.task.name,
-            episode.modules(),
-            s.seed,
-            episode.ticks,
-            bodies_topic,
-            shell.topic("swarm/decisions")?
-        ),
-    );
-    if let (Some(path), Some(file)) = (&s.record, recording_file) {
-        io.recording = Some(LiveRecording::start(
-            &mut node,
-            &shell,
-            path,
-            file,
-            episode.modules() as u32,
-            s.queue_depth,
-        )?);
-    }
-    one_world_per_namespace(&node, &bodies_topic).await?;
-    if let Some(at) = &s.foxglove {
-        let port = io.start_live_view(&shell.name, at).await?;
+
+    async fn start(node: &mut Node, shell: &NodeShell, s: Settings) -> Result<World> {
+        let mut io = Endpoints::new(node, shell, s.queue_depth, s.publish_clock)?;
+        let commands = services::serve_all(node, shell)?;
+        // Outputs are checked now (an existing file, a FIFO, a path outside
+        // file_roots is refused before anything runs). The recording goes to a
+        // temporary file (renamed when complete) and starts now, so it misses
+        // nothing of the others' first samples; the trace is created once this
+        // world has decided to run. A world refused below leaves every file as
+        // it found it.
+        if let Some(path) = &s.trace {
+            telecube_ros::roots::check_output(path, s.overwrite).context("trace")?;
+        }
+        let recording_file =
+            s.record.as_deref().map(|path| telecube_ros::roots::output(path, s.overwrite)).transpose();
+        let recording_file = recording_file.context("record")?;
+        let episode = Episode::new(s.task.clone(), s.seed, first_episode_number(), 0, s.ticks)?;
+        let bodies_topic = shell.topic("world/bodies")?.to_string();
+        let decisions_topic = shell.topic("swarm/decisions")?;
+        let (task, modules, ticks) = (&s.task.name, episode.modules(), episode.ticks);
         say(
-            &node,
+            node,
             ros2::LogLevel::Info,
             &format!(
-                "{}: live view on ws://{}:{port} (Foxglove, Lichtblick: open a WebSocket connection)",
-                shell.name, at.0
+                "{}: task {task} ({modules} modules), seed {}, {ticks} ticks per episode; bodies and views on {bodies_topic}, decisions on {decisions_topic}",
+                shell.name, s.seed
             ),
         );
+        if let (Some(path), Some(file)) = (&s.record, recording_file) {
+            io.recording =
+                Some(LiveRecording::start(node, shell, path, file, modules as u32, s.queue_depth)?);
+        }
+        one_world_per_namespace(node, &bodies_topic).await?;
+        if let Some(at) = &s.foxglove {
+            let port = io.start_live_view(&shell.name, at).await?;
+            let text = format!(
+                "{}: live view on ws://{}:{port} (Foxglove, Lichtblick: open a WebSocket connection)",
+                shell.name, at.0
+            );
+            say(node, ros2::LogLevel::Info, &text);
+        }
+        let trace_file = match &s.trace {
+            Some(path) => {
+                Some(Trace::new(telecube_ros::roots::output_stream(path, s.overwrite).context("trace")?))
+            }
+            None => None,
+        };
+        let state_rate = RateLimit::new(s.state_rate);
+        let w = Loop::new(s, episode, trace_file)?;
+        io.publish_clock(0, w.s.tick_period).await;
+        Ok(World {
+            io,
+            commands,
+            w,
+            bodies_topic,
+            clock_ticks: 0,
+            next_tick_at: Instant::now(),
+            episodes_done: 0,
+            heard: Heard::default(),
+            state_rate,
+            others: OtherWorlds { checked: Instant::now(), told: false },
+        })
     }
-    let trace_file = match &s.trace {
-        Some(path) => Some(Trace::new(crate::files::output_stream(path, s.overwrite).context("trace")?)),
-        None => None,
-    };
-    let mut w = Loop {
-        fresh: true,
-        refused_resets: Throttle::default(),
-        shown: None,
-        viewed: (false, false),
-        paused: s.paused,
-        s,
-        episode,
-        stepping: None,
-        episode_started: Instant::now(),
-        trace: trace_file,
-    };
-    trace(&mut w.trace, &w.episode, &w.episode.snapshot())?;
 
-    // Simulated time: every tick applied since the node started, across
-    // episodes and resets, so it never runs backwards.
-    let mut clock_ticks = 0u64;
-    io.publish_clock(0, w.s.tick_period).await;
-    let mut next_tick_at = Instant::now();
-    let mut episodes_done = 0u32;
-    let mut heard = Heard::default();
-    let mut state_rate = Rate::new(w.s.state_rate);
-    let mut others = OtherWorlds { checked: Instant::now(), told: false };
-    while !stopping.load(Ordering::Relaxed) {
-        if std::mem::take(&mut w.fresh) {
-            w.show_start(&node, &io).await;
-            if let Some(r) = io.recording.as_mut() {
-                r.follow_modules(&mut node, &shell, w.episode.modules() as u32)?;
+    async fn run(&mut self, node: &mut Node, shell: &NodeShell, stop: &Stop) -> Result<()> {
+        while !stop.is_set() {
+            if std::mem::take(&mut self.w.fresh) {
+                self.w.show_start(node, &self.io).await;
+                if let Some(r) = self.io.recording.as_mut() {
+                    r.follow_modules(node, shell, self.w.episode.modules() as u32)?;
+                }
+            }
+            self.between_ticks(node, stop).await?;
+            if stop.is_set() {
+                break;
+            }
+            if self.w.fresh {
+                continue; // a reset: show its start first
+            }
+            pace(&mut self.next_tick_at, self.w.s.tick_rate, stop).await;
+            // One tick: views out, decisions in, arbitration.
+            let lockstep = collect_decisions(node, &self.io, &self.w, stop, &mut self.heard).await;
+            if stop.is_set() {
+                break; // Shutting down mid-tick: the tick is not applied.
+            }
+            if self.tick(node, lockstep).await? == Episodes::AllDone {
+                break;
             }
         }
-        // Commands between ticks; while paused, wait for one.
-        loop {
-            if w.fresh {
-                break; // a reset: show its start before waiting on
-            }
-            let command = if w.paused && w.stepping.is_none() {
-                w.show_where_it_stands(&node, &io).await;
-                match tokio::time::timeout(Duration::from_millis(100), commands.recv()).await {
+        Ok(())
+    }
+
+    async fn finish(mut self, node: &Node, _shell: &NodeShell) -> Result<()> {
+        if let Some(t) = self.w.trace.as_mut() {
+            t.flush().context("writing the trace")?;
+        }
+        // Let reliable delivery of the last samples finish before the writers go
+        // (and the recording take the swarm's last samples).
+        tokio::time::sleep(Duration::from_millis(200)).await;
+        if let Some(r) = self.io.recording.take() {
+            say(node, ros2::LogLevel::Info, &r.finish()?);
+        }
+        if let Some(v) = self.io.live.take() {
+            v.stop().await;
+        }
+        Ok(())
+    }
+}
+
+/// Whether the world runs on after an episode.
+#[derive(PartialEq)]
+enum Episodes {
+    More,
+    AllDone,
+}
+
+impl World {
+    /// Commands between ticks; while paused, it waits for one (or the stop).
+    async fn between_ticks(&mut self, node: &Node, stop: &Stop) -> Result<()> {
+        while !self.w.fresh {
+            let command = if self.w.paused && self.w.stepping.is_none() {
+                self.w.show_where_it_stands(node, &self.io).await;
+                match tokio::time::timeout(Duration::from_millis(100), self.commands.recv()).await {
                     Ok(c) => c,
-                    Err(_) if stopping.load(Ordering::Relaxed) => break,
+                    Err(_) if stop.is_set() => return Ok(()),
                     Err(_) => continue,
                 }
             } else {
-                commands.try_recv().ok()
+                self.commands.try_recv().ok()
             };
-            let Some(command) = command else { break };
-            w.command(&node, command)?;
+            let Some(command) = command else { return Ok(()) };
+            self.w.command(node, command)?;
         }
-        if stopping.load(Ordering::Relaxed) {
-            break;
-        }
-        if w.fresh {
-            continue;
-        }
-        pace(&mut next_tick_at, w.s.tick_rate, &stopping).await;
+        Ok(())
+    }
 
-        // One tick: views out, decisions in, arbitration.
-        let lockstep = collect_decisions(&node, &io, &w, &stopping, &mut heard).await;
-        if stopping.load(Ordering::Relaxed) {
-            break; // Shutting down mid-tick: the tick is not applied.
-        }
+    /// Applies a tick's decisions and publishes what it changed; at an
+    /// episode's end, says its summary and lays out the next.
+    async fn tick(&mut self, node: &Node, lockstep: Lockstep) -> Result<Episodes> {
+        let w = &mut self.w;
         if w.episode.first && lockstep.answered() > 0 {
             w.episode.first = false;
         }
@@ -693,53 +744,41 @@ pub async fn run(shell: NodeShell) -> Result<()> {
                 Liveness::Missed { .. } => ros2::LogLevel::Warn,
                 Liveness::Back { .. } => ros2::LogLevel::Info,
             };
-            say(&node, level, &change.to_string());
+            say(node, level, &change.to_string());
         }
         if w.episode.trial.world.tick == 1 {
             // The rate leaves out tick 0, which includes discovery and start-up.
             w.episode_started = Instant::now();
         }
         // One snapshot for the trace, the markers and the state (it scans the lattice).
-        let wanted = (w.s.publish_state && state_rate.due()).then(|| io.state_wanted(&node));
+        let wanted = (w.s.publish_state && self.state_rate.due()).then(|| self.io.state_wanted(node));
         let show = wanted.is_some_and(|wanted| wanted != (false, false));
         if w.trace.is_some() || show {
             let snap = w.episode.snapshot();
             trace(&mut w.trace, &w.episode, &snap)?;
             if show {
-                w.publish_state(&node, &io, &snap, wanted.unwrap_or_default()).await;
+                w.publish_state(node, &self.io, &snap, wanted.unwrap_or_default()).await;
             }
         }
-        io.publish_cost(w.episode.cost(), &w.episode.cost_terms()).await;
-        clock_ticks += 1;
-        io.publish_clock(clock_ticks, w.s.tick_period).await;
-        others.check(&node, &bodies_topic);
+        self.io.publish_cost(w.episode.cost(), &w.episode.cost_terms()).await;
+        self.clock_ticks += 1;
+        self.io.publish_clock(self.clock_ticks, w.s.tick_period).await;
+        self.others.check(node, &self.bodies_topic);
         w.stepped();
-
-        if w.episode.finished() {
-            let elapsed = w.episode_started.elapsed().as_secs_f64();
-            let rate = w.episode.ticks.saturating_sub(1) as f64 / elapsed.max(1e-9);
-            say(&node, ros2::LogLevel::Info, &w.episode.summary(rate).to_string());
-            episodes_done += 1;
-            if w.s.episodes > 0 && episodes_done >= w.s.episodes {
-                break;
-            }
-            w.episode = w.episode.next(w.s.ticks)?;
-            w.episode_started = Instant::now();
-            w.fresh = true;
-            trace(&mut w.trace, &w.episode, &w.episode.snapshot())?;
+        if !w.episode.finished() {
+            return Ok(Episodes::More);
         }
+        let elapsed = w.episode_started.elapsed().as_secs_f64();
+        let rate = w.episode.ticks.saturating_sub(1) as f64 / elapsed.max(1e-9);
+        say(node, ros2::LogLevel::Info, &w.episode.summary(rate).to_string());
+        self.episodes_done += 1;
+        if w.s.episodes > 0 && self.episodes_done >= w.s.episodes {
+            return Ok(Episodes::AllDone);
+        }
+        w.episode = w.episode.next(w.s.ticks)?;
+        w.episode_started = Instant::now();
+        w.fresh = true;
+        trace(&mut w.trace, &w.episode, &w.episode.snapshot())?;
+        Ok(Episodes::More)
     }
-    if let Some(t) = w.trace.as_mut() {
-        t.flush().context("writing the trace")?;
-    }
-    // Let reliable delivery of the last samples finish before the writers go
-    // (and the recording take the swarm's last samples).
-    tokio::time::sleep(Duration::from_millis(200)).await;
-    if let Some(r) = io.recording.take() {
-        say(&node, ros2::LogLevel::Info, &r.finish()?);
-    }
-    if let Some(v) = io.live.take() {
-        v.stop().await;
-    }
-    Ok(())
 }

@@ -8,7 +8,6 @@
 //! arrives. Times are the wall clock (rosbag2's receive time); `/clock` in the
 //! recording carries the simulated time.
 
-use crate::shell::{offered, subscription, NodeShell};
 use anyhow::{Context as _, Result};
 use ros2_client::{Node, Subscription};
 use std::collections::HashSet;
@@ -18,6 +17,7 @@ use telecube_files::Pending;
 use telecube_msgs::recording::{OfferedQos, Recorder};
 use telecube_msgs::schema::Schema;
 use telecube_msgs::{GpStats, Gradients, ModuleState, NeighborMessages, Winner};
+use telecube_ros::{offered, subscription, NodeShell};
 
 type Sink = Arc<Mutex<Option<Recorder<BufWriter<std::fs::File>>>>>;
 
@@ -67,7 +67,7 @@ where
 
 impl LiveRecording {
     /// Starts recording into `file` (checked and begun by
-    /// [`crate::files::output`]; renamed to `path` when finished) and follows
+    /// [`telecube_ros::roots::output`]; renamed to `path` when finished) and follows
     /// the topics of other nodes, `mNNN/state` for modules `0..modules`.
     pub fn start(
         node: &mut Node,

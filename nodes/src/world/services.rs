@@ -1,12 +1,12 @@
 //! The world node's services, from one table: each request becomes a
 //! [`Command`] for the tick loop, which answers it between ticks.
 
-use crate::shell::{data_qos, NodeShell};
 use anyhow::Result;
 use ros2_client::{Node, ServiceMapping, ServiceTypeName};
 use telecube_msgs::{
     ResetRequest, ResetResponse, StepRequest, StepResponse, TriggerRequest, TriggerResponse,
 };
+use telecube_ros::{data_qos, NodeShell};
 use tokio::sync::{mpsc, oneshot};
 
 /// A request from a service, answered once the world loop has acted on it.

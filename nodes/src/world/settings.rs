@@ -1,8 +1,8 @@
 //! `lattice_world`'s parameters (its table) and the settings read from them.
 
-use crate::params::{param, Acts::*, Kind::*, ParamTable, Values};
 use anyhow::Result;
 use std::time::Duration;
+use telecube_ros::params::{param, Acts::*, Kind::*, ParamTable, Values};
 use telecube_world::{TaskError, TaskSpec};
 
 #[rustfmt::skip]
@@ -69,7 +69,7 @@ pub struct Settings {
 /// that is not YAML of a task is named with the place, never its text (any
 /// peer may name a file; its contents are not theirs to read).
 pub fn load_task(file: &str) -> Result<TaskSpec> {
-    let text = crate::shell::read_file(file)?;
+    let text = telecube_ros::node::read_file(file)?;
     let shown = telecube_files::shown(file);
     let file = shown.as_str();
     TaskSpec::from_yaml(&text).map_err(|e| match e {

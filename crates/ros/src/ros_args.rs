@@ -84,7 +84,7 @@ pub struct RosArgs {
     /// Parameters: params files first, then `-p` (later wins, as in rcl).
     pub params: BTreeMap<String, Value>,
     pub log_level: Option<String>,
-    /// `--enclave`: the SROS2 enclave (`telecube_farm::security`).
+    /// `--enclave`: the SROS2 enclave (`crate::security`).
     pub enclave: Option<String>,
 }
 

@@ -1,10 +1,11 @@
-//! The ROS 2 conventions the farm and the nodes share: the DDS domain, rclpy's
-//! QoS profiles, the Evaluate action's type, and [`say`].
+//! The ROS 2 conventions every Telecube participant keeps: the DDS domain from
+//! `ROS_DOMAIN_ID`, a participant secured as SROS2 says, rclpy's QoS profiles,
+//! and [`say`].
 
 use anyhow::{Context as _, Result};
 use ros2_client::{
     qos::{Durability, History, WhenFull},
-    ros2, rosout, ActionTypeName, QosProfile, RosoutRaw,
+    ros2, rosout, QosProfile, RosoutRaw,
 };
 pub use telecube_msgs::recording::OfferedQos;
 
@@ -59,9 +60,4 @@ pub fn say(node: &impl RosoutRaw, level: ros2::LogLevel, text: &str) {
         _ => eprintln!("{text}"),
     }
     rosout!(*node, level, "{text}");
-}
-
-/// The evaluator's action type, `telecube_msgs/action/Evaluate`.
-pub fn action_type() -> ActionTypeName {
-    ActionTypeName::new("telecube_msgs", "Evaluate")
 }

@@ -9,6 +9,7 @@
 
 use crate::params::{ParamTable, Values};
 use crate::ros_args::{RosArgs, Value};
+use crate::security::Security;
 use anyhow::{Context as _, Result};
 use ros2_client::{
     ros2, Context, MessageTypeName, Name, Node, NodeName, NodeOptions, ParameterValue, Publisher, QosProfile,
@@ -17,7 +18,6 @@ use ros2_client::{
 use std::collections::BTreeMap;
 use std::future::Future;
 use std::process::ExitCode;
-use telecube_farm::security::Security;
 use telecube_msgs::Interface;
 
 /// The installed share directory, `<prefix>/share/telecube_nodes/`, beside
@@ -30,7 +30,7 @@ pub fn share_dir() -> Option<std::path::PathBuf> {
 /// Reads a file parameter ([`crate::files::read`]: a regular file, size-limited,
 /// inside `file_roots`).
 pub fn read_file(path: &str) -> Result<String> {
-    Ok(crate::files::read(path)?)
+    Ok(crate::roots::read(path)?)
 }
 
 /// A node's identity after `--ros-args`, and its process's one DDS participant.
@@ -94,13 +94,14 @@ impl NodeShell {
         if let Some(c) = self.context.get() {
             return Ok(c.clone());
         }
-        let made = telecube_farm::ros::context(&self.security()?)?;
+        let made = crate::conventions::context(&self.security()?)?;
         Ok(self.context.get_or_init(|| made).clone())
     }
 }
 
 // Shared with the evaluation farm (the CLI uses it without the nodes).
-pub use telecube_farm::ros::{data_qos, domain_id, latched_qos, offered, say};
+use crate::conventions::say;
+use crate::throttle::Throttle;
 
 /// A topic of message type `M`, named relative to the node's namespace (after
 /// remaps): its ROS type comes from `M` itself.
@@ -243,70 +244,6 @@ pub fn start_node(
     Ok(node)
 }
 
-/// At most one line a second of one kind: a flood of bad samples is one line
-/// a second, with how many went unsaid.
-#[derive(Default)]
-pub struct Throttle {
-    said_at: Option<std::time::Instant>,
-    unsaid: u64,
-}
-
-impl Throttle {
-    /// `Some(suffix)` when a line may be said now (the suffix counts those
-    /// not said since the last), `None` when it is to be counted only.
-    pub fn may_say(&mut self) -> Option<String> {
-        if self.said_at.is_some_and(|t| t.elapsed() < std::time::Duration::from_secs(1)) {
-            self.unsaid += 1;
-            return None;
-        }
-        self.said_at = Some(std::time::Instant::now());
-        Some(match std::mem::take(&mut self.unsaid) {
-            0 => String::new(),
-            n => format!(" ({n} more since the last report)"),
-        })
-    }
-}
-
-/// At most `rate` events a second on average, for what observers watch (world
-/// and module states): a token bucket holding two, so a tick that comes a
-/// little early at a steady tick rate near `rate` is not skipped. A rate of 0
-/// lets everything through.
-pub struct Rate {
-    per_second: f64,
-    tokens: f64,
-    last: Option<std::time::Instant>,
-}
-
-impl Rate {
-    const BURST: f64 = 2.0;
-
-    pub fn new(per_second: f64) -> Rate {
-        Rate { per_second, tokens: Rate::BURST, last: None }
-    }
-
-    /// Whether an event may happen now (and, if so, it is counted).
-    pub fn due(&mut self) -> bool {
-        self.due_at(std::time::Instant::now())
-    }
-
-    fn due_at(&mut self, now: std::time::Instant) -> bool {
-        if self.per_second <= 0.0 {
-            return true;
-        }
-        if let Some(last) = self.last {
-            let refill = now.saturating_duration_since(last).as_secs_f64() * self.per_second;
-            self.tokens = (self.tokens + refill).min(Rate::BURST);
-        }
-        self.last = Some(now);
-        if self.tokens >= 1.0 {
-            self.tokens -= 1.0;
-            true
-        } else {
-            false
-        }
-    }
-}
-
 thread_local! {
     /// Set while [`report`] sets a parameter on this thread (the validator and
     /// set action run on the caller's thread), so the node's own sets pass
@@ -397,7 +334,15 @@ fn init_logging(level: Option<&str>) -> Result<(), String> {
     // /rosout record. Spans are not messages.
     builder.filter_module("tracing::span", log::LevelFilter::Off);
     builder.format_timestamp_millis();
-    for own in ["lattice_world", "module_swarm", "gp_node", "telecube_nodes"] {
+    for own in [
+        "lattice_world",
+        "module_swarm",
+        "gp_node",
+        "evaluator",
+        "telecube_nodes",
+        "telecube_ros",
+        "telecube_farm",
+    ] {
         builder.filter_module(own, level);
     }
     builder.parse_default_env();
@@ -426,22 +371,6 @@ fn shorthand_params(rest: &[String], params: &mut BTreeMap<String, Value>) -> Re
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn a_rate_lets_through_its_rate_on_average_and_a_steady_stream_near_it_whole() {
-        let start = std::time::Instant::now();
-        let at = |s: f64| start + std::time::Duration::from_secs_f64(s);
-        // 100 events a second through a rate of 10: 10 a second, and the first two at once.
-        let mut r = Rate::new(10.0);
-        let passed = (0..1000).filter(|&i| r.due_at(at(i as f64 * 0.01))).count();
-        assert!((100..=103).contains(&passed), "{passed} of 1000 in 10 s at 10/s");
-        // A steady 30 a second, each early or late by up to 20%, through a rate of 30: all of them.
-        let mut r = Rate::new(30.0);
-        let jitter = [0.0, 0.2, -0.2, 0.1, -0.1];
-        assert!((0..300).all(|i| r.due_at(at((i as f64 + jitter[i % 5]) / 30.0))));
-        let mut every = Rate::new(0.0);
-        assert!((0..10).all(|_| every.due_at(start)), "0: every event");
-    }
 
     #[test]
     fn topics_are_namespaced_and_remapped() {

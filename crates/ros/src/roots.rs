@@ -45,7 +45,7 @@ static ROOTS: OnceLock<Vec<PathBuf>> = OnceLock::new();
 /// The working directory and the install's share directory (where installed
 /// nodes find the shipped params), those that exist.
 fn default_roots() -> Vec<PathBuf> {
-    [std::env::current_dir().ok(), crate::shell::share_dir()]
+    [std::env::current_dir().ok(), crate::node::share_dir()]
         .into_iter()
         .flatten()
         .filter_map(|p| p.canonicalize().ok())
@@ -120,7 +120,7 @@ fn candidates_inside(path: &str, roots: &[PathBuf]) -> Vec<PathBuf> {
     let given = Path::new(path);
     let mut all = vec![lexical_absolute(given)];
     if given.is_relative() {
-        if let Some(share) = crate::shell::share_dir().and_then(|s| s.canonicalize().ok()) {
+        if let Some(share) = crate::node::share_dir().and_then(|s| s.canonicalize().ok()) {
             all.push(lexical_absolute(&share.join(given)));
         }
     }
