@@ -9,7 +9,7 @@
 # whether the run called itself exact. At the default check share (1: every
 # cost) every run must be exact; at --check-share 0.05 (the old default) the
 # script counts how many are not, and how many of those called themselves
-# exact (none may). Prints a Markdown table (docs/NODES.md quotes it).
+# exact (none may). Prints a Markdown table (docs/EVALUATORS.md quotes it).
 #
 #   benches/saboteurs.sh                    # 20 seeds, tunnel 15 generations x 80
 #   RUNS=3 benches/saboteurs.sh

@@ -1,6 +1,6 @@
 # What the world tells one module at the start of a tick, besides the bodies
-# around it: one element of WorldBodies' views (each swarm process picks its
-# modules' by module_id).
+# (which WorldBodies carries once for all modules): one element of
+# WorldBodies' views (each swarm process picks its modules' by module_id).
 uint32 episode
 uint64 tick
 uint32 module_id

@@ -1,7 +1,10 @@
 # Everything the swarm needs for one tick, once for all modules (shared topic
 # /telecube/world/bodies): every body of the world at the start of the tick,
-# from which each swarm process cuts its modules' views (a module sees the
-# bodies within its view radius), and each module's own part of its view.
+# which each swarm process indexes once, read-only, for all its modules
+# (telecube_world::SharedStart; no view is cut per module: each module senses
+# through that index what the in-process world shows it), and each module's
+# own part of its view (views).
+# docs/TICK.md tells the tick.
 # Changes with every episode (a reset, or the next trial): a module starts afresh.
 uint32 episode
 # The trial's seed: each module derives its random stream from it and its id.
