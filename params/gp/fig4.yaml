@@ -1,7 +1,7 @@
 # GP settings of our Figure 4 reproduction (tunnel, three communication conditions).
-# The paper does not give its population or trial count. Population 160 (it was
-# cut to 120 to fit 15 minutes on 2 cores; since compiled evaluation and worlds
-# that stop at rest, 160 takes less time than 120 did: docs/PERFORMANCE.md).
+# The paper does not give its population or trial count. Population 160: the
+# whole experiment takes 1,647 s on 2 cores (docs/EVOLUTION.md; population 120
+# against 160 on earlier builds: docs/journal/earlier.md).
 population: 160
 generations: 150
 tournament: 4
