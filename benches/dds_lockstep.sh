@@ -94,8 +94,10 @@ ours() {
   task=$(task_file "$n" "${TICKS:-}")
   ticks=$(sed -n 's/^ticks: //p' "$task")
   mapfile -t pids < <(start_swarms "$n" "$procs" "$task")
+  local report=$dir/world-$n-$procs.jsonl
+  rm -f "$report"
   "$bin/lattice_world" --ros-args -p task:="$task" -p episodes:=1 -p tick_rate:=0.0 -p tick_deadline:=60.0 \
-    -p publish_state:=true -p state_rate:="$state_rate" >"$dir/world-$n-$procs.log" 2>&1 &
+    -p publish_state:=true -p state_rate:="$state_rate" -p report_file:="$report" >"$dir/world-$n-$procs.log" 2>&1 &
   world=$!
   while kill -0 "$world" 2>/dev/null; do
     local c p
@@ -110,11 +112,11 @@ ours() {
   done
   kill "${pids[@]}" 2>/dev/null || true
   wait 2>/dev/null || true
-  local line
-  line=$(grep '^trial 0' "$dir/world-$n-$procs.log" || true)
-  case $line in *" 0 missed decisions, 0 gradient mismatches"*) ;; *) echo "not in lockstep ($n, $procs): $line" >&2 ;; esac
-  local rate
-  rate=$(sed -n 's/.*; \([0-9.]*\) ticks\/s after tick 0/\1/p' <<<"$line")
+  # The world's episode record (report_file), not its console line.
+  local lock rate
+  lock=$(nodes/records.py "$report" episode --format '{missed} {mismatches}' || true)
+  [ "$lock" = "0 0" ] || echo "not in lockstep ($n, $procs): missed, mismatches: ${lock:-no episode}" >&2
+  rate=$(nodes/records.py "$report" episode ticks_per_second || true)
   awk -v r="${rate:-0}" -v c="$cpu" -v w="$wcpu" -v t="$ticks" -v n="$n" -v wp="$wpeak" -v sp="$speak" \
     'BEGIN { printf "%s %.2f %.0f %.0f\n", r, (c + w) * 1e6 / (t * n), wp / 1024, sp / 1024 }'
 }

@@ -50,12 +50,15 @@ run() { # N secured|open: ticks/s
   "$bin/module_swarm" --ros-args -p task:="$task" -p program_file:=params/programs/tunnel-gradient.sexp \
     -p primitives:=params/primitives/tunnel-gradient.yaml -p wait_timeout:=30.0 "${sec_swarm[@]}" >"$dir/swarm-$n-$mode.log" 2>&1 &
   local swarm=$!
+  local report=$dir/world-$n-$mode.jsonl
+  rm -f "$report"
   "$bin/lattice_world" --ros-args -p task:="$task" -p episodes:=1 -p tick_rate:=0.0 -p tick_deadline:=60.0 \
-    "${sec_world[@]}" >"$log" 2>&1 || true
+    -p report_file:="$report" "${sec_world[@]}" >"$log" 2>&1 || true
   kill "$swarm" 2>/dev/null; wait "$swarm" 2>/dev/null || true
-  local line; line=$(grep '^trial 0' "$log" || true)
-  case $line in *" 0 missed decisions, 0 gradient mismatches"*) ;; *) echo "not in lockstep ($n, $mode): $line" >&2 ;; esac
-  sed -n 's/.*; \([0-9.]*\) ticks\/s after tick 0/\1/p' <<<"$line"
+  # The world's episode record (report_file), not its console line.
+  local lock; lock=$(nodes/records.py "$report" episode --format '{missed} {mismatches}' || true)
+  [ "$lock" = "0 0" ] || echo "not in lockstep ($n, $mode): missed, mismatches: ${lock:-no episode}" >&2
+  nodes/records.py "$report" episode ticks_per_second || true
 }
 median() { tr ' ' '\n' | awk 'NF' | sort -g | awk '{ v[NR] = $1 } END { if (NR) print v[int((NR + 1) / 2)]; else print "-" }'; }
 rounds=${ROUNDS:-3}

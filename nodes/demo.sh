@@ -26,35 +26,38 @@ if [ "${TELECUBE_IN_NETNS:-}" != 1 ]; then
 fi
 
 mkdir -p "$out"
+# What the scripts read: the nodes' records (report_file, JSON lines), never their console lines.
+rm -f "$out/swarm.jsonl" "$out/gp.jsonl" "$out/world.jsonl"
+records=nodes/records.py
 pids=()
 trap 'kill "${pids[@]}" 2>/dev/null || true; wait 2>/dev/null || true' EXIT
 
 echo "== starting the swarm: 9 module tasks, following gp/winner (log: $out/swarm.log)"
 # Generous waits: the demo checks lockstep, and two cores run the GP meanwhile.
 "$bin/module_swarm" --ros-args --params-file "$params" -p program_file:= -p program:=0.0 \
-  -p follow_winners:=true -p wait_timeout:=20.0 >"$out/swarm.log" 2>&1 &
+  -p follow_winners:=true -p wait_timeout:=20.0 -p report_file:="$out/swarm.jsonl" >"$out/swarm.log" 2>&1 &
 pids+=($!)
 
 echo "== 1/2 evolving a tunnel controller: $generations generations x $population programs, seed $seed"
 "$bin/gp_node" --ros-args --params-file "$params" -p generations:="$generations" \
   -p population:="$population" -p seed:="$seed" -p linger:=false -p wait_for_subscribers:=10.0 \
-  | tee "$out/gp.log"
-winner=$(sed -n 's/^finished: winner \(.*\) cost [^ ]* validation [^ ]*$/\1/p' "$out/gp.log")
+  -p report_file:="$out/gp.jsonl" | tee "$out/gp.log"
+winner=$("$records" "$out/gp.jsonl" finished --format '{winner[program]}' || true)
 [ -n "$winner" ] || { echo "demo: gp_node reported no winner" >&2; exit 1; }
 printf '%s\n' "$winner" >"$out/winner.sexp"
 
 # The swarm deploys the winner at the next tick boundary; make sure it has it.
 for _ in $(seq 100); do
-  grep -qF "new program from winner" "$out/swarm.log" && \
-    [ "$(grep -F 'new program from winner' "$out/swarm.log" | tail -1 | sed 's/.*: //')" = "$winner" ] && break
+  [ "$("$records" "$out/swarm.jsonl" program program || true)" = "$winner" ] && break
   sleep 0.1
 done
-echo "== the swarm runs: $(grep -F 'new program from' "$out/swarm.log" | tail -1 | sed 's/^swarm: //')"
+echo "== the swarm runs: $("$records" "$out/swarm.jsonl" program --format \
+  'new program from winner of generation {generation} (cost {cost:.3f}): {program}')"
 
 echo "== 2/2 the winner on the DDS swarm: $episodes episodes (trace: $out/trace.jsonl)"
 "$bin/lattice_world" --ros-args --params-file "$params" -p episodes:=$episodes -p tick_rate:=0.0 -p tick_deadline:=30.0 \
   -p seed:="$seed" -p trace:="$out/trace.jsonl" -p overwrite:=true -p foxglove_port:="${FOXGLOVE_PORT:-8765}" \
-  | tee "$out/world.log"
+  -p report_file:="$out/world.jsonl" | tee "$out/world.log"
 
 echo "== the same winner in the in-process simulation"
 "$bin/telecube" run --task params/tasks/tunnel.yaml --primitives params/primitives/tunnel-gradient.yaml \

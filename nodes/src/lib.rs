@@ -1,23 +1,21 @@
-//! The Telecube ROS 2 nodes: each role is a library module here, and each
-//! executable in `src/bin/` is a few lines that run one of them in the node
-//! shell, as `crates/cli/src/commands/` does for the `telecube` command.
+//! The Telecube ROS 2 nodes: each role is a folder here, a [`lifecycle::Role`],
+//! and each executable in `src/bin/` runs one through [`lifecycle::main`],
+//! as `crates/cli/src/commands/` does for the `telecube` command.
 //!
-//! - [`shell`]: what every node runs in (`--ros-args`, names, domain, logging,
-//!   signals, QoS, typed topics, [`shell::say`]).
-//! - [`params`]: each node's parameters as one table that drives reading,
-//!   declaring (with ROS descriptors) and refusing changes.
+//! - [`lifecycle`]: the one order every node keeps: parameters, settings,
+//!   start, loop, finish.
 //! - [`world`]: `lattice_world`, the tick loop around the pure world.
 //! - [`swarm`]: `module_swarm`, one task per module.
-//! - [`gp`]: `gp_node`, the GP engine publishing statistics and winners.
+//! - [`gp`]: `gp_node`, the GP engine publishing statistics and winners; the
+//!   only role that uses the farm (`telecube_farm`, which `telecube
+//!   --evaluators` uses too).
 //! - [`evaluator`]: `evaluator`, fitness evaluation as a ROS 2 action.
-//! - The farm (a GP's batches over its own cores and every evaluator it
-//!   discovers) is the library `telecube_farm`, which `gp_node` and
-//!   `telecube --evaluators` both use.
-//! - [`ros_args`]: `--ros-args`; [`files`]: files parameters name; [`stamp`]:
-//!   (episode, tick). The world as RViz2 markers is `telecube_msgs::markers`.
+//! - [`stamp`]: (episode, tick). The world as RViz2 markers is `telecube_msgs::markers`.
 //!
-//! The pure crates (program, world, evolve) know nothing of DDS; conversions
-//! between their types and messages live in `telecube_msgs::protocol`.
+//! What every node stands on (`--ros-args`, parameter tables, file roots, the
+//! participant, QoS, logging, SROS2) is the crate `telecube_ros`. The pure
+//! crates (program, world, evolve) know nothing of DDS; conversions between
+//! their types and messages live in `telecube_msgs::protocol`.
 
 pub mod evaluator;
 pub mod gp;

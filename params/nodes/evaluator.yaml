@@ -9,3 +9,4 @@
     threads: 0         # threads to evaluate on; 0: every core
     max_goal_seconds: 60.0  # the longest one goal is worked on; then it is aborted with the reason
     file_roots: ""     # where parameters may name files (":"-separated); "": the working directory and the install share
+    report_file: ""     # JSON lines for programs (docs/NODES.md "Typed output"); "": none

@@ -4,6 +4,7 @@
   ros__parameters:
     task: params/tasks/tunnel.yaml                  # task YAML, relative to the working directory
     file_roots: ""      # where parameters and services may name files (":"-separated); "": the working directory and the install share
+    report_file: ""     # JSON lines for programs (docs/NODES.md "Typed output"); "": none
     primitives: params/primitives/tunnel-gradient.yaml
     gp: params/gp/default.yaml                      # GP settings; "" for the built-in defaults
     seed: 1

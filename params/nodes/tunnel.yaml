@@ -8,6 +8,7 @@
   ros__parameters:
     task: params/tasks/tunnel.yaml
     file_roots: ""      # where parameters and services may name files (":"-separated); "": the working directory and the install share
+    report_file: ""     # JSON lines for programs (docs/NODES.md "Typed output"); "": none
     seed: 1               # evaluation seed; episode e lays out trial e of it
     episodes: 0           # 0: run episodes until shut down
     ticks: 0              # ticks per episode; 0: the task's
@@ -31,6 +32,7 @@
   ros__parameters:
     task: params/tasks/tunnel.yaml   # only to count the modules when 'modules' is empty
     file_roots: ""      # where parameters and services may name files (":"-separated); "": the working directory and the install share
+    report_file: ""     # JSON lines for programs (docs/NODES.md "Typed output"); "": none
     modules: ""           # "" = every module of the task; "0-4" (and "5-8" in another process) to split
     primitives: params/primitives/tunnel-gradient.yaml
     program_file: params/programs/tunnel-gradient.sexp
@@ -44,6 +46,7 @@
   ros__parameters:
     task: params/tasks/tunnel.yaml
     file_roots: ""      # where parameters and services may name files (":"-separated); "": the working directory and the install share
+    report_file: ""     # JSON lines for programs (docs/NODES.md "Typed output"); "": none
     primitives: params/primitives/tunnel-gradient.yaml
     gp: params/gp/default.yaml
     seed: 1

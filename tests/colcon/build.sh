@@ -78,10 +78,18 @@ cd "$ws/empty"
 lib=$ws/install/telecube_nodes/lib/telecube_nodes
 "\$lib/module_swarm" --ros-args --params-file "$share/params/nodes/tunnel.yaml" -p program:="(Move 0.8)" >swarm.log 2>&1 &
 swarm=\$!
-"\$lib/lattice_world" --ros-args --params-file "$share/params/nodes/tunnel.yaml" -p episodes:=1 -p ticks:=30 -p tick_rate:=0.0
+rm -f world.jsonl
+"\$lib/lattice_world" --ros-args --params-file "$share/params/nodes/tunnel.yaml" -p episodes:=1 -p ticks:=30 -p tick_rate:=0.0 \
+  -p report_file:=world.jsonl
 kill \$swarm
 RUN
 out=$(env -i HOME="$HOME" PATH="$venv/bin:/usr/bin:/bin" "$root/nodes/netns-run" bash "$ws/run.sh")
-echo "$out" | grep -E "^trial 0 \(seed 1\): cost [0-9.]+ after 30 ticks; 0 missed decisions" \
-  || { echo "$out"; echo "tests/colcon/build.sh: the installed nodes did not run an episode" >&2; exit 1; }
+# The world's episode record (report_file), not its console line.
+episode=$("$root/nodes/records.py" "$ws/empty/world.jsonl" episode || true)
+"$python" -c '
+import json, sys
+e = json.loads(sys.argv[1] or "{}")
+assert (e.get("trial"), e.get("seed"), e.get("ticks"), e.get("missed")) == (0, 1, 30, 0), e
+print("trial 0 (seed 1): cost %.3f after 30 ticks, 0 missed decisions" % e["cost"])
+' "$episode" || { echo "$out"; echo "tests/colcon/build.sh: the installed nodes did not run an episode" >&2; exit 1; }
 echo "tests/colcon/build.sh: ok"

@@ -426,9 +426,9 @@ impl Job {
 
 /// A throughput estimate, programs per second.
 #[derive(Clone, Copy, Debug, Default)]
-struct Rate(Option<f64>);
+struct MeasuredRate(Option<f64>);
 
-impl Rate {
+impl MeasuredRate {
     fn observe(&mut self, programs: usize, took: Duration) {
         let r = programs as f64 / took.as_secs_f64().max(1e-6);
         self.0 = Some(match self.0 {
@@ -461,7 +461,7 @@ struct Remote {
     ready_at: Instant,
     /// When its last answer came (its rate counts from the later of this and a goal's sending).
     last_answer: Option<Instant>,
-    rate: Rate,
+    rate: MeasuredRate,
     refused: HashSet<String>,
     /// Whether discovery still sees it.
     seen: bool,
@@ -549,7 +549,7 @@ pub struct Schedule {
     remotes: BTreeMap<String, Remote>,
     /// Every evaluator ever added, by id (an evaluator found again keeps its id).
     names: Vec<String>,
-    local_rate: Rate,
+    local_rate: MeasuredRate,
     report: FarmReport,
     /// Costs of batches answered, with whom they came from.
     memo: HashMap<MemoKey, (f64, By)>,
@@ -574,7 +574,7 @@ impl Schedule {
             next_check: 0,
             remotes: BTreeMap::new(),
             names: Vec::new(),
-            local_rate: Rate::default(),
+            local_rate: MeasuredRate::default(),
             report: FarmReport { check_share, ..FarmReport::default() },
             memo: HashMap::new(),
             withdrawals: 0,
@@ -730,7 +730,7 @@ impl Schedule {
                 slots: std::array::from_fn(|_| Busy::Idle),
                 ready_at: now + READY_AFTER_DISCOVERY,
                 last_answer: None,
-                rate: Rate::default(),
+                rate: MeasuredRate::default(),
                 refused: HashSet::new(),
                 seen: true,
                 answered: false,
@@ -751,7 +751,7 @@ impl Schedule {
             .chain(local.then_some(self.local_rate.0).flatten())
             .collect();
         let mean = if known.is_empty() { 1.0 } else { known.iter().sum::<f64>() / known.len() as f64 };
-        let rate_of = |r: Rate| r.0.unwrap_or(mean);
+        let rate_of = |r: MeasuredRate| r.0.unwrap_or(mean);
         let total: f64 = self.remotes.values().filter(usable).map(|r| rate_of(r.rate)).sum::<f64>()
             + if local { rate_of(self.local_rate) } else { 0.0 };
         let mine = match taker {
@@ -1871,7 +1871,7 @@ mod tests {
 
     #[test]
     fn rates_are_smoothed() {
-        let mut r = Rate::default();
+        let mut r = MeasuredRate::default();
         r.observe(10, Duration::from_secs(1));
         assert_eq!(r.0, Some(10.0));
         r.observe(20, Duration::from_secs(1));

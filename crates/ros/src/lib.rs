@@ -12,6 +12,7 @@
 //! - [`conventions`]: `ROS_DOMAIN_ID`, rclpy's QoS profiles, [`say`].
 //! - [`security`]: SROS2 from `ROS_SECURITY_*`.
 //! - [`throttle`]: lines and samples at most so often.
+//! - [`report`]: a node's records for programs, as JSON lines (`report_file`).
 //!
 //! Invariant: nothing here knows the GP, the world's rules or a node's role;
 //! it depends on the world crate for its limits only.
@@ -19,6 +20,7 @@
 pub mod conventions;
 pub mod node;
 pub mod params;
+pub mod report;
 pub mod roots;
 pub mod ros_args;
 pub mod security;

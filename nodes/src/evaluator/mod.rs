@@ -128,7 +128,7 @@ type Goals = Arc<Mutex<BTreeMap<GoalId, (Client, Arc<GoalStop>)>>>;
 type Server = AsyncActionServer<EvaluateGoal, EvaluateResult, EvaluateFeedback>;
 
 /// What an evaluator has done, said when it stops.
-#[derive(Default)]
+#[derive(Default, serde::Serialize)]
 struct Served {
     goals: u64,
     programs: u64,
@@ -343,6 +343,8 @@ pub struct Evaluator {
     helpers: tokio::task::JoinSet<()>,
     parsed: Parsed,
     refusals: Throttle,
+    /// What it served, as a `"served"` record when it stops (`report_file`).
+    report: telecube_ros::report::Report,
 }
 
 impl Role for Evaluator {
@@ -384,6 +386,7 @@ impl Role for Evaluator {
             helpers: tokio::task::JoinSet::new(),
             parsed: Parsed::default(),
             refusals: Throttle::default(),
+            report: telecube_ros::report::Report::open(&s.report_file, false)?,
         };
         let server = e.server.clone();
         // It ends only if the result requests' reader fails.
@@ -423,8 +426,9 @@ impl Role for Evaluator {
         })
         .await;
         self.helpers.abort_all();
-        let text = self.served.lock().expect("served").summary(&shell.name);
-        say(node, ros2::LogLevel::Info, &text);
+        let served = self.served.lock().expect("served");
+        say(node, ros2::LogLevel::Info, &served.summary(&shell.name));
+        self.report.write("served", &*served);
         Ok(())
     }
 }

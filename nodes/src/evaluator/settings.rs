@@ -20,6 +20,7 @@ pub const PARAMS: ParamTable = ParamTable {
         param("threads", Integer(0, 0..=telecube_world::limits::MAX_THREADS as i64), AtStartup, "threads to evaluate on; 0: every core"),
         param("max_goal_seconds", Number(DEFAULT_MAX_GOAL_SECONDS, 1.0..=86_400.0), AtStartup, "longest one goal is worked on; then it is aborted with the reason"),
         param("file_roots", Text(""), AtStartup, "directories parameters may name files in, ':'-separated; empty: the working directory and the install's share/telecube_nodes"),
+        telecube_ros::report::REPORT_FILE_PARAM,
     ],
     restart_hint: "restart the evaluator",
 };
@@ -32,6 +33,8 @@ pub struct Settings {
     pub threads: usize,
     /// The longest one goal is worked on.
     pub limit: Duration,
+    /// The JSON-lines file of what it served (empty: none).
+    pub report_file: String,
 }
 
 impl Settings {
@@ -40,6 +43,7 @@ impl Settings {
             pinned: pinned(values)?,
             threads: values.count("threads")?,
             limit: Duration::from_secs_f64(values.number("max_goal_seconds")?),
+            report_file: values.text("report_file")?,
         })
     }
 }

@@ -25,7 +25,7 @@
 //! sample) gets this process's last two ticks' samples again.
 
 use super::board::Heard;
-use super::exchange::{Answer, Exchange};
+use super::exchange::{Exchange, TickAnswer};
 use super::module::{Ask, Reply, TickBodies};
 use crate::stamp::Stamp;
 use std::collections::BTreeMap;
@@ -75,7 +75,7 @@ pub struct Conductor {
     /// Tags asks, so a reply that comes after its phase gave up is not taken for the next's.
     phase: u64,
     /// The last two ticks run, newest last, with what they sent.
-    answered: Vec<(Stamp, Answer)>,
+    answered: Vec<(Stamp, TickAnswer)>,
     /// Whether the last tick decided without something it waited for.
     waits_timed_out: bool,
     bad_bodies: Throttle,
@@ -277,7 +277,7 @@ impl Conductor {
         tick: &Arc<TickBodies>,
         views: Vec<ModuleView>,
         follows: bool,
-    ) -> Answer {
+    ) -> TickAnswer {
         let until = tokio::time::Instant::now() + self.exchange.wait;
         let previous = stamp.previous().filter(|_| follows);
         let plan = self.plan(tick, views);
@@ -370,7 +370,8 @@ impl Conductor {
             levels.insert(id, gradient);
             let (tick, now, program) = (tick.clone(), now_levels.clone(), program.clone());
             let follows = asked.follows;
-            let ask = Ask { phase: asked.phase, tick, part, level, follows, now, mail, program, publish_state };
+            let ask =
+                Ask { phase: asked.phase, tick, part, level, follows, now, mail, program, publish_state };
             self.ask(id, ask);
         }
         levels
@@ -382,12 +383,12 @@ impl Conductor {
         phase: u64,
         mut levels: BTreeMap<u32, Gradient>,
         until: tokio::time::Instant,
-    ) -> Answer {
+    ) -> TickAnswer {
         let mut decided = BTreeMap::new();
         for reply in self.collect(phase, levels.len(), until).await {
             decided.insert(reply.id, (reply.messages, reply.decision));
         }
-        let mut answer = Answer::default();
+        let mut answer = TickAnswer::default();
         let mut b = self.exchange.board();
         for (id, (messages, decision)) in decided {
             let Some(mut g) = levels.remove(&id) else { continue };

@@ -25,7 +25,7 @@ pub struct Exchange {
 
 /// A process's samples for one tick, sent again when the tick is repeated.
 #[derive(Default)]
-pub struct Answer {
+pub struct TickAnswer {
     pub gradients: Gradients,
     pub messages: NeighborMessages,
     pub decisions: ModuleDecisions,
@@ -74,7 +74,7 @@ impl Exchange {
     /// its decisions; what other processes need before the world does. A
     /// full writer (a reader that stopped acknowledging) must not stop the
     /// swarm: a repeated tick sends again.
-    pub async fn publish(&self, a: &Answer, with_decisions: bool) {
+    pub async fn publish(&self, a: &TickAnswer, with_decisions: bool) {
         if let Err(e) = self.gradients.async_publish(a.gradients.clone()).await {
             log::warn!("publishing levels: {e:?}");
         }

@@ -33,7 +33,7 @@ mod settings;
 
 pub use board::Board;
 pub use conductor::Conductor;
-pub use exchange::{Answer, Exchange};
+pub use exchange::{Exchange, TickAnswer};
 pub use module::{Ask, ModuleTask, Reply, StateTopic, TickBodies};
 pub use programs::{Programs, Swap};
 pub use settings::{module_list, parse_program, parse_program_file, Settings, PARAMS};
@@ -154,6 +154,7 @@ impl Role for Swarm {
             to_modules: program_tx,
             follow: s.follow_winners,
             current: s.program.to_string(),
+            report: telecube_ros::report::Report::open(&s.report_file, false)?,
         };
         Ok(Swarm { programs: Some(programs), state_topics })
     }

@@ -30,6 +30,19 @@ pub struct Programs {
     pub follow: bool,
     /// The running program's canonical text.
     pub current: String,
+    /// Each program swapped in, as a `"program"` record (`report_file`).
+    pub report: telecube_ros::report::Report,
+}
+
+/// The `"program"` record: what runs now and where it came from.
+#[derive(serde::Serialize)]
+struct ProgramRecord<'a> {
+    program: &'a str,
+    /// `"parameter"`, `"file"` or `"winner"`.
+    source: &'static str,
+    file: Option<&'a str>,
+    generation: Option<u32>,
+    cost: Option<f64>,
 }
 
 /// Where a program came from.
@@ -42,6 +55,20 @@ enum Source {
         generation: u32,
         cost: f64,
     },
+}
+
+impl Source {
+    fn record<'a>(&'a self, program: &'a str) -> ProgramRecord<'a> {
+        let mut r = ProgramRecord { program, source: "parameter", file: None, generation: None, cost: None };
+        match self {
+            Source::Parameter(_) => {}
+            Source::File(file) => (r.source, r.file) = ("file", Some(file.as_str())),
+            Source::Winner { generation, cost } => {
+                (r.source, r.generation, r.cost) = ("winner", Some(*generation), Some(*cost))
+            }
+        }
+        r
+    }
 }
 
 impl std::fmt::Display for Source {
@@ -97,6 +124,7 @@ impl Programs {
                     let canonical = p.to_string();
                     if canonical != self.current {
                         say(node, ros2::LogLevel::Info, &format!("{name}: new program from {source}: {p}"));
+                        self.report.write("program", &source.record(&canonical));
                         let _ = self.to_modules.send(Arc::new(Runnable::new(p, DEFAULT_BUDGET)));
                         self.current = canonical;
                     }

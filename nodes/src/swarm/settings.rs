@@ -13,6 +13,7 @@ pub const PARAMS: ParamTable = ParamTable {
     params: &[
         param("task", Text("params/tasks/tunnel.yaml"), AtStartup, "task file; only to count the modules when modules is empty"),
         param("file_roots", Text(""), AtStartup, "directories parameters and services may name files in, ':'-separated; empty: the working directory and the install's share/telecube_nodes"),
+        telecube_ros::report::REPORT_FILE_PARAM,
         param("modules", Text(""), AtStartup, "module ids this process runs (0-4,7); empty: every module of task, and of the world's task after a reset to a bigger one"),
         param("primitives", Text("params/primitives/all.yaml"), AtStartup, "primitive set programs are parsed against"),
         param("program", Text(""), Live, "program text; setting it swaps every module's program at the next tick"),
@@ -42,6 +43,8 @@ pub struct Settings {
     /// States a second at most (0: every tick).
     pub state_rate: f64,
     pub queue_depth: usize,
+    /// The JSON-lines file of its program swaps (empty: none).
+    pub report_file: String,
 }
 
 /// Reads program text against the swarm's primitive set; the error is the parse report.
@@ -117,6 +120,7 @@ impl Settings {
             module_topics: v.flag("module_topics")?,
             state_rate: v.number("state_rate")?,
             queue_depth: v.count("queue_depth")?,
+            report_file: v.text("report_file")?,
         })
     }
 

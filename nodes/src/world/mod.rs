@@ -54,6 +54,7 @@ use telecube_msgs::{
     WorldState,
 };
 use telecube_ros::params::{ParamTable, Values};
+use telecube_ros::report::Report;
 use telecube_ros::{data_qos, offered, publisher, say, subscription, NodeShell, RateLimit, Throttle};
 use telecube_world::TraceLine;
 use tokio::sync::oneshot;
@@ -434,7 +435,7 @@ fn other_bodies_writers(node: &Node, bodies: &str) -> usize {
 /// What the world has already said about decisions, so it says each once (or
 /// once a second).
 #[derive(Default)]
-struct Heard {
+struct Said {
     /// Modules reported for answering twice, differently.
     conflicts: std::collections::HashSet<u32>,
     refusals: Refusals,
@@ -448,13 +449,7 @@ const SILENT_WAIT: Duration = Duration::from_millis(20);
 /// deadline passes or the node stops. The bodies are sent again, with
 /// doubling back-off, while decisions are missing (samples right after a DDS
 /// match can be lost).
-async fn collect_decisions(
-    node: &Node,
-    io: &Endpoints,
-    w: &Loop,
-    stop: &Stop,
-    heard: &mut Heard,
-) -> Lockstep {
+async fn collect_decisions(node: &Node, io: &Endpoints, w: &Loop, stop: &Stop, heard: &mut Said) -> Lockstep {
     let stamp = w.episode.stamp();
     let bodies = w.episode.views();
     io.send_views(&bodies).await;
@@ -580,9 +575,11 @@ pub struct World {
     clock_ticks: u64,
     next_tick_at: Instant,
     episodes_done: u32,
-    heard: Heard,
+    heard: Said,
     state_rate: RateLimit,
     others: OtherWorlds,
+    /// Its episode summaries as JSON lines (`report_file`).
+    report: Report,
 }
 
 impl Role for World {
@@ -643,6 +640,7 @@ impl Role for World {
             }
             None => None,
         };
+        let report = Report::open(&s.report_file, s.overwrite)?;
         let state_rate = RateLimit::new(s.state_rate);
         let w = Loop::new(s, episode, trace_file)?;
         io.publish_clock(0, w.s.tick_period).await;
@@ -654,9 +652,10 @@ impl Role for World {
             clock_ticks: 0,
             next_tick_at: Instant::now(),
             episodes_done: 0,
-            heard: Heard::default(),
+            heard: Said::default(),
             state_rate,
             others: OtherWorlds { checked: Instant::now(), told: false },
+            report,
         })
     }
 
@@ -770,7 +769,9 @@ impl World {
         }
         let elapsed = w.episode_started.elapsed().as_secs_f64();
         let rate = w.episode.ticks.saturating_sub(1) as f64 / elapsed.max(1e-9);
-        say(node, ros2::LogLevel::Info, &w.episode.summary(rate).to_string());
+        let summary = w.episode.summary(rate);
+        say(node, ros2::LogLevel::Info, &summary.to_string());
+        self.report.write("episode", &summary);
         self.episodes_done += 1;
         if w.s.episodes > 0 && self.episodes_done >= w.s.episodes {
             return Ok(Episodes::AllDone);

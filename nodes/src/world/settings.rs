@@ -11,6 +11,7 @@ pub const PARAMS: ParamTable = ParamTable {
     params: &[
         param("task", Text("params/tasks/tunnel.yaml"), AtStartup, "task file (params/tasks/*.yaml)"),
         param("file_roots", Text(""), AtStartup, "directories parameters and services may name files in, ':'-separated; empty: the working directory and the install's share/telecube_nodes"),
+        telecube_ros::report::REPORT_FILE_PARAM,
         param("seed", Integer(1, 0..=i64::MAX), AtStartup, "evaluation seed; episode e lays out trial e of it"),
         param("episodes", Integer(1, 0..=u32::MAX as i64), AtStartup, "episodes to run; 0: until shut down"),
         param("ticks", Integer(0, 0..=u32::MAX as i64), AtStartup, "ticks per episode; 0: the task's"),
@@ -63,6 +64,8 @@ pub struct Settings {
     pub overwrite: bool,
     /// Where the Foxglove WebSocket server listens, if it runs.
     pub foxglove: Option<(String, u16)>,
+    /// The JSON-lines file of its episode summaries (empty: none).
+    pub report_file: String,
 }
 
 /// Reads a task file parameter (or the reset service's `task_file`). A file
@@ -111,6 +114,7 @@ impl Settings {
             tick_period: v.number("tick_period")?,
             record: (!record.is_empty()).then_some(record),
             overwrite: v.flag("overwrite")?,
+            report_file: v.text("report_file")?,
             foxglove: match v.count::<u16>("foxglove_port")? {
                 0 => None,
                 port => Some((v.text("foxglove_address")?, port)),

@@ -1,7 +1,7 @@
 //! [`EpisodeSummary`]: the line the world node prints at the end of every
-//! episode, defined once. The tests read it back with [`str::parse`]
-//! (tests/dds/common.rs `summaries`); shell scripts cannot, so
-//! benches/dds_lockstep.sh matches this format with grep and sed.
+//! episode, defined once, and the `"episode"` record of its `report_file`
+//! (the same fields, as JSON), which scripts read. The tests read the line
+//! back with [`str::parse`] (tests/dds/common.rs `summaries`).
 //!
 //! ```text
 //! trial 1 (seed 1): cost 107.719 after 150 ticks; 0 missed decisions, 0 gradient mismatches, 0 neighbour messages; 2508.9 ticks/s after tick 0
@@ -10,7 +10,7 @@
 use std::fmt;
 use std::str::FromStr;
 
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct EpisodeSummary {
     /// The task's trial the episode laid out, and the evaluation seed.
     pub trial: u32,

@@ -29,6 +29,7 @@ use telecube_msgs::protocol::gp_stats_message;
 use telecube_msgs::{GpStats, Winner};
 use telecube_program::PrimitiveSet;
 use telecube_ros::params::{param, Acts::*, Kind::*, ParamTable, Values};
+use telecube_ros::report::Report;
 use telecube_ros::{data_qos, latched_qos, publisher, say, NodeShell};
 use telecube_world::TaskSpec;
 use tokio::sync::mpsc;
@@ -41,6 +42,7 @@ pub const PARAMS: ParamTable = ParamTable {
     params: &[
         param("task", Text("params/tasks/tunnel.yaml"), AtStartup, "task file (params/tasks/*.yaml)"),
         param("file_roots", Text(""), AtStartup, "directories parameters and services may name files in, ':'-separated; empty: the working directory and the install's share/telecube_nodes"),
+        telecube_ros::report::REPORT_FILE_PARAM,
         param("primitives", Text("params/primitives/tunnel-gradient.yaml"), AtStartup, "primitive set the GP breeds from"),
         param("gp", Text(""), AtStartup, "GP settings file (params/gp/*.yaml); empty: the built-in defaults"),
         param("seed", Integer(1, 0..=i64::MAX), AtStartup, "run seed"),
@@ -79,6 +81,8 @@ pub struct Settings {
     pub wait_for_evaluators: usize,
     /// How batches spread over evaluators, if they do.
     pub farm: Option<FarmSettings>,
+    /// The JSON-lines file of its generations and winner (empty: none).
+    pub report_file: String,
 }
 
 impl Settings {
@@ -108,6 +112,7 @@ impl Settings {
             gp,
             seed: v.count("seed")?,
             linger: v.flag("linger")?,
+            report_file: v.text("report_file")?,
             wait_for_subscribers: v.number("wait_for_subscribers")?,
             wait_for_evaluators: v.count("wait_for_evaluators")?,
             farm: v
@@ -238,6 +243,20 @@ pub struct GpNode {
     /// Tells the GP thread to stop (it looks between generations).
     stop_gp: Arc<AtomicBool>,
     gp: Option<tokio::task::JoinHandle<()>>,
+    /// Generations and the winner as JSON lines (`report_file`).
+    report: Report,
+}
+
+/// The `"finished"` record: the winner, and whether the result is shown exact.
+#[derive(serde::Serialize)]
+struct Finished<'a> {
+    winner: &'a Winner,
+    /// With evaluators: whether every cost they answered was checked and
+    /// agreed (`exactness` says how, or why not).
+    exact: Option<bool>,
+    exactness: Option<String>,
+    /// With evaluators: what the farm did, as said on the console.
+    evaluations: Option<String>,
 }
 
 impl Role for GpNode {
@@ -287,6 +306,7 @@ impl Role for GpNode {
             }
             None => None,
         };
+        let report = Report::open(&s.report_file, false)?;
         let (tx, events) = mpsc::unbounded_channel();
         let stop_gp = Arc::new(AtomicBool::new(false));
         let gp = {
@@ -297,7 +317,7 @@ impl Role for GpNode {
                 }
             })
         };
-        Ok(GpNode { s, stats_pub, winners, farm, events, stop_gp, gp: Some(gp) })
+        Ok(GpNode { s, stats_pub, winners, farm, events, stop_gp, gp: Some(gp), report })
     }
 
     async fn run(&mut self, node: &mut Node, shell: &NodeShell, stop: &Stop) -> Result<()> {
@@ -345,6 +365,7 @@ impl GpNode {
     async fn generation(&self, node: &Node, stats: GpStats, new_best: Option<Winner>) -> Result<()> {
         let text = format!("generation {} best {:.3} mean {:.3}", stats.generation, stats.best, stats.mean);
         say(node, ros2::LogLevel::Info, &text);
+        self.report.write("generation", &stats);
         self.stats_pub.async_publish(stats).await.map_err(|e| anyhow::anyhow!("publishing stats: {e:?}"))?;
         if let Some(w) = new_best {
             self.winners.async_publish(w).await.map_err(|e| anyhow::anyhow!("publishing a winner: {e:?}"))?;
@@ -354,14 +375,23 @@ impl GpNode {
 
     /// The run's end: what the farm did and whether its result is exact, the winner.
     async fn finished(&self, node: &Node, w: Winner) -> Result<()> {
+        let mut record = Finished { winner: &w, exact: None, exactness: None, evaluations: None };
         if let Some(f) = &self.farm {
             let report = f.report();
             say(node, ros2::LogLevel::Info, &format!("evaluations: {report}"));
+            record.evaluations = Some(report.to_string());
             match report.exactness() {
-                Ok(how) => say(node, ros2::LogLevel::Info, &format!("result: exact: {how}")),
-                Err(why) => say(node, ros2::LogLevel::Warn, &format!("result: not shown exact: {why}")),
+                Ok(how) => {
+                    say(node, ros2::LogLevel::Info, &format!("result: exact: {how}"));
+                    (record.exact, record.exactness) = (Some(true), Some(how.to_string()));
+                }
+                Err(why) => {
+                    say(node, ros2::LogLevel::Warn, &format!("result: not shown exact: {why}"));
+                    (record.exact, record.exactness) = (Some(false), Some(why.to_string()));
+                }
             }
         }
+        self.report.write("finished", &record);
         let text =
             format!("finished: winner {} cost {:.3} validation {:.3}", w.program, w.cost, w.validation_cost);
         say(node, ros2::LogLevel::Info, &text);
