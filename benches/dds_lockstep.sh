@@ -127,8 +127,11 @@ rclpy() {
   ticks=$(layout "$n" | awk '{ print $NF }')
   [ "$n" -lt 10000 ] || ticks=20
   [ "$n" -lt 1000 ] || ticks=$((ticks / 4))
+  local report=$dir/rclpy-$n-$procs.jsonl
+  rm -f "$report"
   "$TELECUBE_PYTHON" benches/rclpy_lockstep.py run --modules "$n" --processes "$procs" --ticks "$ticks" "${@:3}" \
-    2>"$dir/rclpy-$n-$procs.log" | sed -n 's/.*: \([0-9.]*\) ticks\/s after tick 0/\1/p'
+    --report "$report" >/dev/null 2>"$dir/rclpy-$n-$procs.log" || true
+  nodes/records.py "$report" lockstep ticks_per_second || true
 }
 
 median() { tr ' ' '\n' | awk 'NF' | sort -g | awk '{ v[NR] = $1 } END { if (NR) print v[int((NR + 1) / 2)]; else print "-" }'; }

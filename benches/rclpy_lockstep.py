@@ -37,6 +37,7 @@ runs the world in-process. Run everything inside nodes/netns-run, with the
 environment of tests/interop/setup.sh; ROS_DOMAIN_ID defaults to 91.
 """
 import argparse
+import json
 import os
 import subprocess
 import sys
@@ -223,7 +224,7 @@ class World:
             self.start(self.tick + 1)
 
 
-def world_main(n, ticks, processes, timeout, verbose, batched):
+def world_main(n, ticks, processes, timeout, verbose, batched, report=None):
     rclpy.init()
     node = rclpy.create_node("bench_world")
     world = World(node, n, ticks, processes, timeout, batched)
@@ -241,16 +242,21 @@ def world_main(n, ticks, processes, timeout, verbose, batched):
         print(f"{label(batched)}: {result}", file=sys.stderr)
         return 1
     print(f"{label(batched)}: {n} modules, {processes} processes, {ticks} ticks: {result:.1f} ticks/s after tick 0")
+    if report:
+        # For programs, as the nodes' report_file: one JSON object a line.
+        with open(report, "a", encoding="utf-8") as f:
+            f.write(json.dumps({"type": "lockstep", "label": label(batched), "modules": n, "processes": processes,
+                                "ticks": ticks, "ticks_per_second": result}) + "\n")
     return 0
 
 
-def run_main(n, ticks, processes, timeout, verbose, batched):
+def run_main(n, ticks, processes, timeout, verbose, batched, report=None):
     """The module processes as children of this one, and the world in-process."""
     extra = ["--depth", str(default_depth(n, batched))] + (["--batched"] if batched else [])
     children = [subprocess.Popen([sys.executable, os.path.abspath(__file__), "modules", "--lo", str(lo),
                                   "--hi", str(hi)] + extra) for lo, hi in split(n, processes)]
     try:
-        return world_main(n, ticks, len(children), timeout, verbose, batched)
+        return world_main(n, ticks, len(children), timeout, verbose, batched, report)
     finally:
         for child in children:
             child.terminate()
@@ -272,6 +278,7 @@ def main():
         p.add_argument("--processes", type=int, default=1)
         p.add_argument("--timeout", type=float, default=60.0, help="seconds without progress before giving up")
         p.add_argument("--verbose", action="store_true", help="tick-0 re-sends and ignored decisions on stderr")
+        p.add_argument("--report", help="file to append the result to as a JSON line (type \"lockstep\")")
     p = sub.add_parser("modules")
     p.add_argument("--lo", type=int, required=True)
     p.add_argument("--hi", type=int, required=True)
@@ -288,7 +295,7 @@ def main():
     if ticks < 2 or args.modules < 1 or not 1 <= args.processes <= args.modules:
         parser.error("need --ticks >= 2 and 1 <= --processes <= --modules")
     main_fn = run_main if args.mode == "run" else world_main
-    return main_fn(args.modules, ticks, args.processes, args.timeout, args.verbose, args.batched)
+    return main_fn(args.modules, ticks, args.processes, args.timeout, args.verbose, args.batched, args.report)
 
 
 if __name__ == "__main__":

@@ -45,10 +45,11 @@ evolve() { # OUT SEED FLAGS...
 }
 sabotaged() { # OUT SEED MODE FLAGS...
   local out=$1 seed=$2 mode=$3; shift 3
+  rm -f "$out.ready"
   "$TELECUBE_PYTHON" tests/interop/rclpy_rogue.py /telecube/rogue/evaluate /hidden/behind/evaluate "$mode" \
-    >"$out.rogue" 2>&1 &
+    "$out.ready" >"$out.rogue" 2>&1 &
   local rogue=$!
-  until grep -q "rogue ready" "$out.rogue" 2>/dev/null; do sleep 0.1; done
+  until [ -e "$out.ready" ]; do sleep 0.1; done
   evolve "$out" "$seed" --evaluators --wait-for 2 "$@"
   kill -KILL "$rogue"; wait "$rogue" 2>/dev/null || true
 }

@@ -13,7 +13,7 @@
     linger: true       # after the run, keep serving the winner (transient-local) until SIGINT/SIGTERM
     wait_for_subscribers: 0.0  # seconds to wait for a statistics subscriber before breeding
     evaluators: true           # also send batches to every evaluator discovered in the namespace
-    evaluate_locally: true     # false: evaluators only (this host does none of the evaluations)
+    evaluators_only: false     # true: evaluators only (this host does none of the evaluations)
     evaluator_deadline: 10.0   # seconds a batch is given (plus 3x its expected time) before it is sent again elsewhere
     batch_seconds: 1.0         # most work, at the taker's measured rate, one batch holds
     evaluator_check_share: 1.0  # chance each cost an evaluator answers is evaluated again and compared (its first piece: all)

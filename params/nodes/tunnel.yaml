@@ -55,7 +55,7 @@
     linger: true          # keep serving the winner (transient-local) after the run
     wait_for_subscribers: 0.0
     evaluators: true          # also send batches to every evaluator in the namespace
-    evaluate_locally: true
+    evaluators_only: false
     evaluator_deadline: 10.0
     batch_seconds: 1.0
     evaluator_check_share: 1.0

@@ -65,8 +65,11 @@ print(\"packages, executables, launch files and params found:\", prefix)
 '"
 share=$ws/install/telecube_nodes/share/telecube_nodes
 in_install "\"$python\" '$root/tests/interop/launch_check.py' '$share/launch/tunnel.launch.py' generations:=1" >launched.jsonl
-grep -q "\"$ws/install/telecube_nodes/lib/telecube_nodes/lattice_world\"" launched.jsonl \
-  || { cat launched.jsonl; echo "tests/colcon/build.sh: tunnel.launch.py does not start the installed world" >&2; exit 1; }
+"$python" -c '
+import json, sys
+world = sys.argv[1] + "/install/telecube_nodes/lib/telecube_nodes/lattice_world"
+assert any(world in json.dumps(json.loads(l)) for l in open("launched.jsonl")), "no " + world
+' "$ws" || { cat launched.jsonl; echo "tests/colcon/build.sh: tunnel.launch.py does not start the installed world" >&2; exit 1; }
 echo "tunnel.launch.py from the install: $(wc -l <launched.jsonl) nodes"
 
 echo "== the installed world and swarm, one episode over DDS"

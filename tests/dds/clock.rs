@@ -43,7 +43,16 @@ fn with_sim_time_the_world_stamps_in_the_time_clock_gives() {
     );
     let got = rclpy_peer(&python, domain, "rclpy_clock.py", &["drive", "/telecube"]);
     assert_eq!(got["stepped"], true, "{got}");
-    let stamps = got["stamps"].as_array().unwrap();
-    assert!(!stamps.is_empty(), "no markers after the step: {got}");
-    assert!(stamps.iter().all(|s| (s.as_f64().unwrap() - 42.5).abs() < 1e-6), "{got}");
+    // Before the first /clock the world's time is rcl's 0, so a reader that
+    // matched early may see markers stamped 0 first; after it, every stamp is
+    // the clock's, the stepped tick's included.
+    let stamps: Vec<f64> = got["stamps"].as_array().unwrap().iter().map(|s| s.as_f64().unwrap()).collect();
+    assert!(stamps.last().is_some_and(|s| (s - 42.5).abs() < 1e-6), "no markers at 42.5 after the step: {got}");
+    let first_clocked = stamps.iter().position(|s| (s - 42.5).abs() < 1e-6).unwrap_or(stamps.len());
+    assert!(stamps[..first_clocked].iter().all(|s| *s == 0.0), "{got}");
+    assert!(stamps[first_clocked..].iter().all(|s| (s - 42.5).abs() < 1e-6), "{got}");
+    // A reader that joins once /clock runs gets the latched markers in its time:
+    // the paused world stamped them again when the clock moved.
+    let latched: Vec<f64> = got["latched"].as_array().unwrap().iter().map(|s| s.as_f64().unwrap()).collect();
+    assert!(!latched.is_empty() && latched.iter().all(|s| (s - 42.5).abs() < 1e-6), "{got}");
 }

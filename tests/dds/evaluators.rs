@@ -256,7 +256,7 @@ fn gp_node_on_one_host_and_evaluators_on_another_give_the_local_result() {
     let e1 = evaluator_on(&host_b, domain, &[]);
     let e2 = evaluator_on(&host_b, domain, &["-p", "threads:=1"]);
     let run = (population, generations, seed);
-    let extra = ["-p", "evaluate_locally:=false"];
+    let extra = ["-p", "evaluators_only:=true"];
     let lines =
         gp_node_heard_as_local(Some(&host_a), &python, domain, "evaluators_hosts", run, &extra, |_| {});
     let report =
@@ -324,7 +324,7 @@ fn a_link_cut_mid_generation_and_restored_leaves_the_result_as_it_was() {
         assert!(ok, "ip link set {state}");
     };
     let extra =
-        ["-p", "evaluate_locally:=false", "-p", "evaluator_deadline:=1.0", "-p", "batch_seconds:=0.2"];
+        ["-p", "evaluators_only:=true", "-p", "evaluator_deadline:=1.0", "-p", "batch_seconds:=0.2"];
     let run = (population, generations, seed);
     let lines = gp_node_heard_as_local(Some(&host_a), &python, domain, "evaluators_cut", run, &extra, |gp| {
         gp.expect_line("generation 1 ", Duration::from_secs(60));

@@ -252,7 +252,7 @@ fn a_secured_gp_node_uses_only_secured_evaluators() {
         "population:=60",
         "generations:=3",
         "linger:=false",
-        "evaluate_locally:=false",
+        "evaluators_only:=true",
         "wait_for_evaluators:=1",
     ];
     let mut args = vec!["--params-file", "params/nodes/gp_node.yaml"];

@@ -7,7 +7,11 @@ usage: rclpy_clock.py follow OUT_JSON
 usage: rclpy_clock.py drive NAMESPACE OUT_JSON
     Publishes /clock at 42.5 s itself, steps a paused world once through
     NAMESPACE/lattice_world/step, and records the stamp of the world's
-    markers: a world with use_sim_time=true stamps them in the time /clock gives.
+    markers: a world with use_sim_time=true stamps them in the time /clock gives
+    (0 before the first /clock, as rcl). "stamps": every markers sample from
+    the start; "latched": what a transient-local reader that joins after 2 s
+    of /clock gets before the step (the world re-stamps its latched markers
+    when /clock moves).
 """
 import json
 import sys
@@ -16,6 +20,7 @@ from pathlib import Path
 
 import rclpy
 from rclpy.parameter import Parameter
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from builtin_interfaces.msg import Time
 from rosgraph_msgs.msg import Clock
 from telecube_msgs.srv import Step
@@ -54,10 +59,16 @@ def drive(ns, out):
     for _ in range(20):  # let the world match /clock and take the time
         clock.publish(Clock(clock=Time(sec=42, nanosec=500_000_000)))
         spin_for(node, 0.1)
+    latched = []
+    late = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL, reliability=ReliabilityPolicy.RELIABLE)
+    node.create_subscription(MarkerArray, f"{ns}/world/markers", lambda m: latched.append(
+        m.markers[0].header.stamp.sec + m.markers[0].header.stamp.nanosec * 1e-9) if m.markers else None, late)
+    spin_for(node, 5, until=lambda: latched)
+    latched = list(latched)  # before the step
     future = step.call_async(Step.Request(ticks=1))
     spin_for(node, 10, until=lambda: future.done() and stamps)
     spin_for(node, 0.5)
-    out.write_text(json.dumps({"stamps": stamps, "stepped": future.done()}))
+    out.write_text(json.dumps({"stamps": stamps, "latched": latched, "stepped": future.done()}))
     node.destroy_node()
 
 

@@ -22,7 +22,7 @@ only this one is found) and answers as MODE says:
               (lower), or either by the program's text (mixed); a raised
               good program never looks among a batch's best
 
-usage: rclpy_rogue.py SERVE TARGET MODE
+usage: rclpy_rogue.py SERVE TARGET MODE [READY]   (READY: a file made once it serves)
 """
 import sys
 import threading
@@ -67,6 +67,8 @@ def lie(mode, programs, costs):
 
 def main():
     serve, target, mode = sys.argv[1], sys.argv[2], sys.argv[3]
+    # READY (optional): a file made once it serves, for scripts to wait on.
+    ready = sys.argv[4] if len(sys.argv) > 4 else None
     delay = float(mode.split(":")[1]) if mode.startswith("slow:") else 0.0
     rclpy.init()
     node = rclpy.create_node("rogue")
@@ -100,6 +102,8 @@ def main():
     if not behind.wait_for_server(timeout_sec=30.0):
         raise SystemExit(f"no evaluator at {target}")
     print(f"rogue ready ({mode})", flush=True)
+    if ready:
+        open(ready, "w").close()
     executor = MultiThreadedExecutor(num_threads=8)
     executor.add_node(node)
     executor.spin()

@@ -25,33 +25,18 @@ impl telecube_evolve::Evaluator for Farm {
     }
 }
 
+/// `--evaluators` in a build without the farm: the flag, which says how to get it.
+#[cfg(not(feature = "evaluators"))]
 #[derive(clap::Args, Clone, Debug)]
 pub struct EvaluatorArgs {
     /// Also evaluate on every `evaluator` node discovered on the ROS 2 domain (ROS_DOMAIN_ID).
     #[arg(long)]
     evaluators: bool,
-    /// The namespace evaluators are looked for in.
-    #[arg(long, value_name = "NS", default_value = "/telecube", requires = "evaluators")]
-    namespace: String,
-    /// Evaluate on the evaluators only, not on this host's cores.
-    #[arg(long, requires = "evaluators")]
-    evaluators_only: bool,
-    /// Seconds a batch is given (plus 3x the evaluator's expected time) before it is sent again elsewhere.
-    #[arg(long, value_name = "SECONDS", default_value_t = 10.0, requires = "evaluators")]
-    deadline: f64,
-    /// The chance each cost an evaluator answers (after its first piece, checked whole) is
-    /// evaluated again here or by another evaluator and compared. 1 (every cost) shows the
-    /// result to be this host's whatever an evaluator answers; below 1 is faster and not shown exact.
-    #[arg(long, value_name = "SHARE", default_value_t = 1.0, requires = "evaluators")]
-    check_share: f64,
-    /// Wait (up to a minute) until this many evaluators are found before the first generation.
-    #[arg(long, value_name = "N", default_value_t = 0, requires = "evaluators")]
-    wait_for: usize,
 }
 
+#[cfg(not(feature = "evaluators"))]
 impl EvaluatorArgs {
     /// The farm these arguments ask for, if any.
-    #[cfg(not(feature = "evaluators"))]
     pub fn farm(&self) -> Result<Option<Arc<Farm>>> {
         anyhow::ensure!(
             !self.evaluators,
@@ -60,25 +45,113 @@ impl EvaluatorArgs {
         );
         Ok(None)
     }
+}
+
+/// `--evaluators`, `--namespace`, and a flag for each of the farm's settings
+/// (`telecube_farm::settings::SETTINGS`: gp_node's parameters of the same
+/// names, with `-` for `_`; their earlier names kept as aliases).
+#[cfg(feature = "evaluators")]
+#[derive(Clone, Debug)]
+pub struct EvaluatorArgs {
+    evaluators: bool,
+    namespace: String,
+    /// The farm settings given, by parameter name (checked when read).
+    given: std::collections::BTreeMap<&'static str, ros2_client::ParameterValue>,
+}
+
+#[cfg(feature = "evaluators")]
+impl clap::Args for EvaluatorArgs {
+    fn augment_args(cmd: clap::Command) -> clap::Command {
+        use clap::{Arg, ArgAction};
+        use telecube_ros::params::Kind;
+        let mut cmd = cmd
+            .arg(
+                Arg::new("evaluators")
+                    .long("evaluators")
+                    .action(ArgAction::SetTrue)
+                    .help("Also evaluate on every `evaluator` node discovered on the ROS 2 domain (ROS_DOMAIN_ID)"),
+            )
+            .arg(
+                Arg::new("namespace")
+                    .long("namespace")
+                    .value_name("NS")
+                    .default_value("/telecube")
+                    .requires("evaluators")
+                    .help("The namespace evaluators are looked for in"),
+            );
+        for s in &telecube_farm::settings::SETTINGS {
+            let spec = &s.spec;
+            let arg = Arg::new(spec.name).long(s.flag).aliases(s.aliases).requires("evaluators");
+            let arg = match &spec.kind {
+                Kind::Flag(_) => arg.action(ArgAction::SetTrue).help(spec.description.to_string()),
+                Kind::Number(default, range) => arg
+                    .value_name("NUMBER")
+                    .value_parser(clap::value_parser!(f64))
+                    .help(format!("{} [{}..={}, default {default}]", spec.description, range.start(), range.end())),
+                Kind::Integer(default, range) => arg
+                    .value_name("N")
+                    .value_parser(clap::value_parser!(i64))
+                    .help(format!("{} [{}..={}, default {default}]", spec.description, range.start(), range.end())),
+                Kind::Text(default) => arg.value_name("TEXT").help(format!("{} [default {default:?}]", spec.description)),
+            };
+            cmd = cmd.arg(arg);
+        }
+        cmd
+    }
+
+    fn augment_args_for_update(cmd: clap::Command) -> clap::Command {
+        Self::augment_args(cmd)
+    }
+}
+
+#[cfg(feature = "evaluators")]
+impl clap::FromArgMatches for EvaluatorArgs {
+    fn from_arg_matches(m: &clap::ArgMatches) -> std::result::Result<Self, clap::Error> {
+        use ros2_client::ParameterValue;
+        use telecube_ros::params::Kind;
+        let mut given = std::collections::BTreeMap::new();
+        for s in &telecube_farm::settings::SETTINGS {
+            let name = s.spec.name;
+            let value = match &s.spec.kind {
+                Kind::Flag(_) => m.get_flag(name).then_some(ParameterValue::Boolean(true)),
+                Kind::Number(..) => m.get_one::<f64>(name).map(|x| ParameterValue::Double(*x)),
+                Kind::Integer(..) => m.get_one::<i64>(name).map(|i| ParameterValue::Integer(*i)),
+                Kind::Text(_) => m.get_one::<String>(name).map(|t| ParameterValue::String(t.clone())),
+            };
+            if let Some(v) = value {
+                given.insert(name, v);
+            }
+        }
+        let namespace = m.get_one::<String>("namespace").cloned().unwrap_or_else(|| "/telecube".into());
+        Ok(EvaluatorArgs { evaluators: m.get_flag("evaluators"), namespace, given })
+    }
+
+    fn update_from_arg_matches(&mut self, m: &clap::ArgMatches) -> std::result::Result<(), clap::Error> {
+        *self = Self::from_arg_matches(m)?;
+        Ok(())
+    }
+}
+
+#[cfg(feature = "evaluators")]
+impl EvaluatorArgs {
+    /// The farm's settings these arguments give, each checked against its range.
+    pub fn settings(&self) -> Result<FarmSettings> {
+        FarmSettings::read(&self.namespace, |name| self.given.get(name).cloned()).map_err(|e| {
+            let flag = telecube_farm::settings::SETTINGS.iter().find(|s| e.starts_with(s.spec.name)).map(|s| s.flag);
+            match flag {
+                Some(flag) => anyhow::anyhow!("--{flag}: {e}"),
+                None => anyhow::anyhow!("{e}"),
+            }
+        })
+    }
 
     /// The farm these arguments ask for, if any.
-    #[cfg(feature = "evaluators")]
     pub fn farm(&self) -> Result<Option<Arc<Farm>>> {
         if !self.evaluators {
             return Ok(None);
         }
-        anyhow::ensure!(
-            self.deadline.is_finite() && (0.1..=3600.0).contains(&self.deadline),
-            "--deadline is 0.1 to 3600 seconds"
-        );
-        anyhow::ensure!((0.0..=1.0).contains(&self.check_share), "--check-share is 0 to 1");
-        let settings = FarmSettings {
-            namespace: self.namespace.clone(),
-            local: !self.evaluators_only,
-            deadline: std::time::Duration::from_secs_f64(self.deadline),
-            check_share: self.check_share,
-            ..FarmSettings::default()
-        };
+        let settings = self.settings()?;
+        let (local, wait_for) = (settings.local, settings.wait_for);
         let domain = telecube_ros::domain_id()?;
         let security = telecube_ros::security::Security::from_env(None)?;
         if let Some(how) = security.describe() {
@@ -88,12 +161,12 @@ impl EvaluatorArgs {
         let farm = Farm::start(context, &format!("telecube_{}", std::process::id()), settings)?;
         eprintln!(
             "evaluating on {}every evaluator in {} (ROS_DOMAIN_ID {domain})",
-            if self.evaluators_only { "" } else { "this host's cores and " },
+            if local { "this host's cores and " } else { "" },
             self.namespace,
         );
         anyhow::Context::context(
-            farm.wait_for(self.wait_for, std::time::Duration::from_secs(60)),
-            "--wait-for",
+            farm.wait_for(wait_for, std::time::Duration::from_secs(60)),
+            "--wait-for-evaluators",
         )?;
         Ok(Some(Arc::new(farm)))
     }
@@ -154,6 +227,7 @@ pub fn report(farm: &Option<Arc<Farm>>, out: &std::path::Path) -> Result<()> {
 mod tests {
     use super::EvaluatorArgs;
     use clap::Parser;
+    use std::time::Duration;
 
     #[derive(Parser)]
     struct Args {
@@ -161,10 +235,25 @@ mod tests {
         evaluators: EvaluatorArgs,
     }
 
-    /// The CLI states the farm's default check share (a literal, so a build without the farm has it too).
+    fn settings(args: &[&str]) -> anyhow::Result<telecube_farm::FarmSettings> {
+        let args = Args::try_parse_from(["telecube"].iter().chain(args))?;
+        args.evaluators.settings()
+    }
+
     #[test]
-    fn the_default_check_share_is_the_farms() {
-        let args = Args::parse_from(["telecube", "--evaluators"]);
-        assert_eq!(args.evaluators.check_share, telecube_farm::schedule::CHECK_SHARE);
+    fn the_flags_are_the_farms_settings() {
+        let defaults = settings(&["--evaluators"]).unwrap();
+        let farm = telecube_farm::FarmSettings::default();
+        assert_eq!((defaults.check_share, defaults.deadline, defaults.local), (farm.check_share, farm.deadline, true));
+        let s = settings(&["--evaluators", "--evaluators-only", "--evaluator-deadline", "2", "--batch-seconds", "0.5"])
+            .unwrap();
+        assert_eq!((s.local, s.deadline, s.batch_seconds), (false, Duration::from_secs(2), 0.5));
+        // The names these flags had before are aliases.
+        let s = settings(&["--evaluators", "--deadline", "3", "--check-share", "0.25", "--wait-for", "2"]).unwrap();
+        assert_eq!((s.deadline, s.check_share, s.wait_for), (Duration::from_secs(3), 0.25, 2));
+        // Ranges are the parameters' ranges, said with the flag.
+        let e = settings(&["--evaluators", "--evaluator-check-share", "2"]).unwrap_err().to_string();
+        assert!(e.starts_with("--evaluator-check-share: evaluator_check_share must be a number from 0 to 1"), "{e}");
+        assert!(settings(&["--evaluator-deadline", "2"]).is_err(), "a farm setting needs --evaluators");
     }
 }

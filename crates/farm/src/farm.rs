@@ -68,17 +68,14 @@ pub struct FarmSettings {
     /// The chance each cost an evaluator answers (after its first piece,
     /// checked whole) is evaluated again by a trusted taker and compared.
     pub check_share: f64,
+    /// Evaluators to wait for (up to a minute) before the first generation.
+    pub wait_for: usize,
 }
 
 impl Default for FarmSettings {
+    /// Every setting's default, from its one definition ([`crate::settings::SETTINGS`]).
     fn default() -> FarmSettings {
-        FarmSettings {
-            namespace: "/telecube".into(),
-            local: true,
-            deadline: Duration::from_secs(10),
-            batch_seconds: 1.0,
-            check_share: crate::schedule::CHECK_SHARE,
-        }
+        FarmSettings::read("/telecube", |_| None).expect("the farm settings' defaults are within their ranges")
     }
 }
 

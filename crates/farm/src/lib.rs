@@ -4,6 +4,8 @@
 //!
 //! - [`schedule`]: every decision of the farm (pieces, deadlines, give-ups,
 //!   late answers), with no DDS; its tuning numbers are named and explained there.
+//! - [`settings`]: how a farm works, each setting defined once (gp_node's
+//!   parameters and the CLI's `--evaluators` flags).
 //! - [`farm`]: [`Farm`], a [`telecube_evolve::Evaluator`]: the DDS shell
 //!   around the schedule (discovery, clients, goals, answers).
 //!
@@ -16,5 +18,6 @@
 
 pub mod farm;
 pub mod schedule;
+pub mod settings;
 
 pub use farm::{Farm, FarmSettings};

@@ -82,7 +82,7 @@ pub const ABORTS_BEFORE_FAILING: u32 = 3;
 /// The share of an evaluator's costs checked (after its first piece, which is
 /// checked whole) unless the settings say otherwise: every cost. A raised
 /// cost hides a good program from the batch's best, so only checking every
-/// cost shows a result to be the local run's (docs/NODES.md "Checked answers").
+/// cost shows a result to be the local run's (docs/EVALUATORS.md "Checked answers").
 pub const CHECK_SHARE: f64 = 1.0;
 
 /// What a cost is remembered by: the SHA-256 of the batch's digest, seed,

@@ -307,6 +307,11 @@ fn to_parameter(v: &Value) -> ParameterValue {
 }
 
 impl Values {
+    /// The value of `name`, if the table has it.
+    pub fn value(&self, name: &str) -> Option<&ParameterValue> {
+        self.0.get(name)
+    }
+
     fn get(&self, name: &str) -> Result<&ParameterValue> {
         match self.0.get(name) {
             Some(v) => Ok(v),

@@ -9,7 +9,7 @@
 //! ([`World::step`](crate::World::step)), and moves its level on by the same
 //! rule ([`Sensed::level_after`](crate::Sensed::level_after)). Neighbour messages and levels do not pass through
 //! the world: however they travel, with everything delivered the result is
-//! exactly the in-process tick (tested below for every task). docs/NODES.md
+//! exactly the in-process tick (tested below for every task). docs/TICK.md
 //! tells the tick protocol over DDS.
 
 use crate::controller::{Controller, Intent, Message, ModuleState, Physics};

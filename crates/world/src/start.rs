@@ -5,7 +5,7 @@
 //!
 //! A view cut per module would copy every body within reach (13^3 cells at a
 //! gradient range of 5) for each; one index per process is shared read-only by
-//! all its module tasks. docs/NODES.md tells the tick protocol around it.
+//! all its module tasks. docs/TICK.md tells the tick protocol around it.
 
 use crate::controller::{Physics, Surroundings};
 use crate::lattice::{Cell, Lattice, Occupant};

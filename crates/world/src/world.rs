@@ -9,7 +9,7 @@
 //! front of them open; (5) messages sent this tick become next tick's inboxes;
 //! (6) gradients spread one hop and decay ([`Sensed::level_after`], the rule a mind
 //! uses); (7) gravity moves every unsupported object one cell down.
-//! docs/MODEL.md states each rule; docs/NODES.md the tick over DDS.
+//! docs/MODEL.md states each rule; docs/TICK.md the tick over DDS.
 
 use crate::controller::{Controller, Intent, ModuleState, Physics};
 use crate::lattice::{step, Cell, Lattice, Object, Occupant};

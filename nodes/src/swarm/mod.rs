@@ -4,18 +4,10 @@
 //! `task`, and every module of the world's task after a reset to a bigger
 //! one: it follows the world), each as its own tokio task owning its mind ([`ModuleTask`]: one
 //! method per phase of a tick). The process's [`Conductor`] takes them
-//! through each tick of `<ns>/world/bodies` (every body and every module's
-//! own part, one sample), indexed once for all its modules
-//! (`telecube_world::SharedStart`: they sense through the world's own
-//! `Sensed` view), and the modules exchange gradient levels and neighbour
-//! messages with every module over `<ns>/swarm/gradients` and
-//! `<ns>/swarm/messages` through one [`Board`] per process (one exchange round
-//! per tick: docs/NODES.md tells the protocol); decisions go to
-//! `<ns>/swarm/decisions`, states (with
-//! `module_topics`, at most `state_rate` a second) to `<ns>/mNNN/state`. Each
-//! per-tick topic has one reader and one writer per process and one sample per
-//! process per tick, whose elements say which module each is ([`Exchange`]);
-//! levels and mail between modules of one process go on its board directly.
+//! through each tick of docs/TICK.md (the world's bodies in, levels and mail
+//! exchanged through one [`Board`] and one [`Exchange`] per process,
+//! decisions out); states (with `module_topics`, at most `state_rate` a
+//! second) go to `<ns>/mNNN/state`.
 //!
 //! The program comes from the `program` or `program_file` parameter; setting
 //! either (`ros2 param set /telecube/swarm program "(Move 0.8)"`) swaps it on

@@ -1,19 +1,10 @@
 //! `lattice_world`: the Telecube world as a ROS 2 node.
 //!
-//! It owns the world (crates/world) and runs the tick loop: each tick it
-//! publishes one sample on `<ns>/world/bodies` (WorldBodies: every body, which
-//! each swarm process indexes once for all its modules, and each module's own
-//! part of its view; docs/NODES.md tells the tick protocol), collects the modules' decisions from `<ns>/swarm/decisions`
-//! (one ModuleDecisions sample per swarm process) until all are in or the tick
-//! deadline passes ([`Lockstep`]: a module that misses it does nothing that
-//! tick and is reported), applies them ([`Episode::apply`],
-//! `World::step_decided` re-checks every move), and publishes
-//! `<ns>/world/state` and `<ns>/world/markers` (RViz2; at most `state_rate` a
-//! second) and `<ns>/world/cost` (std_msgs/Float64). Neighbour messages and
-//! gradients never pass through it. The tick's sample is re-sent, with
-//! doubling back-off, while decisions are missing: samples right after a DDS
-//! match can be lost, and a swarm process answers a repeated tick with its
-//! cached answers.
+//! It owns the world (crates/world) and runs the tick loop of docs/TICK.md:
+//! the tick's bodies out, the decisions in ([`collect`], [`Lockstep`]),
+//! applied ([`Episode::apply`], `World::step_decided` re-checks every move),
+//! then `<ns>/world/state` and `<ns>/world/markers` (RViz2; at most
+//! `state_rate` a second) and `<ns>/world/cost` (std_msgs/Float64).
 //!
 //! Episode `e` lays out trial `e` of the evaluation seeded `seed`, so a run's
 //! trace (`trace` parameter, [`TraceLine`]s) is line for line what `telecube
@@ -23,7 +14,9 @@
 //! Services ([`services::SERVICES`]): `~/reset`, `~/pause`, `~/resume`, `~/step`.
 //! Parameters: [`PARAMS`].
 
+mod collect;
 mod episode;
+mod guard;
 mod live_view;
 mod lockstep;
 mod record;
@@ -38,6 +31,8 @@ pub use settings::{Settings, PARAMS};
 pub use summary::{EpisodeSummary, NotASummary};
 
 use crate::lifecycle::{Role, Stop};
+use collect::{collect_decisions, pace, Said};
+use guard::{one_world_per_namespace, OtherWorlds};
 use crate::stamp::Stamp;
 use anyhow::{Context as _, Result};
 use live_view::{LiveView, ViewTopic};
@@ -238,19 +233,6 @@ fn trace(out: &mut Option<Trace>, episode: &Episode, state: &telecube_world::Sna
     Ok(())
 }
 
-/// Refused decisions, said at most once a second (with how many more), so a
-/// flood of malformed samples cannot flood the log.
-#[derive(Default)]
-struct Refusals(Throttle);
-
-impl Refusals {
-    fn refused(&mut self, node: &Node, reason: &str) {
-        if let Some(also) = self.0.may_say() {
-            say(node, ros2::LogLevel::Warn, &format!("decision refused: {reason}{also}"));
-        }
-    }
-}
-
 /// Episode numbers start somewhere new for every run of the node, so a swarm
 /// that outlives a world takes the new world's first view for a new episode
 /// (not for a tick it has already answered).
@@ -276,6 +258,10 @@ struct Loop {
     /// are latched (transient local, depth 1), and a paused world makes sure
     /// they show the tick it stands at, so a viewer that joins sees it.
     shown: Option<Stamp>,
+    /// The time the latest markers were stamped with: with `use_sim_time`, a
+    /// paused world stamps them again when `/clock` moves (rcl's time is 0
+    /// until the first `/clock`), so the latched markers carry the time now.
+    stamped: Option<Time>,
     /// Whether a live-view client wanted the state and the markers when last
     /// looked at (one that subscribes during a pause is sent them: the
     /// WebSocket server latches nothing).
@@ -289,6 +275,7 @@ impl Loop {
             fresh: true,
             refused_resets: Throttle::default(),
             shown: None,
+            stamped: None,
             viewed: (false, false),
             paused: s.paused,
             s,
@@ -358,8 +345,11 @@ impl Loop {
         (state, markers): (bool, bool),
     ) {
         let both = state && markers;
-        let markers =
-            markers.then(|| telecube_msgs::markers::world_markers(snap, &self.s.frame_id, node_time(node)));
+        let now = node_time(node);
+        let markers = markers.then(|| telecube_msgs::markers::world_markers(snap, &self.s.frame_id, now.clone()));
+        if markers.is_some() {
+            self.stamped = Some(now);
+        }
         io.publish_state(state.then(|| self.episode.state_message(snap)), markers).await;
         if both {
             self.shown = Some(self.episode.stamp());
@@ -383,7 +373,8 @@ impl Loop {
         let viewed = io.viewed();
         let new_viewer = (viewed.0 && !self.viewed.0) || (viewed.1 && !self.viewed.1);
         self.viewed = viewed;
-        if self.s.publish_state && (self.shown != Some(self.episode.stamp()) || new_viewer) {
+        let clock_moved = self.s.sim_time && self.stamped.as_ref().is_some_and(|t| *t != node_time(node));
+        if self.s.publish_state && (self.shown != Some(self.episode.stamp()) || new_viewer || clock_moved) {
             let snap = self.episode.snapshot();
             self.publish_state(node, io, &snap, (true, true)).await;
         }
@@ -399,167 +390,6 @@ impl Loop {
                 let _ = tx.send(StepResponse { success: true, tick: e.trial.world.tick, cost: e.cost() });
             }
         }
-    }
-}
-
-/// How long a starting world looks for another on its namespace before its
-/// first tick (DDS discovery on one host takes well under this).
-const DISCOVERY_SETTLE: Duration = Duration::from_secs(1);
-
-/// A second world on a namespace would send the same swarm views of another
-/// episode, and each module would start afresh for every view of the other:
-/// both episodes silently diverge. The world that starts second refuses to
-/// run (the first keeps running, and says so if it sees the second). `bodies`
-/// is the full name of `world/bodies`, which carries the views.
-async fn one_world_per_namespace(node: &Node, bodies: &str) -> Result<()> {
-    let until = Instant::now() + DISCOVERY_SETTLE;
-    loop {
-        if other_bodies_writers(node, bodies) > 0 {
-            anyhow::bail!(
-                "another lattice_world already publishes {bodies}: two worlds on one namespace would each \
-                 corrupt the other's episode; stop it, or start this one elsewhere (-r __ns:=/other)"
-            );
-        }
-        if Instant::now() >= until {
-            return Ok(());
-        }
-        tokio::time::sleep(Duration::from_millis(50)).await;
-    }
-}
-
-/// Writers of `bodies` other than ours (ours counts among the discovered ones).
-fn other_bodies_writers(node: &Node, bodies: &str) -> usize {
-    node.publisher_count(bodies).saturating_sub(1)
-}
-
-/// What the world has already said about decisions, so it says each once (or
-/// once a second).
-#[derive(Default)]
-struct Said {
-    /// Modules reported for answering twice, differently.
-    conflicts: std::collections::HashSet<u32>,
-    refusals: Refusals,
-}
-
-/// The least a tick waits for silent modules once the others have answered.
-const SILENT_WAIT: Duration = Duration::from_millis(20);
-
-/// Sends the tick's bodies and collects the modules' decisions until every
-/// module has answered (those silent for ticks on end: briefly), the tick's
-/// deadline passes or the node stops. The bodies are sent again, with
-/// doubling back-off, while decisions are missing (samples right after a DDS
-/// match can be lost).
-async fn collect_decisions(node: &Node, io: &Endpoints, w: &Loop, stop: &Stop, heard: &mut Said) -> Lockstep {
-    let stamp = w.episode.stamp();
-    let bodies = w.episode.views();
-    io.send_views(&bodies).await;
-    let wait = if w.episode.first { w.s.wait_for_swarm.max(w.s.deadline) } else { w.s.deadline };
-    let started = Instant::now();
-    let mut deadline = started + wait;
-    // Modules silent for ticks on end (no swarm runs them, a process died:
-    // Episode::silent) are waited for briefly once the others have
-    // answered: as long again as those took, at least SILENT_WAIT. A partial
-    // swarm keeps its tick rate; a module that answers again, even late, is
-    // waited for in full from the next tick.
-    let mut waiting_for_silent = false;
-    let mut resend_every = w.s.resend_after;
-    let mut resend_at = Instant::now() + resend_every;
-    let mut lockstep = Lockstep::new(stamp, bodies.views.len()).with_silent(w.episode.silent());
-    // A long first wait says within a second whom it waits for (a reset to
-    // a bigger task than the swarm serves, a swarm not started yet).
-    let mut tell_at =
-        (w.episode.first && wait > Duration::from_secs(1)).then(|| Instant::now() + Duration::from_secs(1));
-    while !lockstep.complete() && !stop.is_set() {
-        if !waiting_for_silent && !w.episode.first && lockstep.complete_but_silent() {
-            waiting_for_silent = true;
-            deadline = deadline.min(Instant::now() + started.elapsed().max(SILENT_WAIT));
-        }
-        if tell_at.is_some_and(|t| Instant::now() >= t) {
-            tell_at = None;
-            let missing = lockstep.missing();
-            say(
-                node,
-                ros2::LogLevel::Warn,
-                &format!(
-                    "tick {}: waiting up to {:.0} s for modules {} ({} of {}): is a swarm running them?",
-                    stamp.tick,
-                    wait.as_secs_f64(),
-                    episode::module_ranges(&missing),
-                    missing.len(),
-                    bodies.views.len()
-                ),
-            );
-        }
-        let wake = tell_at.map_or(deadline.min(resend_at), |t| deadline.min(resend_at).min(t));
-        match tokio::time::timeout_at(wake.into(), io.decisions.async_take()).await {
-            Ok(Ok((batch, _))) => {
-                for m in &batch.decisions {
-                    match lockstep.offer(m) {
-                        Offer::Conflict(id) if heard.conflicts.insert(id) => say(
-                            node,
-                            ros2::LogLevel::Warn,
-                            &format!(
-                                "module {id} answered twice, differently: is it running in two swarm processes?"
-                            ),
-                        ),
-                        Offer::Refused(e) => heard.refusals.refused(node, &e.to_string()),
-                        _ => {}
-                    }
-                }
-            }
-            Ok(Err(e)) => log::warn!("reading decisions: {e:?}"),
-            Err(_) if Instant::now() >= deadline => break,
-            Err(_) if Instant::now() < resend_at => {} // time to tell whom it waits for
-            Err(_) => {
-                // Doubling: re-sends recover lost samples, but must not
-                // become the load of a slow tick.
-                resend_every = (resend_every * 2).min(Duration::from_secs(2));
-                resend_at = Instant::now() + resend_every;
-                io.send_views(&bodies).await;
-            }
-        }
-    }
-    lockstep
-}
-
-/// Waits for the next tick's slot at `tick_rate` ticks a second (0: no
-/// waiting); a world late by more than a second does not race to catch up.
-async fn pace(next_tick_at: &mut Instant, tick_rate: f64, stop: &Stop) {
-    if tick_rate <= 0.0 {
-        return;
-    }
-    while Instant::now() < *next_tick_at && !stop.is_set() {
-        tokio::time::sleep_until((*next_tick_at).min(Instant::now() + Duration::from_millis(100)).into())
-            .await;
-    }
-    *next_tick_at = (*next_tick_at).max(Instant::now() - Duration::from_secs(1))
-        + Duration::from_secs_f64(1.0 / tick_rate);
-}
-
-/// Every two seconds, whether another world writes this namespace's bodies
-/// (said once, while it lasts).
-struct OtherWorlds {
-    checked: Instant,
-    told: bool,
-}
-
-impl OtherWorlds {
-    fn check(&mut self, node: &Node, bodies_topic: &str) {
-        if self.checked.elapsed() < Duration::from_secs(2) {
-            return;
-        }
-        self.checked = Instant::now();
-        let others = other_bodies_writers(node, bodies_topic);
-        if others > 0 && !self.told {
-            say(
-                node,
-                ros2::LogLevel::Warn,
-                &format!(
-                    "{others} other writer(s) of {bodies_topic}: another lattice_world on this namespace?"
-                ),
-            );
-        }
-        self.told = others > 0;
     }
 }
 
@@ -654,7 +484,7 @@ impl Role for World {
             episodes_done: 0,
             heard: Said::default(),
             state_rate,
-            others: OtherWorlds { checked: Instant::now(), told: false },
+            others: OtherWorlds::new(),
             report,
         })
     }

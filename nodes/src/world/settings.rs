@@ -66,6 +66,8 @@ pub struct Settings {
     pub foxglove: Option<(String, u16)>,
     /// The JSON-lines file of its episode summaries (empty: none).
     pub report_file: String,
+    /// `use_sim_time` at start: its stamps follow `/clock`.
+    pub sim_time: bool,
 }
 
 /// Reads a task file parameter (or the reset service's `task_file`). A file
@@ -115,6 +117,7 @@ impl Settings {
             record: (!record.is_empty()).then_some(record),
             overwrite: v.flag("overwrite")?,
             report_file: v.text("report_file")?,
+            sim_time: v.value(telecube_ros::params::USE_SIM_TIME) == Some(&ros2_client::ParameterValue::Boolean(true)),
             foxglove: match v.count::<u16>("foxglove_port")? {
                 0 => None,
                 port => Some((v.text("foxglove_address")?, port)),
