@@ -47,7 +47,10 @@ fn with_sim_time_the_world_stamps_in_the_time_clock_gives() {
     // matched early may see markers stamped 0 first; after it, every stamp is
     // the clock's, the stepped tick's included.
     let stamps: Vec<f64> = got["stamps"].as_array().unwrap().iter().map(|s| s.as_f64().unwrap()).collect();
-    assert!(stamps.last().is_some_and(|s| (s - 42.5).abs() < 1e-6), "no markers at 42.5 after the step: {got}");
+    assert!(
+        stamps.last().is_some_and(|s| (s - 42.5).abs() < 1e-6),
+        "no markers at 42.5 after the step: {got}"
+    );
     let first_clocked = stamps.iter().position(|s| (s - 42.5).abs() < 1e-6).unwrap_or(stamps.len());
     assert!(stamps[..first_clocked].iter().all(|s| *s == 0.0), "{got}");
     assert!(stamps[first_clocked..].iter().all(|s| (s - 42.5).abs() < 1e-6), "{got}");

@@ -130,6 +130,7 @@ fn farm_checking(domain: u16, local: bool, deadline: f64, check_share: f64) -> F
         deadline: Duration::from_secs_f64(deadline),
         batch_seconds: 0.25,
         check_share,
+        wait_for: 0,
     };
     Farm::start(context, "test_farm", settings).unwrap()
 }
@@ -323,8 +324,7 @@ fn a_link_cut_mid_generation_and_restored_leaves_the_result_as_it_was() {
         let ok = host_a.command("ip").args(["link", "set", "tc-veth-a", state]).status().unwrap().success();
         assert!(ok, "ip link set {state}");
     };
-    let extra =
-        ["-p", "evaluators_only:=true", "-p", "evaluator_deadline:=1.0", "-p", "batch_seconds:=0.2"];
+    let extra = ["-p", "evaluators_only:=true", "-p", "evaluator_deadline:=1.0", "-p", "batch_seconds:=0.2"];
     let run = (population, generations, seed);
     let lines = gp_node_heard_as_local(Some(&host_a), &python, domain, "evaluators_cut", run, &extra, |gp| {
         gp.expect_line("generation 1 ", Duration::from_secs(60));

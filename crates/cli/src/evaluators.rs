@@ -65,12 +65,9 @@ impl clap::Args for EvaluatorArgs {
         use clap::{Arg, ArgAction};
         use telecube_ros::params::Kind;
         let mut cmd = cmd
-            .arg(
-                Arg::new("evaluators")
-                    .long("evaluators")
-                    .action(ArgAction::SetTrue)
-                    .help("Also evaluate on every `evaluator` node discovered on the ROS 2 domain (ROS_DOMAIN_ID)"),
-            )
+            .arg(Arg::new("evaluators").long("evaluators").action(ArgAction::SetTrue).help(
+                "Also evaluate on every `evaluator` node discovered on the ROS 2 domain (ROS_DOMAIN_ID)",
+            ))
             .arg(
                 Arg::new("namespace")
                     .long("namespace")
@@ -84,15 +81,25 @@ impl clap::Args for EvaluatorArgs {
             let arg = Arg::new(spec.name).long(s.flag).aliases(s.aliases).requires("evaluators");
             let arg = match &spec.kind {
                 Kind::Flag(_) => arg.action(ArgAction::SetTrue).help(spec.description.to_string()),
-                Kind::Number(default, range) => arg
-                    .value_name("NUMBER")
-                    .value_parser(clap::value_parser!(f64))
-                    .help(format!("{} [{}..={}, default {default}]", spec.description, range.start(), range.end())),
-                Kind::Integer(default, range) => arg
-                    .value_name("N")
-                    .value_parser(clap::value_parser!(i64))
-                    .help(format!("{} [{}..={}, default {default}]", spec.description, range.start(), range.end())),
-                Kind::Text(default) => arg.value_name("TEXT").help(format!("{} [default {default:?}]", spec.description)),
+                Kind::Number(default, range) => {
+                    arg.value_name("NUMBER").value_parser(clap::value_parser!(f64)).help(format!(
+                        "{} [{}..={}, default {default}]",
+                        spec.description,
+                        range.start(),
+                        range.end()
+                    ))
+                }
+                Kind::Integer(default, range) => {
+                    arg.value_name("N").value_parser(clap::value_parser!(i64)).help(format!(
+                        "{} [{}..={}, default {default}]",
+                        spec.description,
+                        range.start(),
+                        range.end()
+                    ))
+                }
+                Kind::Text(default) => {
+                    arg.value_name("TEXT").help(format!("{} [default {default:?}]", spec.description))
+                }
             };
             cmd = cmd.arg(arg);
         }
@@ -137,7 +144,8 @@ impl EvaluatorArgs {
     /// The farm's settings these arguments give, each checked against its range.
     pub fn settings(&self) -> Result<FarmSettings> {
         FarmSettings::read(&self.namespace, |name| self.given.get(name).cloned()).map_err(|e| {
-            let flag = telecube_farm::settings::SETTINGS.iter().find(|s| e.starts_with(s.spec.name)).map(|s| s.flag);
+            let flag =
+                telecube_farm::settings::SETTINGS.iter().find(|s| e.starts_with(s.spec.name)).map(|s| s.flag);
             match flag {
                 Some(flag) => anyhow::anyhow!("--{flag}: {e}"),
                 None => anyhow::anyhow!("{e}"),
@@ -244,16 +252,30 @@ mod tests {
     fn the_flags_are_the_farms_settings() {
         let defaults = settings(&["--evaluators"]).unwrap();
         let farm = telecube_farm::FarmSettings::default();
-        assert_eq!((defaults.check_share, defaults.deadline, defaults.local), (farm.check_share, farm.deadline, true));
-        let s = settings(&["--evaluators", "--evaluators-only", "--evaluator-deadline", "2", "--batch-seconds", "0.5"])
-            .unwrap();
+        assert_eq!(
+            (defaults.check_share, defaults.deadline, defaults.local),
+            (farm.check_share, farm.deadline, true)
+        );
+        let s = settings(&[
+            "--evaluators",
+            "--evaluators-only",
+            "--evaluator-deadline",
+            "2",
+            "--batch-seconds",
+            "0.5",
+        ])
+        .unwrap();
         assert_eq!((s.local, s.deadline, s.batch_seconds), (false, Duration::from_secs(2), 0.5));
         // The names these flags had before are aliases.
-        let s = settings(&["--evaluators", "--deadline", "3", "--check-share", "0.25", "--wait-for", "2"]).unwrap();
+        let s = settings(&["--evaluators", "--deadline", "3", "--check-share", "0.25", "--wait-for", "2"])
+            .unwrap();
         assert_eq!((s.deadline, s.check_share, s.wait_for), (Duration::from_secs(3), 0.25, 2));
         // Ranges are the parameters' ranges, said with the flag.
         let e = settings(&["--evaluators", "--evaluator-check-share", "2"]).unwrap_err().to_string();
-        assert!(e.starts_with("--evaluator-check-share: evaluator_check_share must be a number from 0 to 1"), "{e}");
+        assert!(
+            e.starts_with("--evaluator-check-share: evaluator_check_share must be a number from 0 to 1"),
+            "{e}"
+        );
         assert!(settings(&["--evaluator-deadline", "2"]).is_err(), "a farm setting needs --evaluators");
     }
 }

@@ -75,7 +75,8 @@ pub struct FarmSettings {
 impl Default for FarmSettings {
     /// Every setting's default, from its one definition ([`crate::settings::SETTINGS`]).
     fn default() -> FarmSettings {
-        FarmSettings::read("/telecube", |_| None).expect("the farm settings' defaults are within their ranges")
+        FarmSettings::read("/telecube", |_| None)
+            .expect("the farm settings' defaults are within their ranges")
     }
 }
 

@@ -172,8 +172,8 @@ mod tests {
 
     #[test]
     fn only_small_regular_text_files_inside_the_roots() {
-        // The tests run in nodes/: the default roots hold it, not /etc or /dev.
-        assert!(read("Cargo.toml").unwrap().contains("telecube_nodes"));
+        // The tests run in crates/ros/: the default roots hold it, not /etc or /dev.
+        assert!(read("Cargo.toml").unwrap().contains("telecube-ros"));
         assert!(default_roots().contains(&std::env::current_dir().unwrap().canonicalize().unwrap()));
         for (path, wanted) in [
             ("/etc/hostname", "outside file_roots"),

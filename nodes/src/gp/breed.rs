@@ -35,8 +35,7 @@ pub fn breed(
     };
     if let Some(f) = farm {
         let wait_for = s.farm.as_ref().map_or(0, |f| f.wait_for);
-        f.wait_for(wait_for, std::time::Duration::from_secs(60))
-            .context("wait_for_evaluators")?;
+        f.wait_for(wait_for, std::time::Duration::from_secs(60)).context("wait_for_evaluators")?;
     }
     let mut driver = Reporting { s, events: &events, stop, best_so_far: f64::INFINITY };
     if let Some(Some(w)) = run.drive(&mut run.initial(), &mut driver)? {
@@ -108,4 +107,3 @@ impl Driver for Reporting<'_> {
         )))
     }
 }
-

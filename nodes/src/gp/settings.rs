@@ -3,7 +3,7 @@
 
 use anyhow::{Context as _, Result};
 use telecube_evolve::GpConfig;
-use telecube_farm::settings::SETTINGS as FARM;
+use telecube_farm::settings as farm;
 use telecube_farm::FarmSettings;
 use telecube_msgs::Winner;
 use telecube_program::PrimitiveSet;
@@ -26,7 +26,8 @@ pub const PARAMS: ParamTable = ParamTable {
         param("wait_for_subscribers", Number(0.0, 0.0..=3600.0), AtStartup, "seconds to wait for a gp/stats subscriber before breeding"),
         param("evaluators", Flag(true), AtStartup, "send batches to every evaluator discovered in the namespace (telecube_msgs/action/Evaluate)"),
         // How the farm works: defined once, with the CLI's --evaluators flags (telecube_farm::settings).
-        FARM[0].spec, FARM[1].spec, FARM[2].spec, FARM[3].spec, FARM[4].spec,
+        farm::EVALUATORS_ONLY.spec, farm::EVALUATOR_DEADLINE.spec, farm::BATCH_SECONDS.spec,
+        farm::WAIT_FOR_EVALUATORS.spec, farm::EVALUATOR_CHECK_SHARE.spec,
     ],
     restart_hint: "restart the node",
 };
@@ -98,6 +99,7 @@ impl Settings {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use telecube_farm::settings::SETTINGS as FARM;
 
     #[test]
     fn every_farm_setting_is_a_parameter() {

@@ -4,8 +4,8 @@
 //! (docs/TICK.md), and the pace between ticks.
 
 use super::{episode, Endpoints, Loop};
-use crate::lifecycle::Stop;
 use super::{Lockstep, Offer};
+use crate::lifecycle::Stop;
 use ros2_client::{ros2, Node};
 use std::time::{Duration, Instant};
 use telecube_ros::{say, Throttle};
@@ -40,7 +40,13 @@ const SILENT_WAIT: Duration = Duration::from_millis(20);
 /// deadline passes or the node stops. The bodies are sent again, with
 /// doubling back-off, while decisions are missing (samples right after a DDS
 /// match can be lost).
-pub(super) async fn collect_decisions(node: &Node, io: &Endpoints, w: &Loop, stop: &Stop, heard: &mut Said) -> Lockstep {
+pub(super) async fn collect_decisions(
+    node: &Node,
+    io: &Endpoints,
+    w: &Loop,
+    stop: &Stop,
+    heard: &mut Said,
+) -> Lockstep {
     let stamp = w.episode.stamp();
     let bodies = w.episode.views();
     io.send_views(&bodies).await;
@@ -126,4 +132,3 @@ pub(super) async fn pace(next_tick_at: &mut Instant, tick_rate: f64, stop: &Stop
     *next_tick_at = (*next_tick_at).max(Instant::now() - Duration::from_secs(1))
         + Duration::from_secs_f64(1.0 / tick_rate);
 }
-

@@ -67,4 +67,3 @@ impl OtherWorlds {
         self.told = others > 0;
     }
 }
-

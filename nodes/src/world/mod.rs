@@ -31,10 +31,10 @@ pub use settings::{Settings, PARAMS};
 pub use summary::{EpisodeSummary, NotASummary};
 
 use crate::lifecycle::{Role, Stop};
-use collect::{collect_decisions, pace, Said};
-use guard::{one_world_per_namespace, OtherWorlds};
 use crate::stamp::Stamp;
 use anyhow::{Context as _, Result};
+use collect::{collect_decisions, pace, Said};
+use guard::{one_world_per_namespace, OtherWorlds};
 use live_view::{LiveView, ViewTopic};
 use record::LiveRecording;
 use ros2_client::{ros2, Node, Publisher, Subscription};
@@ -346,7 +346,8 @@ impl Loop {
     ) {
         let both = state && markers;
         let now = node_time(node);
-        let markers = markers.then(|| telecube_msgs::markers::world_markers(snap, &self.s.frame_id, now.clone()));
+        let markers =
+            markers.then(|| telecube_msgs::markers::world_markers(snap, &self.s.frame_id, now.clone()));
         if markers.is_some() {
             self.stamped = Some(now);
         }

@@ -117,7 +117,8 @@ impl Settings {
             record: (!record.is_empty()).then_some(record),
             overwrite: v.flag("overwrite")?,
             report_file: v.text("report_file")?,
-            sim_time: v.value(telecube_ros::params::USE_SIM_TIME) == Some(&ros2_client::ParameterValue::Boolean(true)),
+            sim_time: v.value(telecube_ros::params::USE_SIM_TIME)
+                == Some(&ros2_client::ParameterValue::Boolean(true)),
             foxglove: match v.count::<u16>("foxglove_port")? {
                 0 => None,
                 port => Some((v.text("foxglove_address")?, port)),
