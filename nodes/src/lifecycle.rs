@@ -85,10 +85,15 @@ impl Declared {
 pub trait Role: Sized {
     /// What the role needs from its parameters, checked.
     type Settings;
-    /// Its parameters, each declared once.
+    /// Its parameters, each declared once (`file_roots` among them: the
+    /// lifecycle sets the roots before the settings are read).
     const PARAMS: ParamTable;
     /// The node's name unless `__node:=` says another.
-    fn default_name() -> String;
+    const NAME: &'static str;
+    /// The name it starts with (the evaluator's is unique per process).
+    fn default_name() -> String {
+        Self::NAME.to_string()
+    }
     /// Its settings from the parameters as read against [`Role::PARAMS`].
     fn settings(values: &Values, shell: &NodeShell) -> Result<Self::Settings>;
     /// What the node declares and how it treats later sets.
@@ -110,7 +115,7 @@ pub fn main<R: Role>() -> ExitCode {
 
 async fn lifecycle<R: Role>(shell: NodeShell) -> Result<()> {
     let values = R::PARAMS.read(&shell.args.params)?;
-    telecube_ros::roots::set_roots(&values.text("file_roots")?)?;
+    telecube_ros::roots::set_roots(&values.text(telecube_ros::roots::FILE_ROOTS)?)?;
     let mut settings = R::settings(&values, &shell)?;
     let declared = R::declare(&mut settings, values);
     let mut node = start_node(&shell, R::PARAMS, &declared.values, declared.validate, declared.on_set)?;

@@ -40,6 +40,17 @@ pub enum FileError {
     BadRoot { root: String, reason: String },
 }
 
+/// The parameter's name.
+pub const FILE_ROOTS: &str = "file_roots";
+
+/// The parameter, as every node's table declares it.
+pub const FILE_ROOTS_PARAM: crate::params::ParamSpec = crate::params::param(
+    FILE_ROOTS,
+    crate::params::Kind::Text(""),
+    crate::params::Acts::AtStartup,
+    "directories the files parameters and services name must be in (and those the node writes), ':'-separated; empty: the working directory and the install's share/telecube_nodes",
+);
+
 static ROOTS: OnceLock<Vec<PathBuf>> = OnceLock::new();
 
 /// The working directory and the install's share directory (where installed

@@ -351,6 +351,8 @@ impl Role for Evaluator {
     type Settings = Settings;
     const PARAMS: ParamTable = PARAMS;
 
+    const NAME: &'static str = NODE;
+
     fn default_name() -> String {
         default_name()
     }

@@ -19,7 +19,7 @@ pub const PARAMS: ParamTable = ParamTable {
         param("budget", Integer(telecube_program::DEFAULT_BUDGET as i64, 1..=u32::MAX as i64), AtStartup, "interpreter budget served, with task and primitives (the GP settings' budget)"),
         param("threads", Integer(0, 0..=telecube_world::limits::MAX_THREADS as i64), AtStartup, "threads to evaluate on; 0: every core"),
         param("max_goal_seconds", Number(DEFAULT_MAX_GOAL_SECONDS, 1.0..=86_400.0), AtStartup, "longest one goal is worked on; then it is aborted with the reason"),
-        param("file_roots", Text(""), AtStartup, "directories parameters may name files in, ':'-separated; empty: the working directory and the install's share/telecube_nodes"),
+        telecube_ros::roots::FILE_ROOTS_PARAM,
         telecube_ros::report::REPORT_FILE_PARAM,
     ],
     restart_hint: "restart the evaluator",

@@ -69,9 +69,7 @@ impl Role for GpNode {
     type Settings = Settings;
     const PARAMS: ParamTable = PARAMS;
 
-    fn default_name() -> String {
-        NODE.to_string()
-    }
+    const NAME: &'static str = NODE;
 
     fn settings(values: &Values, shell: &NodeShell) -> Result<Settings> {
         Settings::from(values, &shell.namespace)

@@ -15,7 +15,7 @@ pub const PARAMS: ParamTable = ParamTable {
     node: "gp_node",
     params: &[
         param("task", Text("params/tasks/tunnel.yaml"), AtStartup, "task file (params/tasks/*.yaml)"),
-        param("file_roots", Text(""), AtStartup, "directories parameters and services may name files in, ':'-separated; empty: the working directory and the install's share/telecube_nodes"),
+        telecube_ros::roots::FILE_ROOTS_PARAM,
         telecube_ros::report::REPORT_FILE_PARAM,
         param("primitives", Text("params/primitives/tunnel-gradient.yaml"), AtStartup, "primitive set the GP breeds from"),
         param("gp", Text(""), AtStartup, "GP settings file (params/gp/*.yaml); empty: the built-in defaults"),

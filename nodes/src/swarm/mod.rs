@@ -65,9 +65,7 @@ impl Role for Swarm {
     type Settings = Setup;
     const PARAMS: ParamTable = PARAMS;
 
-    fn default_name() -> String {
-        NODE.to_string()
-    }
+    const NAME: &'static str = NODE;
 
     fn settings(values: &Values, _shell: &NodeShell) -> Result<Setup> {
         let s = Settings::from(values)?;

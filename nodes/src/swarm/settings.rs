@@ -12,7 +12,7 @@ pub const PARAMS: ParamTable = ParamTable {
     node: "swarm",
     params: &[
         param("task", Text("params/tasks/tunnel.yaml"), AtStartup, "task file; only to count the modules when modules is empty"),
-        param("file_roots", Text(""), AtStartup, "directories parameters and services may name files in, ':'-separated; empty: the working directory and the install's share/telecube_nodes"),
+        telecube_ros::roots::FILE_ROOTS_PARAM,
         telecube_ros::report::REPORT_FILE_PARAM,
         param("modules", Text(""), AtStartup, "module ids this process runs (0-4,7); empty: every module of task, and of the world's task after a reset to a bigger one"),
         param("primitives", Text("params/primitives/all.yaml"), AtStartup, "primitive set programs are parsed against"),

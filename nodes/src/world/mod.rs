@@ -1,7 +1,7 @@
 //! `lattice_world`: the Telecube world as a ROS 2 node.
 //!
 //! It owns the world (crates/world) and runs the tick loop of docs/TICK.md:
-//! the tick's bodies out, the decisions in ([`collect`], [`Lockstep`]),
+//! the tick's bodies out, the decisions in (`collect.rs`, [`Lockstep`]),
 //! applied ([`Episode::apply`], `World::step_decided` re-checks every move),
 //! then `<ns>/world/state` and `<ns>/world/markers` (RViz2; at most
 //! `state_rate` a second) and `<ns>/world/cost` (std_msgs/Float64).
@@ -417,9 +417,7 @@ impl Role for World {
     type Settings = Settings;
     const PARAMS: ParamTable = PARAMS;
 
-    fn default_name() -> String {
-        NODE.to_string()
-    }
+    const NAME: &'static str = NODE;
 
     fn settings(values: &Values, _shell: &NodeShell) -> Result<Settings> {
         Settings::from(values)

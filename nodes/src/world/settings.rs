@@ -10,7 +10,7 @@ pub const PARAMS: ParamTable = ParamTable {
     node: "lattice_world",
     params: &[
         param("task", Text("params/tasks/tunnel.yaml"), AtStartup, "task file (params/tasks/*.yaml)"),
-        param("file_roots", Text(""), AtStartup, "directories parameters and services may name files in, ':'-separated; empty: the working directory and the install's share/telecube_nodes"),
+        telecube_ros::roots::FILE_ROOTS_PARAM,
         telecube_ros::report::REPORT_FILE_PARAM,
         param("seed", Integer(1, 0..=i64::MAX), AtStartup, "evaluation seed; episode e lays out trial e of it"),
         param("episodes", Integer(1, 0..=u32::MAX as i64), AtStartup, "episodes to run; 0: until shut down"),
