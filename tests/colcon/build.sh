@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # One `colcon build`, as a ROS 2 user does it: the repository cloned into
-# ws/src/telecube, `colcon build` builds telecube_patches (patches/apply),
-# telecube_msgs (rosidl) and telecube_nodes (ament_cargo: colcon-ros-cargo,
+# ws/clone/src/telecube holds exactly three packages for colcon, and `colcon
+# build` of them builds telecube_patches (patches/apply), telecube_msgs
+# (rosidl) and telecube_nodes (ament_cargo: colcon-ros-cargo,
 # cargo-ament-build), then from install/setup.bash only:
 #   - ament_index finds both packages, and each executable where `ros2 run
 #     telecube_nodes <exe>` looks (lib/telecube_nodes/);
@@ -12,10 +13,15 @@
 #     with the installed params file, run an episode over DDS (inside a
 #     private network namespace, nodes/netns-run).
 # usage: tests/colcon/build.sh [--checks-only]
+# The build is of the packages where they stand in this tree, into the
+# tree's own target/ (ws/build/telecube_nodes is a link to it) with the
+# test build's feature (security): cargo then reuses what `cargo test
+# --release` built (the features of the workspace's dependencies are
+# unified by crates/workspace-hack, cargo-hakari), instead of building the
+# nodes a second time from a copy.
 # Needs the interop venv (tests/interop/setup.sh: colcon and its extensions,
-# rclpy and the rosidl generators from PyPI). Run by .ci/test before the cargo
-# tests; by hand: tests/colcon/build.sh (about 5 minutes on 2 cores: the
-# nodes build in release into ws/build).
+# rclpy and the rosidl generators from PyPI). Run by .ci/test after the cargo
+# tests; by hand: tests/colcon/build.sh.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 root=$PWD
@@ -26,12 +32,20 @@ ws=$root/target/colcon_ws
 export PATH=$venv/bin:$PATH
 if [ "${1:-}" != --checks-only ]; then # --checks-only: check the last build again
   rm -rf "$ws"
-  mkdir -p "$ws/src/telecube"
+  mkdir -p "$ws/clone/src/telecube" "$ws/build"
   # The repository as a clone has it: tracked files and new ones, links kept.
-  git ls-files -co --exclude-standard -z | xargs -0 cp -P --parents -t "$ws/src/telecube"
+  git ls-files -co --exclude-standard -z | xargs -0 cp -P --parents -t "$ws/clone/src/telecube"
+  found=$(cd "$ws/clone" && colcon list --names-only | sort | tr '\n' ' ')
+  echo "a clone in src/ holds: $found"
+  [ "$found" = "telecube_msgs telecube_nodes telecube_patches " ] \
+    || { echo "tests/colcon/build.sh: colcon finds other packages than the three in a clone" >&2; exit 1; }
+  ln -s "$root/target" "$ws/build/telecube_nodes"
   cd "$ws"
   echo "== colcon build (log: $ws/log/latest_build)"
+  # (colcon's environment sets PKG_CONFIG_PATH, which openssl-sys's build
+  # script watches unless OpenSSL is named: .ci/test names it.)
   AMENT_PREFIX_PATH=$venv CMAKE_PREFIX_PATH=$venv colcon build \
+    --paths "$root/patches" "$root/msgs/telecube_msgs" "$root/nodes" --cargo-args --features security \
     --cmake-args -DPython3_EXECUTABLE="$python" -DBUILD_TESTING=OFF >colcon.out 2>&1 \
     || { tail -n 60 colcon.out; echo "tests/colcon/build.sh: colcon build failed" >&2; exit 1; }
   grep -E "^Summary|^Finished" colcon.out
